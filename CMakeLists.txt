@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.20)
+project(mocapdb VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(MOCAPDB_WERROR "Treat compiler warnings as errors" OFF)
+option(MOCAPDB_BUILD_TESTS "Build the GoogleTest suites" ON)
+set(MOCAPDB_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder with the shared motion data used by integration tests and benchmarks")
+
+# Applied per target so that third-party headers are not affected.
+add_library(mocapdb_warnings INTERFACE)
+target_compile_options(mocapdb_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wnon-virtual-dtor -Wconversion -Wno-sign-conversion)
+# GCC 12 reports false -Wrestrict overlaps inside std::string concatenation at -O2 (GCC bug 105651).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(mocapdb_warnings INTERFACE -Wno-restrict)
+endif()
+if(MOCAPDB_WERROR)
+  target_compile_options(mocapdb_warnings INTERFACE -Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(TinyGLTF REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(runtime)
+add_subdirectory(importers)
+add_subdirectory(baker)
+add_subdirectory(assets)
+
+if(MOCAPDB_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

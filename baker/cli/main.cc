@@ -1,0 +1,18 @@
+// mocapdb: the offline tool over the importers (and, later, the baker and the database).
+
+#include <iostream>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"mocapdb: lossless, searchable motion-capture databases"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  mocapdb::baker::AddListCommand(app, &exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return exit_code;
+}

@@ -1,0 +1,94 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "mocapdb/runtime/clip.h"
+#include "mocapdb/runtime/status.h"
+
+namespace mocapdb::importers {
+
+using runtime::Clip;
+using runtime::Status;
+
+// Input limits. Each is checked before memory is committed to it; beyond them a file is
+// rejected with an error (docs/bvh.md).
+struct BvhLimits {
+  static constexpr int kMaxJoints = 4096;
+  static constexpr int kMaxFrames = 10'000'000;
+  static constexpr size_t kMaxNameBytes = 1024;
+  static constexpr uint64_t kMaxFileBytes = uint64_t{4} << 30;  // 4 GiB
+};
+
+// How motion values are printed: the value's shortest round-trip decimal, printed as printf's
+// %.{digits}g or %.{digits}f would print it. Printing the shortest decimal rather than the float's
+// exact binary value is what reproduces text that was written from decimals (or doubles) with more
+// digits than float32 holds: "92.469400" parses to 92.46939849..., whose %.6f is "92.469398", but
+// whose shortest decimal 92.4694 prints as "92.469400" again.
+struct BvhNumberFormat {
+  enum class Kind : uint8_t { kGeneral, kFixed };
+  Kind kind = Kind::kGeneral;
+  uint8_t digits = 6;  // significant digits (general) or decimals (fixed)
+  bool operator==(const BvhNumberFormat&) const = default;
+};
+
+// A value whose text the number format does not reproduce (more digits than float32 holds, say).
+struct BvhTokenException {
+  uint64_t index = 0;  // frame * channel_count + channel
+  std::string text;
+  bool operator==(const BvhTokenException&) const = default;
+};
+
+// Everything besides the float values that writing the source file back byte for byte needs.
+//
+// The header (hierarchy and the MOTION/Frames/Frame Time lines) is kept as written. The frame lines
+// are described by a number format, a line layout and the few tokens the format does not
+// reproduce; a motion section whose layout varies (blank lines, uneven spacing, more than a quarter
+// of the tokens off the format) is kept verbatim instead.
+struct BvhFormat {
+  std::string header;           // from the first byte through the line end of "Frame Time:"
+  int32_t header_frames = 0;    // the Frames: count the header states
+  int32_t header_channels = 0;  // the channel count its hierarchy declares
+
+  bool motion_verbatim = false;
+  std::string motion_text;  // everything after the header, when motion_verbatim
+
+  BvhNumberFormat number;
+  std::vector<BvhTokenException> exceptions;  // sorted by index
+  std::string line_prefix;                    // before the first value of a frame line
+  std::string separator = " ";                // between values
+  std::string line_suffix;  // after the last value (the Bandai files end lines with a blank)
+  std::string line_end = "\n";
+  bool last_line_terminated = true;
+  std::string trailer;  // bytes after the last frame line
+
+  bool operator==(const BvhFormat&) const = default;
+};
+
+// Parses BVH text. `file_name` names the source in error messages ("file:line: ...") and becomes
+// the clip's source_path; the clip name is the file's stem. `format` (optional) receives what
+// byte-exact re-export needs. Values are what a correctly rounding parser yields.
+Status ReadBvh(std::string_view text, std::string_view file_name, Clip* clip,
+               BvhFormat* format = nullptr);
+Status ReadBvhFile(const std::string& path, Clip* clip, BvhFormat* format = nullptr);
+
+// Writes a clip as BVH text with the given format. With a format from ReadBvh and the clip's
+// values unchanged, the output is the source file byte for byte. An exception token is written
+// only while its value is unchanged; an edited value is printed with the number format. Fails if
+// the clip does not fit the format (frame or channel count differ from the header, or values
+// differ from a verbatim motion text).
+Status WriteBvh(const Clip& clip, const BvhFormat& format, std::string* out);
+// Same, to a file; written to a temporary file and renamed, so a failure leaves no partial file.
+Status WriteBvhFile(const Clip& clip, const BvhFormat& format, const std::string& path);
+
+// A fresh format for a clip that has no source text (generated or edited motion): a standard
+// hierarchy written from the skeleton, one frame per line, values printed with `number`.
+// Fails for skeletons BVH cannot express (quaternion or scale channels).
+Status MakeBvhFormat(const Clip& clip, BvhNumberFormat number, BvhFormat* format);
+
+// Formats one value as `number` says; returns the number of characters written (buffer >= 96).
+size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer);
+
+}  // namespace mocapdb::importers

@@ -1,0 +1,46 @@
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "mocapdb/runtime/clip.h"
+#include "mocapdb/runtime/status.h"
+
+namespace mocapdb::importers {
+
+using runtime::Clip;
+using runtime::Status;
+
+struct GltfImportOptions {
+  // Rate used when an animation's channels do not share one uniform keyframe grid.
+  double resample_fps = 30.0;
+};
+
+struct GltfLimits {
+  static constexpr int kMaxFrames = 10'000'000;
+  static constexpr int kMaxJoints = 4096;
+  static constexpr uint64_t kMaxFileBytes = uint64_t{1} << 30;
+};
+
+// Imports every animation of a glTF 2.0 file (.gltf with embedded or external buffers, or .glb)
+// as one clip each. All clips of a file share one skeleton: the joints of the skin (or, without a
+// skin, the animated nodes and their ancestors), parents first, rest pose from the nodes' TRS, and
+// a channel group (translation xyz, rotation quaternion xyzw, scale xyz) for every property any
+// animation of the file animates; a property an animation leaves alone holds its rest value.
+//
+// Where every channel of an animation shares one uniform keyframe grid, the frames are the
+// keyframes, copied exactly; otherwise the animation is resampled at options.resample_fps and the
+// clip is labelled gltf_resampled_fps. A grid not starting at 0 is labelled gltf_start_time.
+Status ReadGltfFile(const std::string& path, const GltfImportOptions& options,
+                    std::vector<Clip>* clips);
+// Same, from bytes in memory; external buffers are looked up beside file_name.
+Status ReadGltf(std::string_view bytes, const std::string& file_name,
+                const GltfImportOptions& options, std::vector<Clip>* clips);
+
+// Writes clips that share one skeleton of translation/quaternion/scale channels as a .gltf with
+// embedded buffers: one node per joint, one skin, one animation per clip with its frames as
+// LINEAR keyframes. Reading the file back gives the same skeleton and bit-identical values.
+Status WriteGltfFile(const std::vector<Clip>& clips, const std::string& path);
+
+}  // namespace mocapdb::importers

@@ -1,0 +1,36 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mocapdb/importers/bvh.h"
+#include "mocapdb/importers/gltf.h"
+
+namespace mocapdb::importers {
+
+enum class SourceFormat : uint8_t { kBvh, kGltf };
+const char* SourceFormatName(SourceFormat format);
+
+// A clip as imported, with what re-exporting its source needs.
+struct ImportedClip {
+  Clip clip;
+  SourceFormat format = SourceFormat::kBvh;
+  BvhFormat bvh;  // byte-exact record, for BVH sources
+};
+
+struct ImportOptions {
+  GltfImportOptions gltf;
+};
+
+// True for the extensions the importers read (.bvh, .gltf, .glb; any case).
+bool IsMotionFile(const std::string& path);
+
+// Motion files at a path: the file itself, or every motion file below a folder, sorted by path so
+// that imports are deterministic.
+Status FindMotionFiles(const std::string& path, std::vector<std::string>* files);
+
+// Imports one file by its extension: one clip for BVH, one per animation for glTF.
+Status ImportFile(const std::string& path, const ImportOptions& options,
+                  std::vector<ImportedClip>* clips);
+
+}  // namespace mocapdb::importers

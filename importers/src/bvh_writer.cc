@@ -1,0 +1,357 @@
+#include <algorithm>
+#include <charconv>
+#include <cstring>
+#include <vector>
+
+#include "bvh_text.h"
+#include "mocapdb/importers/bvh.h"
+#include "mocapdb/importers/file_io.h"
+
+namespace mocapdb::importers {
+
+using runtime::ChannelType;
+using runtime::Skeleton;
+
+namespace {
+
+constexpr size_t kNumberBuffer = 96;
+constexpr int kMaxGeneralDigits = 9;  // float32 round-trips at 9 significant digits
+constexpr int kMaxFixedDecimals = 20;
+
+bool IsLayoutBlank(char c) { return c == ' ' || c == '\t'; }
+
+// Significant digits a token shows: "-0.0148568" -> 6, "5.1072e-06" -> 5, "0" -> 1.
+int SignificantDigits(std::string_view token) {
+  int digits = 0;
+  bool leading = true;
+  for (char c : token) {
+    if (c == 'e' || c == 'E') break;
+    if (c < '0' || c > '9') continue;
+    if (leading && c == '0') continue;
+    leading = false;
+    ++digits;
+  }
+  return std::max(digits, 1);
+}
+
+// Decimals of a plain fixed-point token, or -1 if it has an exponent or no decimal point.
+int FixedDecimals(std::string_view token) {
+  if (token.find_first_of("eE") != std::string_view::npos) return -1;
+  const size_t dot = token.find('.');
+  if (dot == std::string_view::npos) return -1;
+  return static_cast<int>(token.size() - dot - 1);
+}
+
+std::vector<std::string_view> SplitBlanks(std::string_view body) {
+  std::vector<std::string_view> tokens;
+  size_t i = 0;
+  while (i < body.size()) {
+    while (i < body.size() && IsLayoutBlank(body[i])) ++i;
+    const size_t start = i;
+    while (i < body.size() && !IsLayoutBlank(body[i])) ++i;
+    if (i > start) tokens.push_back(body.substr(start, i - start));
+  }
+  return tokens;
+}
+
+// Candidate number formats suggested by sample tokens: fixed with each decimal count seen, and
+// general from the most significant digits seen up to float32's 9.
+std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view>& tokens) {
+  std::vector<BvhNumberFormat> candidates;
+  bool seen_decimals[kMaxFixedDecimals + 1] = {};
+  int max_digits = 1;
+  for (std::string_view t : tokens) {
+    const int decimals = FixedDecimals(t);
+    if (decimals >= 0 && decimals <= kMaxFixedDecimals) seen_decimals[decimals] = true;
+    max_digits = std::max(max_digits, SignificantDigits(t));
+  }
+  for (int d = 0; d <= kMaxFixedDecimals; ++d) {
+    if (seen_decimals[d])
+      candidates.push_back({BvhNumberFormat::Kind::kFixed, static_cast<uint8_t>(d)});
+  }
+  for (int p = std::min(max_digits, kMaxGeneralDigits); p <= kMaxGeneralDigits; ++p) {
+    candidates.push_back({BvhNumberFormat::Kind::kGeneral, static_cast<uint8_t>(p)});
+  }
+  return candidates;
+}
+
+void MarkVerbatim(std::string_view motion, BvhFormat* format) {
+  format->motion_verbatim = true;
+  format->motion_text = std::string(motion);
+  format->exceptions.clear();
+  format->trailer.clear();
+}
+
+Status CheckFits(const Clip& clip, const BvhFormat& format) {
+  if (Status s = clip.Validate(); !s.ok()) return s;
+  if (format.header_frames != clip.frame_count || format.header_channels != clip.channel_count()) {
+    return Status::Error(
+        "clip '" + clip.name + "' has " + std::to_string(clip.frame_count) + " frames x " +
+        std::to_string(clip.channel_count()) + " channels, its BVH header was written for " +
+        std::to_string(format.header_frames) + " x " + std::to_string(format.header_channels));
+  }
+  return Status::Ok();
+}
+
+void AppendNumber(std::string* out, double v) {
+  char buffer[kNumberBuffer];
+  const auto r = std::to_chars(buffer, buffer + sizeof(buffer), v);  // shortest exact form
+  out->append(buffer, r.ptr);
+}
+
+void AppendIndent(std::string* out, int depth) { out->append(static_cast<size_t>(depth), '\t'); }
+
+}  // namespace
+
+size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
+  // The shortest decimal that reads back as `value`, as a double...
+  char shortest[64];
+  const auto rs = std::to_chars(shortest, shortest + sizeof(shortest), value);
+  double decimal = 0;
+  std::from_chars(shortest, rs.ptr, decimal);
+  // ...printed with printf semantics (to_chars with a precision is specified as printf).
+  const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
+                                                                : std::chars_format::general;
+  const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, decimal, fmt,
+                               static_cast<int>(number.digits));
+  return static_cast<size_t>(r.ptr - buffer);
+}
+
+void AppendFrameLine(std::span<const float> frame, uint64_t first_index, const BvhFormat& format,
+                     size_t* next_exception, std::string* out) {
+  char buffer[kNumberBuffer];
+  out->append(format.line_prefix);
+  const auto& exceptions = format.exceptions;
+  for (size_t c = 0; c < frame.size(); ++c) {
+    if (c > 0) out->append(format.separator);
+    size_t& e = *next_exception;
+    while (e < exceptions.size() && exceptions[e].index < first_index + c) ++e;
+    if (e < exceptions.size() && exceptions[e].index == first_index + c) {
+      float parsed = 0;
+      const std::string& text = exceptions[e].text;
+      // The exception stands for the value it was read as; an edited value is printed afresh.
+      if (ParseBvhFloat(text, &parsed).ok() &&
+          std::memcmp(&parsed, &frame[c], sizeof(float)) == 0) {
+        out->append(text);
+        continue;
+      }
+    }
+    out->append(buffer, FormatBvhNumber(frame[c], format.number, buffer));
+  }
+  out->append(format.line_suffix);
+}
+
+void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* format) {
+  format->motion_verbatim = false;
+  format->motion_text.clear();
+  format->exceptions.clear();
+  format->trailer.clear();
+  if (clip.frame_count == 0) {
+    format->trailer = std::string(motion);
+    return;
+  }
+  // The first frame line gives the layout and the candidate number formats.
+  std::string_view line = motion.substr(0, motion.find('\n'));
+  format->line_end = "\n";
+  if (!line.empty() && line.back() == '\r') {
+    format->line_end = "\r\n";
+    line.remove_suffix(1);
+  }
+  size_t body_begin = 0, body_end = line.size();
+  while (body_begin < body_end && IsLayoutBlank(line[body_begin])) ++body_begin;
+  while (body_end > body_begin && IsLayoutBlank(line[body_end - 1])) --body_end;
+  const std::string_view body = line.substr(body_begin, body_end - body_begin);
+  const std::vector<std::string_view> tokens = SplitBlanks(body);
+  const size_t channels = static_cast<size_t>(clip.channel_count());
+  if (tokens.size() != channels) return MarkVerbatim(motion, format);
+  format->line_prefix = std::string(line.substr(0, body_begin));
+  format->line_suffix = std::string(line.substr(body_end));
+  format->separator = " ";
+  if (tokens.size() > 1) {
+    const size_t gap = static_cast<size_t>(tokens[0].data() + tokens[0].size() - body.data());
+    const size_t next = static_cast<size_t>(tokens[1].data() - body.data());
+    format->separator = std::string(body.substr(gap, next - gap));
+  }
+  // Score the candidate formats on the first lines (a short first line can hide digits).
+  constexpr int kSampleLines = 64;
+  std::vector<std::string_view> sample = tokens;
+  size_t line_start = line.size() + format->line_end.size();
+  for (int f = 1; f < std::min(clip.frame_count, kSampleLines) && line_start < motion.size(); ++f) {
+    const size_t line_stop = std::min(motion.find('\n', line_start), motion.size());
+    const std::vector<std::string_view> more =
+        SplitBlanks(motion.substr(line_start, line_stop - line_start));
+    if (more.size() != channels) break;  // an irregular line: the scan below decides
+    sample.insert(sample.end(), more.begin(), more.end());
+    line_start = line_stop + 1;
+  }
+  char buffer[kNumberBuffer];
+  size_t best_misses = sample.size() + 1;
+  for (const BvhNumberFormat& candidate : CandidateFormats(sample)) {
+    size_t misses = 0;
+    for (size_t i = 0; i < sample.size(); ++i) {
+      const float v = clip.values[i];
+      misses += std::string_view(buffer, FormatBvhNumber(v, candidate, buffer)) != sample[i];
+    }
+    if (misses < best_misses) best_misses = misses, format->number = candidate;
+  }
+
+  // Every line must follow the layout; tokens the format misses become exceptions.
+  const size_t max_exceptions = clip.values.size() / 4;
+  auto starts_with = [&](size_t pos, std::string_view s) {
+    return motion.compare(pos, s.size(), s) == 0;
+  };
+  size_t pos = 0;
+  format->last_line_terminated = true;
+  for (int f = 0; f < clip.frame_count; ++f) {
+    if (!starts_with(pos, format->line_prefix)) return MarkVerbatim(motion, format);
+    pos += format->line_prefix.size();
+    const std::span<const float> frame = clip.frame(f);
+    for (size_t c = 0; c < channels; ++c) {
+      if (c > 0) {
+        if (!starts_with(pos, format->separator)) return MarkVerbatim(motion, format);
+        pos += format->separator.size();
+      }
+      size_t end = pos;
+      while (end < motion.size() && !IsLayoutBlank(motion[end]) && motion[end] != '\r' &&
+             motion[end] != '\n') {
+        ++end;
+      }
+      const std::string_view token = motion.substr(pos, end - pos);
+      if (token.empty()) return MarkVerbatim(motion, format);
+      if (std::string_view(buffer, FormatBvhNumber(frame[c], format->number, buffer)) != token) {
+        if (format->exceptions.size() >= max_exceptions) return MarkVerbatim(motion, format);
+        format->exceptions.push_back({static_cast<uint64_t>(f) * channels + c, std::string(token)});
+      }
+      pos = end;
+    }
+    if (!starts_with(pos, format->line_suffix)) return MarkVerbatim(motion, format);
+    pos += format->line_suffix.size();
+    if (starts_with(pos, format->line_end)) {
+      pos += format->line_end.size();
+    } else if (f + 1 == clip.frame_count && pos == motion.size()) {
+      format->last_line_terminated = false;
+    } else {
+      return MarkVerbatim(motion, format);
+    }
+  }
+  format->trailer = std::string(motion.substr(pos));
+}
+
+Status WriteBvh(const Clip& clip, const BvhFormat& format, std::string* out) {
+  if (Status s = CheckFits(clip, format); !s.ok()) return s;
+  out->clear();
+  if (format.motion_verbatim) {
+    // Verbatim text only stands for the values it was parsed to: refuse to write stale text.
+    const std::string source = format.header + format.motion_text;
+    Clip parsed;
+    if (Status s = ReadBvh(source, clip.source_path, &parsed); !s.ok()) return s;
+    if (parsed.values.size() != clip.values.size() ||
+        std::memcmp(parsed.values.data(), clip.values.data(), clip.values.size() * sizeof(float)) !=
+            0) {
+      return Status::Error("clip '" + clip.name +
+                           "': values differ from the verbatim source text; write it with a "
+                           "format from MakeBvhFormat");
+    }
+    *out = source;
+    return Status::Ok();
+  }
+  out->reserve(format.header.size() + clip.values.size() * 10 + format.trailer.size());
+  out->append(format.header);
+  size_t next_exception = 0;
+  for (int f = 0; f < clip.frame_count; ++f) {
+    AppendFrameLine(clip.frame(f), static_cast<uint64_t>(f) * clip.channel_count(), format,
+                    &next_exception, out);
+    if (f + 1 < clip.frame_count || format.last_line_terminated) out->append(format.line_end);
+  }
+  out->append(format.trailer);
+  return Status::Ok();
+}
+
+Status WriteBvhFile(const Clip& clip, const BvhFormat& format, const std::string& path) {
+  std::string text;
+  if (Status s = WriteBvh(clip, format, &text); !s.ok())
+    return Status::Error(path + ": " + s.message());
+  return WriteFileAtomic(path, text);
+}
+
+Status MakeBvhFormat(const Clip& clip, BvhNumberFormat number, BvhFormat* format) {
+  if (Status s = clip.Validate(); !s.ok()) return s;
+  const Skeleton& sk = clip.skeleton;
+  if (sk.joint_count() == 0) return Status::Error("clip '" + clip.name + "': no joints");
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    for (ChannelType t : sk.joint_channels(j)) {
+      if (!runtime::IsTranslation(t) && !runtime::IsEulerRotation(t)) {
+        return Status::Error("clip '" + clip.name + "': joint '" + sk.joint_names[j] + "' has a " +
+                             runtime::ChannelTypeName(t) + " channel, which BVH cannot express");
+      }
+    }
+    if (!sk.rest_rotations[j].coeffs().isApprox(Eigen::Quaternionf::Identity().coeffs(), 0) ||
+        sk.rest_scales[j] != Eigen::Vector3f::Ones()) {
+      return Status::Error("clip '" + clip.name + "': joint '" + sk.joint_names[j] +
+                           "' has a rest rotation or scale, which BVH cannot express");
+    }
+    const bool end_site = sk.joint_flags[j] & runtime::kJointEndSite;
+    const bool under_end_site =
+        sk.parents[j] >= 0 && (sk.joint_flags[sk.parents[j]] & runtime::kJointEndSite);
+    if (under_end_site || (end_site && (sk.parents[j] < 0 || !sk.joint_channels(j).empty()))) {
+      return Status::Error("clip '" + clip.name + "': end site '" + sk.joint_names[j] +
+                           "' must be a leaf with a parent and no channels");
+    }
+  }
+  if (number.digits >
+      (number.kind == BvhNumberFormat::Kind::kFixed ? kMaxFixedDecimals : kMaxGeneralDigits)) {
+    return Status::Error("number format asks for too many digits");
+  }
+
+  std::string h = "HIERARCHY\n";
+  std::vector<int> open;
+  auto close_until = [&](int parent) {
+    while (!open.empty() && open.back() != parent) {
+      open.pop_back();
+      AppendIndent(&h, static_cast<int>(open.size()));
+      h += "}\n";
+    }
+  };
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    const int parent = sk.parents[j];
+    close_until(parent);
+    const int depth = static_cast<int>(open.size());
+    AppendIndent(&h, depth);
+    if (sk.joint_flags[j] & runtime::kJointEndSite) {
+      h += "End Site\n";
+    } else {
+      h += parent < 0 ? "ROOT " : "JOINT ";
+      h += sk.joint_names[j] + "\n";
+    }
+    AppendIndent(&h, depth);
+    h += "{\n";
+    AppendIndent(&h, depth + 1);
+    h += "OFFSET";
+    for (int k = 0; k < 3; ++k) {
+      h += ' ';
+      AppendNumber(&h, sk.rest_translations[j][k]);
+    }
+    h += '\n';
+    if (!(sk.joint_flags[j] & runtime::kJointEndSite)) {
+      AppendIndent(&h, depth + 1);
+      h += "CHANNELS " + std::to_string(sk.joint_channels(j).size());
+      for (ChannelType t : sk.joint_channels(j))
+        h += std::string(" ") + runtime::ChannelTypeName(t);
+      h += '\n';
+    }
+    open.push_back(j);
+  }
+  close_until(-1);
+  h += "MOTION\nFrames: " + std::to_string(clip.frame_count) + "\nFrame Time: ";
+  AppendNumber(&h, clip.frame_time);
+  h += '\n';
+
+  *format = BvhFormat();
+  format->header = std::move(h);
+  format->header_frames = clip.frame_count;
+  format->header_channels = clip.channel_count();
+  format->number = number;
+  return Status::Ok();
+}
+
+}  // namespace mocapdb::importers

@@ -1,0 +1,97 @@
+#include "mocapdb/importers/labels.h"
+
+#include <filesystem>
+
+#include "mocapdb/importers/file_io.h"
+
+namespace mocapdb::importers {
+
+using runtime::Label;
+using runtime::Status;
+
+namespace {
+
+constexpr uint64_t kMaxCsvBytes = uint64_t{256} << 20;
+
+std::string NormalizedKey(const std::filesystem::path& p) {
+  return std::filesystem::weakly_canonical(p).lexically_normal().string();
+}
+
+// Splits one CSV record starting at *pos (which it advances past the record's line end).
+Status ParseRecord(const std::string& text, size_t* pos, int* line, const std::string& file,
+                   std::vector<std::string>* fields) {
+  fields->assign(1, "");
+  bool quoted = false;
+  const int start_line = *line;
+  size_t i = *pos;
+  for (; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+        fields->back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        if (c == '\n') ++*line;
+        fields->back() += c;
+      }
+    } else if (c == '"' && fields->back().empty()) {
+      quoted = true;
+    } else if (c == ',') {
+      fields->emplace_back();
+    } else if (c == '\n') {
+      ++*line;
+      ++i;
+      break;
+    } else if (c != '\r') {
+      fields->back() += c;
+    }
+  }
+  if (quoted) {
+    return Status::Error(file + ":" + std::to_string(start_line) + ": unterminated quoted field");
+  }
+  *pos = i;
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status LabelTable::Load(const std::string& csv_path) {
+  std::string text;
+  if (Status s = ReadFile(csv_path, kMaxCsvBytes, &text); !s.ok()) return s;
+  folder_ = std::filesystem::path(csv_path).parent_path().string();
+  rows_.clear();
+  size_t pos = 0;
+  int line = 1;
+  std::vector<std::string> header, fields;
+  if (Status s = ParseRecord(text, &pos, &line, csv_path, &header); !s.ok()) return s;
+  int file_column = -1;
+  for (size_t k = 0; k < header.size(); ++k) {
+    if (header[k] == "file") file_column = static_cast<int>(k);
+  }
+  if (file_column < 0) return Status::Error(csv_path + ":1: header has no 'file' column");
+  while (pos < text.size()) {
+    const int record_line = line;
+    if (Status s = ParseRecord(text, &pos, &line, csv_path, &fields); !s.ok()) return s;
+    if (fields.size() == 1 && fields[0].empty()) continue;  // blank line
+    if (fields.size() != header.size()) {
+      return Status::Error(csv_path + ":" + std::to_string(record_line) + ": " +
+                           std::to_string(fields.size()) + " fields, the header has " +
+                           std::to_string(header.size()));
+    }
+    std::vector<Label> labels;
+    for (size_t k = 0; k < header.size(); ++k) {
+      if (static_cast<int>(k) != file_column) labels.push_back({header[k], fields[k]});
+    }
+    rows_[NormalizedKey(std::filesystem::path(folder_) / fields[file_column])] = std::move(labels);
+  }
+  return Status::Ok();
+}
+
+const std::vector<Label>* LabelTable::Find(const std::string& motion_path) const {
+  const auto it = rows_.find(NormalizedKey(motion_path));
+  return it == rows_.end() ? nullptr : &it->second;
+}
+
+}  // namespace mocapdb::importers

@@ -1,0 +1,111 @@
+#include "mocapdb/runtime/kinematics.h"
+
+#include <numbers>
+
+namespace mocapdb::runtime {
+namespace {
+
+constexpr float kDegToRad = std::numbers::pi_v<float> / 180.0f;
+
+const Eigen::Vector3f& Axis(int component) {
+  static const Eigen::Vector3f kAxes[3] = {Eigen::Vector3f::UnitX(), Eigen::Vector3f::UnitY(),
+                                           Eigen::Vector3f::UnitZ()};
+  return kAxes[component];
+}
+
+Status CheckSizes(const Skeleton* skeleton, size_t values, size_t outputs, const char* job) {
+  if (skeleton == nullptr) return Status::Error(std::string(job) + ": no skeleton");
+  const size_t channels = skeleton->channel_count();
+  const size_t joints = skeleton->joint_count();
+  if (channels == 0 ? values != 0 : values % channels != 0) {
+    return Status::Error(std::string(job) + ": " + std::to_string(values) +
+                         " values is not a whole number of frames of " + std::to_string(channels) +
+                         " channels");
+  }
+  const size_t frames = channels == 0 ? 0 : values / channels;
+  if (outputs < frames * joints) {
+    return Status::Error(std::string(job) + ": output holds " + std::to_string(outputs) +
+                         " transforms, needs " + std::to_string(frames * joints));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+JointTransform LocalTransform(const Skeleton& skeleton, int joint, std::span<const float> frame) {
+  JointTransform out;
+  out.translation = skeleton.rest_translations[joint];
+  out.scale = skeleton.rest_scales[joint];
+  Eigen::Quaternionf euler = Eigen::Quaternionf::Identity();
+  Eigen::Vector4f quaternion(0, 0, 0, 1);
+  bool has_euler = false, has_quaternion = false;
+  const uint32_t begin = skeleton.channel_begin[joint];
+  const uint32_t end = skeleton.channel_begin[joint + 1];
+  for (uint32_t c = begin; c < end; ++c) {
+    const ChannelType type = skeleton.channels[c];
+    const float v = frame[c];
+    const int k = ChannelComponent(type);
+    if (IsTranslation(type)) {
+      out.translation[k] = v;
+    } else if (IsEulerRotation(type)) {
+      euler = euler * Eigen::Quaternionf(Eigen::AngleAxisf(v * kDegToRad, Axis(k)));
+      has_euler = true;
+    } else if (IsQuaternion(type)) {
+      quaternion[k] = v;
+      has_quaternion = true;
+    } else {
+      out.scale[k] = v;
+    }
+  }
+  if (has_quaternion) {
+    // Stored quaternions need not be unit length (interpolated or quantized sources).
+    Eigen::Quaternionf q(quaternion[3], quaternion[0], quaternion[1], quaternion[2]);
+    const float norm = q.norm();
+    out.rotation =
+        norm > 0 ? Eigen::Quaternionf(q.coeffs() / norm) : Eigen::Quaternionf::Identity();
+  } else if (has_euler) {
+    out.rotation = euler;
+  } else {
+    out.rotation = skeleton.rest_rotations[joint];
+  }
+  return out;
+}
+
+Status LocalTransformsJob::Run() const {
+  if (Status s = CheckSizes(skeleton, values.size(), output.size(), "LocalTransformsJob");
+      !s.ok()) {
+    return s;
+  }
+  const int joints = skeleton->joint_count();
+  const size_t channels = skeleton->channel_count();
+  const size_t frames = channels == 0 ? 0 : values.size() / channels;
+  for (size_t f = 0; f < frames; ++f) {
+    const auto frame = values.subspan(f * channels, channels);
+    for (int j = 0; j < joints; ++j) output[f * joints + j] = LocalTransform(*skeleton, j, frame);
+  }
+  return Status::Ok();
+}
+
+Status GlobalTransformsJob::Run() const {
+  if (Status s = CheckSizes(skeleton, values.size(), output.size(), "GlobalTransformsJob");
+      !s.ok()) {
+    return s;
+  }
+  const int joints = skeleton->joint_count();
+  const size_t channels = skeleton->channel_count();
+  const size_t frames = channels == 0 ? 0 : values.size() / channels;
+  for (size_t f = 0; f < frames; ++f) {
+    const auto frame = values.subspan(f * channels, channels);
+    Eigen::Affine3f* globals = &output[f * joints];
+    for (int j = 0; j < joints; ++j) {
+      const JointTransform local = LocalTransform(*skeleton, j, frame);
+      Eigen::Affine3f m = Eigen::Affine3f::Identity();
+      m.fromPositionOrientationScale(local.translation, local.rotation, local.scale);
+      const int parent = skeleton->parents[j];
+      globals[j] = parent < 0 ? m : globals[parent] * m;
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace mocapdb::runtime

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs the Debian packages mocapdb needs, skipping those already installed.
+# Usage: scripts/setup.sh   (as root, or with sudo available)
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config
+  libeigen3-dev          # runtime: linear algebra
+  libtinygltf-dev        # importers: glTF
+  nlohmann-json3-dev     # JSON (tinygltf, CLI output)
+  libstb-dev             # tinygltf's image headers
+  libcli11-dev           # command-line options
+  libgtest-dev libgmock-dev  # tests
+  libbenchmark-dev       # benchmarks
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all packages present"
+fi

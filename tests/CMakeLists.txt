@@ -1,0 +1,39 @@
+# One test executable per module. Tests that need ../shared/data skip with a message when it is
+# missing, except in CI (CI=true), where they fail.
+include(GoogleTest)
+
+add_library(mocapdb_test_support INTERFACE)
+target_include_directories(mocapdb_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(mocapdb_test_support INTERFACE
+  MOCAPDB_SHARED_DATA="${MOCAPDB_SHARED_DATA}"
+  MOCAPDB_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+
+add_executable(runtime_tests runtime/kinematics_test.cc runtime/skeleton_test.cc)
+target_link_libraries(runtime_tests PRIVATE mocapdb::runtime mocapdb_test_support GTest::gtest_main
+                      mocapdb_warnings)
+gtest_discover_tests(runtime_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(importers_tests
+  importers/bvh_test.cc
+  importers/bvh_errors_test.cc
+  importers/bvh_shared_data_test.cc
+  importers/gltf_test.cc
+  importers/import_test.cc
+)
+target_link_libraries(importers_tests PRIVATE mocapdb::importers mocapdb_test_support
+                      nlohmann_json::nlohmann_json
+                      GTest::gtest_main mocapdb_warnings)
+gtest_discover_tests(importers_tests DISCOVERY_TIMEOUT 60)
+
+# The bundled assets are the generator's output, byte for byte.
+add_test(NAME assets.regenerate_matches_committed
+  COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TARGET_FILE:mocapdb_make_assets>
+          -DASSETS=${PROJECT_SOURCE_DIR}/assets -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regenerated_assets
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/assets/compare_assets.cmake)
+
+# The command-line tool lists every bundled clip.
+add_test(NAME cli.list_assets COMMAND mocapdb list ${PROJECT_SOURCE_DIR}/assets)
+set_tests_properties(cli.list_assets PROPERTIES PASS_REGULAR_EXPRESSION
+  "walk_001 +21 +66 +61 +30\\.00 +2\\.000s +bvh +content=walk take=001")
+add_test(NAME cli.list_bad_file COMMAND mocapdb list ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh)
+set_tests_properties(cli.list_bad_file PROPERTIES WILL_FAIL TRUE)

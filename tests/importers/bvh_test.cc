@@ -1,0 +1,311 @@
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "mocapdb/importers/bvh.h"
+#include "mocapdb/runtime/kinematics.h"
+
+namespace mocapdb::importers {
+namespace {
+
+using runtime::ChannelType;
+
+const char kSmall[] =
+    "HIERARCHY\n"
+    "ROOT Hips\n"
+    "{\n"
+    "  OFFSET 0 0 0\n"
+    "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    "  JOINT Left Up Leg\n"
+    "  {\n"
+    "    OFFSET 1.5 -2 0\n"
+    "    CHANNELS 3 Zrotation Xrotation Yrotation\n"
+    "    End Site\n"
+    "    {\n"
+    "      OFFSET 0 -4 0\n"
+    "    }\n"
+    "  }\n"
+    "}\n"
+    "MOTION\n"
+    "Frames: 2\n"
+    "Frame Time: 0.0333333\n"
+    "1 2 3 -0 5.1072e-06 90 7 8 9 \n"
+    "-407.123 0.5 1e-45 10 20 30 40 50 60 \n";
+
+std::string Header(const std::string& channels, int frames) {
+  return "HIERARCHY\nROOT r\n{\n  OFFSET 0 0 0\n  CHANNELS " + channels +
+         "\n}\nMOTION\nFrames: " + std::to_string(frames) + "\nFrame Time: 0.01\n";
+}
+
+void ExpectByteExactRoundTrip(const std::string& text, bool expect_verbatim) {
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok())
+      << ReadBvh(text, "t.bvh", &clip).message();
+  EXPECT_EQ(format.motion_verbatim, expect_verbatim);
+  std::string out;
+  ASSERT_TRUE(WriteBvh(clip, format, &out).ok());
+  EXPECT_EQ(out, text);
+  Clip again;
+  ASSERT_TRUE(ReadBvh(out, "t.bvh", &again).ok());
+  ASSERT_EQ(again.values.size(), clip.values.size());
+  EXPECT_EQ(std::memcmp(again.values.data(), clip.values.data(), clip.values.size() * 4), 0);
+}
+
+TEST(Bvh, ParsesHierarchyChannelsAndValues) {
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(kSmall, "dir/small.bvh", &clip, &format).ok());
+  EXPECT_EQ(clip.name, "small");
+  EXPECT_EQ(clip.source_path, "dir/small.bvh");
+  const auto& sk = clip.skeleton;
+  ASSERT_EQ(sk.joint_count(), 3);
+  EXPECT_EQ(sk.joint_names[1], "Left Up Leg");  // names may hold blanks
+  EXPECT_EQ(sk.parents[1], 0);
+  EXPECT_EQ(sk.joint_flags[2], runtime::kJointEndSite);
+  EXPECT_EQ(sk.rest_translations[1], Eigen::Vector3f(1.5f, -2, 0));
+  EXPECT_EQ(sk.rest_translations[2], Eigen::Vector3f(0, -4, 0));
+  ASSERT_EQ(sk.channel_count(), 9);
+  EXPECT_EQ(sk.channels[3], ChannelType::kRotationZ);
+  EXPECT_EQ(sk.channels[6], ChannelType::kRotationZ);
+  EXPECT_EQ(clip.frame_count, 2);
+  EXPECT_DOUBLE_EQ(clip.frame_time, 0.0333333);
+  EXPECT_EQ(clip.values[0], 1.0f);
+  EXPECT_TRUE(std::signbit(clip.values[3]));  // "-0" stays negative zero
+  EXPECT_EQ(clip.values[4], 5.1072e-06f);
+  EXPECT_EQ(clip.values[9], -407.123f);
+  EXPECT_EQ(clip.values[11], 1e-45f);  // denormal, correctly rounded
+  EXPECT_FALSE(format.motion_verbatim);
+  EXPECT_EQ(format.number, (BvhNumberFormat{BvhNumberFormat::Kind::kGeneral, 6}));
+  EXPECT_EQ(format.line_suffix, " ");
+}
+
+TEST(Bvh, RoundTripsGeneralFormatWithTrailingBlank) { ExpectByteExactRoundTrip(kSmall, false); }
+
+TEST(Bvh, RoundTripsCrlfTabsAndFixedDecimals) {
+  std::string text =
+      "HIERARCHY\r\nROOT Hips\r\n{\r\n\tOFFSET 0.00 0.00 0.00\r\n\tCHANNELS 3 Xposition "
+      "Yposition Zposition\r\n\tEnd Site\r\n\t{\r\n\t\tOFFSET 0 1 0\r\n\t}\r\n}\r\nMOTION\r\n"
+      "Frames: 3\r\nFrame Time: 0.008333\r\n";
+  text += "0.1000\t-0.0000\t12.3456\r\n-1.5000\t2.2500\t0.0001\r\n100.0000\t-99.9999\t7.0000\r\n";
+  ExpectByteExactRoundTrip(text, false);
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+  EXPECT_EQ(format.number, (BvhNumberFormat{BvhNumberFormat::Kind::kFixed, 4}));
+  EXPECT_EQ(format.separator, "\t");
+  EXPECT_EQ(format.line_end, "\r\n");
+}
+
+TEST(Bvh, RoundTripsMissingFinalNewlineAndTrailingBlankLines) {
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n3 4", false);
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n3 4\n\n\n", false);
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "  1  2  \n  3  4  \n", false);
+}
+
+TEST(Bvh, RoundTripsScientificNotationAsGeneral) {
+  ExpectByteExactRoundTrip(
+      Header("3 Xposition Yposition Zposition", 2) + "1.23457e+10 -4.5e-07 0\n6.02214e+23 1 -1\n",
+      false);
+}
+
+TEST(Bvh, IrregularMotionTextStaysVerbatim) {
+  // Every token off the format (more than a quarter of them): cheaper kept as text.
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "+1 +2\n+3 +4\n", true);
+  // A blank line between frames.
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n\n3 4\n", true);
+  // Uneven spacing.
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n3  4\n", true);
+  // One line without the trailing blank the others have.
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 3) + "1 2 \n3 4\n5 6 \n", true);
+}
+
+TEST(Bvh, OddTokensInAFixedFileAreExceptions) {
+  const std::string text =
+      Header("2 Xposition Yposition", 4) + "1.00 2.00\n3.00 4.00\n5.50 6.25\n1.5 2.50\n";
+  ExpectByteExactRoundTrip(text, false);
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+  EXPECT_EQ(format.number, (BvhNumberFormat{BvhNumberFormat::Kind::kFixed, 2}));
+  EXPECT_EQ(format.exceptions, (std::vector<BvhTokenException>{{6, "1.5"}}));
+}
+
+TEST(Bvh, VerbatimFormatRefusesChangedValues) {
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(
+      ReadBvh(Header("2 Xposition Yposition", 2) + "+1 +2\n+3 +4\n", "t.bvh", &clip, &format).ok());
+  ASSERT_TRUE(format.motion_verbatim);
+  clip.values[1] = 7;
+  std::string out;
+  const Status s = WriteBvh(clip, format, &out);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("values differ"), std::string::npos);
+}
+
+TEST(Bvh, FormatRefusesClipOfAnotherShape) {
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(kSmall, "t.bvh", &clip, &format).ok());
+  clip.frame_count = 1;
+  clip.values.resize(clip.channel_count());
+  std::string out;
+  EXPECT_FALSE(WriteBvh(clip, format, &out).ok());
+}
+
+TEST(Bvh, EditedValuesWriteWithItsFormat) {
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(kSmall, "t.bvh", &clip, &format).ok());
+  clip.values[0] = 42.5f;
+  std::string out;
+  ASSERT_TRUE(WriteBvh(clip, format, &out).ok());
+  EXPECT_NE(out.find("\n42.5 2 3 -0 5.1072e-06 90 7 8 9 \n"), std::string::npos);
+}
+
+TEST(Bvh, EveryChannelOrderParsesInOrder) {
+  const char* names[] = {"Xrotation", "Yrotation", "Zrotation"};
+  const ChannelType types[] = {ChannelType::kRotationX, ChannelType::kRotationY,
+                               ChannelType::kRotationZ};
+  int perm[] = {0, 1, 2};
+  int orders = 0;
+  do {
+    std::string channels = "6 Xposition";
+    for (int k : perm) channels += std::string(" ") + names[k];
+    channels += " Zposition Yposition";  // positions may sit anywhere too
+    Clip clip;
+    ASSERT_TRUE(ReadBvh(Header(channels, 1) + "1 2 3 4 5 6\n", "t.bvh", &clip).ok());
+    const auto& ch = clip.skeleton.channels;
+    EXPECT_EQ(ch[0], ChannelType::kTranslationX);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(ch[1 + k], types[perm[k]]);
+    EXPECT_EQ(ch[4], ChannelType::kTranslationZ);
+    // Forward kinematics applies the rotations in the listed order.
+    const runtime::JointTransform t = runtime::LocalTransform(clip.skeleton, 0, clip.frame(0));
+    Eigen::Quaternionf expected = Eigen::Quaternionf::Identity();
+    const Eigen::Vector3f axes[] = {Eigen::Vector3f::UnitX(), Eigen::Vector3f::UnitY(),
+                                    Eigen::Vector3f::UnitZ()};
+    for (int k = 0; k < 3; ++k) {
+      expected = expected * Eigen::AngleAxisf(float(2 + k) * float(M_PI) / 180, axes[perm[k]]);
+    }
+    EXPECT_TRUE(t.rotation.isApprox(expected, 1e-6f));
+    EXPECT_EQ(t.translation, Eigen::Vector3f(1, 6, 5));
+    ++orders;
+  } while (std::next_permutation(perm, perm + 3));
+  EXPECT_EQ(orders, 6);
+}
+
+TEST(Bvh, ChannelCountsFromZeroToSixAndMultipleRoots) {
+  const std::string text =
+      "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Yrotation\n JOINT b\n {\n  OFFSET 1 0 0\n"
+      " }\n}\nROOT c\n{\n OFFSET 0 0 0\n CHANNELS 0\n JOINT d\n {\n  OFFSET 0 1 0\n  CHANNELS 2 "
+      "Zposition Xrotation\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.5\n1 2 3\n";
+  Clip clip;
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip).ok()) << ReadBvh(text, "t.bvh", &clip).message();
+  ASSERT_EQ(clip.skeleton.joint_count(), 4);
+  EXPECT_EQ(clip.skeleton.parents, (std::vector<int32_t>{-1, 0, -1, 2}));
+  EXPECT_EQ(clip.skeleton.joint_channels(1).size(), 0u);  // no CHANNELS line at all
+  EXPECT_EQ(clip.skeleton.joint_channels(3).size(), 2u);
+  ExpectByteExactRoundTrip(text, false);
+}
+
+TEST(Bvh, MakeFormatWritesAReadableFile) {
+  Clip clip;
+  ASSERT_TRUE(ReadBvh(kSmall, "t.bvh", &clip).ok());
+  for (auto number : {BvhNumberFormat{BvhNumberFormat::Kind::kGeneral, 9},
+                      BvhNumberFormat{BvhNumberFormat::Kind::kFixed, 3}}) {
+    BvhFormat format;
+    ASSERT_TRUE(MakeBvhFormat(clip, number, &format).ok());
+    std::string text;
+    ASSERT_TRUE(WriteBvh(clip, format, &text).ok());
+    Clip back;
+    BvhFormat detected;
+    ASSERT_TRUE(ReadBvh(text, "t.bvh", &back, &detected).ok()) << text;
+    EXPECT_TRUE(back.skeleton == clip.skeleton);
+    EXPECT_EQ(back.frame_time, clip.frame_time);
+    if (number.kind == BvhNumberFormat::Kind::kGeneral) {
+      // 9 significant digits round-trip every float32 exactly.
+      EXPECT_EQ(std::memcmp(back.values.data(), clip.values.data(), clip.values.size() * 4), 0);
+    } else {
+      EXPECT_NEAR(back.values[9], -407.123f, 1e-3f);
+    }
+    std::string again;
+    ASSERT_TRUE(WriteBvh(back, detected, &again).ok());
+    EXPECT_EQ(again, text);
+  }
+}
+
+TEST(Bvh, MakeFormatRejectsQuaternionSkeletons) {
+  Clip clip;
+  const ChannelType q[] = {ChannelType::kQuaternionX, ChannelType::kQuaternionY,
+                           ChannelType::kQuaternionZ, ChannelType::kQuaternionW};
+  clip.skeleton.AddJoint("j", -1, Eigen::Vector3f::Zero(), q);
+  clip.frame_count = 1;
+  clip.values = {0, 0, 0, 1};
+  BvhFormat format;
+  const Status s = MakeBvhFormat(clip, {}, &format);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("BVH cannot express"), std::string::npos);
+}
+
+TEST(Bvh, ZeroFramesRoundTrip) {
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 0), false);
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 0) + "\n", false);
+}
+
+TEST(Bvh, FormatBvhNumberPrintsTheShortestDecimal) {
+  auto fmt = [](float v, BvhNumberFormat::Kind kind, int digits) {
+    char b[96];
+    return std::string(b, FormatBvhNumber(v, {kind, uint8_t(digits)}, b));
+  };
+  using K = BvhNumberFormat::Kind;
+  EXPECT_EQ(fmt(-407.123f, K::kGeneral, 6), "-407.123");
+  EXPECT_EQ(fmt(5.1072e-06f, K::kGeneral, 6), "5.1072e-06");
+  EXPECT_EQ(fmt(-0.0f, K::kGeneral, 6), "-0");
+  EXPECT_EQ(fmt(1e-45f, K::kGeneral, 6), "1e-45");  // shortest decimal of the smallest denormal
+  EXPECT_EQ(fmt(3.4e38f, K::kGeneral, 6), "3.4e+38");
+  EXPECT_EQ(fmt(123456.7f, K::kGeneral, 9), "123456.7");  // %.9g of the float: 123456.703
+  EXPECT_EQ(fmt(92.4694f, K::kFixed, 6), "92.469400");    // %.6f of the float: 92.469398
+  EXPECT_EQ(fmt(-0.0f, K::kFixed, 4), "-0.0000");
+  EXPECT_EQ(fmt(0.125f, K::kFixed, 2), "0.12");  // printf rounds half to even
+  EXPECT_EQ(fmt(1.5f, K::kFixed, 0), "2");
+}
+
+TEST(Bvh, TokensBeyondFloatPrecisionBecomeExceptions) {
+  // %.6f text with more digits than float32 holds: the layout stays, one token is recorded.
+  const std::string text =
+      Header("3 Xposition Yposition Zposition", 3) +
+      "0.000000 92.469400 -1.500000\n-452.225123 1.000000 2.000000\n3.000000 4.000000 5.000000\n";
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+  EXPECT_FALSE(format.motion_verbatim);
+  EXPECT_EQ(format.number, (BvhNumberFormat{BvhNumberFormat::Kind::kFixed, 6}));
+  ASSERT_EQ(format.exceptions.size(), 1u);
+  EXPECT_EQ(format.exceptions[0], (BvhTokenException{3, "-452.225123"}));
+  ExpectByteExactRoundTrip(text, false);
+  // Editing the value drops its exception: it is printed with the format.
+  clip.values[3] = -1.25f;
+  std::string out;
+  ASSERT_TRUE(WriteBvh(clip, format, &out).ok());
+  EXPECT_NE(out.find("\n-1.250000 1.000000 2.000000\n"), std::string::npos);
+}
+
+TEST(Bvh, DecimalFormatChangingMidClipIsExact) {
+  // A channel switches from 4 to 6 decimals half way: those tokens become exceptions.
+  std::string text = Header("2 Xposition Yposition", 8);
+  for (int f = 0; f < 8; ++f) {
+    char line[64];
+    std::snprintf(line, sizeof(line), f < 4 ? "%.4f %.4f\n" : "%.4f %.6f\n", f * 0.37, f * 1.91);
+    text += line;
+  }
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+  EXPECT_FALSE(format.motion_verbatim);
+  EXPECT_EQ(format.exceptions.size(), 4u);
+  ExpectByteExactRoundTrip(text, false);
+}
+
+}  // namespace
+}  // namespace mocapdb::importers

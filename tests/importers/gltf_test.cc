@@ -1,0 +1,304 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "gltf_test_util.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/gltf.h"
+#include "test_data.h"
+
+namespace mocapdb::importers {
+namespace {
+
+using runtime::ChannelType;
+using testing::GltfBuilder;
+
+int ChannelIndex(const Clip& clip, int joint, ChannelType type) {
+  const auto& sk = clip.skeleton;
+  for (uint32_t c = sk.channel_begin[joint]; c < sk.channel_begin[joint + 1]; ++c) {
+    if (sk.channels[c] == type) return static_cast<int>(c);
+  }
+  return -1;
+}
+
+TEST(GltfSharedData, FoxAnimationsJointsAndDurations) {
+  MOCAPDB_REQUIRE_SHARED_DATA("gltf/Fox.gltf");
+  std::vector<Clip> clips;
+  const Status s = ReadGltfFile(testing::SharedData("gltf/Fox.gltf"), {}, &clips);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_EQ(clips.size(), 3u);
+  EXPECT_EQ(clips[0].name, "Survey");
+  EXPECT_EQ(clips[1].name, "Walk");
+  EXPECT_EQ(clips[2].name, "Run");
+  for (const Clip& c : clips) EXPECT_EQ(c.skeleton.joint_count(), 24);
+  EXPECT_TRUE(clips[0].skeleton == clips[2].skeleton);
+  // Survey and Walk: uniform 24 fps keys, imported as they are.
+  EXPECT_EQ(clips[0].frame_count, 83);
+  EXPECT_NEAR(clips[0].duration(), 3.4166667, 1e-5);
+  EXPECT_NEAR(clips[0].fps(), 24.0, 1e-3);
+  EXPECT_EQ(clips[0].FindLabel("gltf_resampled_fps"), nullptr);
+  EXPECT_EQ(clips[1].frame_count, 18);
+  EXPECT_NEAR(clips[1].duration(), 0.7083333, 1e-5);
+  // Run's 25 keys over 1.158 s are not evenly spaced: resampled at 30 fps.
+  ASSERT_NE(clips[2].FindLabel("gltf_resampled_fps"), nullptr);
+  EXPECT_EQ(*clips[2].FindLabel("gltf_resampled_fps"), "30");
+  EXPECT_NEAR(clips[2].duration(), 1.1666667, 1e-5);  // 36 frames cover the 1.158 s
+  EXPECT_EQ(clips[2].frame_count, 36);
+}
+
+// Every keyframe value of Survey against the file decoded here without tinygltf.
+TEST(GltfSharedData, FoxSurveyKeyframesMatchIndependentDecode) {
+  MOCAPDB_REQUIRE_SHARED_DATA("gltf/Fox.gltf");
+  std::vector<Clip> clips;
+  ASSERT_TRUE(ReadGltfFile(testing::SharedData("gltf/Fox.gltf"), {}, &clips).ok());
+  std::ifstream in(testing::SharedData("gltf/Fox.gltf"));
+  const nlohmann::json gltf = nlohmann::json::parse(in);
+  const auto& anim = gltf["animations"][0];
+  const Clip& clip = clips[0];
+  int checked = 0;
+  for (const auto& ch : anim["channels"]) {
+    const auto& sampler = anim["samplers"][ch["sampler"].get<int>()];
+    const std::string path = ch["target"]["path"];
+    const std::string node_name = gltf["nodes"][ch["target"]["node"].get<int>()]["name"];
+    const int joint = clip.skeleton.FindJoint(node_name);
+    ASSERT_GE(joint, 0) << node_name;
+    const std::vector<float> times = testing::DecodeFloatAccessor(gltf, sampler["input"]);
+    const std::vector<float> values = testing::DecodeFloatAccessor(gltf, sampler["output"]);
+    const int width = path == "rotation" ? 4 : 3;
+    const ChannelType first = path == "rotation"      ? ChannelType::kQuaternionX
+                              : path == "translation" ? ChannelType::kTranslationX
+                                                      : ChannelType::kScaleX;
+    const int c0 = ChannelIndex(clip, joint, first);
+    ASSERT_GE(c0, 0) << node_name << " " << path;
+    ASSERT_EQ(times.size(), size_t(clip.frame_count));
+    for (int f = 0; f < clip.frame_count; ++f) {
+      for (int k = 0; k < width; ++k) {
+        const float expected = values[f * width + k];
+        const float got = clip.frame(f)[c0 + k];
+        ASSERT_EQ(std::memcmp(&expected, &got, 4), 0) << node_name << " " << path << " key " << f;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 1000);
+}
+
+TEST(GltfSharedData, RiggedSimpleAndFigure) {
+  MOCAPDB_REQUIRE_SHARED_DATA("gltf/RiggedSimple.gltf");
+  std::vector<Clip> clips;
+  ASSERT_TRUE(ReadGltfFile(testing::SharedData("gltf/RiggedSimple.gltf"), {}, &clips).ok());
+  ASSERT_EQ(clips.size(), 1u);
+  EXPECT_EQ(clips[0].skeleton.joint_count(), 2);
+  EXPECT_EQ(clips[0].frame_count, 50);
+  ASSERT_NE(clips[0].FindLabel("gltf_start_time"), nullptr);  // keys start at 1/24 s
+  EXPECT_NEAR(std::stod(*clips[0].FindLabel("gltf_start_time")), 0.0416666, 1e-5);
+  int translation = 0, rotation = 0, scale = 0;
+  for (ChannelType t : clips[0].skeleton.channels) {
+    translation += runtime::IsTranslation(t);
+    rotation += runtime::IsQuaternion(t);
+    scale += runtime::IsScale(t);
+  }
+  EXPECT_GT(translation, 0);
+  EXPECT_GT(rotation, 0);
+  EXPECT_GT(scale, 0);
+
+  ASSERT_TRUE(ReadGltfFile(testing::SharedData("gltf/RiggedFigure.gltf"), {}, &clips).ok());
+  ASSERT_EQ(clips.size(), 1u);
+  EXPECT_EQ(clips[0].skeleton.joint_count(), 19);
+  EXPECT_NEAR(clips[0].duration(), 1.25, 1e-6);
+}
+
+GltfBuilder OneNodeBuilder() {
+  GltfBuilder b;
+  b.AddNode("root");
+  b.j["nodes"][0]["translation"] = {5, 6, 7};
+  return b;
+}
+
+TEST(Gltf, NonUniformKeysAreResampledWithEachInterpolation) {
+  for (const std::string interp : {"LINEAR", "STEP", "CUBICSPLINE"}) {
+    GltfBuilder b = OneNodeBuilder();
+    std::vector<float> values = {0, 1, 0, 0, 4, 0, 0, 10, 0};
+    if (interp == "CUBICSPLINE") {  // in-tangent, value, out-tangent per key, all tangents zero
+      std::vector<float> cubic;
+      for (int k = 0; k < 3; ++k) {
+        cubic.insert(cubic.end(), {0, 0, 0});
+        cubic.insert(cubic.end(), values.begin() + 3 * k, values.begin() + 3 * k + 3);
+        cubic.insert(cubic.end(), {0, 0, 0});
+      }
+      values = cubic;
+    }
+    b.AddAnimation("a", {{0, "translation", {0.0f, 0.5f, 2.0f}, values, interp}});
+    std::vector<Clip> clips;
+    const Status s = ReadGltf(b.Gltf(), "mem.gltf", {}, &clips);
+    ASSERT_TRUE(s.ok()) << s.message();
+    const Clip& c = clips[0];
+    EXPECT_EQ(c.frame_count, 61);  // 2 s at 30 fps
+    EXPECT_EQ(*c.FindLabel("gltf_resampled_fps"), "30");
+    EXPECT_FLOAT_EQ(c.frame(15)[1], 4.0f) << interp;  // t = 0.5 hits a key
+    // t = 1.0 is a third of the way from the key at 0.5 (4) to the key at 2.0 (10).
+    // Cubic Hermite with zero tangents at s = 1/3 weighs the next key by 3s^2 - 2s^3 = 7/27.
+    const float at_1 = c.frame(30)[1];
+    const float expected = interp == "STEP"     ? 4.0f
+                           : interp == "LINEAR" ? 6.0f
+                                                : 4.0f + 6.0f * 7 / 27;
+    EXPECT_NEAR(at_1, expected, 1e-5) << interp;
+    EXPECT_EQ(c.frame(60)[1], 10.0f);
+    EXPECT_EQ(c.frame(30)[0], 0.0f);  // x stays at its keys' value
+  }
+}
+
+TEST(Gltf, RotationsSlerpAndUnanimatedPropertiesKeepRest) {
+  GltfBuilder b = OneNodeBuilder();
+  const float h = std::sqrt(0.5f);
+  b.AddNode("child");
+  b.j["nodes"][0]["children"] = {1};
+  b.j["nodes"][1]["translation"] = {1, 2, 3};
+  b.AddAnimation("spin", {{0, "rotation", {0.0f, 1.0f}, {0, 0, 0, 1, 0, 0, h, h}},
+                          {1, "translation", {0.0f, 0.25f, 1.0f}, {1, 2, 3, 1, 2, 3, 1, 2, 4}}});
+  b.AddAnimation("still", {{1, "translation", {0.0f, 1.0f}, {0, 0, 0, 1, 1, 1}}});
+  std::vector<Clip> clips;
+  ASSERT_TRUE(ReadGltf(b.Gltf(), "mem.gltf", {}, &clips).ok());
+  ASSERT_EQ(clips.size(), 2u);
+  const Clip& spin = clips[0];
+  ASSERT_EQ(spin.skeleton.joint_count(), 2);
+  // Joint 0 has rotation channels (x,y,z,w) and no translation channel: it keeps (5,6,7).
+  EXPECT_EQ(spin.skeleton.channels[0], ChannelType::kQuaternionX);
+  EXPECT_EQ(spin.skeleton.rest_translations[0], Eigen::Vector3f(5, 6, 7));
+  const auto mid = spin.frame(15);  // t = 0.5: 45 degrees about z
+  EXPECT_NEAR(mid[2], std::sin(M_PI / 8), 1e-5);
+  EXPECT_NEAR(mid[3], std::cos(M_PI / 8), 1e-5);
+  // "still" does not animate the root's rotation: it holds the rest rotation (identity).
+  const Clip& still = clips[1];
+  EXPECT_TRUE(still.skeleton == spin.skeleton);
+  EXPECT_EQ(still.frame(0)[3], 1.0f);
+  EXPECT_EQ(still.frame_count, 2);  // uniform keys: exact
+}
+
+TEST(Gltf, GlbFromMemory) {
+  GltfBuilder b = OneNodeBuilder();
+  b.AddAnimation("a", {{0, "translation", {0.0f, 0.1f, 0.2f}, {1, 2, 3, 4, 5, 6, 7, 8, 9}}});
+  std::vector<Clip> clips;
+  const Status s = ReadGltf(b.Glb(), "mem.glb", {}, &clips);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_EQ(clips.size(), 1u);
+  EXPECT_EQ(clips[0].frame_count, 3);
+  EXPECT_EQ(clips[0].values, (std::vector<float>{1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  EXPECT_EQ(clips[0].name, "a");
+}
+
+void ExpectError(const std::string& text, const std::string& file, const std::string& needle) {
+  std::vector<Clip> clips;
+  const Status s = ReadGltf(text, file, {}, &clips);
+  ASSERT_FALSE(s.ok()) << needle;
+  EXPECT_EQ(s.message().rfind(file + ": ", 0), 0u) << s.message();
+  EXPECT_NE(s.message().find(needle), std::string::npos) << s.message();
+}
+
+TEST(GltfErrors, MissingBuffer) {
+  GltfBuilder b = OneNodeBuilder();
+  b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
+  nlohmann::json j = nlohmann::json::parse(b.Gltf());
+  j["buffers"][0]["uri"] = "missing.bin";
+  ExpectError(j.dump(), "/tmp/mocapdb-no-such-dir/x.gltf", "missing.bin");
+}
+
+TEST(GltfErrors, AccessorOutOfRange) {
+  GltfBuilder b = OneNodeBuilder();
+  b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
+  nlohmann::json j = nlohmann::json::parse(b.Gltf());
+  j["accessors"][1]["count"] = 1000;
+  ExpectError(j.dump(), "x.gltf", "reach past the end of buffer view");
+  j = nlohmann::json::parse(b.Gltf());
+  j["animations"][0]["samplers"][0]["output"] = 99;
+  ExpectError(j.dump(), "x.gltf", "accessor 99 does not exist");
+}
+
+TEST(GltfErrors, WrongComponentType) {
+  GltfBuilder b = OneNodeBuilder();
+  b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
+  nlohmann::json j = nlohmann::json::parse(b.Gltf());
+  j["accessors"][1]["componentType"] = 5123;  // UNSIGNED_SHORT translation
+  ExpectError(j.dump(), "x.gltf", "component type 5123 is not float");
+}
+
+TEST(GltfErrors, NodeCycleAndSharedChild) {
+  GltfBuilder b = OneNodeBuilder();
+  b.AddNode("other");
+  b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
+  nlohmann::json j = nlohmann::json::parse(b.Gltf());
+  j["nodes"][0]["children"] = {1};
+  j["nodes"][1]["children"] = {0};
+  ExpectError(j.dump(), "x.gltf", "node cycle");
+  j["nodes"][1]["children"] = {1};
+  ExpectError(j.dump(), "x.gltf", "its own child");
+  j = nlohmann::json::parse(b.Gltf());
+  j["nodes"].push_back({{"name", "third"}, {"children", {1}}});
+  j["nodes"][0]["children"] = {1};
+  ExpectError(j.dump(), "x.gltf", "two parents");
+}
+
+TEST(GltfErrors, DecreasingKeyTimesAndCountMismatch) {
+  GltfBuilder b = OneNodeBuilder();
+  b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f, 0.5f}, {1, 2, 3, 4, 5, 6, 7, 8, 9}}});
+  ExpectError(b.Gltf(), "x.gltf", "strictly increasing");
+  GltfBuilder c = OneNodeBuilder();
+  c.AddAnimation("a", {{0, "translation", {0.0f, 1.0f, 2.0f}, {1, 2, 3, 4, 5, 6}}});
+  ExpectError(c.Gltf(), "x.gltf", "3 key times and 2 output elements");
+}
+
+TEST(GltfErrors, NotGltfAtAll) {
+  ExpectError("{ this is not json", "x.gltf", "x.gltf");
+  ExpectError(std::string("glTF\x02\0\0\0garbage", 15), "x.glb", "x.glb");
+}
+
+TEST(Gltf, WriterRoundTripsBitExact) {
+  // A clip with translation, quaternion and scale groups, odd float values included.
+  Clip clip;
+  clip.name = "take";
+  const ChannelType trs[] = {ChannelType::kTranslationX, ChannelType::kTranslationY,
+                             ChannelType::kTranslationZ, ChannelType::kQuaternionX,
+                             ChannelType::kQuaternionY,  ChannelType::kQuaternionZ,
+                             ChannelType::kQuaternionW,  ChannelType::kScaleX,
+                             ChannelType::kScaleY,       ChannelType::kScaleZ};
+  clip.skeleton.AddJoint("root", -1, Eigen::Vector3f(0, 1, 0), trs);
+  const ChannelType q[] = {ChannelType::kQuaternionX, ChannelType::kQuaternionY,
+                           ChannelType::kQuaternionZ, ChannelType::kQuaternionW};
+  clip.skeleton.AddJoint("child", 0, Eigen::Vector3f(0, 2, 0), q);
+  clip.skeleton.AddJoint("leaf", 1, Eigen::Vector3f(0, 3, 0), {});
+  clip.frame_time = 1.0 / 30;
+  clip.frame_count = 40;
+  for (int f = 0; f < clip.frame_count; ++f) {
+    for (int c = 0; c < clip.channel_count(); ++c) {
+      clip.values.push_back(std::sin(0.37f * float(f * 14 + c)) * (c == 1 ? 1e-30f : 1.0f));
+    }
+  }
+  const std::string path = ::testing::TempDir() + "/roundtrip.gltf";
+  ASSERT_TRUE(WriteGltfFile({clip, clip}, path).ok());
+  std::vector<Clip> back;
+  const Status s = ReadGltfFile(path, {}, &back);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_TRUE(back[0].skeleton == clip.skeleton);
+  ASSERT_EQ(back[0].values.size(), clip.values.size());
+  EXPECT_EQ(std::memcmp(back[0].values.data(), clip.values.data(), clip.values.size() * 4), 0);
+  EXPECT_NEAR(back[0].frame_time, clip.frame_time, 1e-7);
+  std::filesystem::remove(path);
+}
+
+TEST(Gltf, WriterRejectsEulerSkeletons) {
+  Clip clip;
+  const ChannelType e[] = {ChannelType::kRotationZ};
+  clip.skeleton.AddJoint("j", -1, Eigen::Vector3f::Zero(), e);
+  clip.frame_count = 1;
+  clip.values = {1};
+  const std::string path = ::testing::TempDir() + "/euler.gltf";
+  EXPECT_FALSE(WriteGltfFile({clip}, path).ok());
+  EXPECT_FALSE(std::filesystem::exists(path));
+}
+
+}  // namespace
+}  // namespace mocapdb::importers
