@@ -89,8 +89,11 @@ int RunList(const ListOptions& o) {
                           {"fps", clip.fps()},
                           {"duration", clip.duration()},
                           {"format", format},
-                          {"bvh_motion_verbatim", c.bvh.motion_verbatim},
                           {"labels", labels_json}});
+          if (c.format == importers::SourceFormat::kBvh) {
+            rows.back()["bvh_motion_verbatim"] = c.bvh.motion_verbatim;
+            rows.back()["bvh_exceptions"] = c.bvh.exceptions.size();
+          }
         } else {
           std::printf("%-40s %6d %8d %7d %7.2f %8.3fs  %-6s %s\n", clip.name.c_str(),
                       clip.skeleton.joint_count_excluding_end_sites(), clip.channel_count(),

@@ -15,7 +15,7 @@ void CheckFolder(const std::string& folder, size_t expected_files) {
   std::vector<std::string> files;
   ASSERT_TRUE(FindMotionFiles(folder, &files).ok());
   ASSERT_EQ(files.size(), expected_files);
-  size_t bytes = 0, verbatim = 0;
+  size_t bytes = 0, verbatim = 0, exceptions = 0;
   for (const std::string& file : files) {
     std::string original;
     ASSERT_TRUE(ReadFile(file, BvhLimits::kMaxFileBytes, &original).ok());
@@ -24,6 +24,7 @@ void CheckFolder(const std::string& folder, size_t expected_files) {
     const Status s = ReadBvh(original, file, &clip, &format);
     ASSERT_TRUE(s.ok()) << s.message();
     verbatim += format.motion_verbatim;
+    exceptions += format.exceptions.size();
     std::string written;
     ASSERT_TRUE(WriteBvh(clip, format, &written).ok()) << file;
     ASSERT_EQ(written.size(), original.size()) << file;
@@ -34,8 +35,9 @@ void CheckFolder(const std::string& folder, size_t expected_files) {
     ASSERT_EQ(std::memcmp(again.values.data(), clip.values.data(), clip.values.size() * 4), 0);
     bytes += original.size();
   }
-  // These files follow one printf format throughout, so none needs the verbatim fallback.
+  // These files follow one printf format throughout: no verbatim fallback, no exception token.
   EXPECT_EQ(verbatim, 0u);
+  EXPECT_EQ(exceptions, 0u);
   ::testing::Test::RecordProperty("bytes", std::to_string(bytes));
 }
 
