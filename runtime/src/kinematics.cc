@@ -71,41 +71,43 @@ JointTransform LocalTransform(const Skeleton& skeleton, int joint, std::span<con
   return out;
 }
 
-Status LocalTransformsJob::Run() const {
-  if (Status s = CheckSizes(skeleton, values.size(), output.size(), "LocalTransformsJob");
-      !s.ok()) {
-    return s;
-  }
-  const int joints = skeleton->joint_count();
+// Checks a job's spans, then calls fn(frame_index, frame_values) for each frame.
+namespace {
+template <typename Fn>
+Status ForEachFrame(const Skeleton* skeleton, std::span<const float> values, size_t outputs,
+                    const char* job, Fn&& fn) {
+  if (Status s = CheckSizes(skeleton, values.size(), outputs, job); !s.ok()) return s;
   const size_t channels = skeleton->channel_count();
   const size_t frames = channels == 0 ? 0 : values.size() / channels;
-  for (size_t f = 0; f < frames; ++f) {
-    const auto frame = values.subspan(f * channels, channels);
-    for (int j = 0; j < joints; ++j) output[f * joints + j] = LocalTransform(*skeleton, j, frame);
-  }
+  for (size_t f = 0; f < frames; ++f) fn(f, values.subspan(f * channels, channels));
   return Status::Ok();
+}
+}  // namespace
+
+Status LocalTransformsJob::Run() const {
+  return ForEachFrame(skeleton, values, output.size(), "LocalTransformsJob",
+                      [this](size_t f, std::span<const float> frame) {
+                        const int joints = skeleton->joint_count();
+                        for (int j = 0; j < joints; ++j) {
+                          output[f * joints + j] = LocalTransform(*skeleton, j, frame);
+                        }
+                      });
 }
 
 Status GlobalTransformsJob::Run() const {
-  if (Status s = CheckSizes(skeleton, values.size(), output.size(), "GlobalTransformsJob");
-      !s.ok()) {
-    return s;
-  }
-  const int joints = skeleton->joint_count();
-  const size_t channels = skeleton->channel_count();
-  const size_t frames = channels == 0 ? 0 : values.size() / channels;
-  for (size_t f = 0; f < frames; ++f) {
-    const auto frame = values.subspan(f * channels, channels);
-    Eigen::Affine3f* globals = &output[f * joints];
-    for (int j = 0; j < joints; ++j) {
-      const JointTransform local = LocalTransform(*skeleton, j, frame);
-      Eigen::Affine3f m = Eigen::Affine3f::Identity();
-      m.fromPositionOrientationScale(local.translation, local.rotation, local.scale);
-      const int parent = skeleton->parents[j];
-      globals[j] = parent < 0 ? m : globals[parent] * m;
-    }
-  }
-  return Status::Ok();
+  return ForEachFrame(skeleton, values, output.size(), "GlobalTransformsJob",
+                      [this](size_t f, std::span<const float> frame) {
+                        const int joints = skeleton->joint_count();
+                        Eigen::Affine3f* globals = &output[f * joints];
+                        for (int j = 0; j < joints; ++j) {
+                          const JointTransform local = LocalTransform(*skeleton, j, frame);
+                          Eigen::Affine3f m = Eigen::Affine3f::Identity();
+                          m.fromPositionOrientationScale(local.translation, local.rotation,
+                                                         local.scale);
+                          const int parent = skeleton->parents[j];
+                          globals[j] = parent < 0 ? m : globals[parent] * m;
+                        }
+                      });
 }
 
 }  // namespace mocapdb::runtime
