@@ -10,6 +10,7 @@ PACKAGES=(
   nlohmann-json3-dev     # JSON (tinygltf, CLI output)
   libstb-dev             # tinygltf's image headers
   libcli11-dev           # command-line options
+  libxxhash-dev          # codec blob hash (header-only use)
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
 )

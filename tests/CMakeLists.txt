@@ -8,7 +8,7 @@ target_compile_definitions(mocapdb_test_support INTERFACE
   MOCAPDB_SHARED_DATA="${MOCAPDB_SHARED_DATA}"
   MOCAPDB_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 
-add_executable(runtime_tests runtime/kinematics_test.cc runtime/skeleton_test.cc)
+add_executable(runtime_tests runtime/codec_test.cc runtime/kinematics_test.cc runtime/skeleton_test.cc)
 target_link_libraries(runtime_tests PRIVATE mocapdb::runtime mocapdb_test_support GTest::gtest_main
                       mocapdb_warnings)
 gtest_discover_tests(runtime_tests DISCOVERY_TIMEOUT 60)
@@ -17,6 +17,7 @@ add_executable(importers_tests
   importers/bvh_test.cc
   importers/bvh_errors_test.cc
   importers/bvh_shared_data_test.cc
+  importers/codec_shared_data_test.cc
   importers/gltf_test.cc
   importers/import_test.cc
 )

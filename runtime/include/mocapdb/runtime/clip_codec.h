@@ -1,0 +1,89 @@
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "mocapdb/runtime/clip.h"
+#include "mocapdb/runtime/status.h"
+
+namespace mocapdb::runtime {
+
+// Lossless clip codec (docs/codec.md). A compressed clip is one self-contained blob: tag, version,
+// per-channel number systems, a restart-point index and the coded blocks, closed by a hash that
+// ReadCodecInfo checks before anything is decoded.
+enum class CodecMode : uint8_t {
+  kBest = 0,   // predictors chosen per cluster and channel by coded cost
+  kPaper = 1,  // the paper's Alpha Parallelogram Predictor only (Wang et al. 2011, eq. 5)
+};
+
+struct CodecOptions {
+  CodecMode mode = CodecMode::kBest;
+  int cluster_frames = 10;   // t: frames sharing one predictor choice (the paper's cluster)
+  int restart_clusters = 2;  // clusters between restart points (random access granularity)
+  // Ablation switches for the best mode (each measured in the benchmark's ablation table).
+  bool decimal_values = true;      // code decimal steps instead of float32 bits where exact
+  bool time_predictors = true;     // previous value and linear extrapolation
+  bool parent_predictors = true;   // alpha * parent delta (APP) and its combination with time
+  bool sibling_predictors = true;  // alpha * delta of the joint's previous channel
+};
+
+// What a blob holds, read from its header after its hash is checked.
+struct CodecInfo {
+  uint32_t frame_count = 0;
+  uint32_t channel_count = 0;
+  uint32_t block_frames = 0;  // frames between restart points
+  uint32_t block_count = 0;
+  CodecMode mode = CodecMode::kBest;
+  size_t scratch_bytes = 0;  // what DecodeFramesJob needs as scratch
+};
+
+// The joint hierarchy as the codec sees it: for each channel, the channel of the same type on
+// the parent joint (APP's p), and the joint's previous channel (the sibling), or -1.
+struct ChannelLinks {
+  std::vector<int32_t> parent;
+  std::vector<int32_t> sibling;
+  static ChannelLinks FromSkeleton(const Skeleton& skeleton);
+};
+
+// Where the bytes of a blob went (bits are summed over the clip), for tools and benchmarks.
+struct CodecStats {
+  size_t header_bytes = 0;       // fixed header, alpha table, channel table, block index, hash
+  size_t range_coded_bytes = 0;  // residual lengths and predictor-change flags
+  uint64_t mantissa_bits = 0;    // raw residual bits below the leading one
+  uint64_t restart_bits = 0;     // values of the first frame of each block
+  uint64_t choice_bits = 0;      // raw predictor ids (and the paper's alpha indices)
+  uint32_t constant_channels = 0, float_channels = 0, general_channels = 0, fixed_channels = 0;
+  void Add(const CodecStats& o);
+};
+
+// Compresses frame-major values (frame_count x links.parent.size()). Deterministic: the same
+// input and options give the same bytes.
+Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
+                        const ChannelLinks& links, const CodecOptions& options,
+                        std::vector<uint8_t>* blob, CodecStats* stats = nullptr);
+Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,
+                  CodecStats* stats = nullptr);
+
+// Checks tag, version, sizes and hash, and reads the header.
+Status ReadCodecInfo(std::span<const uint8_t> blob, CodecInfo* info);
+
+// Decodes frames [first_frame, first_frame + frame_count) into output (frame-major,
+// frame_count * channel_count floats), starting from the restart point before first_frame.
+// Allocates nothing: scratch must hold CodecInfo::scratch_bytes. Any number of jobs may run on
+// one blob at once. The blob must have passed ReadCodecInfo; a damaged blob gives an error or
+// wrong values, never an out-of-bounds access.
+struct DecodeFramesJob {
+  std::span<const uint8_t> blob;
+  uint32_t first_frame = 0;
+  uint32_t frame_count = 0;
+  std::span<float> output;
+  std::span<uint8_t> scratch;
+  Status Run() const;
+};
+
+// Convenience: validates and decodes a whole blob into values (allocates).
+Status DecodeClipValues(std::span<const uint8_t> blob, std::vector<float>* values,
+                        CodecInfo* info = nullptr);
+
+}  // namespace mocapdb::runtime

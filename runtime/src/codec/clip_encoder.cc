@@ -1,0 +1,477 @@
+// Clip encoder: chooses each channel's number system, each cluster's predictor, trains the
+// initial probabilities, then codes restart blocks. Offline speed matters less than the
+// decoder's, but it stays a few linear passes over the values.
+
+#include <algorithm>
+#include <cmath>
+
+#include "blob_format.h"
+#include "mocapdb/runtime/clip_codec.h"
+
+namespace mocapdb::runtime {
+
+using namespace codec;  // NOLINT: internal namespace of this module
+
+ChannelLinks ChannelLinks::FromSkeleton(const Skeleton& sk) {
+  ChannelLinks links;
+  links.parent.assign(sk.channel_count(), -1);
+  links.sibling.assign(sk.channel_count(), -1);
+  auto group = [](ChannelType t) {
+    return IsTranslation(t) ? 0 : IsEulerRotation(t) ? 1 : IsQuaternion(t) ? 2 : 3;
+  };
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    const int parent = sk.parents[j];
+    int previous = -1;
+    for (uint32_t c = sk.channel_begin[j]; c < sk.channel_begin[j + 1]; ++c) {
+      const ChannelType t = sk.channels[c];
+      if (parent >= 0) {
+        // The parent's channel of the same kind (its Zrotation for a Zrotation); a parent
+        // without that kind leaves the channel to the time predictors.
+        for (uint32_t pc = sk.channel_begin[parent]; pc < sk.channel_begin[parent + 1]; ++pc) {
+          if (sk.channels[pc] == t) links.parent[c] = static_cast<int32_t>(pc);
+        }
+      }
+      if (previous >= 0 && group(sk.channels[previous]) == group(t)) links.sibling[c] = previous;
+      previous = static_cast<int>(c);
+    }
+  }
+  return links;
+}
+
+namespace {
+
+struct Encoder {
+  std::span<const float> values;
+  uint32_t frames = 0;
+  uint32_t channels = 0;
+  const ChannelLinks* links = nullptr;
+  CodecOptions options;
+  uint32_t block_frames = 0;
+  float alphas[kAlphaCount] = {};
+
+  std::vector<ChannelHeader> headers;
+  std::vector<int64_t> index;     // frames x channels: exact index of every value
+  std::vector<float> inv_step;    // frames x channels: 1 / precision step (cost estimates)
+  std::vector<uint8_t> choice;    // clusters x channels
+  std::vector<int64_t> residual;  // frames x channels
+  CodecStats stats;
+
+  float v(uint32_t f, uint32_t c) const { return values[size_t{f} * channels + c]; }
+  bool varying(uint32_t c) const { return headers[c].ns.system != System::kConstant; }
+  uint32_t clusters() const {
+    return (frames + options.cluster_frames - 1) / static_cast<uint32_t>(options.cluster_frames);
+  }
+
+  // Values around (f, c) as the decoder will see them, with the restart rules: the second frame
+  // of a block sees its first frame as both previous frames.
+  Neighbourhood Around(uint32_t f, uint32_t c) const {
+    const uint32_t t = f % block_frames;
+    const uint32_t f1 = f - 1, f2 = t >= 2 ? f - 2 : f - 1;
+    Neighbourhood h{v(f1, c), v(f2, c), 0, 0, 0, 0, 0};
+    if (const int p = links->parent[c]; p >= 0) {
+      h.p0 = v(f, p), h.p1 = v(f1, p), h.p2 = v(f2, p);
+    }
+    if (const int s = links->sibling[c]; s >= 0) h.s0 = v(f, s), h.s1 = v(f1, s);
+    return h;
+  }
+
+  void ChooseSystem(uint32_t c) {
+    ChannelHeader& h = headers[c];
+    h.parent = links->parent[c];
+    h.sibling = links->sibling[c];
+    bool constant = true;
+    for (uint32_t f = 1; f < frames && constant; ++f) {
+      constant = std::memcmp(&values[size_t{f} * channels + c], &values[c], 4) == 0;
+    }
+    if (constant) {
+      h.ns.system = System::kConstant;
+      uint32_t bits;
+      std::memcpy(&bits, &values[c], 4);
+      h.ref = bits;
+      return;
+    }
+    std::vector<Decimal> decimals(frames);
+    int max_count = 0, max_decimals = 0;
+    for (uint32_t f = 0; f < frames; ++f) {
+      decimals[f] = options.decimal_values ? ShortestDecimal(v(f, c)) : Decimal{};
+      max_count = std::max<int>(max_count, decimals[f].count);
+      max_decimals = std::max<int>(max_decimals, -decimals[f].exp);
+    }
+    std::vector<NumberSystem> candidates = {{System::kFloatBits, 0}};
+    if (options.decimal_values) {
+      if (max_count <= kMaxGeneralDigits) {
+        candidates.push_back({System::kGeneral, static_cast<uint8_t>(std::max(max_count, 1))});
+      }
+      if (max_decimals >= 0 && max_decimals <= kMaxFixedDecimals) {
+        candidates.push_back({System::kFixed, static_cast<uint8_t>(max_decimals)});
+      }
+    }
+    // The candidate whose indices extrapolate best in time (a proxy for the coded size).
+    std::vector<int64_t> ix(frames), best_ix;
+    double best_cost = 0;
+    for (const NumberSystem& ns : candidates) {
+      bool exact = true;
+      for (uint32_t f = 0; f < frames && exact; ++f)
+        exact = ExactIndex(ns, v(f, c), decimals[f], &ix[f]);
+      if (!exact) continue;
+      double cost = 0;
+      for (uint32_t f = 2; f < frames; ++f)
+        cost += BitLength(ZigZag(ix[f] - 2 * ix[f - 1] + ix[f - 2]));
+      if (best_ix.empty() || cost < best_cost) best_cost = cost, best_ix = ix, h.ns = ns;
+    }
+    for (uint32_t f = 0; f < frames; ++f) {
+      index[size_t{f} * channels + c] = best_ix[f];
+      inv_step[size_t{f} * channels + c] = static_cast<float>(1.0 / StepNear(h.ns, v(f, c)));
+    }
+    h.ref = best_ix[0];
+  }
+
+  std::vector<int> Candidates(uint32_t c) const {
+    std::vector<int> out;
+    const bool parent = links->parent[c] >= 0, sibling = links->sibling[c] >= 0;
+    if (options.mode == CodecMode::kPaper) return {kPredPrevious};  // alpha chosen separately
+    if (options.time_predictors) out = {kPredPrevious, kPredLinear};
+    for (int a = 0; a < kAlphaCount; ++a) {
+      if (parent && options.parent_predictors) out.push_back(kPredParent + a);
+      if (parent && options.parent_predictors && options.time_predictors)
+        out.push_back(kPredParentLinear + a);
+      if (sibling && options.sibling_predictors) out.push_back(kPredSibling + a);
+    }
+    if (out.empty()) out.push_back(kPredPrevious);
+    return out;
+  }
+
+  // The paper's choice: least-squares alpha of eq. 5 over the cluster, snapped to the table.
+  int PaperChoice(uint32_t c, uint32_t f0, uint32_t f1) const {
+    if (links->parent[c] < 0) return kPredPrevious;
+    double num = 0, den = 0;
+    for (uint32_t f = f0; f < f1; ++f) {
+      if (f % block_frames == 0) continue;
+      const Neighbourhood h = Around(f, c);
+      const double dp = double(h.p0) - h.p1, dc = double(v(f, c)) - h.x1;
+      num += dp * dc;
+      den += dp * dp;
+    }
+    const double alpha = den > 0 ? num / den : 0.0;
+    int best = 0;
+    for (int a = 1; a < kAlphaCount; ++a) {
+      if (std::fabs(alphas[a] - alpha) < std::fabs(alphas[best] - alpha)) best = a;
+    }
+    return kPredParent + best;
+  }
+
+  void ChoosePredictors() {
+    choice.assign(size_t{clusters()} * channels, kPredPrevious);
+    const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (!varying(c)) continue;
+      const std::vector<int> candidates = Candidates(c);
+      int last = kPredPrevious;
+      for (uint32_t k = 0; k < clusters(); ++k) {
+        const uint32_t f0 = k * t, f1 = std::min(frames, f0 + t);
+        if (f0 % block_frames == 0) last = kPredPrevious;
+        int best = candidates.front();
+        if (options.mode == CodecMode::kPaper) {
+          best = PaperChoice(c, f0, f1);
+        } else if (candidates.size() > 1) {
+          double best_cost = 1e300;
+          for (int cand : candidates) {
+            double cost = cand == last ? -3.0 : 0.0;  // switching predictors costs bits
+            for (uint32_t f = f0; f < f1; ++f) {
+              if (f % block_frames == 0) continue;
+              const double r = std::fabs(v(f, c) - Predict(cand, Around(f, c), alphas)) *
+                               inv_step[size_t{f} * channels + c];
+              cost += r < 1.0 ? 0.0 : std::log2(r) + 1.0;
+            }
+            if (cost < best_cost) best_cost = cost, best = cand;
+          }
+        }
+        choice[size_t{k} * channels + c] = static_cast<uint8_t>(best);
+        last = best;
+      }
+    }
+  }
+
+  void ComputeResiduals() {
+    residual.assign(index.size(), 0);
+    const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
+    for (uint32_t f = 0; f < frames; ++f) {
+      for (uint32_t c = 0; c < channels; ++c) {
+        if (!varying(c)) continue;
+        const size_t i = size_t{f} * channels + c;
+        if (f % block_frames == 0) {
+          residual[i] = index[i] - headers[c].ref;
+          continue;
+        }
+        const int ch = choice[size_t{f / t} * channels + c];
+        const double pred = Predict(ch, Around(f, c), alphas);
+        residual[i] = index[i] - PredictionIndex(headers[c].ns, pred, index[i - channels]);
+      }
+    }
+  }
+
+  // Counts the decisions each context will see, to set its initial probability, and the most
+  // common predictor and residual length of each channel.
+  void TrainModels() {
+    std::vector<uint32_t> zeros(size_t{channels} * kContexts, 0), total(zeros.size(), 0);
+    std::vector<uint32_t> choice_counts(size_t{channels} * kPredCount, 0);
+    std::vector<uint32_t> length_counts(size_t{channels} * 65, 0);
+    const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (!varying(c)) continue;
+      for (uint32_t k = 0; k < clusters(); ++k)
+        ++choice_counts[c * kPredCount + choice[size_t{k} * channels + c]];
+      for (uint32_t f = 0; f < frames; ++f) {
+        if (f % block_frames != 0)
+          ++length_counts[c * 65 + BitLength(ZigZag(residual[size_t{f} * channels + c]))];
+      }
+      ChannelHeader& h = headers[c];
+      uint32_t seen = 0, half = 0;
+      for (uint32_t f = 0; f < frames; ++f) half += f % block_frames != 0;
+      for (int n = 0; n <= 64; ++n) {
+        seen += length_counts[c * 65 + n];
+        if (2 * seen >= half) {
+          h.start_length = static_cast<uint8_t>(n);
+          break;
+        }
+      }
+      h.default_choice =
+          static_cast<uint8_t>(std::max_element(&choice_counts[c * kPredCount],
+                                                &choice_counts[c * kPredCount] + kPredCount) -
+                               &choice_counts[c * kPredCount]);
+    }
+    // Replay the block coding decisions (without output) to count them.
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (!varying(c)) continue;
+      uint32_t* z = &zeros[size_t{c} * kContexts];
+      uint32_t* n = &total[size_t{c} * kContexts];
+      int32_t avg = 0;
+      int last = 0;
+      for (uint32_t f = 0; f < frames; ++f) {
+        const uint32_t tb = f % block_frames;
+        if (tb == 0) avg = headers[c].start_length << 4, last = headers[c].default_choice;
+        if (f % t == 0) {
+          const int ch = choice[size_t{f / t} * channels + c];
+          ++n[0];
+          z[0] += ch == last;
+          last = ch;
+        }
+        if (tb == 0) continue;
+        const int len = BitLength(ZigZag(residual[size_t{f} * channels + c]));
+        const int d = len - RefLength(avg);
+        ++n[1];
+        z[1] += d == 0;
+        if (d != 0) {
+          ++n[2];
+          z[2] += d < 0;
+          for (int k = 1; k <= kUnary; ++k) {
+            ++n[2 + k];
+            z[2 + k] += std::abs(d) <= k;
+            if (std::abs(d) <= k) break;
+          }
+        }
+        avg = UpdateAverage(avg, len);
+      }
+      for (int k = 0; k < kContexts; ++k) {
+        headers[c].nibbles[k] = NibbleFromProb(n[k] ? (z[k] + 0.5) / (n[k] + 1.0) : 0.5);
+      }
+    }
+  }
+
+  void EncodeResidual(RangeEncoder& rc, BitWriter& bits, Models& m, int32_t& avg, int64_t r) {
+    const uint64_t z = ZigZag(r);
+    const int n = BitLength(z);
+    const int d = n - RefLength(avg);
+    rc.EncodeBit(&m.p[1], d != 0);
+    if (d != 0) {
+      rc.EncodeBit(&m.p[2], d > 0);
+      const int a = std::abs(d);
+      int k = 1;
+      for (; k <= kUnary; ++k) {
+        rc.EncodeBit(&m.p[2 + k], a > k);
+        if (a <= k) break;
+      }
+      if (a > kUnary)
+        bits.Write(static_cast<uint64_t>(a - kUnary - 1), 7), stats.mantissa_bits += 7;
+    }
+    WriteMantissa(bits, z, n);
+    stats.mantissa_bits += n > 1 ? n - 1 : 0;
+    avg = UpdateAverage(avg, n);
+  }
+
+  static void WriteMantissa(BitWriter& bits, uint64_t z, int n) {
+    if (n < 2) return;
+    const int count = n - 1;  // the bits below the leading one
+    if (count > 32) {
+      bits.Write(z, 32);
+      bits.Write(z >> 32, count - 32);
+    } else {
+      bits.Write(z, count);
+    }
+  }
+
+  void EncodeBlock(uint32_t b, std::vector<uint8_t>* range_bytes, std::vector<uint8_t>* raw_bytes) {
+    RangeEncoder rc(range_bytes);
+    BitWriter bits(raw_bytes);
+    std::vector<Models> models(channels);
+    std::vector<int32_t> avg(channels, 0);
+    std::vector<int> last(channels, 0);
+    for (uint32_t c = 0; c < channels; ++c) {
+      avg[c] = headers[c].start_length << 4;
+      for (int k = 0; k < kContexts; ++k) models[c].p[k] = ProbFromNibble(headers[c].nibbles[k]);
+      last[c] = headers[c].default_choice;
+    }
+    const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
+    const uint32_t f_end = std::min(frames, (b + 1) * block_frames);
+    for (uint32_t f = b * block_frames; f < f_end; ++f) {
+      if (f % t == 0) {
+        for (uint32_t c = 0; c < channels; ++c) {
+          if (!varying(c)) continue;
+          const int ch = choice[size_t{f / t} * channels + c];
+          if (options.mode == CodecMode::kPaper) {
+            // As published: the alpha table index, 3 bits, for channels with a parent.
+            if (links->parent[c] >= 0) {
+              bits.Write(static_cast<uint64_t>(ch - kPredParent), 3);
+              stats.choice_bits += 3;
+            }
+          } else {
+            rc.EncodeBit(&models[c].p[0], ch != last[c]);
+            if (ch != last[c]) {
+              bits.Write(static_cast<uint64_t>(ch), kChoiceBits);
+              stats.choice_bits += kChoiceBits;
+            }
+          }
+          last[c] = ch;
+        }
+      }
+      for (uint32_t c = 0; c < channels; ++c) {
+        if (!varying(c)) continue;
+        const int64_t r = residual[size_t{f} * channels + c];
+        if (f % block_frames == 0) {  // restart frame: from the channel's reference, 6-bit length
+          const uint64_t z = ZigZag(r);
+          const int n = BitLength(z);
+          bits.Write(static_cast<uint64_t>(n), 7);
+          WriteMantissa(bits, z, n);
+          stats.restart_bits += 7 + (n > 1 ? n - 1 : 0);
+        } else {
+          EncodeResidual(rc, bits, models[c], avg[c], r);
+        }
+      }
+    }
+    rc.Flush();
+    bits.Flush();
+  }
+};
+
+}  // namespace
+
+Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
+                        const ChannelLinks& links, const CodecOptions& options,
+                        std::vector<uint8_t>* blob, CodecStats* stats) {
+  const size_t channels = links.parent.size();
+  if (links.sibling.size() != channels) return Status::Error("codec: link arrays differ in size");
+  if (channels > kMaxChannels || frame_count > kMaxFrames) {
+    return Status::Error("codec: " + std::to_string(frame_count) + " frames x " +
+                         std::to_string(channels) + " channels is over the limits");
+  }
+  if (values.size() != size_t{frame_count} * channels) {
+    return Status::Error("codec: " + std::to_string(values.size()) + " values for " +
+                         std::to_string(frame_count) + " x " + std::to_string(channels));
+  }
+  if (options.cluster_frames < 1 || options.restart_clusters < 1 ||
+      options.cluster_frames * options.restart_clusters > 65535) {
+    return Status::Error(
+        "codec: cluster and restart sizes must be positive, blocks < 65536 frames");
+  }
+  for (size_t c = 0; c < channels; ++c) {
+    if (links.parent[c] >= static_cast<int32_t>(c) || links.sibling[c] >= static_cast<int32_t>(c)) {
+      return Status::Error("codec: channel links must point to earlier channels");
+    }
+  }
+  Encoder e;
+  e.values = values;
+  e.frames = frame_count;
+  e.channels = static_cast<uint32_t>(channels);
+  e.links = &links;
+  e.options = options;
+  e.block_frames = static_cast<uint32_t>(options.cluster_frames * options.restart_clusters);
+  std::copy(std::begin(kPaperAlphas), std::end(kPaperAlphas), e.alphas);
+  e.headers.resize(channels);
+  e.index.assign(values.size(), 0);
+  e.inv_step.assign(values.size(), 0.0f);
+  if (frame_count > 0) {
+    for (uint32_t c = 0; c < e.channels; ++c) e.ChooseSystem(c);
+  } else {
+    for (uint32_t c = 0; c < e.channels; ++c) e.headers[c].ns.system = System::kConstant;
+  }
+  e.ChoosePredictors();
+  e.ComputeResiduals();
+  e.TrainModels();
+
+  const uint32_t blocks = (frame_count + e.block_frames - 1) / e.block_frames;
+  std::vector<uint8_t> table, data;
+  for (uint32_t c = 0; c < e.channels; ++c)
+    WriteChannelHeader(e.headers[c], static_cast<int>(c), &table);
+  std::vector<uint32_t> range_offsets, raw_offsets;
+  std::vector<uint8_t> raw;
+  for (uint32_t b = 0; b < blocks; ++b) {
+    range_offsets.push_back(static_cast<uint32_t>(data.size()));
+    raw.clear();
+    e.EncodeBlock(b, &data, &raw);
+    e.stats.range_coded_bytes += data.size() - range_offsets.back();
+    raw_offsets.push_back(static_cast<uint32_t>(data.size()));
+    data.insert(data.end(), raw.begin(), raw.end());
+  }
+  range_offsets.push_back(static_cast<uint32_t>(data.size()));
+  if (data.size() > 0xFFFFFFF0u) return Status::Error("codec: clip too large for one blob");
+
+  blob->clear();
+  PutLE<uint32_t>(blob, kTag);
+  PutLE<uint16_t>(blob, kVersion);
+  blob->push_back(static_cast<uint8_t>(options.mode));
+  blob->push_back(0);
+  PutLE<uint32_t>(blob, frame_count);
+  PutLE<uint32_t>(blob, e.channels);
+  PutLE<uint16_t>(blob, static_cast<uint16_t>(options.cluster_frames));
+  PutLE<uint16_t>(blob, static_cast<uint16_t>(e.block_frames));
+  PutLE<uint32_t>(blob, blocks);
+  PutLE<uint32_t>(blob, static_cast<uint32_t>(table.size()));
+  for (float a : e.alphas) PutLE<float>(blob, a);
+  blob->insert(blob->end(), table.begin(), table.end());
+  for (uint32_t o : range_offsets) PutLE<uint32_t>(blob, o);
+  for (uint32_t o : raw_offsets) PutLE<uint32_t>(blob, o);
+  blob->insert(blob->end(), data.begin(), data.end());
+  PutLE<uint64_t>(blob, BlobHash(*blob));
+  if (stats != nullptr) {
+    e.stats.header_bytes = blob->size() - data.size();
+    for (const ChannelHeader& h : e.headers) {
+      e.stats.constant_channels += h.ns.system == System::kConstant;
+      e.stats.float_channels += h.ns.system == System::kFloatBits;
+      e.stats.general_channels += h.ns.system == System::kGeneral;
+      e.stats.fixed_channels += h.ns.system == System::kFixed;
+    }
+    *stats = e.stats;
+  }
+  return Status::Ok();
+}
+
+void CodecStats::Add(const CodecStats& o) {
+  header_bytes += o.header_bytes;
+  range_coded_bytes += o.range_coded_bytes;
+  mantissa_bits += o.mantissa_bits;
+  restart_bits += o.restart_bits;
+  choice_bits += o.choice_bits;
+  constant_channels += o.constant_channels;
+  float_channels += o.float_channels;
+  general_channels += o.general_channels;
+  fixed_channels += o.fixed_channels;
+}
+
+Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,
+                  CodecStats* stats) {
+  if (Status s = clip.Validate(); !s.ok()) return s;
+  return EncodeClipValues(clip.values, static_cast<uint32_t>(clip.frame_count),
+                          ChannelLinks::FromSkeleton(clip.skeleton), options, blob, stats);
+}
+
+}  // namespace mocapdb::runtime

@@ -1,0 +1,89 @@
+#include "number_system.h"
+
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace mocapdb::runtime::codec {
+using namespace detail;  // NOLINT
+
+Decimal ShortestDecimal(float value) {
+  Decimal d;
+  if (!std::isfinite(value)) return d;
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), value, std::chars_format::scientific);
+  const char* p = buf;
+  d.negative = *p == '-';
+  if (d.negative) ++p;
+  int frac = 0;
+  bool after_point = false;
+  for (; p < r.ptr && *p != 'e'; ++p) {
+    if (*p == '.') {
+      after_point = true;
+      continue;
+    }
+    d.digits = d.digits * 10 + (*p - '0');
+    ++d.count;
+    frac += after_point;
+  }
+  int e10 = 0;
+  if (p < r.ptr) std::from_chars(p + 1 + (p[1] == '+'), r.ptr, e10);
+  d.exp = static_cast<int16_t>(e10 - frac);
+  d.finite = true;
+  return d;
+}
+
+bool ExactIndex(NumberSystem ns, float value, const Decimal& decimal, int64_t* index) {
+  if (ns.system == System::kFloatBits) {
+    *index = FloatBitsIndex(value);
+    return true;
+  }
+  if (!decimal.finite) return false;
+  const bool negative = decimal.negative;
+  const int64_t digits = decimal.digits;
+  const int count = decimal.count, exp = decimal.exp;
+  int64_t magnitude = 0;
+  if (ns.system == System::kGeneral) {
+    if (digits == 0) {
+      magnitude = 0;
+    } else {
+      if (count > ns.digits) return false;
+      const int64_t m = digits * kPow10i[ns.digits - count];  // normalize to P digits
+      const int q = exp - (ns.digits - count);
+      if (q < kMinExp10 || q > kMaxExp10) return false;
+      magnitude = (q - kMinExp10) * ClassSize(ns.digits) + (m - kPow10i[ns.digits - 1]) + 1;
+    }
+  } else if (ns.system == System::kFixed) {
+    if (-exp > ns.digits) return false;
+    const int shift = ns.digits + exp;  // >= 0
+    if (shift > 15 || digits > (int64_t{1} << 52) / kPow10i[std::min(shift, 12)]) return false;
+    magnitude = digits;
+    for (int i = 0; i < shift; ++i) magnitude *= 10;
+    if (magnitude >= (int64_t{1} << 52)) return false;
+  } else {
+    return false;
+  }
+  *index = SignedIndex(negative, magnitude);
+  float back = 0;
+  if (!IndexToFloat(ns, *index, &back)) return false;
+  return std::memcmp(&back, &value, 4) == 0;
+}
+
+double StepNear(NumberSystem ns, float value) {
+  if (ns.system == System::kFixed) return 1.0 / kPow10[ns.digits];
+  const double a = std::fabs(static_cast<double>(value));
+  if (ns.system == System::kGeneral) {
+    if (a == 0) return Pow10(kMinExp10);
+    int e2 = 0;
+    std::frexp(a, &e2);
+    const int e10 = ((e2 - 1) * 78913) >> 18;
+    return Pow10(e10 - (ns.digits - 1));
+  }
+  if (a == 0 || !std::isfinite(a)) return std::numeric_limits<float>::denorm_min();
+  int e2 = 0;
+  std::frexp(a, &e2);
+  return std::ldexp(1.0, std::max(e2 - 24, -149));
+}
+
+}  // namespace mocapdb::runtime::codec

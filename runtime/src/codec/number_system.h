@@ -1,0 +1,215 @@
+// How a channel's values map to integers. Residuals are differences of these indices, so they
+// count steps of the channel's own precision: decimal steps for values that came from decimal
+// text (a "%g"-style value with P significant digits, or a fixed value with D decimals), or float32
+// ulps for anything else. Every mapping is monotone in value (with -0 just below +0) and uses
+// only IEEE arithmetic and fixed tables, never libm, so encoder and decoder agree on every
+// platform.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+namespace mocapdb::runtime::codec {
+
+enum class System : uint8_t {
+  kConstant = 0,  // one value for the whole clip
+  kFloatBits = 1,
+  kGeneral = 2,  // m * 10^q, m < 10^P
+  kFixed = 3,    // m * 10^-D
+};
+
+struct NumberSystem {
+  System system = System::kFloatBits;
+  uint8_t digits = 0;  // P for kGeneral, D for kFixed
+};
+
+constexpr int kMaxGeneralDigits = 8;
+constexpr int kMaxFixedDecimals = 12;
+
+// The shortest decimal that reads back as a finite float: value = digits * 10^exp.
+struct Decimal {
+  int64_t digits = 0;
+  int16_t count = 0;  // significant digits
+  int16_t exp = 0;
+  bool negative = false;
+  bool finite = false;
+};
+Decimal ShortestDecimal(float value);
+
+// Index of a float in the system. For the decimal systems the value's shortest round-trip
+// decimal (given, as computed by ShortestDecimal) is used; returns false if it does not fit the
+// system or does not decode back to the same bits (the encoder then picks another system).
+bool ExactIndex(NumberSystem ns, float value, const Decimal& decimal, int64_t* index);
+
+// Precision step near |value| (for the encoder's cost estimates), in value units.
+double StepNear(NumberSystem ns, float value);
+
+namespace detail {
+// Exponent range of normalized general decimals: float32 spans 1.4e-45 .. 3.4e38.
+constexpr int kMinExp10 = -46 - kMaxGeneralDigits;
+constexpr int kMaxExp10 = 39;
+
+inline constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+inline constexpr float kPow10f[] = {1e0f, 1e1f, 1e2f, 1e3f, 1e4f, 1e5f,
+                                    1e6f, 1e7f, 1e8f, 1e9f, 1e10f};
+inline constexpr int64_t kPow10i[] = {
+    1,        10,        100,        1000,        10000,        100000,       1000000,
+    10000000, 100000000, 1000000000, 10000000000, 100000000000, 1000000000000};
+
+// Classes of a general system: one per decimal exponent, each holding 9 * 10^(P-1) values.
+inline int64_t ClassSize(int digits) { return 9 * kPow10i[digits - 1]; }
+
+// m * 10^q as float. Exact operands and one IEEE operation give a correctly rounded float
+// (Clinger's fast path); elsewhere a double is computed and rounded to float, which the encoder
+// verifies value by value.
+inline float DecimalToFloat(int64_t m, int q) {
+  if (m < (int64_t{1} << 24) && q >= -10 && q <= 10) {
+    const float fm = static_cast<float>(m);
+    return q >= 0 ? fm * kPow10f[q] : fm / kPow10f[-q];
+  }
+  double d = static_cast<double>(m);
+  while (q > 22) d *= 1e22, q -= 22;
+  while (q < -22) d /= 1e22, q += 22;
+  d = q >= 0 ? d * kPow10[q] : d / kPow10[-q];
+  return static_cast<float>(d);
+}
+
+// 10^e as a double: exact up to 1e22, a fixed product beyond (only used for predictions).
+inline double Pow10(int e) {
+  double d = 1.0;
+  while (e > 22) d *= 1e22, e -= 22;
+  while (e < -22) d /= 1e22, e += 22;
+  return e >= 0 ? d * kPow10[e] : d / kPow10[-e];
+}
+
+// Powers of ten as doubles from 10^-kPowRange to 10^kPowRange, built once with Pow10 so that every
+// platform has the same table.
+constexpr int kPowRange = 80;
+struct PowTable {
+  double v[2 * kPowRange + 1];
+  PowTable() {
+    for (int e = -kPowRange; e <= kPowRange; ++e) v[e + kPowRange] = Pow10(e);
+  }
+  double operator()(int e) const { return v[e + kPowRange]; }
+};
+inline const PowTable kPowTable;  // built before main, no guard on the hot path
+
+// floor(log2(a)) for a finite positive double, from its exponent bits (denormals: close enough
+// for a first guess, corrected by the caller).
+inline int BinaryExponent(double a) {
+  uint64_t bits;
+  std::memcpy(&bits, &a, 8);
+  return static_cast<int>((bits >> 52) & 0x7FF) - 1023;
+}
+
+// Splits k into class and offset with a divisor the compiler knows (a division by a variable is
+// the slowest instruction on the decoder's path).
+template <int64_t kSize>
+inline void Split(int64_t k, int64_t* cls, int64_t* offset) {
+  *cls = k / kSize;
+  *offset = k - *cls * kSize;
+}
+inline void SplitClass(int digits, int64_t k, int64_t* cls, int64_t* offset) {
+  switch (digits) {
+    case 1:
+      return Split<9>(k, cls, offset);
+    case 2:
+      return Split<90>(k, cls, offset);
+    case 3:
+      return Split<900>(k, cls, offset);
+    case 4:
+      return Split<9000>(k, cls, offset);
+    case 5:
+      return Split<90000>(k, cls, offset);
+    case 6:
+      return Split<900000>(k, cls, offset);
+    case 7:
+      return Split<9000000>(k, cls, offset);
+    default:
+      return Split<90000000>(k, cls, offset);
+  }
+}
+
+inline int64_t SignedIndex(bool negative, int64_t magnitude_index) {
+  return negative ? -magnitude_index - 1 : magnitude_index;  // -0 -> -1, just below +0
+}
+
+inline int64_t FloatBitsIndex(float value) {
+  uint32_t u;
+  std::memcpy(&u, &value, 4);
+  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+}
+
+}  // namespace detail
+
+// The float an index stands for (false for an index outside the system's range).
+inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value) {
+  using namespace detail;  // NOLINT
+  if (ns.system == System::kFloatBits) {
+    if (index < 0 || index > 0xFFFFFFFFll) return false;
+    const uint32_t m = static_cast<uint32_t>(index);
+    const uint32_t u = (m & 0x80000000u) ? (m & 0x7FFFFFFFu) : ~m;
+    std::memcpy(value, &u, 4);
+    return true;
+  }
+  const bool negative = index < 0;
+  const int64_t magnitude = negative ? -(index + 1) : index;
+  float v = 0;
+  if (ns.system == System::kGeneral) {
+    if (magnitude > 0) {
+      int64_t cls = 0, offset = 0;
+      SplitClass(ns.digits, magnitude - 1, &cls, &offset);
+      if (cls > kMaxExp10 - kMinExp10) return false;
+      v = DecimalToFloat(offset + kPow10i[ns.digits - 1], static_cast<int>(cls) + kMinExp10);
+    }
+  } else if (ns.system == System::kFixed) {
+    if (magnitude >= (int64_t{1} << 52)) return false;
+    v = DecimalToFloat(magnitude, -ns.digits);
+  } else {
+    return false;
+  }
+  *value = negative ? -v : v;
+  return true;
+}
+
+// Index of the representable value nearest a prediction (any double; non-finite -> fallback).
+inline int64_t PredictionIndex(NumberSystem ns, double prediction, int64_t fallback) {
+  using namespace detail;  // NOLINT
+  if (ns.system == System::kFloatBits) {
+    const float f = static_cast<float>(prediction);
+    if (!std::isfinite(prediction) || !std::isfinite(f)) return fallback;
+    return FloatBitsIndex(f);
+  }
+  if (!(std::fabs(prediction) < 1e30)) return fallback;
+  const bool negative = prediction < 0;
+  const double a = std::fabs(prediction);
+  int64_t magnitude = 0;
+  if (ns.system == System::kFixed) {
+    // Round half up; the value is non-negative and bounded, so truncation is floor.
+    const double m = a * kPow10[ns.digits] + 0.5;
+    if (m >= 4.5e15) return fallback;
+    magnitude = static_cast<int64_t>(m);
+  } else {
+    const int p = ns.digits;
+    // Decimal exponent of the first digit, from the binary exponent, then corrected by
+    // comparison with fixed powers of ten.
+    if (a < 1e-60) return negative ? -1 : 0;
+    const PowTable& pow = kPowTable;
+    int e10 = (BinaryExponent(a) * 78913) >> 18;  // floor(log10(2) * floor(log2(a)))
+    if (a >= pow(e10 + 1)) ++e10;
+    if (a < pow(e10)) --e10;
+    int q = e10 - (p - 1);
+    int64_t m = static_cast<int64_t>(a * pow(-q) + 0.5);  // < 10^(P+1): truncation is floor
+    if (m >= kPow10i[p]) m = kPow10i[p - 1], ++q;
+    if (m < kPow10i[p - 1]) m = kPow10i[p - 1];
+    if (q < kMinExp10) return negative ? -1 : 0;
+    if (q > kMaxExp10) return fallback;
+    magnitude = (q - kMinExp10) * ClassSize(p) + (m - kPow10i[p - 1]) + 1;
+  }
+  return SignedIndex(negative, magnitude);
+}
+
+}  // namespace mocapdb::runtime::codec

@@ -1,0 +1,277 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+
+#include "mocapdb/runtime/clip_codec.h"
+
+namespace mocapdb::runtime {
+namespace {
+
+// A chain of joints with Euler channels, so parent and sibling predictors have links.
+ChannelLinks ChainLinks(int channels) {
+  ChannelLinks links;
+  for (int c = 0; c < channels; ++c) {
+    links.parent.push_back(c >= 3 ? c - 3 : -1);
+    links.sibling.push_back(c % 3 != 0 ? c - 1 : -1);
+  }
+  return links;
+}
+
+void ExpectBitExact(const std::vector<float>& values, uint32_t frames, int channels,
+                    const CodecOptions& options = {}) {
+  std::vector<uint8_t> blob;
+  const ChannelLinks links = ChainLinks(channels);
+  ASSERT_TRUE(EncodeClipValues(values, frames, links, options, &blob).ok());
+  std::vector<float> back;
+  CodecInfo info;
+  const Status s = DecodeClipValues(blob, &back, &info);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(info.frame_count, frames);
+  EXPECT_EQ(info.channel_count, uint32_t(channels));
+  ASSERT_EQ(back.size(), values.size());
+  for (size_t i = 0; i < values.size(); ++i) {
+    ASSERT_EQ(std::memcmp(&back[i], &values[i], 4), 0)
+        << "value " << i << ": " << values[i] << " decoded as " << back[i];
+  }
+}
+
+float Bits(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, 4);
+  return f;
+}
+
+TEST(Codec, RandomFloatBitsIncludingNanPayloads) {
+  std::mt19937 rng(7);
+  const uint32_t frames = 57;
+  const int channels = 9;
+  std::vector<float> values(frames * channels);
+  for (float& v : values)
+    v = Bits(static_cast<uint32_t>(rng()));  // any 32-bit pattern: NaNs, infinities, denormals
+  ExpectBitExact(values, frames, channels);
+  ExpectBitExact(values, frames, channels, {CodecMode::kPaper});
+}
+
+TEST(Codec, SpecialValuesAndMixedChannels) {
+  const uint32_t frames = 40;
+  const int channels = 12;
+  std::vector<float> values(frames * channels);
+  const float specials[] = {0.0f,
+                            -0.0f,
+                            std::numeric_limits<float>::infinity(),
+                            -std::numeric_limits<float>::infinity(),
+                            std::numeric_limits<float>::quiet_NaN(),
+                            Bits(0x7FC12345),
+                            Bits(0xFFA00001),
+                            std::numeric_limits<float>::denorm_min(),
+                            -std::numeric_limits<float>::denorm_min(),
+                            1e-40f,
+                            std::numeric_limits<float>::max(),
+                            -std::numeric_limits<float>::max()};
+  for (uint32_t f = 0; f < frames; ++f) {
+    for (int c = 0; c < channels; ++c) {
+      float& v = values[f * channels + c];
+      switch (c) {
+        case 0:
+          v = specials[f % 12];
+          break;  // every special value
+        case 1:
+          v = 5.0f;
+          break;  // constant
+        case 2:
+          v = f % 7 == 0 ? 1.0f : 0.0f;
+          break;  // near-constant
+        case 3:
+          v = static_cast<float>(f) * 1e-30f;
+          break;  // tiny magnitudes
+        case 4:
+          v = static_cast<float>(f) * 1e30f;
+          break;  // huge magnitudes
+        case 5:
+          v = f == 0 ? -0.0f : 0.0f;
+          break;  // signed zeros
+        case 6:
+          v = std::sin(0.1f * static_cast<float>(f)) * 90.0f;
+          break;  // smooth, full precision
+        case 7:
+          v = std::round(std::sin(0.1f * static_cast<float>(f)) * 900000.0f) / 10000.0f;
+          break;  // 4 decimals
+        default:
+          v = float(c) * 0.5f + float(f % 3);
+      }
+    }
+  }
+  ExpectBitExact(values, frames, channels);
+  ExpectBitExact(values, frames, channels, {CodecMode::kPaper});
+  CodecOptions float_only;
+  float_only.decimal_values = false;
+  ExpectBitExact(values, frames, channels, float_only);
+}
+
+TEST(Codec, DecimalFormatChangingMidClip) {
+  // A channel printed with 4 decimals for half the clip, then 6 significant digits.
+  const uint32_t frames = 100;
+  std::vector<float> values(frames * 3);
+  for (uint32_t f = 0; f < frames; ++f) {
+    const double x = 37.0 * std::sin(0.05 * f) + 0.001 * f;
+    char text[32];
+    std::snprintf(text, sizeof(text), f < 50 ? "%.4f" : "%.6g", x);
+    values[f * 3] = std::strtof(text, nullptr);
+    std::snprintf(text, sizeof(text), "%.2f", x * 3);
+    values[f * 3 + 1] = std::strtof(text, nullptr);
+    values[f * 3 + 2] = float(x);
+  }
+  ExpectBitExact(values, frames, 3);
+}
+
+TEST(Codec, OneFrameZeroFramesAndTinyBlocks) {
+  ExpectBitExact({1.5f, -2.25f, 3.0f}, 1, 3);
+  ExpectBitExact({}, 0, 3);
+  std::vector<float> values;
+  for (int i = 0; i < 7 * 6; ++i) values.push_back(std::sin(float(i)) * 100);
+  CodecOptions tiny;
+  tiny.cluster_frames = 1;
+  tiny.restart_clusters = 1;  // every frame a restart point
+  ExpectBitExact(values, 7, 6, tiny);
+  CodecOptions big;
+  big.cluster_frames = 64;
+  big.restart_clusters = 100;
+  ExpectBitExact(values, 7, 6, big);
+}
+
+TEST(Codec, DecimalValuesCompressBetterThanFloatBits) {
+  // 6 significant digits, like the Bandai files: coding decimal steps must pay.
+  const uint32_t frames = 300;
+  const int channels = 6;
+  std::vector<float> values(frames * channels);
+  for (uint32_t f = 0; f < frames; ++f) {
+    for (int c = 0; c < channels; ++c) {
+      char text[32];
+      std::snprintf(text, sizeof(text), "%.6g",
+                    40.0 * std::sin(0.03 * f + c) + 0.01 * std::cos(1.7 * f));
+      values[f * channels + c] = std::strtof(text, nullptr);
+    }
+  }
+  std::vector<uint8_t> decimal, floats;
+  CodecOptions no_decimal;
+  no_decimal.decimal_values = false;
+  ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), {}, &decimal).ok());
+  ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), no_decimal, &floats).ok());
+  EXPECT_LT(decimal.size() * 10, floats.size() * 9) << decimal.size() << " vs " << floats.size();
+  ExpectBitExact(values, frames, channels);
+}
+
+TEST(Codec, ConstantChannelsCostNextToNothing) {
+  const uint32_t frames = 1000;
+  std::vector<float> constant(frames * 20, 7.25f);
+  std::vector<uint8_t> blob;
+  CodecStats stats;
+  ASSERT_TRUE(EncodeClipValues(constant, frames, ChainLinks(20), {}, &blob, &stats).ok());
+  EXPECT_EQ(stats.constant_channels, 20u);
+  EXPECT_LT(blob.size(), 20u * 6 + 1000);  // a few bytes per channel plus the block index
+}
+
+TEST(Codec, EncodingIsDeterministic) {
+  std::vector<float> values;
+  for (int i = 0; i < 50 * 9; ++i) values.push_back(std::cos(float(i) * 0.3f) * 12.5f);
+  std::vector<uint8_t> a, b;
+  ASSERT_TRUE(EncodeClipValues(values, 50, ChainLinks(9), {}, &a).ok());
+  ASSERT_TRUE(EncodeClipValues(values, 50, ChainLinks(9), {}, &b).ok());
+  EXPECT_EQ(a, b);
+}
+
+class CodecRandomAccess : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (uint32_t f = 0; f < frames_; ++f) {
+      for (int c = 0; c < channels_; ++c) {
+        char text[32];
+        std::snprintf(text, sizeof(text), "%.6g", 50.0 * std::sin(0.02 * f * (c + 1)) + c);
+        values_.push_back(std::strtof(text, nullptr));
+      }
+    }
+    ASSERT_TRUE(EncodeClipValues(values_, frames_, ChainLinks(channels_), {}, &blob_).ok());
+    ASSERT_TRUE(ReadCodecInfo(blob_, &info_).ok());
+  }
+  const uint32_t frames_ = 233;
+  const int channels_ = 12;
+  std::vector<float> values_;
+  std::vector<uint8_t> blob_;
+  CodecInfo info_;
+};
+
+TEST_F(CodecRandomAccess, EveryRangeMatchesTheSource) {
+  std::vector<uint8_t> scratch(info_.scratch_bytes);
+  std::vector<float> out(values_.size());
+  for (uint32_t first = 0; first < frames_; first += 7) {
+    for (uint32_t count : {1u, 2u, 19u, 20u, 21u, 30u, 95u}) {
+      count = std::min(count, frames_ - first);
+      const DecodeFramesJob job{blob_, first, count, out, scratch};
+      ASSERT_TRUE(job.Run().ok());
+      ASSERT_EQ(std::memcmp(out.data(), &values_[first * channels_], count * channels_ * 4), 0)
+          << first << "+" << count;
+    }
+  }
+}
+
+TEST_F(CodecRandomAccess, RejectsBadRangesAndSmallBuffers) {
+  std::vector<uint8_t> scratch(info_.scratch_bytes);
+  std::vector<float> out(values_.size());
+  EXPECT_FALSE((DecodeFramesJob{blob_, frames_ - 1, 2, out, scratch}).Run().ok());
+  EXPECT_FALSE((DecodeFramesJob{blob_, frames_ + 1, 0, out, scratch}).Run().ok());
+  std::vector<float> small(channels_ * 2 - 1);
+  EXPECT_FALSE((DecodeFramesJob{blob_, 0, 2, small, scratch}).Run().ok());
+  std::vector<uint8_t> tiny(info_.scratch_bytes - 1);
+  EXPECT_FALSE((DecodeFramesJob{blob_, 0, 2, out, tiny}).Run().ok());
+}
+
+TEST_F(CodecRandomAccess, DamagedBlobsFailTheHashOrDecodeSafely) {
+  std::vector<float> out;
+  size_t failures = 0;
+  for (size_t pos = 0; pos < blob_.size(); pos += 3) {
+    std::vector<uint8_t> bad = blob_;
+    bad[pos] ^= 0x5A;
+    failures += !DecodeClipValues(bad, &out).ok();
+    // Without the hash check the decoder must still stay in bounds (ASan/valgrind catch it).
+    CodecInfo info;
+    std::vector<uint8_t> scratch(info_.scratch_bytes * 2);
+    std::vector<float> buffer(values_.size());
+    (void)(DecodeFramesJob{bad, 0, frames_, buffer, scratch}).Run();
+    (void)info;
+  }
+  EXPECT_EQ(failures, (blob_.size() + 2) / 3);  // every flip is detected
+  for (size_t len : {size_t{0}, size_t{10}, blob_.size() / 2, blob_.size() - 1}) {
+    EXPECT_FALSE(DecodeClipValues(std::span(blob_).first(len), &out).ok()) << len;
+  }
+}
+
+TEST(Codec, RejectsBadInput) {
+  std::vector<uint8_t> blob;
+  std::vector<float> values(10, 1.0f);
+  EXPECT_FALSE(EncodeClipValues(values, 3, ChainLinks(3), {}, &blob).ok());  // 10 != 9
+  ChannelLinks forward = ChainLinks(2);
+  forward.parent[0] = 1;  // a link to a later channel
+  EXPECT_FALSE(EncodeClipValues(std::span(values).first(4), 2, forward, {}, &blob).ok());
+  CodecOptions zero;
+  zero.cluster_frames = 0;
+  EXPECT_FALSE(EncodeClipValues(std::span(values).first(9), 3, ChainLinks(3), zero, &blob).ok());
+}
+
+TEST(Codec, LinksFollowTheSkeleton) {
+  Skeleton sk;
+  const ChannelType root[] = {ChannelType::kTranslationX, ChannelType::kTranslationY,
+                              ChannelType::kTranslationZ, ChannelType::kRotationZ,
+                              ChannelType::kRotationX,    ChannelType::kRotationY};
+  const ChannelType child[] = {ChannelType::kRotationZ, ChannelType::kRotationX};
+  sk.AddJoint("root", -1, Eigen::Vector3f::Zero(), root);
+  sk.AddJoint("child", 0, Eigen::Vector3f::Zero(), child);
+  const ChannelLinks links = ChannelLinks::FromSkeleton(sk);
+  EXPECT_EQ(links.parent, (std::vector<int32_t>{-1, -1, -1, -1, -1, -1, 3, 4}));
+  EXPECT_EQ(links.sibling, (std::vector<int32_t>{-1, 0, 1, -1, 3, 4, -1, 6}));
+}
+
+}  // namespace
+}  // namespace mocapdb::runtime
