@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(mocapdb VERSION 0.1.0 LANGUAGES CXX)
+project(mocapdb VERSION 0.1.0 LANGUAGES C CXX)  # C: zfp's CMake config looks for OpenMP C
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -11,6 +11,7 @@ endif()
 
 option(MOCAPDB_WERROR "Treat compiler warnings as errors" OFF)
 option(MOCAPDB_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(MOCAPDB_BUILD_BENCH "Build the benchmarks (need the comparison compressors)" ON)
 set(MOCAPDB_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the shared motion data used by integration tests and benchmarks")
 
@@ -35,6 +36,9 @@ add_subdirectory(runtime)
 add_subdirectory(importers)
 add_subdirectory(baker)
 add_subdirectory(assets)
+if(MOCAPDB_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 
 if(MOCAPDB_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,7 @@
 # Offline importers and exporters: BVH (ours) and glTF (tinygltf).
 add_library(mocapdb_importers
   src/bvh_reader.cc
+  src/bvh_format_record.cc
   src/bvh_writer.cc
   src/file_io.cc
   src/gltf_reader.cc

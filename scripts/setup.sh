@@ -13,6 +13,7 @@ PACKAGES=(
   libxxhash-dev          # codec blob hash (header-only use)
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
+  liblzma-dev libzstd-dev libbz2-dev libfpzip-dev libzfp-dev libblosc-dev  # codec_bench peers
 )
 
 missing=()

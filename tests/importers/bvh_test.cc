@@ -309,3 +309,47 @@ TEST(Bvh, DecimalFormatChangingMidClipIsExact) {
 
 }  // namespace
 }  // namespace mocapdb::importers
+
+namespace mocapdb::importers {
+namespace {
+
+TEST(BvhFormatRecord, RoundTripsAndSharesTheHeaderTemplate) {
+  const std::string a = Header("3 Xposition Yposition Zposition", 2) +
+                        "1.000000 2.000000 3.000000 \n-452.225123 5.000000 6.000000 \n";
+  const std::string b = Header("3 Xposition Yposition Zposition", 3) +
+                        "1.000000 2.000000 3.000000 \n4.000000 5.000000 6.000000 \n0 0 0 \n";
+  Clip ca, cb;
+  BvhFormat fa, fb;
+  ASSERT_TRUE(ReadBvh(a, "a.bvh", &ca, &fa).ok());
+  ASSERT_TRUE(ReadBvh(b, "b.bvh", &cb, &fb).ok());
+  const SerializedBvhFormat sa = SerializeBvhFormat(fa), sb = SerializeBvhFormat(fb);
+  EXPECT_EQ(sa.header_template, sb.header_template);  // one skeleton, one template
+  EXPECT_EQ(sa.header_template.find("Frames: \n"), sa.header_template.rfind("Frames: \n"));
+  for (const auto& [s, f, clip, text] : {std::tuple{sa, fa, ca, a}, std::tuple{sb, fb, cb, b}}) {
+    BvhFormat back;
+    ASSERT_TRUE(DeserializeBvhFormat(s.header_template, s.record, &back).ok());
+    EXPECT_EQ(back, f);
+    std::string out;
+    ASSERT_TRUE(WriteBvh(clip, back, &out).ok());
+    EXPECT_EQ(out, text);
+  }
+}
+
+TEST(BvhFormatRecord, DamagedRecordsAreErrors) {
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(Header("2 Xposition Yposition", 2) + "1.5 2\n3 4.25\n", "t.bvh", &clip,
+                      &format)
+                  .ok());
+  const SerializedBvhFormat s = SerializeBvhFormat(format);
+  BvhFormat back;
+  for (size_t len = 0; len < s.record.size(); ++len) {
+    EXPECT_FALSE(DeserializeBvhFormat(s.header_template, std::span(s.record).first(len), &back).ok());
+  }
+  std::vector<uint8_t> longer = s.record;
+  longer.push_back(0);
+  EXPECT_FALSE(DeserializeBvhFormat(s.header_template, longer, &back).ok());
+}
+
+}  // namespace
+}  // namespace mocapdb::importers

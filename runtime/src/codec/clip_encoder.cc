@@ -174,15 +174,21 @@ struct Encoder {
         if (options.mode == CodecMode::kPaper) {
           best = PaperChoice(c, f0, f1);
         } else if (candidates.size() > 1) {
-          double best_cost = 1e300;
-          for (int cand : candidates) {
-            double cost = cand == last ? -3.0 : 0.0;  // switching predictors costs bits
-            for (uint32_t f = f0; f < f1; ++f) {
-              if (f % block_frames == 0) continue;
-              const double r = std::fabs(v(f, c) - Predict(cand, Around(f, c), alphas)) *
-                               inv_step[size_t{f} * channels + c];
-              cost += r < 1.0 ? 0.0 : std::log2(r) + 1.0;
+          // Estimated bits of each candidate over the cluster: the length of its residual in
+          // precision steps, with a bonus for keeping the previous cluster's predictor.
+          int costs[kPredCount] = {};
+          for (uint32_t f = f0; f < f1; ++f) {
+            if (f % block_frames == 0) continue;
+            const Neighbourhood h = Around(f, c);
+            const double x = v(f, c), inv = inv_step[size_t{f} * channels + c];
+            for (int cand : candidates) {
+              const double r = std::fabs(x - Predict(cand, h, alphas)) * inv;
+              costs[cand] += r < 4.6e18 ? BitLength(static_cast<uint64_t>(r)) : 63;
             }
+          }
+          int best_cost = 1 << 30;
+          for (int cand : candidates) {
+            const int cost = costs[cand] - (cand == last ? 3 : 0);
             if (cost < best_cost) best_cost = cost, best = cand;
           }
         }

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -90,5 +91,20 @@ Status MakeBvhFormat(const Clip& clip, BvhNumberFormat number, BvhFormat* format
 
 // Formats one value as `number` says; returns the number of characters written (buffer >= 96).
 size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer);
+
+}  // namespace mocapdb::importers
+
+namespace mocapdb::importers {
+
+// A BvhFormat as bytes, for a database to store. The header is split off as a template: the
+// header text with the Frames: count cut out, which every take on one skeleton shares (so a
+// database keeps it once); the record holds the rest, the count and where it goes.
+struct SerializedBvhFormat {
+  std::string header_template;
+  std::vector<uint8_t> record;
+};
+SerializedBvhFormat SerializeBvhFormat(const BvhFormat& format);
+Status DeserializeBvhFormat(std::string_view header_template, std::span<const uint8_t> record,
+                            BvhFormat* format);
 
 }  // namespace mocapdb::importers

@@ -1,0 +1,12 @@
+# Codec benchmark against general-purpose and float compressors (README "Compression").
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LZMA REQUIRED IMPORTED_TARGET liblzma)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(BLOSC REQUIRED IMPORTED_TARGET blosc)
+find_package(BZip2 REQUIRED)
+find_package(fpzip REQUIRED)
+find_package(zfp REQUIRED)
+add_executable(codec_bench codec_bench.cc peers.cc)
+target_link_libraries(codec_bench PRIVATE mocapdb::importers CLI11::CLI11
+  nlohmann_json::nlohmann_json PkgConfig::LZMA PkgConfig::ZSTD PkgConfig::BLOSC BZip2::BZip2
+  fpzip::fpzip zfp::zfp mocapdb_warnings)

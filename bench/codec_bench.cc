@@ -1,0 +1,314 @@
+// codec_bench: mocapdb's codec side by side with general-purpose and float compressors, on the
+// same BVH files in one run. Prints a table per data set and writes JSON (--json).
+//
+// Every method is checked, not assumed: text compressors must return the original bytes; float
+// compressors the original float32 bits; mocapdb must return both the bits and, through its BVH
+// format records, the original file byte for byte. Sizes count everything needed for that:
+// mocapdb and the float peers are charged the format records and one header template per
+// skeleton (what a database stores); text compressors compress each file on its own.
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <set>
+
+#include <CLI/CLI.hpp>
+
+#include "mocapdb/importers/bvh.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/import.h"
+#include "mocapdb/runtime/clip_codec.h"
+#include "peers.h"
+
+namespace mocapdb::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct File {
+  std::string path, text;
+  runtime::Clip clip;
+  importers::BvhFormat format;
+  importers::SerializedBvhFormat record;
+};
+
+struct Dataset {
+  std::string name;
+  std::vector<File> files;
+  size_t bvh_bytes = 0, values = 0, varying_values = 0;
+  size_t format_bytes = 0;  // records + unique header templates
+};
+
+struct Result {
+  std::string method;
+  size_t bytes = 0;
+  double encode_s = 0, decode_s = 0;
+  bool exact = true;
+};
+
+runtime::Status Load(const std::string& folder, Dataset* d) {
+  std::vector<std::string> paths;
+  if (runtime::Status s = importers::FindMotionFiles(folder, &paths); !s.ok()) return s;
+  std::set<std::string> templates;
+  for (const std::string& p : paths) {
+    if (p.size() < 4 || p.substr(p.size() - 4) != ".bvh") continue;
+    File f;
+    f.path = p;
+    if (runtime::Status s = importers::ReadFile(p, importers::BvhLimits::kMaxFileBytes, &f.text);
+        !s.ok()) {
+      return s;
+    }
+    if (runtime::Status s = importers::ReadBvh(f.text, p, &f.clip, &f.format); !s.ok()) return s;
+    f.record = importers::SerializeBvhFormat(f.format);
+    templates.insert(f.record.header_template);
+    d->bvh_bytes += f.text.size();
+    d->values += f.clip.values.size();
+    d->format_bytes += f.record.record.size();
+    const int C = f.clip.channel_count();
+    for (int c = 0; c < C; ++c) {
+      bool varying = false;
+      for (int t = 1; t < f.clip.frame_count && !varying; ++t) {
+        varying = std::memcmp(&f.clip.values[size_t(t) * C + c], &f.clip.values[c], 4) != 0;
+      }
+      if (varying) d->varying_values += static_cast<size_t>(f.clip.frame_count);
+    }
+    d->files.push_back(std::move(f));
+  }
+  for (const std::string& t : templates) d->format_bytes += t.size();
+  if (d->files.empty()) return runtime::Status::Error(folder + ": no BVH files");
+  return runtime::Status::Ok();
+}
+
+// mocapdb: parse + encode (the input is BVH text), then decode and re-export.
+Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::CodecOptions& options,
+                  std::vector<std::vector<uint8_t>>* blobs_out = nullptr) {
+  Result r{name};
+  std::vector<std::vector<uint8_t>> blobs(d.files.size());
+  const auto t0 = Clock::now();
+  for (size_t i = 0; i < d.files.size(); ++i) {
+    runtime::Clip clip;
+    importers::BvhFormat format;
+    if (!importers::ReadBvh(d.files[i].text, d.files[i].path, &clip, &format).ok() ||
+        !runtime::EncodeClip(clip, options, &blobs[i]).ok()) {
+      r.exact = false;
+    }
+    (void)importers::SerializeBvhFormat(format);
+  }
+  r.encode_s = Seconds(t0);
+  std::vector<std::vector<float>> decoded(d.files.size());
+  const auto t1 = Clock::now();
+  for (size_t i = 0; i < d.files.size(); ++i) {
+    if (!runtime::DecodeClipValues(blobs[i], &decoded[i]).ok()) r.exact = false;
+  }
+  r.decode_s = Seconds(t1);
+  r.bytes = d.format_bytes;
+  for (size_t i = 0; i < d.files.size(); ++i) {
+    const File& f = d.files[i];
+    r.bytes += blobs[i].size();
+    runtime::Clip clip = f.clip;
+    clip.values = decoded[i];
+    importers::BvhFormat format;
+    std::string text;
+    r.exact =
+        r.exact && decoded[i].size() == f.clip.values.size() &&
+        std::memcmp(decoded[i].data(), f.clip.values.data(), decoded[i].size() * 4) == 0 &&
+        importers::DeserializeBvhFormat(f.record.header_template, f.record.record, &format).ok() &&
+        importers::WriteBvh(clip, format, &text).ok() && text == f.text;
+  }
+  if (blobs_out != nullptr) *blobs_out = std::move(blobs);
+  return r;
+}
+
+Result RunText(const Dataset& d, TextCodec codec, const std::string& name) {
+  Result r{name};
+  std::vector<std::vector<uint8_t>> packed(d.files.size());
+  const auto t0 = Clock::now();
+  for (size_t i = 0; i < d.files.size(); ++i) packed[i] = CompressText(codec, d.files[i].text);
+  r.encode_s = Seconds(t0);
+  const auto t1 = Clock::now();
+  for (size_t i = 0; i < d.files.size(); ++i) {
+    const std::string text = DecompressText(codec, packed[i], d.files[i].text.size());
+    runtime::Clip clip;  // the floats, as a user gets them from a compressed BVH
+    r.exact =
+        r.exact && importers::ReadBvh(text, d.files[i].path, &clip).ok() && text == d.files[i].text;
+  }
+  r.decode_s = Seconds(t1);
+  for (const auto& p : packed) r.bytes += p.size();
+  return r;
+}
+
+Result RunFloats(const Dataset& d, FloatCodec codec, const std::string& name) {
+  Result r{name};
+  std::vector<std::vector<uint8_t>> packed(d.files.size());
+  double encode = 0, decode = 0;
+  for (size_t i = 0; i < d.files.size(); ++i) {
+    const runtime::Clip& clip = d.files[i].clip;
+    const uint32_t F = static_cast<uint32_t>(clip.frame_count),
+                   C = static_cast<uint32_t>(clip.channel_count());
+    std::vector<float> cm(clip.values.size()), back(clip.values.size());
+    const auto t0 = Clock::now();
+    for (uint32_t f = 0; f < F; ++f) {
+      for (uint32_t c = 0; c < C; ++c) cm[size_t{c} * F + f] = clip.values[size_t{f} * C + c];
+    }
+    packed[i] = CompressFloats(codec, cm, F, C);
+    encode += Seconds(t0);
+    const auto t1 = Clock::now();
+    r.exact = DecompressFloats(codec, packed[i], F, C, back) && r.exact;
+    std::vector<float> frame_major(back.size());
+    for (uint32_t f = 0; f < F; ++f) {
+      for (uint32_t c = 0; c < C; ++c) frame_major[size_t{f} * C + c] = back[size_t{c} * F + f];
+    }
+    decode += Seconds(t1);
+    r.exact = r.exact && std::memcmp(frame_major.data(), clip.values.data(), back.size() * 4) == 0;
+    r.bytes += packed[i].size();
+  }
+  r.bytes += d.format_bytes;
+  r.encode_s = encode;
+  r.decode_s = decode;
+  return r;
+}
+
+nlohmann::json Report(const Dataset& d, const std::vector<Result>& results, const char* title) {
+  std::printf("\n%s: %s (%zu files, %zu bytes of BVH, %zu values, %zu varying)\n", title,
+              d.name.c_str(), d.files.size(), d.bvh_bytes, d.values, d.varying_values);
+  std::printf("%-34s %12s %7s %9s %11s %12s %10s\n", "method", "bytes", "% BVH", "bits/var",
+              "enc MB/s", "dec Mval/s", "bit-exact");
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Result& r : results) {
+    const double pct = 100.0 * double(r.bytes) / double(d.bvh_bytes);
+    const double bits = 8.0 * double(r.bytes) / double(d.varying_values);
+    const double enc = r.encode_s > 0 ? double(d.bvh_bytes) / r.encode_s / 1e6 : 0;
+    const double dec = r.decode_s > 0 ? double(d.values) / r.decode_s / 1e6 : 0;
+    std::printf("%-34s %12zu %6.2f%% %9.2f %11.1f %12.1f %10s\n", r.method.c_str(), r.bytes, pct,
+                bits, enc, dec, r.exact ? "yes" : "NO");
+    rows.push_back({{"method", r.method},
+                    {"bytes", r.bytes},
+                    {"percent_of_bvh", pct},
+                    {"bits_per_varying_value", bits},
+                    {"encode_mb_per_s", enc},
+                    {"decode_mvalues_per_s", dec},
+                    {"bit_exact", r.exact}});
+  }
+  return rows;
+}
+
+// Decode time of a 1-second window at random places, through the allocation-free job.
+nlohmann::json WindowLatency(const Dataset& d, const std::vector<std::vector<uint8_t>>& blobs) {
+  std::mt19937 rng(1);
+  std::vector<double> us;
+  std::vector<float> out;
+  std::vector<uint8_t> scratch;
+  for (int rep = 0; rep < 4000; ++rep) {
+    const size_t i = rng() % blobs.size();
+    runtime::CodecInfo info;
+    if (!runtime::ReadCodecInfo(blobs[i], &info).ok()) continue;
+    const uint32_t window = static_cast<uint32_t>(std::lround(1.0 / d.files[i].clip.frame_time));
+    if (info.frame_count < window) continue;
+    const uint32_t first = static_cast<uint32_t>(rng() % (info.frame_count - window + 1));
+    out.resize(size_t{window} * info.channel_count);
+    scratch.resize(info.scratch_bytes);
+    const auto t0 = Clock::now();
+    const runtime::DecodeFramesJob job{blobs[i], first, window, out, scratch};
+    if (!job.Run().ok()) continue;
+    us.push_back(Seconds(t0) * 1e6);
+  }
+  std::sort(us.begin(), us.end());
+  double mean = 0;
+  for (double u : us) mean += u;
+  mean /= double(us.size());
+  const double p50 = us[us.size() / 2], p99 = us[us.size() * 99 / 100], worst = us.back();
+  std::printf(
+      "1-second window decode (%zu random windows): mean %.1f us, median %.1f us, p99 %.1f us, max "
+      "%.1f us\n",
+      us.size(), mean, p50, p99, worst);
+  return {{"windows", us.size()},
+          {"mean_us", mean},
+          {"p50_us", p50},
+          {"p99_us", p99},
+          {"max_us", worst}};
+}
+
+}  // namespace
+}  // namespace mocapdb::bench
+
+int main(int argc, char** argv) {
+  using namespace mocapdb;
+  using namespace mocapdb::bench;
+  CLI::App app{"codec_bench: mocapdb's codec against xz, zstd, bzip2, fpzip, zfp and blosc"};
+  std::vector<std::string> folders;
+  std::string json_path;
+  bool ablation = true;
+  app.add_option("folders", folders, "Folders of BVH files")->required();
+  app.add_option("--json", json_path, "Write the results as JSON here");
+  app.add_flag("!--no-ablation", ablation, "Skip the table of the codec's ideas one by one");
+  CLI11_PARSE(app, argc, argv);
+
+  nlohmann::json all = nlohmann::json::object();
+  for (const std::string& folder : folders) {
+    Dataset d;
+    d.name = folder;
+    if (runtime::Status s = Load(folder, &d); !s.ok()) {
+      std::fprintf(stderr, "error: %s\n", s.message().c_str());
+      return 1;
+    }
+    std::vector<std::vector<uint8_t>> blobs;
+    runtime::CodecOptions paper;
+    paper.mode = runtime::CodecMode::kPaper;
+    std::vector<Result> results = {
+        RunMocapdb(d, "mocapdb (best)", {}, &blobs),
+        RunMocapdb(d, "mocapdb (paper APP mode)", paper),
+        RunText(d, TextCodec::kXz9, "xz -9 (text)"),
+        RunText(d, TextCodec::kZstd19, "zstd -19 (text)"),
+        RunText(d, TextCodec::kBzip2_9, "bzip2 -9 (text)"),
+        RunFloats(d, FloatCodec::kFpzip1D, "fpzip lossless, 1D per channel"),
+        RunFloats(d, FloatCodec::kZfpReversible1D, "zfp reversible, 1D per channel"),
+        RunFloats(d, FloatCodec::kBloscZstd, "blosc shuffle + zstd 9"),
+        RunFloats(d, FloatCodec::kBloscLz4, "blosc shuffle + lz4 9"),
+    };
+    nlohmann::json j = {{"bvh_bytes", d.bvh_bytes},
+                        {"files", d.files.size()},
+                        {"values", d.values},
+                        {"varying_values", d.varying_values},
+                        {"format_record_bytes", d.format_bytes},
+                        {"methods", Report(d, results, "Compression")}};
+    std::printf("(reference: the paper's Table 1 reports 10.24 MB for a 39 MB database, 26%%)\n");
+    j["window_1s"] = WindowLatency(d, blobs);
+    if (ablation) {
+      auto with = [](auto change) {
+        runtime::CodecOptions o;
+        change(o);
+        return o;
+      };
+      std::vector<Result> steps = {
+          RunMocapdb(d, "paper APP only (alpha per cluster)", paper),
+          RunMocapdb(d, "time predictors only",
+                     with([](auto& o) { o.parent_predictors = o.sibling_predictors = false; })),
+          RunMocapdb(d, "time + parent (APP) predictors",
+                     with([](auto& o) { o.sibling_predictors = false; })),
+          RunMocapdb(d, "time + parent + sibling (best)", {}),
+          RunMocapdb(d, "best, float32 bits (no decimal)",
+                     with([](auto& o) { o.decimal_values = false; })),
+          RunMocapdb(d, "best, restart every cluster",
+                     with([](auto& o) { o.restart_clusters = 1; })),
+          RunMocapdb(d, "best, restart every 4 clusters",
+                     with([](auto& o) { o.restart_clusters = 4; })),
+      };
+      j["ablation"] = Report(d, steps, "Ablation");
+    }
+    all[folder] = j;
+  }
+  if (!json_path.empty()) {
+    if (runtime::Status s = importers::WriteFileAtomic(json_path, all.dump(2) + "\n"); !s.ok()) {
+      std::fprintf(stderr, "error: %s\n", s.message().c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
