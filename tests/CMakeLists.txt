@@ -38,3 +38,12 @@ set_tests_properties(cli.list_assets PROPERTIES PASS_REGULAR_EXPRESSION
   "walk_001 +21 +66 +61 +30\\.00 +2\\.000s +bvh +content=walk take=001")
 add_test(NAME cli.list_bad_file COMMAND mocapdb list ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh)
 set_tests_properties(cli.list_bad_file PROPERTIES WILL_FAIL TRUE)
+
+# The benchmark runs and every method in it round-trips exactly (no timing is asserted).
+if(MOCAPDB_BUILD_BENCH)
+  add_test(NAME bench.codec_bench_assets
+    COMMAND codec_bench ${PROJECT_SOURCE_DIR}/assets/bvh --no-ablation)
+  set_tests_properties(bench.codec_bench_assets PROPERTIES
+    PASS_REGULAR_EXPRESSION "mocapdb \\(best\\) .* yes"
+    FAIL_REGULAR_EXPRESSION " NO\n")
+endif()

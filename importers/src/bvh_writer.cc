@@ -103,19 +103,158 @@ void AppendIndent(std::string* out, int depth) { out->append(static_cast<size_t>
 
 }  // namespace
 
+namespace {
+
+// Lays out a decimal (digits d[0..k), value d.ddd x 10^e10) as printf's %.Pg would print it,
+// given k <= P, so that no rounding is involved. Returns the end of the output.
+char* LayOutGeneral(bool negative, const char* d, int k, int e10, int precision, char* out) {
+  if (negative) *out++ = '-';
+  if (e10 < -4 || e10 >= precision) {
+    *out++ = d[0];
+    if (k > 1) {
+      *out++ = '.';
+      out = std::copy(d + 1, d + k, out);
+    }
+    *out++ = 'e';
+    *out++ = e10 < 0 ? '-' : '+';
+    const int x = e10 < 0 ? -e10 : e10;
+    if (x < 10) *out++ = '0';
+    return std::to_chars(out, out + 8, x).ptr;
+  }
+  if (e10 < 0) {
+    *out++ = '0';
+    *out++ = '.';
+    out = std::fill_n(out, -e10 - 1, '0');
+    return std::copy(d, d + k, out);
+  }
+  for (int i = 0; i <= e10; ++i) *out++ = i < k ? d[i] : '0';
+  if (k > e10 + 1) {
+    *out++ = '.';
+    out = std::copy(d + e10 + 1, d + k, out);
+  }
+  return out;
+}
+
+// Same for %.Df, given the decimal has at most D decimals.
+char* LayOutFixed(bool negative, const char* d, int k, int e10, int decimals, char* out) {
+  if (negative) *out++ = '-';
+  if (e10 < 0) {
+    *out++ = '0';
+  } else {
+    for (int i = 0; i <= e10; ++i) *out++ = i < k ? d[i] : '0';
+  }
+  if (decimals == 0) return out;
+  *out++ = '.';
+  for (int j = 1; j <= decimals; ++j) {  // digit at 10^-j
+    const int i = e10 + j;
+    *out++ = i >= 0 && i < k ? d[i] : '0';
+  }
+  return out;
+}
+
+}  // namespace
+
 size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
-  // The shortest decimal that reads back as `value`, as a double...
-  char shortest[64];
-  const auto rs = std::to_chars(shortest, shortest + sizeof(shortest), value);
+  // The shortest decimal that reads back as `value`...
+  char sci[48];
+  const auto rs = std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
+  const char* p = sci;
+  const bool negative = *p == '-';
+  if (negative) ++p;
+  char digits[16];
+  int k = 0;
+  for (; p < rs.ptr && *p != 'e' && k < 16; ++p) {
+    if (*p != '.') digits[k++] = *p;
+  }
+  int e10 = 0;
+  if (p < rs.ptr && *p == 'e') std::from_chars(p + 1 + (p[1] == '+'), rs.ptr, e10);
+  const bool zero = k == 1 && digits[0] == '0';
+  // ...printed as printf would print it. When the decimal fits the format no rounding happens
+  // and the digits are laid out directly; otherwise printf semantics through to_chars.
+  if (number.kind == BvhNumberFormat::Kind::kGeneral && k <= number.digits && number.digits > 0) {
+    if (zero) e10 = 0;
+    return static_cast<size_t>(LayOutGeneral(negative, digits, k, e10, number.digits, buffer) -
+                               buffer);
+  }
+  // (Fixed: only while the double of the decimal is within half a unit of the last decimal, so
+  // printf's rounding gives back the decimal itself.)
+  if (number.kind == BvhNumberFormat::Kind::kFixed && (zero || k - 1 - e10 <= number.digits) &&
+      e10 + number.digits < 15) {
+    if (zero) e10 = 0;
+    return static_cast<size_t>(LayOutFixed(negative, digits, k, e10, number.digits, buffer) -
+                               buffer);
+  }
   double decimal = 0;
-  std::from_chars(shortest, rs.ptr, decimal);
-  // ...printed with printf semantics (to_chars with a precision is specified as printf).
+  std::from_chars(sci, rs.ptr, decimal);
   const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
                                                                 : std::chars_format::general;
   const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, decimal, fmt,
                                static_cast<int>(number.digits));
   return static_cast<size_t>(r.ptr - buffer);
 }
+
+namespace {
+
+// True if FormatBvhNumber(value, number) would print exactly `token` (which parsed to value).
+// A token of at most 6 significant digits is the shortest decimal of its float (6 digits always
+// round-trip through float32, and a shorter decimal cannot fall in the float's rounding interval),
+// so its own digits are laid out and compared: no float-to-text conversion. Others take the
+// general path.
+bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
+  const char* p = token.data();
+  const char* end = p + token.size();
+  const bool negative = p < end && *p == '-';
+  if (negative) ++p;
+  char digits[16];
+  int k = 0, int_len = 0, first = -1, last = -1, count = 0;
+  bool point = false;
+  for (; p < end && *p != 'e' && *p != 'E'; ++p) {
+    if (*p == '.') {
+      if (point) return false;
+      point = true;
+      continue;
+    }
+    if (*p < '0' || *p > '9') return false;  // '+', '.5'-style or junk: printf never writes it
+    if (!point) ++int_len;
+    if (*p != '0') {
+      if (first < 0) first = count;
+      last = count;
+    }
+    if (first >= 0 && k < 16) digits[k++] = *p;
+    ++count;
+  }
+  int exp = 0;
+  if (p < end) {
+    const char* e = p + 1 + (p + 1 < end && p[1] == '+');
+    if (std::from_chars(e, end, exp).ptr != end) return false;
+  }
+  const int significant = first < 0 ? 1 : last - first + 1;
+  if (significant > 6) {
+    return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+  }
+  int e10 = 0;
+  if (first < 0) {
+    digits[0] = '0';
+  } else {
+    e10 = int_len - 1 - first + exp;
+  }
+  k = significant;
+  // More digits than the format keeps: printf would round to another decimal, not the token.
+  char* out = nullptr;
+  if (number.kind == BvhNumberFormat::Kind::kGeneral) {
+    if (k > number.digits) return false;
+    out = LayOutGeneral(negative, digits, k, e10, number.digits, buffer);
+  } else {
+    if (first >= 0 && k - 1 - e10 > number.digits) return false;
+    if (e10 + number.digits >= 15) {
+      return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+    }
+    out = LayOutFixed(negative, digits, k, e10, number.digits, buffer);
+  }
+  return std::string_view(buffer, static_cast<size_t>(out - buffer)) == token;
+}
+
+}  // namespace
 
 void AppendFrameLine(std::span<const float> frame, uint64_t first_index, const BvhFormat& format,
                      size_t* next_exception, std::string* out) {
@@ -188,11 +327,12 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
   size_t best_misses = sample.size() + 1;
   for (const BvhNumberFormat& candidate : CandidateFormats(sample)) {
     size_t misses = 0;
-    for (size_t i = 0; i < sample.size(); ++i) {
+    for (size_t i = 0; i < sample.size() && misses < best_misses; ++i) {
       const float v = clip.values[i];
-      misses += std::string_view(buffer, FormatBvhNumber(v, candidate, buffer)) != sample[i];
+      misses += !TokenMatches(sample[i], v, candidate, buffer);
     }
     if (misses < best_misses) best_misses = misses, format->number = candidate;
+    if (best_misses == 0) break;  // nothing beats a format that reproduces every token
   }
 
   // Every line must follow the layout; tokens the format misses become exceptions.
@@ -218,7 +358,7 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
       }
       const std::string_view token = motion.substr(pos, end - pos);
       if (token.empty()) return MarkVerbatim(motion, format);
-      if (std::string_view(buffer, FormatBvhNumber(frame[c], format->number, buffer)) != token) {
+      if (!TokenMatches(token, frame[c], format->number, buffer)) {
         if (format->exceptions.size() >= max_exceptions) return MarkVerbatim(motion, format);
         format->exceptions.push_back({static_cast<uint64_t>(f) * channels + c, std::string(token)});
       }

@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <charconv>
+#include <cmath>
 #include <cstring>
+#include <random>
 
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/runtime/kinematics.h"
@@ -338,17 +341,62 @@ TEST(BvhFormatRecord, RoundTripsAndSharesTheHeaderTemplate) {
 TEST(BvhFormatRecord, DamagedRecordsAreErrors) {
   Clip clip;
   BvhFormat format;
-  ASSERT_TRUE(ReadBvh(Header("2 Xposition Yposition", 2) + "1.5 2\n3 4.25\n", "t.bvh", &clip,
-                      &format)
-                  .ok());
+  ASSERT_TRUE(
+      ReadBvh(Header("2 Xposition Yposition", 2) + "1.5 2\n3 4.25\n", "t.bvh", &clip, &format)
+          .ok());
   const SerializedBvhFormat s = SerializeBvhFormat(format);
   BvhFormat back;
   for (size_t len = 0; len < s.record.size(); ++len) {
-    EXPECT_FALSE(DeserializeBvhFormat(s.header_template, std::span(s.record).first(len), &back).ok());
+    EXPECT_FALSE(
+        DeserializeBvhFormat(s.header_template, std::span(s.record).first(len), &back).ok());
   }
   std::vector<uint8_t> longer = s.record;
   longer.push_back(0);
   EXPECT_FALSE(DeserializeBvhFormat(s.header_template, longer, &back).ok());
+}
+
+}  // namespace
+}  // namespace mocapdb::importers
+
+namespace mocapdb::importers {
+namespace {
+
+// printf of the float's shortest decimal, computed the slow, obvious way.
+std::string ReferenceFormat(float v, BvhNumberFormat number) {
+  char shortest[64], out[128];
+  *std::to_chars(shortest, shortest + 63, v, std::chars_format::scientific).ptr = '\0';
+  const double d = std::strtod(shortest, nullptr);
+  std::snprintf(out, sizeof(out), number.kind == BvhNumberFormat::Kind::kFixed ? "%.*f" : "%.*g",
+                int(number.digits), d);
+  return out;
+}
+
+TEST(Bvh, FormatBvhNumberMatchesPrintfOfTheShortestDecimal) {
+  std::mt19937 rng(3);
+  char b[96];
+  int checked = 0;
+  for (int i = 0; i < 200000; ++i) {
+    float v;
+    if (i % 3 == 0) {  // decimal-looking values, like BVH text
+      char text[32];
+      std::snprintf(text, sizeof(text), "%.*g", 1 + int(rng() % 9),
+                    std::ldexp(double(rng()) / 4294967296.0 - 0.5, int(rng() % 40) - 20));
+      v = std::strtof(text, nullptr);
+    } else {
+      const uint32_t u = static_cast<uint32_t>(rng());
+      std::memcpy(&v, &u, 4);
+      if (!std::isfinite(v)) continue;
+    }
+    for (BvhNumberFormat number :
+         {BvhNumberFormat{BvhNumberFormat::Kind::kGeneral, uint8_t(1 + i % 9)},
+          BvhNumberFormat{BvhNumberFormat::Kind::kFixed, uint8_t(i % 12)}}) {
+      if (number.kind == BvhNumberFormat::Kind::kFixed && std::fabs(v) > 1e30f) continue;
+      ASSERT_EQ(std::string(b, FormatBvhNumber(v, number, b)), ReferenceFormat(v, number))
+          << v << " kind " << int(number.kind) << " digits " << int(number.digits);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 300000);
 }
 
 }  // namespace

@@ -199,8 +199,9 @@ inline int64_t PredictionIndex(NumberSystem ns, double prediction, int64_t fallb
     if (a < 1e-60) return negative ? -1 : 0;
     const PowTable& pow = kPowTable;
     int e10 = (BinaryExponent(a) * 78913) >> 18;  // floor(log10(2) * floor(log2(a)))
-    if (a >= pow(e10 + 1)) ++e10;
-    if (a < pow(e10)) --e10;
+    // The binary estimate is one low a third of the time: correct it without a branch.
+    e10 += a >= pow(e10 + 1);
+    e10 -= a < pow(e10);
     int q = e10 - (p - 1);
     int64_t m = static_cast<int64_t>(a * pow(-q) + 0.5);  // < 10^(P+1): truncation is floor
     if (m >= kPow10i[p]) m = kPow10i[p - 1], ++q;
