@@ -86,28 +86,54 @@ runtime::Status Load(const std::string& folder, Dataset* d) {
   return runtime::Status::Ok();
 }
 
-// mocapdb: parse + encode (the input is BVH text), then decode and re-export.
+// Each timed pass runs this many times and keeps the fastest (the first pass of a process pays
+// page faults and cold caches that a steady state does not).
+int g_repeats = 2;
+
+template <typename Fn>
+double BestTime(Fn&& fn) {
+  double best = 1e300;
+  for (int i = 0; i < g_repeats; ++i) {
+    const auto t0 = Clock::now();
+    fn();
+    best = std::min(best, Seconds(t0));
+  }
+  return best;
+}
+
+// mocapdb: parse + format record + encode (the input is BVH text); decode the way an engine does
+// (hash check, then the allocation-free job into a reused buffer); re-export and compare.
 Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::CodecOptions& options,
                   std::vector<std::vector<uint8_t>>* blobs_out = nullptr) {
   Result r{name};
   std::vector<std::vector<uint8_t>> blobs(d.files.size());
-  const auto t0 = Clock::now();
-  for (size_t i = 0; i < d.files.size(); ++i) {
-    runtime::Clip clip;
-    importers::BvhFormat format;
-    if (!importers::ReadBvh(d.files[i].text, d.files[i].path, &clip, &format).ok() ||
-        !runtime::EncodeClip(clip, options, &blobs[i]).ok()) {
-      r.exact = false;
+  r.encode_s = BestTime([&] {
+    for (size_t i = 0; i < d.files.size(); ++i) {
+      runtime::Clip clip;
+      importers::BvhFormat format;
+      if (!importers::ReadBvh(d.files[i].text, d.files[i].path, &clip, &format).ok() ||
+          !runtime::EncodeClip(clip, options, &blobs[i]).ok()) {
+        r.exact = false;
+      }
+      (void)importers::SerializeBvhFormat(format);
     }
-    (void)importers::SerializeBvhFormat(format);
-  }
-  r.encode_s = Seconds(t0);
+  });
   std::vector<std::vector<float>> decoded(d.files.size());
-  const auto t1 = Clock::now();
-  for (size_t i = 0; i < d.files.size(); ++i) {
-    if (!runtime::DecodeClipValues(blobs[i], &decoded[i]).ok()) r.exact = false;
-  }
-  r.decode_s = Seconds(t1);
+  for (size_t i = 0; i < d.files.size(); ++i) decoded[i].resize(d.files[i].clip.values.size());
+  std::vector<uint8_t> scratch;
+  r.decode_s = BestTime([&] {
+    for (size_t i = 0; i < d.files.size(); ++i) {
+      runtime::CodecInfo info;
+      if (!runtime::ReadCodecInfo(blobs[i], &info).ok() ||
+          decoded[i].size() != size_t{info.frame_count} * info.channel_count) {
+        r.exact = false;
+        continue;
+      }
+      if (scratch.size() < info.scratch_bytes) scratch.resize(info.scratch_bytes);
+      const runtime::DecodeFramesJob job{blobs[i], 0, info.frame_count, decoded[i], scratch};
+      if (!job.Run().ok()) r.exact = false;
+    }
+  });
   r.bytes = d.format_bytes;
   for (size_t i = 0; i < d.files.size(); ++i) {
     const File& f = d.files[i];
@@ -116,11 +142,10 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
     clip.values = decoded[i];
     importers::BvhFormat format;
     std::string text;
-    r.exact =
-        r.exact && decoded[i].size() == f.clip.values.size() &&
-        std::memcmp(decoded[i].data(), f.clip.values.data(), decoded[i].size() * 4) == 0 &&
-        importers::DeserializeBvhFormat(f.record.header_template, f.record.record, &format).ok() &&
-        importers::WriteBvh(clip, format, &text).ok() && text == f.text;
+    r.exact = r.exact && decoded[i].size() == f.clip.values.size() &&
+              std::memcmp(decoded[i].data(), f.clip.values.data(), decoded[i].size() * 4) == 0 &&
+              importers::DeserializeBvhFormat(f.record.header_template, f.record.record, &format).ok() &&
+              importers::WriteBvh(clip, format, &text).ok() && text == f.text;
   }
   if (blobs_out != nullptr) *blobs_out = std::move(blobs);
   return r;
@@ -144,34 +169,45 @@ Result RunText(const Dataset& d, TextCodec codec, const std::string& name) {
   return r;
 }
 
+// Float peers get the channel-major series they do best on; the transposition is timed with
+// them, since it is part of getting frame-major floats in and out.
 Result RunFloats(const Dataset& d, FloatCodec codec, const std::string& name) {
   Result r{name};
-  std::vector<std::vector<uint8_t>> packed(d.files.size());
-  double encode = 0, decode = 0;
-  for (size_t i = 0; i < d.files.size(); ++i) {
-    const runtime::Clip& clip = d.files[i].clip;
-    const uint32_t F = static_cast<uint32_t>(clip.frame_count),
-                   C = static_cast<uint32_t>(clip.channel_count());
-    std::vector<float> cm(clip.values.size()), back(clip.values.size());
-    const auto t0 = Clock::now();
-    for (uint32_t f = 0; f < F; ++f) {
-      for (uint32_t c = 0; c < C; ++c) cm[size_t{c} * F + f] = clip.values[size_t{f} * C + c];
+  const size_t n = d.files.size();
+  std::vector<std::vector<uint8_t>> packed(n);
+  std::vector<std::vector<float>> decoded(n);
+  std::vector<float> cm;
+  r.encode_s = BestTime([&] {
+    for (size_t i = 0; i < n; ++i) {
+      const runtime::Clip& clip = d.files[i].clip;
+      const uint32_t F = static_cast<uint32_t>(clip.frame_count);
+      const uint32_t C = static_cast<uint32_t>(clip.channel_count());
+      cm.resize(clip.values.size());
+      for (uint32_t f = 0; f < F; ++f) {
+        for (uint32_t c = 0; c < C; ++c) cm[size_t{c} * F + f] = clip.values[size_t{f} * C + c];
+      }
+      packed[i] = CompressFloats(codec, cm, F, C);
     }
-    packed[i] = CompressFloats(codec, cm, F, C);
-    encode += Seconds(t0);
-    const auto t1 = Clock::now();
-    r.exact = DecompressFloats(codec, packed[i], F, C, back) && r.exact;
-    std::vector<float> frame_major(back.size());
-    for (uint32_t f = 0; f < F; ++f) {
-      for (uint32_t c = 0; c < C; ++c) frame_major[size_t{f} * C + c] = back[size_t{c} * F + f];
+  });
+  r.decode_s = BestTime([&] {
+    for (size_t i = 0; i < n; ++i) {
+      const runtime::Clip& clip = d.files[i].clip;
+      const uint32_t F = static_cast<uint32_t>(clip.frame_count);
+      const uint32_t C = static_cast<uint32_t>(clip.channel_count());
+      cm.resize(clip.values.size());
+      decoded[i].resize(clip.values.size());
+      r.exact = DecompressFloats(codec, packed[i], F, C, cm) && r.exact;
+      for (uint32_t f = 0; f < F; ++f) {
+        for (uint32_t c = 0; c < C; ++c) decoded[i][size_t{f} * C + c] = cm[size_t{c} * F + f];
+      }
     }
-    decode += Seconds(t1);
-    r.exact = r.exact && std::memcmp(frame_major.data(), clip.values.data(), back.size() * 4) == 0;
+  });
+  for (size_t i = 0; i < n; ++i) {
+    const std::vector<float>& original = d.files[i].clip.values;
+    r.exact = r.exact && std::memcmp(decoded[i].data(), original.data(), original.size() * 4) == 0;
     r.bytes += packed[i].size();
   }
   r.bytes += d.format_bytes;
-  r.encode_s = encode;
-  r.decode_s = decode;
   return r;
 }
 
@@ -248,6 +284,8 @@ int main(int argc, char** argv) {
   app.add_option("folders", folders, "Folders of BVH files")->required();
   app.add_option("--json", json_path, "Write the results as JSON here");
   app.add_flag("!--no-ablation", ablation, "Skip the table of the codec's ideas one by one");
+  app.add_option("--repeats", g_repeats, "Timed passes per method; the fastest is reported")
+      ->check(CLI::Range(1, 100));
   CLI11_PARSE(app, argc, argv);
 
   nlohmann::json all = nlohmann::json::object();
