@@ -104,20 +104,26 @@ double BestTime(Fn&& fn) {
 // mocapdb: parse + format record + encode (the input is BVH text); decode the way an engine does
 // (hash check, then the allocation-free job into a reused buffer); re-export and compare.
 Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::CodecOptions& options,
-                  std::vector<std::vector<uint8_t>>* blobs_out = nullptr) {
+                  std::vector<std::vector<uint8_t>>* blobs_out = nullptr,
+                  runtime::CodecStats* stats = nullptr) {
   Result r{name};
   std::vector<std::vector<uint8_t>> blobs(d.files.size());
+  std::vector<runtime::CodecStats> clip_stats(d.files.size());
   r.encode_s = BestTime([&] {
     for (size_t i = 0; i < d.files.size(); ++i) {
       runtime::Clip clip;
       importers::BvhFormat format;
       if (!importers::ReadBvh(d.files[i].text, d.files[i].path, &clip, &format).ok() ||
-          !runtime::EncodeClip(clip, options, &blobs[i]).ok()) {
+          !runtime::EncodeClip(clip, options, &blobs[i], &clip_stats[i]).ok()) {
         r.exact = false;
       }
       (void)importers::SerializeBvhFormat(format);
     }
   });
+  if (stats != nullptr) {
+    *stats = {};
+    for (const runtime::CodecStats& s : clip_stats) stats->Add(s);
+  }
   std::vector<std::vector<float>> decoded(d.files.size());
   for (size_t i = 0; i < d.files.size(); ++i) decoded[i].resize(d.files[i].clip.values.size());
   std::vector<uint8_t> scratch;
@@ -297,10 +303,11 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::vector<std::vector<uint8_t>> blobs;
+    runtime::CodecStats stats;
     runtime::CodecOptions paper;
     paper.mode = runtime::CodecMode::kPaper;
     std::vector<Result> results = {
-        RunMocapdb(d, "mocapdb (best)", {}, &blobs),
+        RunMocapdb(d, "mocapdb (best)", {}, &blobs, &stats),
         RunMocapdb(d, "mocapdb (paper APP mode)", paper),
         RunText(d, TextCodec::kXz9, "xz -9 (text)"),
         RunText(d, TextCodec::kZstd19, "zstd -19 (text)"),
@@ -316,7 +323,26 @@ int main(int argc, char** argv) {
                         {"varying_values", d.varying_values},
                         {"format_record_bytes", d.format_bytes},
                         {"methods", Report(d, results, "Compression")}};
+    j["best_mode_stats"] = {{"mantissa_bits", stats.mantissa_bits},
+                            {"range_coded_bytes", stats.range_coded_bytes},
+                            {"restart_bits", stats.restart_bits},
+                            {"choice_bits", stats.choice_bits},
+                            {"table_bytes", stats.header_bytes},
+                            {"constant_channels", stats.constant_channels},
+                            {"general_channels", stats.general_channels},
+                            {"fixed_channels", stats.fixed_channels},
+                            {"float_channels", stats.float_channels}};
     std::printf("(reference: the paper's Table 1 reports 10.24 MB for a 39 MB database, 26%%)\n");
+    // Where the best mode's bytes go.
+    const double varying = double(d.varying_values);
+    std::printf("best mode, bits per varying value: residual low bits %.2f, range-coded lengths and "
+                "flags %.2f, restart frames %.2f, raw predictor ids %.2f, tables %.2f\n",
+                double(stats.mantissa_bits) / varying, 8.0 * double(stats.range_coded_bytes) / varying,
+                double(stats.restart_bits) / varying, double(stats.choice_bits) / varying,
+                8.0 * double(stats.header_bytes) / varying);
+    std::printf("best mode, channels: %u constant, %u general decimal, %u fixed decimal, %u float bits\n",
+                stats.constant_channels, stats.general_channels, stats.fixed_channels,
+                stats.float_channels);
     j["window_1s"] = WindowLatency(d, blobs);
     if (ablation) {
       auto with = [](auto change) {
