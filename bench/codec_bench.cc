@@ -148,10 +148,11 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
     clip.values = decoded[i];
     importers::BvhFormat format;
     std::string text;
-    r.exact = r.exact && decoded[i].size() == f.clip.values.size() &&
-              std::memcmp(decoded[i].data(), f.clip.values.data(), decoded[i].size() * 4) == 0 &&
-              importers::DeserializeBvhFormat(f.record.header_template, f.record.record, &format).ok() &&
-              importers::WriteBvh(clip, format, &text).ok() && text == f.text;
+    r.exact =
+        r.exact && decoded[i].size() == f.clip.values.size() &&
+        std::memcmp(decoded[i].data(), f.clip.values.data(), decoded[i].size() * 4) == 0 &&
+        importers::DeserializeBvhFormat(f.record.header_template, f.record.record, &format).ok() &&
+        importers::WriteBvh(clip, format, &text).ok() && text == f.text;
   }
   if (blobs_out != nullptr) *blobs_out = std::move(blobs);
   return r;
@@ -175,6 +176,13 @@ Result RunText(const Dataset& d, TextCodec codec, const std::string& name) {
   return r;
 }
 
+// rows x cols -> cols x rows.
+void Transpose(std::span<const float> in, uint32_t rows, uint32_t cols, std::span<float> out) {
+  for (uint32_t r = 0; r < rows; ++r) {
+    for (uint32_t c = 0; c < cols; ++c) out[size_t{c} * rows + r] = in[size_t{r} * cols + c];
+  }
+}
+
 // Float peers get the channel-major series they do best on; the transposition is timed with
 // them, since it is part of getting frame-major floats in and out.
 Result RunFloats(const Dataset& d, FloatCodec codec, const std::string& name) {
@@ -189,9 +197,7 @@ Result RunFloats(const Dataset& d, FloatCodec codec, const std::string& name) {
       const uint32_t F = static_cast<uint32_t>(clip.frame_count);
       const uint32_t C = static_cast<uint32_t>(clip.channel_count());
       cm.resize(clip.values.size());
-      for (uint32_t f = 0; f < F; ++f) {
-        for (uint32_t c = 0; c < C; ++c) cm[size_t{c} * F + f] = clip.values[size_t{f} * C + c];
-      }
+      Transpose(clip.values, F, C, cm);
       packed[i] = CompressFloats(codec, cm, F, C);
     }
   });
@@ -203,9 +209,7 @@ Result RunFloats(const Dataset& d, FloatCodec codec, const std::string& name) {
       cm.resize(clip.values.size());
       decoded[i].resize(clip.values.size());
       r.exact = DecompressFloats(codec, packed[i], F, C, cm) && r.exact;
-      for (uint32_t f = 0; f < F; ++f) {
-        for (uint32_t c = 0; c < C; ++c) decoded[i][size_t{f} * C + c] = cm[size_t{c} * F + f];
-      }
+      Transpose(cm, C, F, decoded[i]);
     }
   });
   for (size_t i = 0; i < n; ++i) {
@@ -335,14 +339,16 @@ int main(int argc, char** argv) {
     std::printf("(reference: the paper's Table 1 reports 10.24 MB for a 39 MB database, 26%%)\n");
     // Where the best mode's bytes go.
     const double varying = double(d.varying_values);
-    std::printf("best mode, bits per varying value: residual low bits %.2f, range-coded lengths and "
-                "flags %.2f, restart frames %.2f, raw predictor ids %.2f, tables %.2f\n",
-                double(stats.mantissa_bits) / varying, 8.0 * double(stats.range_coded_bytes) / varying,
-                double(stats.restart_bits) / varying, double(stats.choice_bits) / varying,
-                8.0 * double(stats.header_bytes) / varying);
-    std::printf("best mode, channels: %u constant, %u general decimal, %u fixed decimal, %u float bits\n",
-                stats.constant_channels, stats.general_channels, stats.fixed_channels,
-                stats.float_channels);
+    std::printf(
+        "best mode, bits per varying value: residual low bits %.2f, range-coded lengths and "
+        "flags %.2f, restart frames %.2f, raw predictor ids %.2f, tables %.2f\n",
+        double(stats.mantissa_bits) / varying, 8.0 * double(stats.range_coded_bytes) / varying,
+        double(stats.restart_bits) / varying, double(stats.choice_bits) / varying,
+        8.0 * double(stats.header_bytes) / varying);
+    std::printf(
+        "best mode, channels: %u constant, %u general decimal, %u fixed decimal, %u float bits\n",
+        stats.constant_channels, stats.general_channels, stats.fixed_channels,
+        stats.float_channels);
     j["window_1s"] = WindowLatency(d, blobs);
     if (ablation) {
       auto with = [](auto change) {

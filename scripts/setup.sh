@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config git clang-format
   libeigen3-dev          # runtime: linear algebra
   libtinygltf-dev        # importers: glTF
   nlohmann-json3-dev     # JSON (tinygltf, CLI output)

@@ -47,3 +47,6 @@ if(MOCAPDB_BUILD_BENCH)
     PASS_REGULAR_EXPRESSION "mocapdb \\(best\\) .* yes"
     FAIL_REGULAR_EXPRESSION " NO\n")
 endif()
+
+# The sources follow .clang-format.
+add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
