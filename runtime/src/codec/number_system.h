@@ -78,7 +78,7 @@ inline float DecimalToFloat(int64_t m, int q) {
 }
 
 // 10^e as a double: exact up to 1e22, a fixed product beyond (only used for predictions).
-inline double Pow10(int e) {
+constexpr double Pow10(int e) {
   double d = 1.0;
   while (e > 22) d *= 1e22, e -= 22;
   while (e < -22) d /= 1e22, e += 22;
@@ -90,12 +90,13 @@ inline double Pow10(int e) {
 constexpr int kPowRange = 80;
 struct PowTable {
   double v[2 * kPowRange + 1];
-  PowTable() {
+  constexpr PowTable() : v() {
     for (int e = -kPowRange; e <= kPowRange; ++e) v[e + kPowRange] = Pow10(e);
   }
-  double operator()(int e) const { return v[e + kPowRange]; }
+  constexpr double operator()(int e) const { return v[e + kPowRange]; }
 };
-inline const PowTable kPowTable;  // built before main, no guard on the hot path
+// Built at compile time (IEEE arithmetic, as at run time): no static-initialization order issue.
+inline constexpr PowTable kPowTable{};
 
 // floor(log2(a)) for a finite positive double, from its exponent bits (denormals: close enough
 // for a first guess, corrected by the caller).
