@@ -6,6 +6,7 @@ add_library(mocapdb_runtime
   src/codec/clip_encoder.cc
   src/codec/number_system.cc
   src/kinematics.cc
+  src/motion_index.cc
   src/skeleton.cc
 )
 add_library(mocapdb::runtime ALIAS mocapdb_runtime)

@@ -109,3 +109,50 @@ TEST(FileIo, AtomicWriteReplacesAndLeavesNoTemporary) {
 
 }  // namespace
 }  // namespace mocapdb::importers
+
+#include "mocapdb/runtime/motion_index.h"
+
+namespace mocapdb::importers {
+namespace {
+
+void ExpectFeatureJoints(const std::string& file, const std::array<const char*, 5>& names) {
+  std::vector<ImportedClip> clips;
+  ASSERT_TRUE(ImportFile(file, {}, &clips).ok()) << file;
+  const runtime::Skeleton& sk = clips[0].clip.skeleton;
+  runtime::FeatureJoints f;
+  const Status s = runtime::FindFeatureJoints(sk, {}, &f);
+  ASSERT_TRUE(s.ok()) << file << ": " << s.message();
+  for (int e = 0; e < runtime::kEndEffectorCount; ++e) {
+    EXPECT_EQ(sk.joint_names[f.effectors[e]], names[e]) << file;
+  }
+  std::vector<float> features(size_t(clips[0].clip.frame_count) * runtime::kFeatureDims);
+  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  ASSERT_TRUE((runtime::FeatureJob{&sk, &f, clips[0].clip.values, features, scratch}).Run().ok());
+  const runtime::MotionIndex index = runtime::ComputeMotionIndex(features);
+  EXPECT_GE(index.length(), 1);
+  EXPECT_LE(index.length(), runtime::kFeatureDims);
+}
+
+TEST(FeatureJointsOnFiles, BundledHumanoid) {
+  ExpectFeatureJoints(testing::Assets("bvh/walk_001.bvh"),
+                      {"LeftHand", "RightHand", "LeftFoot", "RightFoot", "Head"});
+  ExpectFeatureJoints(testing::Assets("gltf/walk_004.gltf"),
+                      {"LeftHand", "RightHand", "LeftFoot", "RightFoot", "Head"});
+}
+
+TEST(FeatureJointsOnFiles, BandaiSkeleton) {
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai1/dataset-1_walk_normal_001.bvh");
+  ExpectFeatureJoints(testing::SharedData("bandai1/dataset-1_walk_normal_001.bvh"),
+                      {"Hand_L", "Hand_R", "Foot_L", "Foot_R", "Head"});
+}
+
+TEST(FeatureJointsOnFiles, FoxRigNamesItsFrontPawsHands) {
+  MOCAPDB_REQUIRE_SHARED_DATA("gltf/Fox.gltf");
+  // The quadruped's rig calls its front paws hands; of two foot joints the upper one is taken.
+  ExpectFeatureJoints(
+      testing::SharedData("gltf/Fox.gltf"),
+      {"b_LeftHand_011", "b_RightHand_08", "b_LeftFoot01_017", "b_RightFoot01_021", "b_Head_05"});
+}
+
+}  // namespace
+}  // namespace mocapdb::importers

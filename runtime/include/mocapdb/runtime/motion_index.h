@@ -1,0 +1,79 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "mocapdb/runtime/skeleton.h"
+#include "mocapdb/runtime/status.h"
+
+namespace mocapdb::runtime {
+
+// The paper's features (after Krüger et al.): positions of both hands, both feet and the head.
+enum EndEffector : int { kLeftHand, kRightHand, kLeftFoot, kRightFoot, kHead, kEndEffectorCount };
+constexpr int kFeatureDims = 3 * kEndEffectorCount;  // d = 15
+
+// The joints the features are measured on, and the frame they are expressed in.
+struct FeatureJoints {
+  std::array<int, kEndEffectorCount> effectors{};
+  int root = -1;       // lowest common ancestor of the five: the origin of the feature frame
+  int left_hip = -1;   // the feet chains' first joints below their common ancestor: their
+  int right_hip = -1;  // difference gives the body's left direction, hence its heading
+};
+
+// Finds the joints from their names (case-insensitive): hand or wrist, foot or ankle (toe as a
+// fallback), head; a side from "left"/"right" or an l/r marker ("Hand_L", "l_hand", "LHand"). Among
+// several candidates the one closest to the root wins (so "LeftHand" beats "LeftHandIndex1").
+// Non-empty override names replace the heuristic joint by joint. A joint that cannot be found is
+// an error that names it.
+Status FindFeatureJoints(const Skeleton& skeleton,
+                         const std::array<std::string, kEndEffectorCount>& overrides,
+                         FeatureJoints* out);
+
+// Features of a range of frames: for each frame, the five positions relative to the root joint,
+// in a frame whose y is up (the skeleton's +Y) and whose x points to the body's left (from
+// right hip to left hip, projected on the ground), so a motion has the same features wherever it
+// happens and whichever way it faces. Output: frames x 15 floats. Scratch: joint_count affines.
+struct FeatureJob {
+  const Skeleton* skeleton = nullptr;
+  const FeatureJoints* joints = nullptr;
+  std::span<const float> values;  // frame-major channel values
+  std::span<float> output;
+  std::span<Eigen::Affine3f> scratch;
+  Status Run() const;
+};
+
+// Error-driven curve simplification: starting from the first and last frame, repeatedly keeps the
+// frame farthest from the linear interpolation of its kept neighbours, until `ratio` of the frames
+// (at least 2) are kept. Returns the kept frame numbers, ascending.
+std::vector<uint32_t> SimplifyCurve(std::span<const float> curve, int dims, double ratio);
+
+// A clip's motion index (paper eq. 1-3): the leading eigenvalues of the features' covariance,
+// kept until their accumulated weight exceeds acc_threshold, with their eigenvectors.
+struct MotionIndex {
+  std::vector<float> eigenvalues;   // m, descending
+  std::vector<float> eigenvectors;  // m vectors of kFeatureDims floats, one after another
+  int length() const { return static_cast<int>(eigenvalues.size()); }
+  std::span<const float> vector(int i) const {
+    return std::span<const float>(eigenvectors).subspan(size_t(i) * kFeatureDims, kFeatureDims);
+  }
+};
+constexpr double kAccThreshold = 0.9;
+
+// Covariance (1/n, about the mean) of frames x kFeatureDims features.
+Eigen::MatrixXd FeatureCovariance(std::span<const float> features);
+MotionIndex MotionIndexFromCovariance(const Eigen::MatrixXd& covariance,
+                                      double acc_threshold = kAccThreshold);
+MotionIndex ComputeMotionIndex(std::span<const float> features,
+                               double acc_threshold = kAccThreshold);
+
+// EigenDis (paper eq. 4): sum over i of w_i * |corr(q_i, t_i)|, w_i the query's eigenvalues
+// normalized over its index. |.| because an eigenvector's sign is arbitrary. Terms past the
+// target's length count 0 (the target lacks that direction of motion). In [0, 1]; 1 for an index
+// against itself; 0 for an empty query. Not symmetric (the query's weights), as in the paper.
+double EigenDis(const MotionIndex& query, const MotionIndex& target);
+
+}  // namespace mocapdb::runtime

@@ -1,0 +1,209 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "mocapdb/runtime/motion_index.h"
+
+namespace mocapdb::runtime {
+namespace {
+
+constexpr ChannelType kYXZ[] = {ChannelType::kRotationY, ChannelType::kRotationX,
+                                ChannelType::kRotationZ};
+constexpr ChannelType kRootChannels[] = {ChannelType::kTranslationX, ChannelType::kTranslationY,
+                                         ChannelType::kTranslationZ, ChannelType::kRotationY,
+                                         ChannelType::kRotationX,    ChannelType::kRotationZ};
+
+// A humanoid with the given joint names: {hips, left up-leg, left foot, right up-leg, right
+// foot, spine, head, left arm, left hand, right arm, right hand}.
+Skeleton Humanoid(const std::array<const char*, 11>& n) {
+  Skeleton sk;
+  const int hips = sk.AddJoint(n[0], -1, Eigen::Vector3f::Zero(), kRootChannels);
+  const int lup = sk.AddJoint(n[1], hips, {10, -5, 0}, kYXZ);
+  sk.AddJoint(n[2], lup, {0, -80, 0}, kYXZ);
+  const int rup = sk.AddJoint(n[3], hips, {-10, -5, 0}, kYXZ);
+  sk.AddJoint(n[4], rup, {0, -80, 0}, kYXZ);
+  const int spine = sk.AddJoint(n[5], hips, {0, 20, 0}, kYXZ);
+  sk.AddJoint(n[6], spine, {0, 40, 0}, kYXZ);
+  const int larm = sk.AddJoint(n[7], spine, {15, 30, 0}, kYXZ);
+  sk.AddJoint(n[8], larm, {30, 0, 0}, kYXZ);
+  const int rarm = sk.AddJoint(n[9], spine, {-15, 30, 0}, kYXZ);
+  sk.AddJoint(n[10], rarm, {-30, 0, 0}, kYXZ);
+  return sk;
+}
+
+const std::array<std::string, kEndEffectorCount> kNoOverride{};
+
+TEST(FeatureJoints, FindsJointsAcrossNamingConventions) {
+  const std::array<std::array<const char*, 11>, 4> conventions = {{
+      {"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine", "Head", "LeftArm",
+       "LeftHand", "RightArm", "RightHand"},
+      {"Hips", "UpperLeg_L", "Foot_L", "UpperLeg_R", "Foot_R", "Chest", "Head", "UpperArm_L",
+       "Hand_L", "UpperArm_R", "Hand_R"},  // Bandai
+      {"pelvis", "l_hip", "l_ankle", "r_hip", "r_ankle", "spine", "head", "l_shoulder", "l_wrist",
+       "r_shoulder", "r_wrist"},
+      {"hip", "lthigh", "lfoot", "rthigh", "rfoot", "abdomen", "head", "lshldr", "lhand", "rshldr",
+       "rhand"},
+  }};
+  for (const auto& names : conventions) {
+    const Skeleton sk = Humanoid(names);
+    FeatureJoints f;
+    const Status s = FindFeatureJoints(sk, kNoOverride, &f);
+    ASSERT_TRUE(s.ok()) << names[0] << ": " << s.message();
+    EXPECT_EQ(f.effectors[kLeftHand], 8) << names[8];
+    EXPECT_EQ(f.effectors[kRightHand], 10) << names[10];
+    EXPECT_EQ(f.effectors[kLeftFoot], 2) << names[2];
+    EXPECT_EQ(f.effectors[kRightFoot], 4) << names[4];
+    EXPECT_EQ(f.effectors[kHead], 6);
+    EXPECT_EQ(f.root, 0);
+    EXPECT_EQ(f.left_hip, 1);
+    EXPECT_EQ(f.right_hip, 3);
+  }
+}
+
+TEST(FeatureJoints, PrefersTheJointClosestToTheRoot) {
+  Skeleton sk = Humanoid({"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
+                          "Head", "LeftArm", "LeftHand", "RightArm", "RightHand"});
+  sk.AddJoint("LeftHandIndex1", 8, {3, 0, 0}, kYXZ);
+  sk.AddJoint("LeftToeBase", 2, {0, 0, 10}, kYXZ);
+  FeatureJoints f;
+  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &f).ok());
+  EXPECT_EQ(f.effectors[kLeftHand], 8);
+  EXPECT_EQ(f.effectors[kLeftFoot], 2);
+}
+
+TEST(FeatureJoints, OverridesAndClearErrors) {
+  const Skeleton sk = Humanoid({"root", "a", "b", "c", "d", "e", "f", "g", "h", "i", "j"});
+  FeatureJoints f;
+  const Status missing = FindFeatureJoints(sk, kNoOverride, &f);
+  EXPECT_NE(missing.message().find("cannot find the left hand"), std::string::npos);
+  const std::array<std::string, kEndEffectorCount> names = {"h", "j", "b", "d", "f"};
+  ASSERT_TRUE(FindFeatureJoints(sk, names, &f).ok());
+  EXPECT_EQ(f.effectors[kRightHand], 10);
+  const std::array<std::string, kEndEffectorCount> bad = {"h", "j", "b", "nope", "f"};
+  EXPECT_NE(FindFeatureJoints(sk, bad, &f).message().find("override 'nope'"), std::string::npos);
+}
+
+TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
+  const Skeleton sk = Humanoid({"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
+                                "Head", "LeftArm", "LeftHand", "RightArm", "RightHand"});
+  FeatureJoints joints;
+  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> angle(-40, 40);
+  std::vector<float> a(sk.channel_count());
+  for (float& v : a) v = angle(rng);
+  a[0] = 3, a[1] = 95, a[2] = -7;
+  std::vector<float> b = a;  // the same pose, moved and turned about the vertical axis
+  b[0] += 250, b[2] -= 120, b[3] += 73;
+  std::vector<float> fa(kFeatureDims), fb(kFeatureDims);
+  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, a, fa, scratch}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, b, fb, scratch}).Run().ok());
+  for (int k = 0; k < kFeatureDims; ++k) EXPECT_NEAR(fa[k], fb[k], 1e-3) << k;
+  // In the rest pose the left hand is to the left (+x), the head up, the feet down.
+  std::vector<float> rest(sk.channel_count(), 0.0f);
+  ASSERT_TRUE((FeatureJob{&sk, &joints, rest, fa, scratch}).Run().ok());
+  EXPECT_NEAR(fa[3 * kLeftHand + 0], 45, 1e-4);
+  EXPECT_NEAR(fa[3 * kRightHand + 0], -45, 1e-4);
+  EXPECT_NEAR(fa[3 * kHead + 1], 60, 1e-4);
+  EXPECT_NEAR(fa[3 * kLeftFoot + 1], -85, 1e-4);
+}
+
+TEST(MotionIndex, EigenvaluesOfAKnownCovariance) {
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(kFeatureDims, kFeatureDims);
+  cov(3, 3) = 9, cov(7, 7) = 4, cov(11, 11) = 1;
+  const MotionIndex index = MotionIndexFromCovariance(cov);
+  // 9/14 = 0.64, then 13/14 = 0.93 > 0.9: two eigenvalues are kept.
+  ASSERT_EQ(index.length(), 2);
+  EXPECT_NEAR(index.eigenvalues[0], 9, 1e-6);
+  EXPECT_NEAR(index.eigenvalues[1], 4, 1e-6);
+  EXPECT_NEAR(std::fabs(index.vector(0)[3]), 1, 1e-6);
+  EXPECT_NEAR(std::fabs(index.vector(1)[7]), 1, 1e-6);
+  EXPECT_EQ(MotionIndexFromCovariance(cov, 0.99).length(), 3);
+  EXPECT_EQ(MotionIndexFromCovariance(Eigen::MatrixXd::Zero(kFeatureDims, kFeatureDims)).length(),
+            0);
+}
+
+TEST(MotionIndex, CovarianceOfFeatures) {
+  // x alternates +-2 on dimension 0, y = 3x on dimension 1: variance 4 and 36, covariance 12.
+  std::vector<float> features;
+  for (int i = 0; i < 10; ++i) {
+    std::vector<float> row(kFeatureDims, 1.0f);
+    row[0] = i % 2 ? 2.0f : -2.0f;
+    row[1] = 3 * row[0];
+    features.insert(features.end(), row.begin(), row.end());
+  }
+  const Eigen::MatrixXd cov = FeatureCovariance(features);
+  EXPECT_NEAR(cov(0, 0), 4, 1e-9);
+  EXPECT_NEAR(cov(1, 1), 36, 1e-9);
+  EXPECT_NEAR(cov(0, 1), 12, 1e-9);
+  EXPECT_NEAR(cov(5, 5), 0, 1e-9);
+  const MotionIndex index = ComputeMotionIndex(features);
+  ASSERT_EQ(index.length(), 1);  // one direction of motion: (1, 3) / sqrt(10)
+  EXPECT_NEAR(index.eigenvalues[0], 40, 1e-4);
+  EXPECT_NEAR(std::fabs(index.vector(0)[1] / index.vector(0)[0]), 3, 1e-4);
+}
+
+MotionIndex RandomIndex(std::mt19937& rng, int m) {
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd a(kFeatureDims, kFeatureDims);
+  for (int i = 0; i < a.size(); ++i) a.data()[i] = normal(rng);
+  const Eigen::MatrixXd cov = a * a.transpose();
+  MotionIndex index = MotionIndexFromCovariance(cov, 1.1);
+  index.eigenvalues.resize(m);
+  index.eigenvectors.resize(size_t(m) * kFeatureDims);
+  return index;
+}
+
+TEST(EigenDis, SelfIsOneRangeAndSignInvariance) {
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 20; ++trial) {
+    const MotionIndex a = RandomIndex(rng, 4), b = RandomIndex(rng, 3);
+    EXPECT_NEAR(EigenDis(a, a), 1.0, 1e-6);
+    const double ab = EigenDis(a, b), ba = EigenDis(b, a);
+    EXPECT_GE(ab, 0.0);
+    EXPECT_LE(ab, 1.0);
+    EXPECT_GE(ba, 0.0);
+    EXPECT_LE(ba, 1.0);
+    MotionIndex flipped = b;
+    for (float& v : flipped.eigenvectors) v = -v;  // eigenvector signs are arbitrary
+    EXPECT_NEAR(EigenDis(a, flipped), ab, 1e-9);
+    EXPECT_NEAR(EigenDis(flipped, a), ba, 1e-9);
+  }
+}
+
+TEST(EigenDis, ShorterTargetAndEmptyQuery) {
+  std::mt19937 rng(2);
+  const MotionIndex a = RandomIndex(rng, 3);
+  MotionIndex first_only = a;
+  first_only.eigenvalues.resize(1);
+  first_only.eigenvectors.resize(kFeatureDims);
+  // Only the first term remains: the query's first normalized weight.
+  const double w0 = a.eigenvalues[0] / (a.eigenvalues[0] + a.eigenvalues[1] + a.eigenvalues[2]);
+  EXPECT_NEAR(EigenDis(a, first_only), w0, 1e-6);
+  EXPECT_NEAR(EigenDis(first_only, a), 1.0, 1e-6);
+  EXPECT_EQ(EigenDis(MotionIndex{}, a), 0.0);
+}
+
+TEST(SimplifyCurve, KeepsTheCornersFirst) {
+  // A 1D polyline over 101 frames with corners at frames 30 and 70.
+  std::vector<float> curve;
+  for (int i = 0; i <= 100; ++i) {
+    curve.push_back(i <= 30   ? float(i)
+                    : i <= 70 ? 30.0f - float(i - 30) * 2
+                              : -50.0f + float(i - 70));
+  }
+  const std::vector<uint32_t> four = SimplifyCurve(curve, 1, 4.0 / 101);
+  EXPECT_EQ(four, (std::vector<uint32_t>{0, 30, 70, 100}));
+  const std::vector<uint32_t> fifth = SimplifyCurve(curve, 1, 0.2);
+  EXPECT_EQ(fifth.size(), 21u);
+  EXPECT_TRUE(std::is_sorted(fifth.begin(), fifth.end()));
+  EXPECT_EQ(std::adjacent_find(fifth.begin(), fifth.end()), fifth.end());
+  EXPECT_EQ(fifth.front(), 0u);
+  EXPECT_EQ(fifth.back(), 100u);
+  EXPECT_EQ(SimplifyCurve(std::span<const float>(curve).first(2), 1, 0.2).size(), 2u);
+}
+
+}  // namespace
+}  // namespace mocapdb::runtime
