@@ -51,3 +51,8 @@ endif()
 
 # The sources follow .clang-format.
 add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
+
+add_executable(baker_tests baker/clustering_test.cc)
+target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main
+                      mocapdb_warnings)
+gtest_discover_tests(baker_tests DISCOVERY_TIMEOUT 60)
