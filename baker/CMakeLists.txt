@@ -1,9 +1,10 @@
 # The offline baker library (database construction) and the command-line tool.
-add_library(mocapdb_baker src/clustering.cc)
+add_library(mocapdb_baker src/bake.cc src/clustering.cc)
 add_library(mocapdb::baker ALIAS mocapdb_baker)
 target_include_directories(mocapdb_baker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(mocapdb_baker PUBLIC mocapdb::runtime PRIVATE mocapdb_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers PRIVATE Threads::Threads mocapdb_warnings)
 
-add_executable(mocapdb cli/main.cc cli/list_command.cc)
-target_link_libraries(mocapdb PRIVATE mocapdb::importers CLI11::CLI11
+add_executable(mocapdb cli/main.cc cli/list_command.cc cli/db_commands.cc)
+target_link_libraries(mocapdb PRIVATE mocapdb::baker mocapdb::importers CLI11::CLI11
                       nlohmann_json::nlohmann_json mocapdb_warnings)

@@ -1,6 +1,8 @@
 # The library an engine links: Eigen and the C++ standard library only.
 add_library(mocapdb_runtime
   src/clip.cc
+  src/database.cc
+  src/database_format.cc
   src/codec/blob_format.cc
   src/codec/clip_decoder.cc
   src/codec/clip_encoder.cc

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# The main job on a fresh machine: install, build, and run mocapdb on the bundled assets.
+# The main job on a fresh machine: install, build, list the bundled assets, bake them into a
+# database and describe it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 scripts/build.sh
 build/baker/mocapdb list assets
+build/baker/mocapdb bake build/assets.mocapdb assets
+build/baker/mocapdb info build/assets.mocapdb

@@ -52,7 +52,26 @@ endif()
 # The sources follow .clang-format.
 add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 
-add_executable(baker_tests baker/clustering_test.cc)
+add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main
                       mocapdb_warnings)
 gtest_discover_tests(baker_tests DISCOVERY_TIMEOUT 60)
+
+# The database commands on the bundled assets: bake, info, verify, extract (BVH byte for byte).
+set(DB ${CMAKE_CURRENT_BINARY_DIR}/cli_assets.mocapdb)
+add_test(NAME cli.bake_assets COMMAND mocapdb bake ${DB} ${PROJECT_SOURCE_DIR}/assets)
+set_tests_properties(cli.bake_assets PROPERTIES FIXTURES_SETUP cli_db
+  PASS_REGULAR_EXPRESSION "24 clips from 24 files")
+add_test(NAME cli.info_json COMMAND mocapdb info ${DB} --json)
+set_tests_properties(cli.info_json PROPERTIES FIXTURES_REQUIRED cli_db
+  PASS_REGULAR_EXPRESSION "\"clips\": 24")
+add_test(NAME cli.verify COMMAND mocapdb verify ${DB})
+set_tests_properties(cli.verify PROPERTIES FIXTURES_REQUIRED cli_db)
+add_test(NAME cli.extract_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB=$<TARGET_FILE:mocapdb>
+  -DDB=${DB} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_extracted -DASSETS=${PROJECT_SOURCE_DIR}/assets
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
+set_tests_properties(cli.extract_byte_exact PROPERTIES FIXTURES_REQUIRED cli_db)
+add_test(NAME cli.verify_foreign_file COMMAND mocapdb verify ${PROJECT_SOURCE_DIR}/assets/labels.csv)
+set_tests_properties(cli.verify_foreign_file PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.extract_unknown_clip COMMAND mocapdb extract ${DB} --out ${CMAKE_CURRENT_BINARY_DIR}/none --clip nope)
+set_tests_properties(cli.extract_unknown_clip PROPERTIES FIXTURES_REQUIRED cli_db WILL_FAIL TRUE)

@@ -1,5 +1,7 @@
 #include "blob_format.h"
 
+#include "mocapdb/runtime/database_format.h"
+
 #define XXH_INLINE_ALL  // header-only use: the runtime links nothing but the standard library
 #include <xxhash.h>
 
@@ -8,6 +10,15 @@ namespace mocapdb::runtime::codec {
 uint64_t BlobHash(std::span<const uint8_t> bytes) {
   return XXH3_64bits(bytes.data(), bytes.size());
 }
+
+}  // namespace mocapdb::runtime::codec
+
+// The database's checksums use the same hash (defined here, beside the header-only include).
+namespace mocapdb::runtime::dbformat {
+uint64_t Hash64(std::span<const uint8_t> bytes) { return XXH3_64bits(bytes.data(), bytes.size()); }
+}  // namespace mocapdb::runtime::dbformat
+
+namespace mocapdb::runtime::codec {
 
 void WriteChannelHeader(const ChannelHeader& h, int channel, std::vector<uint8_t>* out) {
   out->push_back(static_cast<uint8_t>(static_cast<uint8_t>(h.ns.system) | (h.ns.digits << 2)));

@@ -1,0 +1,238 @@
+// `mocapdb bake | info | verify | extract`: database construction and inspection.
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/bvh.h"
+#include "mocapdb/importers/gltf.h"
+#include "mocapdb/runtime/database.h"
+#include "mocapdb/runtime/database_format.h"
+
+namespace mocapdb::baker {
+
+namespace {
+
+int Fail(const runtime::Status& s) {
+  std::cerr << "error: " << s.message() << "\n";
+  return 1;
+}
+
+std::string TagName(uint32_t tag) {
+  return {char(tag), char(tag >> 8), char(tag >> 16), char(tag >> 24)};
+}
+
+uint64_t SectionBytes(const runtime::Database& db, uint32_t tag) {
+  for (const runtime::DatabaseSection& s : db.sections()) {
+    if (s.tag == tag) return s.size;
+  }
+  return 0;
+}
+
+int RunInfo(const std::string& path, bool json) {
+  std::unique_ptr<runtime::Database> db;
+  if (runtime::Status s = runtime::Database::Open(path, {}, &db); !s.ok()) return Fail(s);
+  uint64_t frames = 0, original = 0;
+  for (const runtime::DatabaseClip& c : db->clips())
+    frames += c.frame_count, original += c.original_bytes;
+  namespace f = runtime::dbformat;
+  const uint64_t index_bytes = SectionBytes(*db, f::kLowIndex) + SectionBytes(*db, f::kHighIndex);
+  // Each compressed clip carries its 8-entry alpha table (32 bytes).
+  const uint64_t alpha_bytes = 32 * db->clips().size();
+  const auto& p = db->parameters();
+  nlohmann::json j = {
+      {"clips", db->clips().size()},
+      {"groups", db->groups().size()},
+      {"skeletons", db->skeletons().size()},
+      {"frames", frames},
+      {"original_bytes", original},
+      {"file_bytes", db->file_size()},
+      {"index_bytes", index_bytes},
+      {"alpha_bytes", alpha_bytes},
+      {"compressed_bytes", SectionBytes(*db, f::kData)},
+      {"parameters",
+       {{"acc_threshold", p.acc_threshold},
+        {"clst_threshold", p.join_threshold},
+        {"simplify_ratio", p.simplify_ratio},
+        {"codec_mode", p.codec.mode == runtime::CodecMode::kPaper ? "paper" : "best"},
+        {"cluster_frames", p.codec.cluster_frames},
+        {"restart_clusters", p.codec.restart_clusters}}}};
+  nlohmann::json sections = nlohmann::json::object();
+  for (const runtime::DatabaseSection& s : db->sections()) sections[TagName(s.tag)] = s.size;
+  j["section_bytes"] = sections;
+  if (json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("%s: %zu clips in %zu groups, %zu skeletons, %llu frames\n", path.c_str(),
+              db->clips().size(), db->groups().size(), db->skeletons().size(),
+              static_cast<unsigned long long>(frames));
+  std::printf("original %llu bytes, database %llu bytes (%.2f%%)\n",
+              static_cast<unsigned long long>(original),
+              static_cast<unsigned long long>(db->file_size()),
+              original ? 100.0 * double(db->file_size()) / double(original) : 0.0);
+  std::printf("index %llu bytes, alpha tables %llu bytes, compressed data %llu bytes\n",
+              static_cast<unsigned long long>(index_bytes),
+              static_cast<unsigned long long>(alpha_bytes),
+              static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
+  for (const runtime::DatabaseSection& s : db->sections()) {
+    std::printf("  section %s %12llu bytes\n", TagName(s.tag).c_str(),
+                static_cast<unsigned long long>(s.size));
+  }
+  std::printf(
+      "parameters: AccThr %.2f, ClstThr %.2f, simplification %.2f, codec %s, t = %d, "
+      "restart every %d clusters\n",
+      p.acc_threshold, p.join_threshold, p.simplify_ratio,
+      p.codec.mode == runtime::CodecMode::kPaper ? "paper" : "best", p.codec.cluster_frames,
+      p.codec.restart_clusters);
+  return 0;
+}
+
+int RunVerify(const std::string& path) {
+  std::unique_ptr<runtime::Database> db;
+  if (runtime::Status s = runtime::Database::Open(path, {0}, &db); !s.ok()) return Fail(s);
+  if (runtime::Status s = db->VerifySections(); !s.ok()) return Fail(s);
+  size_t bad = 0;
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    std::shared_ptr<const std::vector<float>> values;
+    runtime::Status s = db->DecodedClip(i, &values);
+    if (s.ok() && db->clips()[i].format_template != UINT32_MAX) {
+      std::string tpl;
+      std::vector<uint8_t> record;
+      importers::BvhFormat format;
+      s = db->ReadFormatRecord(i, &tpl, &record);
+      if (s.ok()) s = importers::DeserializeBvhFormat(tpl, record, &format);
+    }
+    if (!s.ok()) {
+      std::cerr << "error: " << s.message() << "\n";
+      ++bad;
+    }
+  }
+  if (bad > 0) {
+    std::cerr << path << ": " << bad << " of " << db->clips().size() << " clips are damaged\n";
+    return 1;
+  }
+  std::printf("%s: ok (%zu clips, every checksum and every clip checked)\n", path.c_str(),
+              db->clips().size());
+  return 0;
+}
+
+runtime::Clip ClipFromDatabase(const runtime::Database& db, uint32_t i, std::vector<float> values) {
+  const runtime::DatabaseClip& c = db.clips()[i];
+  runtime::Clip clip;
+  clip.name = c.name;
+  clip.source_path = c.source_path;
+  clip.skeleton = db.skeletons()[c.skeleton];
+  clip.frame_time = c.frame_time;
+  clip.frame_count = static_cast<int32_t>(c.frame_count);
+  clip.values = std::move(values);
+  clip.labels = c.labels;
+  return clip;
+}
+
+int RunExtract(const std::string& path, const std::string& out_dir, const std::string& only) {
+  std::unique_ptr<runtime::Database> db;
+  if (runtime::Status s = runtime::Database::Open(path, {0}, &db); !s.ok()) return Fail(s);
+  if (!only.empty() && db->FindClip(only) < 0) {
+    return Fail(runtime::Status::Error(path + ": no clip named '" + only + "'"));
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) return Fail(runtime::Status::Error(out_dir + ": cannot create: " + ec.message()));
+  std::map<std::string, std::vector<runtime::Clip>> gltf_files;  // by source, in clip order
+  size_t written = 0;
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    const runtime::DatabaseClip& c = db->clips()[i];
+    if (!only.empty() && c.name != only) continue;
+    std::shared_ptr<const std::vector<float>> values;
+    if (runtime::Status s = db->DecodedClip(i, &values); !s.ok()) return Fail(s);
+    runtime::Clip clip = ClipFromDatabase(*db, i, *values);
+    if (c.source_format != 0) {
+      gltf_files[c.source_path].push_back(std::move(clip));
+      continue;
+    }
+    std::string tpl;
+    std::vector<uint8_t> record;
+    importers::BvhFormat format;
+    if (runtime::Status s = db->ReadFormatRecord(i, &tpl, &record); !s.ok()) return Fail(s);
+    if (runtime::Status s = importers::DeserializeBvhFormat(tpl, record, &format); !s.ok())
+      return Fail(s);
+    const std::string file = (std::filesystem::path(out_dir) / (c.name + ".bvh")).string();
+    if (runtime::Status s = importers::WriteBvhFile(clip, format, file); !s.ok()) return Fail(s);
+    ++written;
+  }
+  for (const auto& [source, clips] : gltf_files) {
+    const std::string stem = std::filesystem::path(source).stem().string();
+    const std::string file = (std::filesystem::path(out_dir) / (stem + ".gltf")).string();
+    if (runtime::Status s = importers::WriteGltfFile(clips, file); !s.ok()) return Fail(s);
+    ++written;
+  }
+  std::printf("%s: wrote %zu files to %s\n", path.c_str(), written, out_dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void AddDatabaseCommands(CLI::App& app, int* exit_code) {
+  struct BakeArgs {
+    std::string out;
+    std::vector<std::string> inputs;
+    BakeOptions options;
+  };
+  auto bake = std::make_shared<BakeArgs>();
+  CLI::App* b = app.add_subcommand("bake", "Bake motion files and folders into a database");
+  b->add_option("out", bake->out, "Database file to write")->required();
+  b->add_option("inputs", bake->inputs, "Motion files (.bvh, .gltf, .glb) or folders")->required();
+  b->add_option("--labels", bake->options.labels_csv, "Labels CSV (file,<key>,...)");
+  b->add_option("--threads", bake->options.threads, "Worker threads (default: one per core)")
+      ->check(CLI::Range(0, 256));
+  b->callback([bake, exit_code] {
+    BakeStats stats;
+    const bool terminal = ::isatty(STDERR_FILENO);
+    if (terminal) std::fprintf(stderr, "baking %zu inputs...\r", bake->inputs.size());
+    if (runtime::Status s = Bake(bake->inputs, bake->out, bake->options, &stats); !s.ok()) {
+      *exit_code = Fail(s);
+      return;
+    }
+    std::printf(
+        "%s: %zu clips from %zu files in %zu groups, %llu -> %llu bytes (%.2f%%) in %.2f s\n",
+        bake->out.c_str(), stats.clips, stats.files, stats.groups,
+        static_cast<unsigned long long>(stats.original_bytes),
+        static_cast<unsigned long long>(stats.file_bytes),
+        stats.original_bytes ? 100.0 * double(stats.file_bytes) / double(stats.original_bytes)
+                             : 0.0,
+        stats.total_seconds);
+    *exit_code = 0;
+  });
+
+  auto info = std::make_shared<std::pair<std::string, bool>>();
+  CLI::App* i = app.add_subcommand("info", "Describe a database");
+  i->add_option("db", info->first, "Database file")->required();
+  i->add_flag("--json", info->second, "Print JSON");
+  i->callback([info, exit_code] { *exit_code = RunInfo(info->first, info->second); });
+
+  auto verify = std::make_shared<std::string>();
+  CLI::App* v = app.add_subcommand("verify", "Check every checksum and decode every clip");
+  v->add_option("db", *verify, "Database file")->required();
+  v->callback([verify, exit_code] { *exit_code = RunVerify(*verify); });
+
+  struct ExtractArgs {
+    std::string db, out, clip;
+  };
+  auto extract = std::make_shared<ExtractArgs>();
+  CLI::App* e = app.add_subcommand("extract", "Write the source files back (BVH byte for byte)");
+  e->add_option("db", extract->db, "Database file")->required();
+  e->add_option("--out", extract->out, "Output folder")->required();
+  e->add_option("--clip", extract->clip, "Only this clip");
+  e->callback(
+      [extract, exit_code] { *exit_code = RunExtract(extract->db, extract->out, extract->clip); });
+}
+
+}  // namespace mocapdb::baker

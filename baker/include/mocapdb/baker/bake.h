@@ -1,0 +1,33 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "mocapdb/importers/import.h"
+#include "mocapdb/runtime/database.h"
+
+namespace mocapdb::baker {
+
+struct BakeOptions {
+  std::string labels_csv;  // empty: labels.csv inside each folder given, if any
+  int threads = 0;         // 0: one per core
+  runtime::DatabaseParameters parameters;
+  importers::ImportOptions import;
+};
+
+struct BakeStats {
+  size_t files = 0, clips = 0, groups = 0;
+  uint64_t frames = 0, original_bytes = 0, file_bytes = 0;
+  uint64_t index_bytes = 0, compressed_bytes = 0, format_bytes = 0;
+  double read_seconds = 0, index_seconds = 0, cluster_seconds = 0, compress_seconds = 0,
+         total_seconds = 0;  // index and compress are summed over threads
+};
+
+// Bakes the motion files under `inputs` (files or folders, recursively) into one database file,
+// written atomically (temporary file, fsync, rename). Deterministic: the same inputs give the same
+// bytes whatever the thread count. Clip names are the file stem (glTF files with several
+// animations: stem, ':', animation name), made unique with "#2", "#3"... in input order.
+runtime::Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
+                     const BakeOptions& options, BakeStats* stats);
+
+}  // namespace mocapdb::baker

@@ -1,0 +1,280 @@
+#include "mocapdb/baker/bake.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "mocapdb/baker/clustering.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/labels.h"
+#include "mocapdb/runtime/database_format.h"
+
+namespace mocapdb::baker {
+
+using runtime::Status;
+namespace fmt = runtime::dbformat;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct BakedClip {
+  runtime::DatabaseClip info;
+  runtime::Skeleton skeleton;
+  runtime::MotionIndex index;
+  ClusterInput cluster;
+  std::vector<uint8_t> blob;
+  bool has_record = false;
+  importers::SerializedBvhFormat record;
+};
+
+struct FileResult {
+  Status status;
+  std::vector<BakedClip> clips;
+  double index_seconds = 0, compress_seconds = 0;
+};
+
+// Everything that depends on one file only; runs on the worker threads.
+FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* labels,
+                    const BakeOptions& options) {
+  FileResult out;
+  std::vector<importers::ImportedClip> imported;
+  if (Status s = importers::ImportFile(path, options.import, &imported); !s.ok()) {
+    out.status = s;
+    return out;
+  }
+  const std::string stem = std::filesystem::path(path).stem().string();
+  std::error_code ec;
+  const uint64_t file_bytes = std::filesystem::file_size(path, ec);
+  for (size_t k = 0; k < imported.size(); ++k) {
+    importers::ImportedClip& ic = imported[k];
+    runtime::Clip& clip = ic.clip;
+    BakedClip b;
+    b.info.name = imported.size() > 1 ? stem + ":" + clip.name : stem;
+    b.info.source_path = path;
+    b.info.labels = clip.labels;
+    if (labels != nullptr) {
+      for (const runtime::Label& l : *labels) {
+        bool found = false;
+        for (runtime::Label& existing : b.info.labels) {
+          if (existing.key == l.key) existing.value = l.value, found = true;
+        }
+        if (!found) b.info.labels.push_back(l);
+      }
+    }
+    b.info.frame_count = static_cast<uint32_t>(clip.frame_count);
+    b.info.frame_time = clip.frame_time;
+    b.info.source_format = ic.format == importers::SourceFormat::kBvh ? 0 : 1;
+    b.info.original_bytes = k == 0 ? file_bytes : 0;  // a file's bytes count once
+
+    auto t0 = Clock::now();
+    runtime::FeatureJoints joints;
+    if (Status s = runtime::FindFeatureJoints(clip.skeleton, {}, &joints); !s.ok()) {
+      out.status = Status::Error(path + ": " + s.message());
+      return out;
+    }
+    std::vector<float> features(size_t(clip.frame_count) * runtime::kFeatureDims);
+    std::vector<Eigen::Affine3f> scratch(clip.skeleton.joint_count());
+    if (Status s =
+            runtime::FeatureJob{&clip.skeleton, &joints, clip.values, features, scratch}.Run();
+        !s.ok()) {
+      out.status = Status::Error(path + ": " + s.message());
+      return out;
+    }
+    // The index is computed on the simplified feature curve, as in the paper.
+    const std::vector<uint32_t> kept =
+        runtime::SimplifyCurve(features, runtime::kFeatureDims, options.parameters.simplify_ratio);
+    std::vector<float> simplified;
+    simplified.reserve(kept.size() * runtime::kFeatureDims);
+    for (uint32_t f : kept) {
+      simplified.insert(simplified.end(), features.begin() + f * runtime::kFeatureDims,
+                        features.begin() + (f + 1) * runtime::kFeatureDims);
+    }
+    b.cluster.covariance = runtime::FeatureCovariance(simplified);
+    b.cluster.frames = static_cast<uint32_t>(kept.size());
+    b.index =
+        runtime::MotionIndexFromCovariance(b.cluster.covariance, options.parameters.acc_threshold);
+    out.index_seconds += Seconds(t0);
+
+    t0 = Clock::now();
+    if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob); !s.ok()) {
+      out.status = Status::Error(path + ": " + s.message());
+      return out;
+    }
+    out.compress_seconds += Seconds(t0);
+    if (ic.format == importers::SourceFormat::kBvh) {
+      b.has_record = true;
+      b.record = importers::SerializeBvhFormat(ic.bvh);
+    }
+    b.skeleton = std::move(clip.skeleton);
+    out.clips.push_back(std::move(b));
+  }
+  return out;
+}
+
+}  // namespace
+
+Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
+            const BakeOptions& options, BakeStats* stats) {
+  const auto t_start = Clock::now();
+  *stats = BakeStats();
+  // Files, in input order (each folder sorted), and their labels.
+  std::vector<std::string> files;
+  std::vector<importers::LabelTable> tables(inputs.size());
+  std::vector<size_t> table_of;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    std::vector<std::string> found;
+    if (Status s = importers::FindMotionFiles(inputs[i], &found); !s.ok()) return s;
+    std::string csv = options.labels_csv;
+    if (csv.empty() && std::filesystem::is_directory(inputs[i]) &&
+        std::filesystem::exists(std::filesystem::path(inputs[i]) / "labels.csv")) {
+      csv = (std::filesystem::path(inputs[i]) / "labels.csv").string();
+    }
+    if (!csv.empty()) {
+      if (Status s = tables[i].Load(csv); !s.ok()) return s;
+    }
+    for (std::string& f : found) {
+      files.push_back(std::move(f));
+      table_of.push_back(i);
+    }
+  }
+  if (files.empty()) return Status::Error("bake: no .bvh, .gltf or .glb files in the inputs");
+
+  // Per-file work on the worker threads; results land in input order.
+  std::vector<FileResult> results(files.size());
+  std::atomic<size_t> next{0};
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const size_t threads =
+      std::min<size_t>(options.threads > 0 ? size_t(options.threads) : hw, files.size());
+  auto worker = [&] {
+    for (size_t i = next++; i < files.size(); i = next++) {
+      results[i] = BakeFile(files[i], tables[table_of[i]].Find(files[i]), options);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  stats->read_seconds = Seconds(t_start);
+
+  // Sequential, deterministic assembly.
+  std::vector<BakedClip> clips;
+  for (FileResult& r : results) {
+    if (!r.status.ok()) return r.status;
+    stats->index_seconds += r.index_seconds;
+    stats->compress_seconds += r.compress_seconds;
+    for (BakedClip& c : r.clips) clips.push_back(std::move(c));
+  }
+  std::set<std::string> names;
+  std::vector<runtime::Skeleton> skeletons;
+  std::vector<std::string> templates;
+  std::map<std::string, uint32_t> template_ids;
+  for (BakedClip& c : clips) {
+    std::string name = c.info.name;
+    for (int n = 2; names.count(name) != 0; ++n) name = c.info.name + "#" + std::to_string(n);
+    c.info.name = name;
+    names.insert(name);
+    const auto sk = std::find(skeletons.begin(), skeletons.end(), c.skeleton);
+    c.info.skeleton = static_cast<uint32_t>(sk - skeletons.begin());
+    if (sk == skeletons.end()) skeletons.push_back(c.skeleton);
+    if (c.has_record) {
+      const auto [it, added] =
+          template_ids.emplace(c.record.header_template, uint32_t(templates.size()));
+      if (added) templates.push_back(c.record.header_template);
+      c.info.format_template = it->second;
+    }
+  }
+  const auto t_cluster = Clock::now();
+  std::vector<ClusterInput> cluster_inputs;
+  for (const BakedClip& c : clips) cluster_inputs.push_back(c.cluster);
+  ClusterOptions cluster_options;
+  cluster_options.join_threshold = options.parameters.join_threshold;
+  cluster_options.acc_threshold = options.parameters.acc_threshold;
+  const Clustering clustering = ClusterClips(cluster_inputs, cluster_options);
+  stats->cluster_seconds = Seconds(t_cluster);
+
+  // Sections.
+  fmt::ByteWriter params, skel, clip_table, low, high, tpl, records, data;
+  fmt::WriteParameters(params, options.parameters);
+  skel.Put<uint32_t>(static_cast<uint32_t>(skeletons.size()));
+  for (const runtime::Skeleton& s : skeletons) fmt::WriteSkeleton(skel, s);
+  tpl.Put<uint32_t>(static_cast<uint32_t>(templates.size()));
+  for (const std::string& t : templates) tpl.PutString(t);
+  clip_table.Put<uint32_t>(static_cast<uint32_t>(clips.size()));
+  for (size_t i = 0; i < clips.size(); ++i) {
+    BakedClip& c = clips[i];
+    c.info.group = clustering.group_of[i];
+    c.info.data_offset = data.bytes().size();
+    c.info.data_size = c.blob.size();
+    c.info.data_hash = fmt::Hash64(c.blob);
+    data.PutBytes(c.blob);
+    if (c.has_record) {
+      c.info.record_offset = records.bytes().size();
+      c.info.record_size = c.record.record.size();
+      c.info.record_hash = fmt::Hash64(c.record.record);
+      records.PutBytes(c.record.record);
+    }
+    fmt::WriteClip(clip_table, c.info);
+    fmt::WriteIndex(low, c.index);
+    stats->frames += c.info.frame_count;
+    stats->original_bytes += c.info.original_bytes;
+  }
+  high.Put<uint32_t>(static_cast<uint32_t>(clustering.groups.size()));
+  for (const ClusterGroup& g : clustering.groups) {
+    fmt::WriteGroup(high, runtime::DatabaseGroup{g.center, g.members});
+  }
+  const std::pair<uint32_t, fmt::ByteWriter*> sections[] = {
+      {fmt::kParameters, &params},     {fmt::kSkeletons, &skel}, {fmt::kClips, &clip_table},
+      {fmt::kHighIndex, &high},        {fmt::kLowIndex, &low},   {fmt::kTemplates, &tpl},
+      {fmt::kFormatRecords, &records}, {fmt::kData, &data}};
+  const uint32_t count = static_cast<uint32_t>(std::size(sections));
+  fmt::ByteWriter table;
+  uint64_t offset = fmt::kHeaderBytes + uint64_t{count} * fmt::kSectionEntryBytes;
+  for (const auto& [tag, w] : sections) {
+    offset = (offset + 7) & ~uint64_t{7};
+    table.Put<uint32_t>(tag);
+    table.Put<uint32_t>(0);
+    table.Put<uint64_t>(offset);
+    table.Put<uint64_t>(w->bytes().size());
+    table.Put<uint64_t>(fmt::Hash64(w->bytes()));
+    offset += w->bytes().size();
+  }
+  fmt::ByteWriter file;
+  file.Put<uint32_t>(fmt::kMagic);
+  file.Put<uint16_t>(fmt::kVersion);
+  file.Put<uint16_t>(0);  // feature flags: none defined
+  file.Put<uint32_t>(count);
+  file.Put<uint32_t>(0);
+  file.Put<uint64_t>(offset);
+  std::vector<uint8_t> covered = file.bytes();  // the header so far, then the section table
+  covered.insert(covered.end(), table.bytes().begin(), table.bytes().end());
+  file.Put<uint64_t>(fmt::Hash64(covered));
+  file.PutBytes(table.bytes());
+  for (const auto& [tag, w] : sections) {
+    file.bytes().resize((file.bytes().size() + 7) & ~size_t{7}, 0);
+    file.PutBytes(w->bytes());
+  }
+  if (Status s = importers::WriteFileAtomic(
+          out_path, {reinterpret_cast<const char*>(file.bytes().data()), file.bytes().size()});
+      !s.ok()) {
+    return s;
+  }
+  stats->files = files.size();
+  stats->clips = clips.size();
+  stats->groups = clustering.groups.size();
+  stats->file_bytes = file.bytes().size();
+  stats->index_bytes = low.bytes().size() + high.bytes().size();
+  stats->compressed_bytes = data.bytes().size();
+  stats->format_bytes = tpl.bytes().size() + records.bytes().size();
+  stats->total_seconds = Seconds(t_start);
+  return Status::Ok();
+}
+
+}  // namespace mocapdb::baker

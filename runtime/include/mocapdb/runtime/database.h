@@ -1,0 +1,115 @@
+#pragma once
+
+#include <cstdint>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "mocapdb/runtime/clip.h"
+#include "mocapdb/runtime/clip_codec.h"
+#include "mocapdb/runtime/motion_index.h"
+#include "mocapdb/runtime/status.h"
+
+namespace mocapdb::runtime {
+
+// What the database says of one clip (docs/database.md, section CLIP).
+struct DatabaseClip {
+  std::string name;
+  std::string source_path;
+  std::vector<Label> labels;
+  uint32_t skeleton = 0;
+  uint32_t frame_count = 0;
+  double frame_time = 0;
+  uint8_t source_format = 0;  // 0 BVH, 1 glTF
+  uint32_t group = 0;
+  uint64_t original_bytes = 0;                                   // size of the source file
+  uint64_t data_offset = 0, data_size = 0, data_hash = 0;        // within DATA
+  uint32_t format_template = UINT32_MAX;                         // BVH header template, or none
+  uint64_t record_offset = 0, record_size = 0, record_hash = 0;  // within FREC
+};
+
+struct DatabaseGroup {
+  MotionIndex center;
+  std::vector<uint32_t> members;
+};
+
+struct DatabaseParameters {
+  double acc_threshold = kAccThreshold;
+  double join_threshold = 0.75;
+  double simplify_ratio = 0.2;
+  CodecOptions codec;
+};
+
+struct DatabaseSection {
+  uint32_t tag = 0;
+  uint64_t offset = 0, size = 0, hash = 0;
+};
+
+// A database opened for reading. Open reads the header, the section table, the skeletons, the
+// clip table, both index levels and the header templates (each checked against its hash): memory
+// is O(index), not O(data). Clip data and format records are read on demand (pread) and checked
+// against their hashes; decoded clips are kept in a cache bounded by a byte budget. All methods
+// are safe to call from many threads at once.
+class Database {
+ public:
+  struct Options {
+    size_t cache_bytes = size_t{64} << 20;
+  };
+  static Status Open(const std::string& path, const Options& options,
+                     std::unique_ptr<Database>* out);
+  ~Database();
+  Database(const Database&) = delete;
+  Database& operator=(const Database&) = delete;
+
+  const DatabaseParameters& parameters() const { return parameters_; }
+  const std::vector<Skeleton>& skeletons() const { return skeletons_; }
+  const std::vector<DatabaseClip>& clips() const { return clips_; }
+  const std::vector<MotionIndex>& clip_indexes() const { return clip_indexes_; }
+  const std::vector<DatabaseGroup>& groups() const { return groups_; }
+  const std::vector<DatabaseSection>& sections() const { return sections_; }
+  uint64_t file_size() const { return file_size_; }
+  int FindClip(const std::string& name) const;
+
+  // The clip's compressed blob, checked against the clip table's hash.
+  Status ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const;
+  // The clip's decoded values (frame-major), through the cache.
+  Status DecodedClip(uint32_t clip, std::shared_ptr<const std::vector<float>>* values) const;
+  // What re-exporting a BVH clip byte for byte needs: its header template and format record.
+  Status ReadFormatRecord(uint32_t clip, std::string* header_template,
+                          std::vector<uint8_t>* record) const;
+  // Checks every section's hash, including the data (reads the whole file).
+  Status VerifySections() const;
+  size_t cache_bytes_in_use() const;
+
+ private:
+  Database() = default;
+  Status ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* out) const;
+  const DatabaseSection* Section(uint32_t tag) const;
+  Status Parse(const std::string& path);
+
+  int fd_ = -1;
+  std::string path_;
+  uint64_t file_size_ = 0;
+  Options options_;
+  DatabaseParameters parameters_;
+  std::vector<DatabaseSection> sections_;
+  std::vector<Skeleton> skeletons_;
+  std::vector<DatabaseClip> clips_;
+  std::vector<MotionIndex> clip_indexes_;
+  std::vector<DatabaseGroup> groups_;
+  std::vector<std::string> templates_;
+
+  mutable std::mutex cache_mutex_;
+  mutable std::list<uint32_t> lru_;  // most recent first
+  struct CacheEntry {
+    std::shared_ptr<const std::vector<float>> values;
+    std::list<uint32_t>::iterator position;
+  };
+  mutable std::unordered_map<uint32_t, CacheEntry> cache_;
+  mutable size_t cache_used_ = 0;
+};
+
+}  // namespace mocapdb::runtime

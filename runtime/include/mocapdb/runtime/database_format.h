@@ -1,0 +1,124 @@
+// The database file's layout constants and little-endian byte I/O, shared by the runtime reader
+// and the baker's writer (docs/database.md has the field tables).
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "mocapdb/runtime/skeleton.h"
+
+namespace mocapdb::runtime::dbformat {
+
+constexpr uint32_t kMagic = 0x4244434Du;  // "MCDB"
+constexpr uint16_t kVersion = 1;
+constexpr size_t kHeaderBytes = 32;
+constexpr size_t kSectionEntryBytes = 32;
+constexpr uint32_t kMaxSections = 64;
+constexpr uint32_t kMaxStringBytes = 1u << 20;
+
+constexpr uint32_t Tag(const char (&s)[5]) {
+  return uint32_t(uint8_t(s[0])) | uint32_t(uint8_t(s[1])) << 8 | uint32_t(uint8_t(s[2])) << 16 |
+         uint32_t(uint8_t(s[3])) << 24;
+}
+constexpr uint32_t kParameters = Tag("PARM");
+constexpr uint32_t kSkeletons = Tag("SKEL");
+constexpr uint32_t kClips = Tag("CLIP");
+constexpr uint32_t kHighIndex = Tag("HIDX");
+constexpr uint32_t kLowIndex = Tag("LIDX");
+constexpr uint32_t kTemplates = Tag("FTPL");      // BVH header templates, one per hierarchy
+constexpr uint32_t kFormatRecords = Tag("FREC");  // per-clip BVH format records
+constexpr uint32_t kData = Tag("DATA");
+
+uint64_t Hash64(std::span<const uint8_t> bytes);
+
+class ByteWriter {
+ public:
+  template <typename T>
+  void Put(T v) {
+    uint8_t b[sizeof(T)];
+    std::memcpy(b, &v, sizeof(T));  // the format is little-endian, as are the supported hosts
+    bytes_.insert(bytes_.end(), b, b + sizeof(T));
+  }
+  void PutString(std::string_view s) {
+    Put<uint32_t>(static_cast<uint32_t>(s.size()));
+    bytes_.insert(bytes_.end(), s.begin(), s.end());
+  }
+  void PutBytes(std::span<const uint8_t> b) { bytes_.insert(bytes_.end(), b.begin(), b.end()); }
+  void PutFloats(std::span<const float> f) {
+    PutBytes({reinterpret_cast<const uint8_t*>(f.data()), f.size_bytes()});
+  }
+  std::vector<uint8_t>& bytes() { return bytes_; }
+
+ private:
+  std::vector<uint8_t> bytes_;
+};
+
+// Reads with bounds checks; after any failed read ok() is false and every later read yields 0.
+class ByteReader {
+ public:
+  explicit ByteReader(std::span<const uint8_t> bytes) : p_(bytes.data()), end_(p_ + bytes.size()) {}
+  template <typename T>
+  T Get() {
+    T v{};
+    if (!Need(sizeof(T))) return v;
+    std::memcpy(&v, p_, sizeof(T));
+    p_ += sizeof(T);
+    return v;
+  }
+  std::string GetString() {
+    const uint32_t n = Get<uint32_t>();
+    if (n > kMaxStringBytes || !Need(n)) return {};
+    std::string s(reinterpret_cast<const char*>(p_), n);
+    p_ += n;
+    return s;
+  }
+  bool GetFloats(size_t count, std::vector<float>* out) {
+    if (count > size_t(end_ - p_) / sizeof(float)) return ok_ = false;
+    out->resize(count);
+    std::memcpy(out->data(), p_, count * sizeof(float));
+    p_ += count * sizeof(float);
+    return true;
+  }
+  bool ok() const { return ok_; }
+  bool done() const { return ok_ && p_ == end_; }
+  size_t remaining() const { return size_t(end_ - p_); }
+
+ private:
+  bool Need(size_t n) {
+    if (!ok_ || size_t(end_ - p_) < n) return ok_ = false;
+    return true;
+  }
+  const uint8_t* p_;
+  const uint8_t* end_;
+  bool ok_ = true;
+};
+
+}  // namespace mocapdb::runtime::dbformat
+
+namespace mocapdb::runtime {
+struct DatabaseClip;
+struct DatabaseGroup;
+struct DatabaseParameters;
+struct MotionIndex;
+}  // namespace mocapdb::runtime
+
+namespace mocapdb::runtime::dbformat {
+
+// One serialization per record type, used by the writer and the reader alike. Read* return false
+// on short or inconsistent input.
+void WriteParameters(ByteWriter& w, const DatabaseParameters& p);
+bool ReadParameters(ByteReader& r, DatabaseParameters* p);
+void WriteSkeleton(ByteWriter& w, const Skeleton& s);
+bool ReadSkeleton(ByteReader& r, Skeleton* s);
+void WriteClip(ByteWriter& w, const DatabaseClip& c);
+bool ReadClip(ByteReader& r, DatabaseClip* c);
+void WriteIndex(ByteWriter& w, const MotionIndex& m);
+bool ReadIndex(ByteReader& r, MotionIndex* m);
+void WriteGroup(ByteWriter& w, const DatabaseGroup& g);
+bool ReadGroup(ByteReader& r, uint32_t clip_count, DatabaseGroup* g);
+
+}  // namespace mocapdb::runtime::dbformat

@@ -1,0 +1,282 @@
+#include "mocapdb/runtime/database.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+
+#include "mocapdb/runtime/database_format.h"
+
+namespace mocapdb::runtime {
+
+using namespace dbformat;  // NOLINT: this file implements that format
+
+Database::~Database() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+Status Database::Open(const std::string& path, const Options& options,
+                      std::unique_ptr<Database>* out) {
+  std::unique_ptr<Database> db(new Database());
+  db->options_ = options;
+  db->path_ = path;
+  if (Status s = db->Parse(path); !s.ok()) return s;
+  *out = std::move(db);
+  return Status::Ok();
+}
+
+Status Database::ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* out) const {
+  if (offset > file_size_ || size > file_size_ - offset) {
+    return Status::Error(path_ + ": read past the end of the file (damaged database)");
+  }
+  out->resize(size);
+  size_t done = 0;
+  while (done < size) {
+    const ssize_t n =
+        ::pread(fd_, out->data() + done, size - done, static_cast<off_t>(offset + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return Status::Error(path_ + ": read failed: " + std::strerror(errno));
+    done += static_cast<size_t>(n);
+  }
+  return Status::Ok();
+}
+
+const DatabaseSection* Database::Section(uint32_t tag) const {
+  for (const DatabaseSection& s : sections_) {
+    if (s.tag == tag) return &s;
+  }
+  return nullptr;
+}
+
+Status Database::Parse(const std::string& path) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) return Status::Error(path + ": cannot open: " + std::strerror(errno));
+  struct stat file_stat {};
+  if (::fstat(fd_, &file_stat) != 0 || !S_ISREG(file_stat.st_mode)) {
+    return Status::Error(path + ": not a regular file");
+  }
+  file_size_ = static_cast<uint64_t>(file_stat.st_size);
+  const auto bad = [&](const std::string& what) { return Status::Error(path + ": " + what); };
+
+  std::vector<uint8_t> bytes;
+  if (file_size_ < kHeaderBytes) return bad("too short to be a mocapdb database");
+  if (Status s = ReadAt(0, kHeaderBytes, &bytes); !s.ok()) return s;
+  ByteReader header(bytes);
+  if (header.Get<uint32_t>() != kMagic) return bad("not a mocapdb database (wrong magic)");
+  const uint16_t version = header.Get<uint16_t>();
+  if (version != kVersion) {
+    return bad("database format version " + std::to_string(version) + ", this build reads " +
+               std::to_string(kVersion));
+  }
+  const uint16_t flags = header.Get<uint16_t>();
+  const uint32_t count = header.Get<uint32_t>();
+  const uint32_t reserved = header.Get<uint32_t>();
+  const uint64_t stated_size = header.Get<uint64_t>();
+  const uint64_t table_hash = header.Get<uint64_t>();
+  if (flags != 0 || reserved != 0)
+    return bad("unknown feature flags (written by a newer version?)");
+  if (stated_size != file_size_) {
+    return bad("file is " + std::to_string(file_size_) + " bytes, its header says " +
+               std::to_string(stated_size) + " (truncated or damaged)");
+  }
+  if (count == 0 || count > kMaxSections) return bad("bad section count");
+  // The hash covers the header before it and the section table.
+  std::vector<uint8_t> covered(bytes.begin(), bytes.begin() + kHeaderBytes - 8);
+  if (Status s = ReadAt(kHeaderBytes, uint64_t{count} * kSectionEntryBytes, &bytes); !s.ok())
+    return s;
+  covered.insert(covered.end(), bytes.begin(), bytes.end());
+  if (Hash64(covered) != table_hash) return bad("header checksum mismatch (damaged)");
+  ByteReader table(bytes);
+  for (uint32_t i = 0; i < count; ++i) {
+    DatabaseSection s;
+    s.tag = table.Get<uint32_t>();
+    table.Get<uint32_t>();
+    s.offset = table.Get<uint64_t>();
+    s.size = table.Get<uint64_t>();
+    s.hash = table.Get<uint64_t>();
+    if (s.offset > file_size_ || s.size > file_size_ - s.offset) return bad("section past the end");
+    sections_.push_back(s);
+  }
+  // The small sections are read whole and checked now; DATA and FREC on demand.
+  const auto load = [&](uint32_t tag, std::vector<uint8_t>* out) -> Status {
+    const DatabaseSection* s = Section(tag);
+    if (s == nullptr) return bad("missing section");
+    if (Status st = ReadAt(s->offset, s->size, out); !st.ok()) return st;
+    if (Hash64(*out) != s->hash) return bad("section checksum mismatch (damaged)");
+    return Status::Ok();
+  };
+  for (uint32_t tag : {kData, kFormatRecords}) {
+    if (Section(tag) == nullptr) return bad("missing section");
+  }
+  if (Status s = load(kParameters, &bytes); !s.ok()) return s;
+  ByteReader params(bytes);
+  if (!ReadParameters(params, &parameters_) || !params.done()) return bad("bad parameters section");
+
+  if (Status s = load(kSkeletons, &bytes); !s.ok()) return s;
+  ByteReader sk(bytes);
+  const uint32_t skeletons = sk.Get<uint32_t>();
+  for (uint32_t i = 0; i < skeletons && sk.ok(); ++i) {
+    skeletons_.emplace_back();
+    if (!ReadSkeleton(sk, &skeletons_.back())) return bad("bad skeleton " + std::to_string(i));
+  }
+  if (!sk.done()) return bad("bad skeletons section");
+
+  if (Status s = load(kTemplates, &bytes); !s.ok()) return s;
+  ByteReader templates(bytes);
+  const uint32_t template_count = templates.Get<uint32_t>();
+  for (uint32_t i = 0; i < template_count && templates.ok(); ++i) {
+    templates_.push_back(templates.GetString());
+  }
+  if (!templates.done()) return bad("bad header template section");
+
+  if (Status s = load(kClips, &bytes); !s.ok()) return s;
+  ByteReader clip_reader(bytes);
+  const uint32_t clip_count = clip_reader.Get<uint32_t>();
+  const DatabaseSection* data = Section(kData);
+  const DatabaseSection* records = Section(kFormatRecords);
+  for (uint32_t i = 0; i < clip_count && clip_reader.ok(); ++i) {
+    DatabaseClip c;
+    if (!ReadClip(clip_reader, &c) || c.skeleton >= skeletons_.size() ||
+        c.data_offset > data->size || c.data_size > data->size - c.data_offset ||
+        c.record_offset > records->size || c.record_size > records->size - c.record_offset ||
+        (c.format_template != UINT32_MAX && c.format_template >= templates_.size())) {
+      return bad("bad clip table entry " + std::to_string(i));
+    }
+    clips_.push_back(std::move(c));
+  }
+  if (!clip_reader.done()) return bad("bad clip table");
+
+  if (Status s = load(kLowIndex, &bytes); !s.ok()) return s;
+  ByteReader low(bytes);
+  clip_indexes_.resize(clip_count);
+  for (MotionIndex& m : clip_indexes_) {
+    if (!ReadIndex(low, &m)) return bad("bad low-level index");
+  }
+  if (!low.done()) return bad("bad low-level index");
+
+  if (Status s = load(kHighIndex, &bytes); !s.ok()) return s;
+  ByteReader high(bytes);
+  const uint32_t group_count = high.Get<uint32_t>();
+  for (uint32_t g = 0; g < group_count && high.ok(); ++g) {
+    groups_.emplace_back();
+    if (!ReadGroup(high, clip_count, &groups_.back())) return bad("bad high-level index");
+  }
+  if (!high.done()) return bad("bad high-level index");
+  for (const DatabaseClip& c : clips_) {
+    if (c.group >= groups_.size())
+      return bad("clip '" + c.name + "' in a group that does not exist");
+  }
+  return Status::Ok();
+}
+
+int Database::FindClip(const std::string& name) const {
+  for (size_t i = 0; i < clips_.size(); ++i) {
+    if (clips_[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+Status Database::ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const {
+  if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
+  const DatabaseClip& c = clips_[clip];
+  if (Status s = ReadAt(Section(kData)->offset + c.data_offset, c.data_size, blob); !s.ok())
+    return s;
+  if (Hash64(*blob) != c.data_hash) {
+    return Status::Error(path_ + ": clip '" + c.name + "': data checksum mismatch (damaged)");
+  }
+  return Status::Ok();
+}
+
+Status Database::DecodedClip(uint32_t clip,
+                             std::shared_ptr<const std::vector<float>>* values) const {
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    if (auto it = cache_.find(clip); it != cache_.end()) {
+      lru_.splice(lru_.begin(), lru_, it->second.position);
+      *values = it->second.values;
+      return Status::Ok();
+    }
+  }
+  std::vector<uint8_t> blob;
+  if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
+  auto decoded = std::make_shared<std::vector<float>>();
+  CodecInfo info;
+  if (Status s = DecodeClipValues(blob, decoded.get(), &info); !s.ok()) {
+    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
+  }
+  if (info.frame_count != clips_[clip].frame_count ||
+      info.channel_count != uint32_t(skeletons_[clips_[clip].skeleton].channel_count())) {
+    return Status::Error(path_ + ": clip '" + clips_[clip].name +
+                         "': data does not fit its skeleton");
+  }
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  if (auto it = cache_.find(clip); it != cache_.end()) {  // another thread was faster
+    *values = it->second.values;
+    return Status::Ok();
+  }
+  const size_t bytes = decoded->size() * sizeof(float);
+  *values = decoded;
+  if (bytes > options_.cache_bytes) return Status::Ok();  // too large to keep: the caller owns it
+  while (cache_used_ + bytes > options_.cache_bytes && !lru_.empty()) {
+    const uint32_t victim = lru_.back();
+    lru_.pop_back();
+    cache_used_ -= cache_.at(victim).values->size() * sizeof(float);
+    cache_.erase(victim);
+  }
+  lru_.push_front(clip);
+  cache_[clip] = {decoded, lru_.begin()};
+  cache_used_ += bytes;
+  return Status::Ok();
+}
+
+Status Database::ReadFormatRecord(uint32_t clip, std::string* header_template,
+                                  std::vector<uint8_t>* record) const {
+  if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
+  const DatabaseClip& c = clips_[clip];
+  if (c.format_template == UINT32_MAX) {
+    return Status::Error("database: clip '" + c.name + "' has no BVH format record");
+  }
+  if (Status s = ReadAt(Section(kFormatRecords)->offset + c.record_offset, c.record_size, record);
+      !s.ok()) {
+    return s;
+  }
+  if (Hash64(*record) != c.record_hash) {
+    return Status::Error(path_ + ": clip '" + c.name + "': format record checksum mismatch");
+  }
+  *header_template = templates_[c.format_template];
+  return Status::Ok();
+}
+
+Status Database::VerifySections() const {
+  std::vector<uint8_t> bytes;
+  // Sections in order, no overlap, and only zero padding between them: every byte of the file is
+  // under a checksum or checked to be zero.
+  uint64_t end = kHeaderBytes + uint64_t{sections_.size()} * kSectionEntryBytes;
+  for (const DatabaseSection& s : sections_) {
+    if (s.offset < end || s.offset - end >= 8) return Status::Error(path_ + ": bad section layout");
+    if (Status st = ReadAt(end, s.offset - end, &bytes); !st.ok()) return st;
+    for (uint8_t b : bytes) {
+      if (b != 0) return Status::Error(path_ + ": non-zero padding (damaged)");
+    }
+    end = s.offset + s.size;
+  }
+  if (end != file_size_) return Status::Error(path_ + ": bytes after the last section (damaged)");
+  for (const DatabaseSection& s : sections_) {
+    if (Status st = ReadAt(s.offset, s.size, &bytes); !st.ok()) return st;
+    if (Hash64(bytes) != s.hash) {
+      const char tag[5] = {char(s.tag), char(s.tag >> 8), char(s.tag >> 16), char(s.tag >> 24), 0};
+      return Status::Error(path_ + ": section " + tag + " checksum mismatch (damaged)");
+    }
+  }
+  return Status::Ok();
+}
+
+size_t Database::cache_bytes_in_use() const {
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  return cache_used_;
+}
+
+}  // namespace mocapdb::runtime

@@ -1,0 +1,179 @@
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/runtime/database.h"
+#include "test_data.h"
+
+namespace mocapdb::baker {
+namespace {
+
+using runtime::Database;
+
+std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+
+// A plain overwrite (no fsync): the flip test writes thousands of variants.
+void Overwrite(const std::string& path, const std::string& bytes) {
+  FILE* f = std::fopen(path.c_str(), "wb");
+  ASSERT_NE(f, nullptr);
+  ASSERT_EQ(std::fwrite(bytes.data(), 1, bytes.size(), f), bytes.size());
+  std::fclose(f);
+}
+
+std::string Bytes(const std::string& path) {
+  std::string s;
+  EXPECT_TRUE(importers::ReadFile(path, 1u << 30, &s).ok()) << path;
+  return s;
+}
+
+class AssetsDatabase : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    path_ = Temp("assets.mocapdb");
+    BakeStats stats;
+    const runtime::Status s = Bake({testing::Assets("")}, path_, {}, &stats);
+    ASSERT_TRUE(s.ok()) << s.message();
+  }
+  std::unique_ptr<Database> Open(size_t cache = size_t{64} << 20) {
+    std::unique_ptr<Database> db;
+    const runtime::Status s = Database::Open(path_, {cache}, &db);
+    EXPECT_TRUE(s.ok()) << s.message();
+    return db;
+  }
+  static inline std::string path_;
+};
+
+TEST_F(AssetsDatabase, HoldsEveryClipWithLabelsGroupsAndIndexes) {
+  const auto db = Open();
+  ASSERT_EQ(db->clips().size(), 24u);
+  EXPECT_EQ(db->skeletons().size(), 2u);  // the BVH humanoid and its quaternion glTF twin
+  ASSERT_GE(db->groups().size(), 1u);
+  size_t members = 0;
+  for (size_t g = 0; g < db->groups().size(); ++g) {
+    for (uint32_t m : db->groups()[g].members) {
+      EXPECT_EQ(db->clips()[m].group, g);
+      ++members;
+    }
+  }
+  EXPECT_EQ(members, 24u);
+  for (size_t i = 0; i < 24; ++i) {
+    const runtime::DatabaseClip& c = db->clips()[i];
+    EXPECT_EQ(c.name, std::filesystem::path(c.source_path).stem().string());
+    ASSERT_FALSE(c.labels.empty());
+    EXPECT_EQ(c.labels[0].key, "content");
+    EXPECT_GE(db->clip_indexes()[i].length(), 1);
+    EXPECT_EQ(db->FindClip(c.name), int(i));
+  }
+  EXPECT_TRUE(db->VerifySections().ok());
+}
+
+TEST_F(AssetsDatabase, DecodesToTheImportedValuesAndReExportsBvhByteExact) {
+  const auto db = Open();
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    const runtime::DatabaseClip& c = db->clips()[i];
+    std::vector<importers::ImportedClip> imported;
+    ASSERT_TRUE(importers::ImportFile(c.source_path, {}, &imported).ok());
+    std::shared_ptr<const std::vector<float>> values;
+    ASSERT_TRUE(db->DecodedClip(i, &values).ok());
+    ASSERT_EQ(values->size(), imported[0].clip.values.size());
+    EXPECT_EQ(std::memcmp(values->data(), imported[0].clip.values.data(), values->size() * 4), 0);
+    if (c.source_format != 0) continue;
+    std::string tpl, text;
+    std::vector<uint8_t> record;
+    importers::BvhFormat format;
+    ASSERT_TRUE(db->ReadFormatRecord(i, &tpl, &record).ok());
+    ASSERT_TRUE(importers::DeserializeBvhFormat(tpl, record, &format).ok());
+    runtime::Clip clip = imported[0].clip;
+    clip.values = *values;
+    ASSERT_TRUE(importers::WriteBvh(clip, format, &text).ok());
+    EXPECT_EQ(text, Bytes(c.source_path)) << c.name;
+  }
+}
+
+TEST_F(AssetsDatabase, CacheStaysWithinItsBudget) {
+  const size_t budget = 200 * 1024;
+  const auto db = Open(budget);
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    std::shared_ptr<const std::vector<float>> values;
+    ASSERT_TRUE(db->DecodedClip(i, &values).ok());
+    EXPECT_LE(db->cache_bytes_in_use(), budget);
+  }
+  EXPECT_GT(db->cache_bytes_in_use(), 0u);
+}
+
+TEST(Database, BakeIsDeterministicWhateverTheThreads) {
+  BakeStats stats;
+  BakeOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  ASSERT_TRUE(Bake({testing::Assets("")}, Temp("one.mocapdb"), one, &stats).ok());
+  ASSERT_TRUE(Bake({testing::Assets("")}, Temp("two.mocapdb"), two, &stats).ok());
+  EXPECT_TRUE(Bytes(Temp("one.mocapdb")) == Bytes(Temp("two.mocapdb")));
+}
+
+// A small database: every byte of it flipped in turn must be caught by Open or VerifySections.
+TEST(Database, EveryFlippedByteIsDetected) {
+  BakeStats stats;
+  const std::string path = Temp("small.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/walk_001.bvh"), testing::Assets("bvh/wave_002.bvh")}, path,
+                   {}, &stats)
+                  .ok());
+  const std::string good = Bytes(path);
+  const std::string bad_path = Temp("flipped.mocapdb");
+  size_t undetected = 0;
+  for (size_t pos = 0; pos < good.size(); ++pos) {
+    std::string bad = good;
+    bad[pos] = static_cast<char>(bad[pos] ^ 0x10);
+    Overwrite(bad_path, bad);
+    std::unique_ptr<Database> db;
+    if (Database::Open(bad_path, {}, &db).ok() && db->VerifySections().ok()) ++undetected;
+  }
+  EXPECT_EQ(undetected, 0u) << "of " << good.size() << " bytes";
+}
+
+TEST(Database, TruncatedWrongVersionAndForeignFiles) {
+  BakeStats stats;
+  const std::string path = Temp("t.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
+  const std::string good = Bytes(path);
+  const std::string other = Temp("bad.mocapdb");
+  std::unique_ptr<Database> db;
+  for (size_t len :
+       {size_t{0}, size_t{10}, size_t{31}, size_t{100}, good.size() / 2, good.size() - 1}) {
+    ASSERT_TRUE(importers::WriteFileAtomic(other, good.substr(0, len)).ok());
+    EXPECT_FALSE(Database::Open(other, {}, &db).ok()) << len;
+  }
+  std::string newer = good;
+  newer[4] = 9;  // version 9
+  ASSERT_TRUE(importers::WriteFileAtomic(other, newer).ok());
+  EXPECT_NE(Database::Open(other, {}, &db).message().find("format version 9"), std::string::npos);
+  EXPECT_NE(
+      Database::Open(testing::Assets("bvh/kick_001.bvh"), {}, &db).message().find("not a mocapdb"),
+      std::string::npos);
+  EXPECT_NE(Database::Open("/nonexistent.mocapdb", {}, &db).message().find("cannot open"),
+            std::string::npos);
+}
+
+TEST(Database, BakeNamesTheFileWhoseJointsCannotBeFound) {
+  const std::string dir = Temp("nohands");
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(
+      importers::WriteFileAtomic(
+          dir + "/stick.bvh",
+          "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\nFrames: 2\n"
+          "Frame Time: 0.1\n1\n2\n")
+          .ok());
+  BakeStats stats;
+  const runtime::Status s = Bake({dir}, Temp("nohands.mocapdb"), {}, &stats);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("stick.bvh"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("cannot find the left hand"), std::string::npos) << s.message();
+  EXPECT_FALSE(std::filesystem::exists(Temp("nohands.mocapdb")));
+}
+
+}  // namespace
+}  // namespace mocapdb::baker
