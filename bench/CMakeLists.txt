@@ -10,3 +10,8 @@ add_executable(codec_bench codec_bench.cc peers.cc)
 target_link_libraries(codec_bench PRIVATE mocapdb::importers CLI11::CLI11
   nlohmann_json::nlohmann_json PkgConfig::LZMA PkgConfig::ZSTD PkgConfig::BLOSC BZip2::BZip2
   fpzip::fpzip zfp::zfp mocapdb_warnings)
+
+add_executable(bake_bench bake_bench.cc peers.cc)
+target_link_libraries(bake_bench PRIVATE mocapdb::baker CLI11::CLI11 nlohmann_json::nlohmann_json
+  PkgConfig::LZMA PkgConfig::ZSTD PkgConfig::BLOSC BZip2::BZip2 fpzip::fpzip zfp::zfp
+  mocapdb_warnings)

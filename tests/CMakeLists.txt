@@ -47,6 +47,9 @@ if(MOCAPDB_BUILD_BENCH)
   set_tests_properties(bench.codec_bench_assets PROPERTIES
     PASS_REGULAR_EXPRESSION "mocapdb \\(best\\) .* yes"
     FAIL_REGULAR_EXPRESSION " NO\n")
+  add_test(NAME bench.bake_bench_assets COMMAND bake_bench ${PROJECT_SOURCE_DIR}/assets
+    --out ${CMAKE_CURRENT_BINARY_DIR}/bake_bench.mocapdb)
+  set_tests_properties(bench.bake_bench_assets PROPERTIES PASS_REGULAR_EXPRESSION "paper DB1")
 endif()
 
 # The sources follow .clang-format.

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -195,9 +196,17 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
       ->check(CLI::Range(0, 256));
   b->callback([bake, exit_code] {
     BakeStats stats;
-    const bool terminal = ::isatty(STDERR_FILENO);
-    if (terminal) std::fprintf(stderr, "baking %zu inputs...\r", bake->inputs.size());
-    if (runtime::Status s = Bake(bake->inputs, bake->out, bake->options, &stats); !s.ok()) {
+    BakeOptions options = bake->options;
+    if (::isatty(STDERR_FILENO)) {  // a progress bar on a terminal, nothing otherwise
+      options.progress = [](size_t done, size_t total) {
+        const int width = 40;
+        const int filled = static_cast<int>(width * done / std::max<size_t>(total, 1));
+        std::fprintf(stderr, "\r[%s%s] %zu/%zu files", std::string(filled, '#').c_str(),
+                     std::string(width - filled, ' ').c_str(), done, total);
+        if (done == total) std::fprintf(stderr, "\n");
+      };
+    }
+    if (runtime::Status s = Bake(bake->inputs, bake->out, options, &stats); !s.ok()) {
       *exit_code = Fail(s);
       return;
     }

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <set>
 #include <thread>
 
@@ -150,12 +151,18 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   // Per-file work on the worker threads; results land in input order.
   std::vector<FileResult> results(files.size());
   std::atomic<size_t> next{0};
+  std::mutex progress_mutex;
+  size_t done = 0;
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const size_t threads =
       std::min<size_t>(options.threads > 0 ? size_t(options.threads) : hw, files.size());
   auto worker = [&] {
     for (size_t i = next++; i < files.size(); i = next++) {
       results[i] = BakeFile(files[i], tables[table_of[i]].Find(files[i]), options);
+      if (options.progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        options.progress(++done, files.size());
+      }
     }
   };
   std::vector<std::thread> pool;

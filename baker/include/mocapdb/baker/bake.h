@@ -1,5 +1,6 @@
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,8 @@ struct BakeOptions {
   int threads = 0;         // 0: one per core
   runtime::DatabaseParameters parameters;
   importers::ImportOptions import;
+  // Called from the worker threads (serialized) as files finish: (files done, files in all).
+  std::function<void(size_t, size_t)> progress;
 };
 
 struct BakeStats {
