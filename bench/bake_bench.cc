@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> folders;
   std::string labels, json_path, out = "/tmp/bake_bench.mocapdb";
   int threads = 0;
-  app.add_option("folders", folders, "Folders of motion files (each alone, then all together)")->required();
+  app.add_option("folders", folders, "Folders of motion files (each alone, then all together)")
+      ->required();
   app.add_option("--labels", labels, "Labels CSV");
   app.add_option("--threads", threads, "Baker threads (default: one per core)");
   app.add_option("--out", out, "Where to write the database (overwritten)");
@@ -79,9 +80,11 @@ int main(int argc, char** argv) {
       (void)importers::ReadFile(f, uint64_t{1} << 32, &text);
       xz_bytes += bench::CompressText(bench::TextCodec::kXz9, text).size();
     }
-    const double xz_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double xz_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::string name;
-    for (const std::string& in : inputs) name += (name.empty() ? "" : " + ") + in.substr(in.find_last_of('/') + 1);
+    for (const std::string& in : inputs)
+      name += (name.empty() ? "" : " + ") + in.substr(in.find_last_of('/') + 1);
     const double mb = 1e6;
     const double alpha = 32.0 * double(st.clips);  // each compressed clip's 8-entry alpha table
     std::printf("%-40s %6zu %10.2f %9.3f %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f %9.2f %9.2f\n",
@@ -93,15 +96,25 @@ int main(int argc, char** argv) {
     std::printf("%-40s %6.0f %10.2f %9.3f %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f\n", p.name,
                 p.files, p.mb, p.index, p.alpha, p.comp, p.total, p.t_index, p.t_cluster, p.t_comp,
                 p.t_total);
-    rows.push_back({{"database", name}, {"files", st.files}, {"clips", st.clips},
-                    {"groups", st.groups}, {"original_bytes", st.original_bytes},
-                    {"index_bytes", st.index_bytes}, {"alpha_bytes", alpha},
-                    {"compressed_bytes", st.compressed_bytes}, {"file_bytes", st.file_bytes},
-                    {"index_seconds", st.index_seconds}, {"cluster_seconds", st.cluster_seconds},
-                    {"compress_seconds", st.compress_seconds}, {"total_seconds", st.total_seconds},
-                    {"xz9_bytes", xz_bytes}, {"xz9_seconds", xz_s}, {"paper_row", p.name}});
+    rows.push_back({{"database", name},
+                    {"files", st.files},
+                    {"clips", st.clips},
+                    {"groups", st.groups},
+                    {"original_bytes", st.original_bytes},
+                    {"index_bytes", st.index_bytes},
+                    {"alpha_bytes", alpha},
+                    {"compressed_bytes", st.compressed_bytes},
+                    {"file_bytes", st.file_bytes},
+                    {"index_seconds", st.index_seconds},
+                    {"cluster_seconds", st.cluster_seconds},
+                    {"compress_seconds", st.compress_seconds},
+                    {"total_seconds", st.total_seconds},
+                    {"xz9_bytes", xz_bytes},
+                    {"xz9_seconds", xz_s},
+                    {"paper_row", p.name}});
   }
-  std::printf("(index and compression times are summed over the baker's threads; total is wall time)\n");
+  std::printf(
+      "(index and compression times are summed over the baker's threads; total is wall time)\n");
   if (!json_path.empty()) {
     if (runtime::Status s = importers::WriteFileAtomic(json_path, rows.dump(2) + "\n"); !s.ok()) {
       std::fprintf(stderr, "error: %s\n", s.message().c_str());
