@@ -185,6 +185,7 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   struct BakeArgs {
     std::string out;
     std::vector<std::string> inputs;
+    std::string end_effectors;
     BakeOptions options;
   };
   auto bake = std::make_shared<BakeArgs>();
@@ -194,9 +195,30 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_option("--labels", bake->options.labels_csv, "Labels CSV (file,<key>,...)");
   b->add_option("--threads", bake->options.threads, "Worker threads (default: one per core)")
       ->check(CLI::Range(0, 256));
+  b->add_option("--end-effectors", bake->end_effectors,
+                "Joint names for left hand, right hand, left foot, right foot, head, comma "
+                "separated; an empty name keeps the name heuristic (\"LHand,RHand,,,\")");
   b->callback([bake, exit_code] {
     BakeStats stats;
     BakeOptions options = bake->options;
+    if (!bake->end_effectors.empty()) {
+      std::vector<std::string> names(1);
+      for (char ch : bake->end_effectors) {
+        if (ch == ',') {
+          names.emplace_back();
+        } else {
+          names.back() += ch;
+        }
+      }
+      if (names.size() != options.end_effectors.size()) {
+        *exit_code = Fail(runtime::Status::Error(
+            "--end-effectors takes 5 comma-separated names (left hand, right hand, left foot, "
+            "right foot, head), got " +
+            std::to_string(names.size())));
+        return;
+      }
+      std::copy(names.begin(), names.end(), options.end_effectors.begin());
+    }
     if (::isatty(STDERR_FILENO)) {  // a progress bar on a terminal, nothing otherwise
       options.progress = [](size_t done, size_t total) {
         const int width = 40;

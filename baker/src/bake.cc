@@ -77,7 +77,8 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
 
     auto t0 = Clock::now();
     runtime::FeatureJoints joints;
-    if (Status s = runtime::FindFeatureJoints(clip.skeleton, {}, &joints); !s.ok()) {
+    if (Status s = runtime::FindFeatureJoints(clip.skeleton, options.end_effectors, &joints);
+        !s.ok()) {
       out.status = Status::Error(path + ": " + s.message());
       return out;
     }

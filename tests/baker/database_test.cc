@@ -173,6 +173,27 @@ TEST(Database, BakeNamesTheFileWhoseJointsCannotBeFound) {
   EXPECT_NE(s.message().find("stick.bvh"), std::string::npos) << s.message();
   EXPECT_NE(s.message().find("cannot find the left hand"), std::string::npos) << s.message();
   EXPECT_FALSE(std::filesystem::exists(Temp("nohands.mocapdb")));
+
+  // With every end effector named, the same file bakes.
+  BakeOptions named;
+  named.end_effectors = {"a", "a", "a", "a", "a"};
+  // One joint cannot carry two leg chains: the error says so instead of baking nonsense.
+  const runtime::Status one = Bake({dir}, Temp("nohands.mocapdb"), named, &stats);
+  EXPECT_NE(one.message().find("two separate leg chains"), std::string::npos) << one.message();
+}
+
+TEST(Database, EndEffectorOverridesReachTheIndex) {
+  BakeOptions options;
+  // Swapped hands: a valid, if odd, choice the heuristic would never make.
+  options.end_effectors = {"RightHand", "LeftHand", "", "", ""};
+  BakeStats stats;
+  const std::string path = Temp("swapped.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/wave_001.bvh")}, path, options, &stats).ok());
+  ASSERT_TRUE(Bake({testing::Assets("bvh/wave_001.bvh")}, Temp("plain.mocapdb"), {}, &stats).ok());
+  std::unique_ptr<Database> swapped, plain;
+  ASSERT_TRUE(Database::Open(path, {}, &swapped).ok());
+  ASSERT_TRUE(Database::Open(Temp("plain.mocapdb"), {}, &plain).ok());
+  EXPECT_NE(swapped->clip_indexes()[0].eigenvectors, plain->clip_indexes()[0].eigenvectors);
 }
 
 }  // namespace

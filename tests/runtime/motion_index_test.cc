@@ -173,6 +173,17 @@ TEST(EigenDis, SelfIsOneRangeAndSignInvariance) {
   }
 }
 
+TEST(EigenDis, SymmetricWhenTheWeightsAgree) {
+  // The score weighs by the query's eigenvalues; with equal eigenvalues (and lengths) both
+  // directions weigh alike and the score is symmetric, as the correlations are.
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 10; ++trial) {
+    MotionIndex a = RandomIndex(rng, 3), b = RandomIndex(rng, 3);
+    b.eigenvalues = a.eigenvalues;
+    EXPECT_NEAR(EigenDis(a, b), EigenDis(b, a), 1e-9);
+  }
+}
+
 TEST(EigenDis, ShorterTargetAndEmptyQuery) {
   std::mt19937 rng(2);
   const MotionIndex a = RandomIndex(rng, 3);

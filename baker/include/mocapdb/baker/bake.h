@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -14,6 +15,9 @@ struct BakeOptions {
   int threads = 0;         // 0: one per core
   runtime::DatabaseParameters parameters;
   importers::ImportOptions import;
+  // Joint names for left hand, right hand, left foot, right foot and head; an empty name leaves
+  // that one to FindFeatureJoints' heuristic.
+  std::array<std::string, runtime::kEndEffectorCount> end_effectors;
   // Called from the worker threads (serialized) as files finish: (files done, files in all).
   std::function<void(size_t, size_t)> progress;
 };
