@@ -149,8 +149,7 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
     importers::BvhFormat format;
     std::string text;
     r.exact =
-        r.exact && decoded[i].size() == f.clip.values.size() &&
-        std::memcmp(decoded[i].data(), f.clip.values.data(), decoded[i].size() * 4) == 0 &&
+        r.exact && runtime::SameBits(decoded[i], f.clip.values) &&
         importers::DeserializeBvhFormat(f.record.header_template, f.record.record, &format).ok() &&
         importers::WriteBvh(clip, format, &text).ok() && text == f.text;
   }
@@ -214,7 +213,7 @@ Result RunFloats(const Dataset& d, FloatCodec codec, const std::string& name) {
   });
   for (size_t i = 0; i < n; ++i) {
     const std::vector<float>& original = d.files[i].clip.values;
-    r.exact = r.exact && std::memcmp(decoded[i].data(), original.data(), original.size() * 4) == 0;
+    r.exact = r.exact && runtime::SameBits(decoded[i], original);
     r.bytes += packed[i].size();
   }
   r.bytes += d.format_bytes;

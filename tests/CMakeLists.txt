@@ -56,7 +56,8 @@ endif()
 add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 
 add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc)
-target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main
+find_package(Threads REQUIRED)
+target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
                       mocapdb_warnings)
 gtest_discover_tests(baker_tests DISCOVERY_TIMEOUT 60)
 

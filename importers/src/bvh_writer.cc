@@ -385,9 +385,7 @@ Status WriteBvh(const Clip& clip, const BvhFormat& format, std::string* out) {
     const std::string source = format.header + format.motion_text;
     Clip parsed;
     if (Status s = ReadBvh(source, clip.source_path, &parsed); !s.ok()) return s;
-    if (parsed.values.size() != clip.values.size() ||
-        std::memcmp(parsed.values.data(), clip.values.data(), clip.values.size() * sizeof(float)) !=
-            0) {
+    if (!runtime::SameBits(parsed.values, clip.values)) {
       return Status::Error("clip '" + clip.name +
                            "': values differ from the verbatim source text; write it with a "
                            "format from MakeBvhFormat");

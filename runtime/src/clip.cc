@@ -1,6 +1,7 @@
 #include "mocapdb/runtime/clip.h"
 
 #include <cmath>
+#include <cstring>
 
 namespace mocapdb::runtime {
 
@@ -34,6 +35,11 @@ Status Clip::Validate() const {
                          std::to_string(channel_count()) + " channels");
   }
   return Status::Ok();
+}
+
+bool SameBits(std::span<const float> a, std::span<const float> b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size_bytes()) == 0);
 }
 
 }  // namespace mocapdb::runtime

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <thread>
 
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/file_io.h"
@@ -80,7 +82,7 @@ TEST_F(AssetsDatabase, DecodesToTheImportedValuesAndReExportsBvhByteExact) {
     std::shared_ptr<const std::vector<float>> values;
     ASSERT_TRUE(db->DecodedClip(i, &values).ok());
     ASSERT_EQ(values->size(), imported[0].clip.values.size());
-    EXPECT_EQ(std::memcmp(values->data(), imported[0].clip.values.data(), values->size() * 4), 0);
+    EXPECT_TRUE(runtime::SameBits(*values, imported[0].clip.values));
     if (c.source_format != 0) continue;
     std::string tpl, text;
     std::vector<uint8_t> record;
@@ -103,6 +105,30 @@ TEST_F(AssetsDatabase, CacheStaysWithinItsBudget) {
     EXPECT_LE(db->cache_bytes_in_use(), budget);
   }
   EXPECT_GT(db->cache_bytes_in_use(), 0u);
+}
+
+TEST_F(AssetsDatabase, ManyThreadsShareOneDatabase) {
+  const auto db = Open(150 * 1024);  // small: evictions happen while others read
+  std::vector<std::vector<float>> reference(db->clips().size());
+  for (uint32_t i = 0; i < reference.size(); ++i) {
+    std::shared_ptr<const std::vector<float>> v;
+    ASSERT_TRUE(db->DecodedClip(i, &v).ok());
+    reference[i] = *v;
+  }
+  std::atomic<int> mismatches{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (int k = 0; k < 150; ++k) {
+        const uint32_t i = static_cast<uint32_t>((k * 7 + t * 5) % reference.size());
+        std::shared_ptr<const std::vector<float>> v;
+        if (!db->DecodedClip(i, &v).ok() || !runtime::SameBits(*v, reference[i])) ++mismatches;
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_LE(db->cache_bytes_in_use(), 150u * 1024);
 }
 
 TEST(Database, BakeIsDeterministicWhateverTheThreads) {

@@ -32,7 +32,7 @@ void CheckFolder(const std::string& folder, size_t expected_files) {
     Clip again;
     ASSERT_TRUE(ReadBvh(written, file, &again).ok());
     ASSERT_EQ(again.values.size(), clip.values.size());
-    ASSERT_EQ(std::memcmp(again.values.data(), clip.values.data(), clip.values.size() * 4), 0);
+    ASSERT_TRUE(runtime::SameBits(again.values, clip.values)) << file;
     bytes += original.size();
   }
   // These files follow one printf format throughout: no verbatim fallback, no exception token.

@@ -52,7 +52,7 @@ void ExpectByteExactRoundTrip(const std::string& text, bool expect_verbatim) {
   Clip again;
   ASSERT_TRUE(ReadBvh(out, "t.bvh", &again).ok());
   ASSERT_EQ(again.values.size(), clip.values.size());
-  EXPECT_EQ(std::memcmp(again.values.data(), clip.values.data(), clip.values.size() * 4), 0);
+  EXPECT_TRUE(runtime::SameBits(again.values, clip.values));
 }
 
 TEST(Bvh, ParsesHierarchyChannelsAndValues) {
@@ -228,7 +228,7 @@ TEST(Bvh, MakeFormatWritesAReadableFile) {
     EXPECT_EQ(back.frame_time, clip.frame_time);
     if (number.kind == BvhNumberFormat::Kind::kGeneral) {
       // 9 significant digits round-trip every float32 exactly.
-      EXPECT_EQ(std::memcmp(back.values.data(), clip.values.data(), clip.values.size() * 4), 0);
+      EXPECT_TRUE(runtime::SameBits(back.values, clip.values));
     } else {
       EXPECT_NEAR(back.values[9], -407.123f, 1e-3f);
     }

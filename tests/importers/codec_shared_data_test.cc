@@ -28,7 +28,7 @@ void RoundTripFolder(const std::string& folder, size_t min_clips) {
         const Status s = runtime::DecodeClipValues(blob, &back);
         ASSERT_TRUE(s.ok()) << file << ": " << s.message();
         ASSERT_EQ(back.size(), c.clip.values.size()) << file;
-        ASSERT_EQ(std::memcmp(back.data(), c.clip.values.data(), back.size() * 4), 0)
+        ASSERT_TRUE(runtime::SameBits(back, c.clip.values))
             << file << " is not bit-exact in mode " << int(mode);
       }
       ++clips;

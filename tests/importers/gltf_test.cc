@@ -284,7 +284,7 @@ TEST(Gltf, WriterRoundTripsBitExact) {
   ASSERT_EQ(back.size(), 2u);
   EXPECT_TRUE(back[0].skeleton == clip.skeleton);
   ASSERT_EQ(back[0].values.size(), clip.values.size());
-  EXPECT_EQ(std::memcmp(back[0].values.data(), clip.values.data(), clip.values.size() * 4), 0);
+  EXPECT_TRUE(runtime::SameBits(back[0].values, clip.values));
   EXPECT_NEAR(back[0].frame_time, clip.frame_time, 1e-7);
   std::filesystem::remove(path);
 }

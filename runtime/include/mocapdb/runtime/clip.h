@@ -53,4 +53,8 @@ struct Clip {
   Status Validate() const;
 };
 
+// True if both hold the same float32 bit patterns (so -0 differs from 0 and NaN payloads count),
+// the definition of "lossless" everywhere in mocapdb. Safe on empty spans.
+bool SameBits(std::span<const float> a, std::span<const float> b);
+
 }  // namespace mocapdb::runtime
