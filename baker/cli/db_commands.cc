@@ -31,10 +31,8 @@ std::string TagName(uint32_t tag) {
 }
 
 uint64_t SectionBytes(const runtime::Database& db, uint32_t tag) {
-  for (const runtime::DatabaseSection& s : db.sections()) {
-    if (s.tag == tag) return s.size;
-  }
-  return 0;
+  const runtime::DatabaseSection* s = db.FindSection(tag);
+  return s != nullptr ? s->size : 0;
 }
 
 int RunInfo(const std::string& path, bool json) {

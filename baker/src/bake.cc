@@ -60,16 +60,10 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     BakedClip b;
     b.info.name = imported.size() > 1 ? stem + ":" + clip.name : stem;
     b.info.source_path = path;
-    b.info.labels = clip.labels;
     if (labels != nullptr) {
-      for (const runtime::Label& l : *labels) {
-        bool found = false;
-        for (runtime::Label& existing : b.info.labels) {
-          if (existing.key == l.key) existing.value = l.value, found = true;
-        }
-        if (!found) b.info.labels.push_back(l);
-      }
+      for (const runtime::Label& l : *labels) clip.SetLabel(l.key, l.value);
     }
+    b.info.labels = clip.labels;
     b.info.frame_count = static_cast<uint32_t>(clip.frame_count);
     b.info.frame_time = clip.frame_time;
     b.info.source_format = ic.format == importers::SourceFormat::kBvh ? 0 : 1;

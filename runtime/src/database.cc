@@ -44,7 +44,7 @@ Status Database::ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* ou
   return Status::Ok();
 }
 
-const DatabaseSection* Database::Section(uint32_t tag) const {
+const DatabaseSection* Database::FindSection(uint32_t tag) const {
   for (const DatabaseSection& s : sections_) {
     if (s.tag == tag) return &s;
   }
@@ -102,14 +102,14 @@ Status Database::Parse(const std::string& path) {
   }
   // The small sections are read whole and checked now; DATA and FREC on demand.
   const auto load = [&](uint32_t tag, std::vector<uint8_t>* out) -> Status {
-    const DatabaseSection* s = Section(tag);
+    const DatabaseSection* s = FindSection(tag);
     if (s == nullptr) return bad("missing section");
     if (Status st = ReadAt(s->offset, s->size, out); !st.ok()) return st;
     if (Hash64(*out) != s->hash) return bad("section checksum mismatch (damaged)");
     return Status::Ok();
   };
   for (uint32_t tag : {kData, kFormatRecords}) {
-    if (Section(tag) == nullptr) return bad("missing section");
+    if (FindSection(tag) == nullptr) return bad("missing section");
   }
   if (Status s = load(kParameters, &bytes); !s.ok()) return s;
   ByteReader params(bytes);
@@ -135,8 +135,8 @@ Status Database::Parse(const std::string& path) {
   if (Status s = load(kClips, &bytes); !s.ok()) return s;
   ByteReader clip_reader(bytes);
   const uint32_t clip_count = clip_reader.Get<uint32_t>();
-  const DatabaseSection* data = Section(kData);
-  const DatabaseSection* records = Section(kFormatRecords);
+  const DatabaseSection* data = FindSection(kData);
+  const DatabaseSection* records = FindSection(kFormatRecords);
   for (uint32_t i = 0; i < clip_count && clip_reader.ok(); ++i) {
     DatabaseClip c;
     if (!ReadClip(clip_reader, &c) || c.skeleton >= skeletons_.size() ||
@@ -182,7 +182,7 @@ int Database::FindClip(const std::string& name) const {
 Status Database::ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const {
   if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
   const DatabaseClip& c = clips_[clip];
-  if (Status s = ReadAt(Section(kData)->offset + c.data_offset, c.data_size, blob); !s.ok())
+  if (Status s = ReadAt(FindSection(kData)->offset + c.data_offset, c.data_size, blob); !s.ok())
     return s;
   if (Hash64(*blob) != c.data_hash) {
     return Status::Error(path_ + ": clip '" + c.name + "': data checksum mismatch (damaged)");
@@ -239,7 +239,8 @@ Status Database::ReadFormatRecord(uint32_t clip, std::string* header_template,
   if (c.format_template == UINT32_MAX) {
     return Status::Error("database: clip '" + c.name + "' has no BVH format record");
   }
-  if (Status s = ReadAt(Section(kFormatRecords)->offset + c.record_offset, c.record_size, record);
+  if (Status s =
+          ReadAt(FindSection(kFormatRecords)->offset + c.record_offset, c.record_size, record);
       !s.ok()) {
     return s;
   }

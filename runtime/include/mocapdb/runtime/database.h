@@ -72,6 +72,8 @@ class Database {
   const std::vector<DatabaseSection>& sections() const { return sections_; }
   uint64_t file_size() const { return file_size_; }
   int FindClip(const std::string& name) const;
+  // The section with this tag (dbformat::kData, ...), or nullptr.
+  const DatabaseSection* FindSection(uint32_t tag) const;
 
   // The clip's compressed blob, checked against the clip table's hash.
   Status ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const;
@@ -87,7 +89,6 @@ class Database {
  private:
   Database() = default;
   Status ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* out) const;
-  const DatabaseSection* Section(uint32_t tag) const;
   Status Parse(const std::string& path);
 
   int fd_ = -1;

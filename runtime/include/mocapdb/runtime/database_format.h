@@ -48,6 +48,19 @@ class ByteWriter {
     bytes_.insert(bytes_.end(), s.begin(), s.end());
   }
   void PutBytes(std::span<const uint8_t> b) { bytes_.insert(bytes_.end(), b.begin(), b.end()); }
+  // LEB128: 7 bits a byte, low first.
+  void PutVarint(uint64_t v) {
+    while (v >= 0x80) {
+      bytes_.push_back(static_cast<uint8_t>(v | 0x80));
+      v >>= 7;
+    }
+    bytes_.push_back(static_cast<uint8_t>(v));
+  }
+  // A string with a varint length.
+  void PutVarString(std::string_view s) {
+    PutVarint(s.size());
+    bytes_.insert(bytes_.end(), s.begin(), s.end());
+  }
   void PutFloats(std::span<const float> f) {
     PutBytes({reinterpret_cast<const uint8_t*>(f.data()), f.size_bytes()});
   }
@@ -73,6 +86,24 @@ class ByteReader {
     const uint32_t n = Get<uint32_t>();
     if (n > kMaxStringBytes || !Need(n)) return {};
     std::string s(reinterpret_cast<const char*>(p_), n);
+    p_ += n;
+    return s;
+  }
+  uint64_t GetVarint() {
+    uint64_t v = 0;
+    for (int shift = 0; shift < 64; shift += 7) {
+      if (!Need(1)) return 0;
+      const uint8_t b = *p_++;
+      v |= static_cast<uint64_t>(b & 0x7F) << shift;
+      if (!(b & 0x80)) return v;
+    }
+    ok_ = false;  // more than 10 bytes: not a varint
+    return 0;
+  }
+  std::string GetVarString() {
+    const uint64_t n = GetVarint();
+    if (n > kMaxStringBytes * uint64_t{4096} || !Need(static_cast<size_t>(n))) return {};
+    std::string s(reinterpret_cast<const char*>(p_), static_cast<size_t>(n));
     p_ += n;
     return s;
   }
