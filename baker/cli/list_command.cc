@@ -30,15 +30,6 @@ std::string JoinLabels(const runtime::Clip& clip) {
   return out;
 }
 
-// Labels CSV for one path argument: the --labels file, or labels.csv inside a folder argument.
-std::string LabelsFor(const ListOptions& o, const std::string& path) {
-  if (!o.labels_csv.empty()) return o.labels_csv;
-  const std::filesystem::path candidate = std::filesystem::path(path) / "labels.csv";
-  return std::filesystem::is_directory(path) && std::filesystem::exists(candidate)
-             ? candidate.string()
-             : std::string();
-}
-
 int RunList(const ListOptions& o) {
   importers::ImportOptions import_options;
   import_options.gltf.resample_fps = o.resample_fps;
@@ -51,7 +42,7 @@ int RunList(const ListOptions& o) {
   }
   for (const std::string& path : o.paths) {
     importers::LabelTable labels;
-    if (const std::string csv = LabelsFor(o, path); !csv.empty()) {
+    if (const std::string csv = importers::LabelsCsvFor(path, o.labels_csv); !csv.empty()) {
       if (runtime::Status s = labels.Load(csv); !s.ok()) {
         std::cerr << "error: " << s.message() << "\n";
         ++failures;

@@ -128,12 +128,8 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   for (size_t i = 0; i < inputs.size(); ++i) {
     std::vector<std::string> found;
     if (Status s = importers::FindMotionFiles(inputs[i], &found); !s.ok()) return s;
-    std::string csv = options.labels_csv;
-    if (csv.empty() && std::filesystem::is_directory(inputs[i]) &&
-        std::filesystem::exists(std::filesystem::path(inputs[i]) / "labels.csv")) {
-      csv = (std::filesystem::path(inputs[i]) / "labels.csv").string();
-    }
-    if (!csv.empty()) {
+    if (const std::string csv = importers::LabelsCsvFor(inputs[i], options.labels_csv);
+        !csv.empty()) {
       if (Status s = tables[i].Load(csv); !s.ok()) return s;
     }
     for (std::string& f : found) {
@@ -164,7 +160,6 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();
   for (std::thread& t : pool) t.join();
-  stats->read_seconds = Seconds(t_start);
 
   // Sequential, deterministic assembly.
   std::vector<BakedClip> clips;

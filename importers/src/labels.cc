@@ -57,6 +57,15 @@ Status ParseRecord(const std::string& text, size_t* pos, int* line, const std::s
 
 }  // namespace
 
+std::string LabelsCsvFor(const std::string& input, const std::string& given) {
+  if (!given.empty()) return given;
+  std::error_code ec;
+  const std::filesystem::path candidate = std::filesystem::path(input) / "labels.csv";
+  return std::filesystem::is_directory(input, ec) && std::filesystem::exists(candidate, ec)
+             ? candidate.string()
+             : std::string();
+}
+
 Status LabelTable::Load(const std::string& csv_path) {
   std::string text;
   if (Status s = ReadFile(csv_path, kMaxCsvBytes, &text); !s.ok()) return s;

@@ -12,6 +12,10 @@ namespace mocapdb::importers {
 // Labels from a CSV file with a header row: one column named "file" (a path relative to the CSV's
 // folder) and any others, each of which becomes a label key (e.g. content, style, take). Fields may
 // be quoted ("a, b" and "" for a quote), as RFC 4180 has it.
+// The labels CSV for one input path: `given` if not empty, else labels.csv inside the input when
+// it is a folder that has one, else "" (no labels).
+std::string LabelsCsvFor(const std::string& input, const std::string& given);
+
 class LabelTable {
  public:
   runtime::Status Load(const std::string& csv_path);
