@@ -32,9 +32,12 @@ find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+# Everything can end up in the engine plugin, a shared library.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_subdirectory(runtime)
 add_subdirectory(importers)
 add_subdirectory(baker)
+add_subdirectory(plugin)
 add_subdirectory(assets)
 if(MOCAPDB_BUILD_BENCH)
   add_subdirectory(bench)

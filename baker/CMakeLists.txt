@@ -5,6 +5,7 @@ target_include_directories(mocapdb_baker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 find_package(Threads REQUIRED)
 target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers PRIVATE Threads::Threads mocapdb_warnings)
 
-add_executable(mocapdb cli/main.cc cli/list_command.cc cli/db_commands.cc)
+add_executable(mocapdb cli/main.cc cli/list_command.cc cli/db_commands.cc cli/query_command.cc
+               cli/bench_query_command.cc)
 target_link_libraries(mocapdb PRIVATE mocapdb::baker mocapdb::importers CLI11::CLI11
                       nlohmann_json::nlohmann_json mocapdb_warnings)

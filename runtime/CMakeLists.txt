@@ -3,12 +3,16 @@ add_library(mocapdb_runtime
   src/clip.cc
   src/database.cc
   src/database_format.cc
+  src/dtw.cc
   src/codec/blob_format.cc
   src/codec/clip_decoder.cc
   src/codec/clip_encoder.cc
   src/codec/number_system.cc
   src/kinematics.cc
   src/motion_index.cc
+  src/matcher.cc
+  src/sampling.cc
+  src/search.cc
   src/skeleton.cc
 )
 add_library(mocapdb::runtime ALIAS mocapdb_runtime)

@@ -9,7 +9,7 @@ target_compile_definitions(mocapdb_test_support INTERFACE
   MOCAPDB_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 
 add_executable(runtime_tests runtime/codec_test.cc runtime/kinematics_test.cc
-  runtime/motion_index_test.cc runtime/skeleton_test.cc)
+  runtime/motion_index_test.cc runtime/skeleton_test.cc runtime/dtw_test.cc)
 target_link_libraries(runtime_tests PRIVATE mocapdb::runtime mocapdb_test_support GTest::gtest_main
                       mocapdb_warnings)
 gtest_discover_tests(runtime_tests DISCOVERY_TIMEOUT 60)
@@ -40,6 +40,32 @@ set_tests_properties(cli.list_assets PROPERTIES PASS_REGULAR_EXPRESSION
 add_test(NAME cli.list_bad_file COMMAND mocapdb list ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh)
 set_tests_properties(cli.list_bad_file PROPERTIES WILL_FAIL TRUE)
 
+# Search from the command line: a bundled clip finds its own kind, in JSON; errors are errors.
+add_test(NAME cli.bake_assets_for_query
+  COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb ${PROJECT_SOURCE_DIR}/assets)
+set_tests_properties(cli.bake_assets_for_query PROPERTIES FIXTURES_SETUP query_db)
+add_test(NAME cli.query_file_json
+  COMMAND mocapdb query ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb
+          ${PROJECT_SOURCE_DIR}/assets/bvh/wave_002.bvh --frames 10:50 --top 3 --json)
+set_tests_properties(cli.query_file_json PROPERTIES FIXTURES_REQUIRED query_db
+  PASS_REGULAR_EXPRESSION "\"clip\": \"wave_002\",.*\"end_frame\": 50,.*\"start_frame\": 10.*\"timings_ms\"")
+add_test(NAME cli.query_empty_range
+  COMMAND mocapdb query ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb walk_001 --frames 20:20)
+set_tests_properties(cli.query_empty_range PROPERTIES FIXTURES_REQUIRED query_db WILL_FAIL TRUE)
+add_test(NAME cli.query_unmatched_skeleton
+  COMMAND mocapdb query ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/no_hands.bvh)
+set_tests_properties(cli.query_unmatched_skeleton PROPERTIES FIXTURES_REQUIRED query_db WILL_FAIL TRUE)
+add_test(NAME cli.query_not_a_database
+  COMMAND mocapdb query ${CMAKE_CURRENT_SOURCE_DIR}/data/no_hands.bvh walk_001)
+set_tests_properties(cli.query_not_a_database PROPERTIES WILL_FAIL TRUE)
+# The retrieval benchmark runs end to end on the bundled clips (two folders, both, repeated).
+add_test(NAME bench.query_assets
+  COMMAND mocapdb bench query ${PROJECT_SOURCE_DIR}/assets/bvh ${PROJECT_SOURCE_DIR}/assets/gltf
+          --labels ${PROJECT_SOURCE_DIR}/assets/labels.csv --repeat 2 --repeat-queries 5
+          --out ${CMAKE_CURRENT_BINARY_DIR}/bench_query)
+set_tests_properties(bench.query_assets PROPERTIES PASS_REGULAR_EXPRESSION "bvh \\+ gltf x2.*wrote")
+
 # The benchmark runs and every method in it round-trips exactly (no timing is asserted).
 if(MOCAPDB_BUILD_BENCH)
   add_test(NAME bench.codec_bench_assets
@@ -55,7 +81,7 @@ endif()
 # The sources follow .clang-format.
 add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 
-add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc)
+add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/search_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
                       mocapdb_warnings)
@@ -79,3 +105,18 @@ add_test(NAME cli.verify_foreign_file COMMAND mocapdb verify ${PROJECT_SOURCE_DI
 set_tests_properties(cli.verify_foreign_file PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.extract_unknown_clip COMMAND mocapdb extract ${DB} --out ${CMAKE_CURRENT_BINARY_DIR}/none --clip nope)
 set_tests_properties(cli.extract_unknown_clip PROPERTIES FIXTURES_REQUIRED cli_db WILL_FAIL TRUE)
+
+# The engine plugin: a C host loads it with dlopen and plays, matches and checks allocations;
+# only mocapdb_ symbols leave the library; every C function, error paths included.
+add_test(NAME plugin.c_host
+  COMMAND mocapdb_c_host $<TARGET_FILE:mocapdb_plugin> ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb
+          kick_002)
+set_tests_properties(plugin.c_host PROPERTIES FIXTURES_REQUIRED query_db
+  PASS_REGULAR_EXPRESSION "c host: all checks passed")
+add_test(NAME plugin.exports_only_c_interface
+  COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:mocapdb_plugin>
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/plugin/check_exports.cmake)
+add_executable(plugin_tests plugin/plugin_test.cc)
+target_link_libraries(plugin_tests PRIVATE mocapdb_plugin mocapdb::baker mocapdb_test_support
+                      GTest::gtest_main mocapdb_warnings)
+gtest_discover_tests(plugin_tests DISCOVERY_TIMEOUT 60)

@@ -1,11 +1,24 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <array>
+#include <string>
+
+#include "mocapdb/runtime/search.h"
 
 namespace mocapdb::baker {
 
 // Each subcommand registers its options on the app and runs when parsed; returns the exit code.
 void AddListCommand(CLI::App& app, int* exit_code);
 void AddDatabaseCommands(CLI::App& app, int* exit_code);
+void AddQueryCommand(CLI::App& app, int* exit_code);
+void AddBenchQueryCommand(CLI::App& app, int* exit_code);
+
+// "LHand,RHand,,," into the five end-effector names (an empty name: the name heuristic).
+runtime::Status ParseEndEffectors(const std::string& text,
+                                  std::array<std::string, runtime::kEndEffectorCount>* names);
+
+// Shared by `query` and `bench query`: the search options as flags (--method unless null).
+void AddSearchOptions(CLI::App* cmd, runtime::SearchOptions* options, std::string* method);
 
 }  // namespace mocapdb::baker

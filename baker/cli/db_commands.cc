@@ -179,6 +179,27 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
 
 }  // namespace
 
+runtime::Status ParseEndEffectors(const std::string& text,
+                                  std::array<std::string, runtime::kEndEffectorCount>* names) {
+  if (text.empty()) return runtime::Status::Ok();
+  std::vector<std::string> parts(1);
+  for (char ch : text) {
+    if (ch == ',') {
+      parts.emplace_back();
+    } else {
+      parts.back() += ch;
+    }
+  }
+  if (parts.size() != names->size()) {
+    return runtime::Status::Error(
+        "--end-effectors takes 5 comma-separated names (left hand, right hand, left foot, right "
+        "foot, head), got " +
+        std::to_string(parts.size()));
+  }
+  std::copy(parts.begin(), parts.end(), names->begin());
+  return runtime::Status::Ok();
+}
+
 void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   struct BakeArgs {
     std::string out;
@@ -199,23 +220,10 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->callback([bake, exit_code] {
     BakeStats stats;
     BakeOptions options = bake->options;
-    if (!bake->end_effectors.empty()) {
-      std::vector<std::string> names(1);
-      for (char ch : bake->end_effectors) {
-        if (ch == ',') {
-          names.emplace_back();
-        } else {
-          names.back() += ch;
-        }
-      }
-      if (names.size() != options.end_effectors.size()) {
-        *exit_code = Fail(runtime::Status::Error(
-            "--end-effectors takes 5 comma-separated names (left hand, right hand, left foot, "
-            "right foot, head), got " +
-            std::to_string(names.size())));
-        return;
-      }
-      std::copy(names.begin(), names.end(), options.end_effectors.begin());
+    if (runtime::Status s = ParseEndEffectors(bake->end_effectors, &options.end_effectors);
+        !s.ok()) {
+      *exit_code = Fail(s);
+      return;
     }
     if (::isatty(STDERR_FILENO)) {  // a progress bar on a terminal, nothing otherwise
       options.progress = [](size_t done, size_t total) {

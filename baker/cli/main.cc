@@ -10,6 +10,8 @@ int main(int argc, char** argv) {
   int exit_code = 0;
   mocapdb::baker::AddListCommand(app, &exit_code);
   mocapdb::baker::AddDatabaseCommands(app, &exit_code);
+  mocapdb::baker::AddQueryCommand(app, &exit_code);
+  mocapdb::baker::AddBenchQueryCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

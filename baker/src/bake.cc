@@ -29,6 +29,7 @@ double Seconds(Clock::time_point t0) {
 struct BakedClip {
   runtime::DatabaseClip info;
   runtime::Skeleton skeleton;
+  runtime::FeatureJoints joints;
   runtime::MotionIndex index;
   ClusterInput cluster;
   std::vector<uint8_t> blob;
@@ -84,19 +85,10 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       out.status = Status::Error(path + ": " + s.message());
       return out;
     }
-    // The index is computed on the simplified feature curve, as in the paper.
-    const std::vector<uint32_t> kept =
-        runtime::SimplifyCurve(features, runtime::kFeatureDims, options.parameters.simplify_ratio);
-    std::vector<float> simplified;
-    simplified.reserve(kept.size() * runtime::kFeatureDims);
-    for (uint32_t f : kept) {
-      simplified.insert(simplified.end(), features.begin() + f * runtime::kFeatureDims,
-                        features.begin() + (f + 1) * runtime::kFeatureDims);
-    }
-    b.cluster.covariance = runtime::FeatureCovariance(simplified);
-    b.cluster.frames = static_cast<uint32_t>(kept.size());
-    b.index =
-        runtime::MotionIndexFromCovariance(b.cluster.covariance, options.parameters.acc_threshold);
+    b.index = runtime::IndexFeatureCurve(features, options.parameters.simplify_ratio,
+                                         options.parameters.acc_threshold, &b.cluster.covariance,
+                                         &b.cluster.frames);
+    b.joints = joints;
     out.index_seconds += Seconds(t0);
 
     t0 = Clock::now();
@@ -171,6 +163,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   }
   std::set<std::string> names;
   std::vector<runtime::Skeleton> skeletons;
+  std::vector<runtime::FeatureJoints> skeleton_joints;
   std::vector<std::string> templates;
   std::map<std::string, uint32_t> template_ids;
   for (BakedClip& c : clips) {
@@ -180,7 +173,10 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     names.insert(name);
     const auto sk = std::find(skeletons.begin(), skeletons.end(), c.skeleton);
     c.info.skeleton = static_cast<uint32_t>(sk - skeletons.begin());
-    if (sk == skeletons.end()) skeletons.push_back(c.skeleton);
+    if (sk == skeletons.end()) {
+      skeletons.push_back(c.skeleton);
+      skeleton_joints.push_back(c.joints);  // a function of the skeleton and the options
+    }
     if (c.has_record) {
       const auto [it, added] =
           template_ids.emplace(c.record.header_template, uint32_t(templates.size()));
@@ -201,7 +197,10 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   fmt::ByteWriter params, skel, clip_table, low, high, tpl, records, data;
   fmt::WriteParameters(params, options.parameters);
   skel.Put<uint32_t>(static_cast<uint32_t>(skeletons.size()));
-  for (const runtime::Skeleton& s : skeletons) fmt::WriteSkeleton(skel, s);
+  for (size_t i = 0; i < skeletons.size(); ++i) {
+    fmt::WriteSkeleton(skel, skeletons[i]);
+    fmt::WriteFeatureJoints(skel, skeleton_joints[i]);
+  }
   tpl.Put<uint32_t>(static_cast<uint32_t>(templates.size()));
   for (const std::string& t : templates) tpl.PutString(t);
   clip_table.Put<uint32_t>(static_cast<uint32_t>(clips.size()));

@@ -6,7 +6,7 @@ namespace {
 void UpdateCenters(std::span<const ClusterInput> clips, double acc_threshold,
                    std::vector<ClusterGroup>* groups) {
   for (ClusterGroup& g : *groups) {
-    Eigen::MatrixXd pooled = Eigen::MatrixXd::Zero(runtime::kFeatureDims, runtime::kFeatureDims);
+    runtime::FeatureMatrix pooled = runtime::FeatureMatrix::Zero();
     double weight = 0;
     for (uint32_t m : g.members) {
       const double w = std::max<double>(clips[m].frames, 1.0);

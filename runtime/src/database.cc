@@ -120,7 +120,11 @@ Status Database::Parse(const std::string& path) {
   const uint32_t skeletons = sk.Get<uint32_t>();
   for (uint32_t i = 0; i < skeletons && sk.ok(); ++i) {
     skeletons_.emplace_back();
-    if (!ReadSkeleton(sk, &skeletons_.back())) return bad("bad skeleton " + std::to_string(i));
+    feature_joints_.emplace_back();
+    if (!ReadSkeleton(sk, &skeletons_.back()) ||
+        !ReadFeatureJoints(sk, skeletons_.back().joint_count(), &feature_joints_.back())) {
+      return bad("bad skeleton " + std::to_string(i));
+    }
   }
   if (!sk.done()) return bad("bad skeletons section");
 
@@ -190,16 +194,50 @@ Status Database::ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const {
   return Status::Ok();
 }
 
+bool Database::CacheLookup(uint64_t key, std::shared_ptr<const std::vector<float>>* values) const {
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  const auto it = cache_.find(key);
+  if (it == cache_.end()) return false;
+  lru_.splice(lru_.begin(), lru_, it->second.position);
+  *values = it->second.values;
+  return true;
+}
+
+void Database::CacheInsert(uint64_t key, std::shared_ptr<const std::vector<float>> decoded,
+                           std::shared_ptr<const std::vector<float>>* values) const {
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  if (auto it = cache_.find(key); it != cache_.end()) {  // another thread was faster
+    *values = it->second.values;
+    return;
+  }
+  const size_t bytes = decoded->size() * sizeof(float);
+  *values = decoded;
+  if (bytes > options_.cache_bytes) return;  // too large to keep: the caller owns it
+  while (cache_used_ + bytes > options_.cache_bytes && !lru_.empty()) {
+    const uint64_t victim = lru_.back();
+    lru_.pop_back();
+    cache_used_ -= cache_.at(victim).values->size() * sizeof(float);
+    cache_.erase(victim);
+  }
+  lru_.push_front(key);
+  cache_[key] = {std::move(decoded), lru_.begin()};
+  cache_used_ += bytes;
+}
+
+Status Database::CheckDecoded(uint32_t clip, const CodecInfo& info) const {
+  if (info.frame_count != clips_[clip].frame_count ||
+      info.channel_count != uint32_t(skeletons_[clips_[clip].skeleton].channel_count())) {
+    return Status::Error(path_ + ": clip '" + clips_[clip].name +
+                         "': data does not fit its skeleton");
+  }
+  return Status::Ok();
+}
+
 Status Database::DecodedClip(uint32_t clip,
                              std::shared_ptr<const std::vector<float>>* values) const {
-  {
-    std::lock_guard<std::mutex> lock(cache_mutex_);
-    if (auto it = cache_.find(clip); it != cache_.end()) {
-      lru_.splice(lru_.begin(), lru_, it->second.position);
-      *values = it->second.values;
-      return Status::Ok();
-    }
-  }
+  if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
+  const uint64_t key = clip;  // block field 0: the whole clip
+  if (CacheLookup(key, values)) return Status::Ok();
   std::vector<uint8_t> blob;
   if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
   auto decoded = std::make_shared<std::vector<float>>();
@@ -207,28 +245,43 @@ Status Database::DecodedClip(uint32_t clip,
   if (Status s = DecodeClipValues(blob, decoded.get(), &info); !s.ok()) {
     return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
   }
-  if (info.frame_count != clips_[clip].frame_count ||
-      info.channel_count != uint32_t(skeletons_[clips_[clip].skeleton].channel_count())) {
+  if (Status s = CheckDecoded(clip, info); !s.ok()) return s;
+  CacheInsert(key, std::move(decoded), values);
+  return Status::Ok();
+}
+
+Status Database::DecodedBlock(uint32_t clip, uint32_t frame,
+                              std::shared_ptr<const std::vector<float>>* values,
+                              uint32_t* first_frame) const {
+  if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
+  if (frame >= clips_[clip].frame_count) {
+    return Status::Error("database: clip '" + clips_[clip].name + "' has no frame " +
+                         std::to_string(frame));
+  }
+  // Restart blocks have the same length in every clip of a database.
+  const uint32_t block_frames =
+      uint32_t(std::max(1, parameters_.codec.cluster_frames * parameters_.codec.restart_clusters));
+  const uint32_t block = frame / block_frames;
+  *first_frame = block * block_frames;
+  const uint64_t key = (uint64_t{block} + 1) << 32 | clip;
+  if (CacheLookup(key, values)) return Status::Ok();
+  std::vector<uint8_t> blob;
+  if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
+  CodecInfo info;
+  if (Status s = ReadCodecInfo(blob, &info); !s.ok()) return s;
+  if (Status s = CheckDecoded(clip, info); !s.ok()) return s;
+  if (info.block_frames != block_frames) {
     return Status::Error(path_ + ": clip '" + clips_[clip].name +
-                         "': data does not fit its skeleton");
+                         "': restart interval differs from the database's");
   }
-  std::lock_guard<std::mutex> lock(cache_mutex_);
-  if (auto it = cache_.find(clip); it != cache_.end()) {  // another thread was faster
-    *values = it->second.values;
-    return Status::Ok();
+  const uint32_t count = std::min(block_frames, info.frame_count - *first_frame);
+  auto decoded = std::make_shared<std::vector<float>>(size_t(count) * info.channel_count);
+  std::vector<uint8_t> scratch(info.scratch_bytes);
+  const DecodeFramesJob job{blob, *first_frame, count, *decoded, scratch};
+  if (Status s = job.Run(); !s.ok()) {
+    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
   }
-  const size_t bytes = decoded->size() * sizeof(float);
-  *values = decoded;
-  if (bytes > options_.cache_bytes) return Status::Ok();  // too large to keep: the caller owns it
-  while (cache_used_ + bytes > options_.cache_bytes && !lru_.empty()) {
-    const uint32_t victim = lru_.back();
-    lru_.pop_back();
-    cache_used_ -= cache_.at(victim).values->size() * sizeof(float);
-    cache_.erase(victim);
-  }
-  lru_.push_front(clip);
-  cache_[clip] = {decoded, lru_.begin()};
-  cache_used_ += bytes;
+  CacheInsert(key, std::move(decoded), values);
   return Status::Ok();
 }
 
@@ -278,6 +331,13 @@ Status Database::VerifySections() const {
 size_t Database::cache_bytes_in_use() const {
   std::lock_guard<std::mutex> lock(cache_mutex_);
   return cache_used_;
+}
+
+void Database::ClearCache() const {
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  cache_.clear();  // clips still held by callers stay alive through their shared_ptr
+  lru_.clear();
+  cache_used_ = 0;
 }
 
 }  // namespace mocapdb::runtime

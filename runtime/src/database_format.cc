@@ -64,6 +64,25 @@ bool ReadSkeleton(ByteReader& r, Skeleton* s) {
   return r.ok() && s->Validate().ok();
 }
 
+void WriteFeatureJoints(ByteWriter& w, const FeatureJoints& f) {
+  for (int e : f.effectors) w.Put<int32_t>(e);
+  w.Put<int32_t>(f.root);
+  w.Put<int32_t>(f.left_hip);
+  w.Put<int32_t>(f.right_hip);
+}
+
+bool ReadFeatureJoints(ByteReader& r, int joint_count, FeatureJoints* f) {
+  for (int& e : f->effectors) e = r.Get<int32_t>();
+  f->root = r.Get<int32_t>();
+  f->left_hip = r.Get<int32_t>();
+  f->right_hip = r.Get<int32_t>();
+  const auto in_range = [&](int j) { return j >= 0 && j < joint_count; };
+  for (int e : f->effectors) {
+    if (!in_range(e)) return false;
+  }
+  return r.ok() && in_range(f->root) && in_range(f->left_hip) && in_range(f->right_hip);
+}
+
 void WriteClip(ByteWriter& w, const DatabaseClip& c) {
   w.PutString(c.name);
   w.PutString(c.source_path);

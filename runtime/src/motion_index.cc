@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <queue>
 
 #include "mocapdb/runtime/kinematics.h"
 
@@ -124,6 +123,23 @@ Status FindFeatureJoints(const Skeleton& sk,
   return Status::Ok();
 }
 
+void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
+                   float* out) {
+  const Eigen::Vector3f origin = globals[joints.root].translation();
+  Eigen::Vector3f left =
+      globals[joints.left_hip].translation() - globals[joints.right_hip].translation();
+  left.y() = 0;
+  if (left.norm() < 1e-6f) left = Eigen::Vector3f::UnitX();  // hips stacked: keep world axes
+  left.normalize();
+  const Eigen::Vector3f forward(-left.z(), 0, left.x());  // left x up
+  for (int e = 0; e < kEndEffectorCount; ++e) {
+    const Eigen::Vector3f d = globals[joints.effectors[e]].translation() - origin;
+    out[3 * e + 0] = d.dot(left);
+    out[3 * e + 1] = d.y();
+    out[3 * e + 2] = d.dot(forward);
+  }
+}
+
 Status FeatureJob::Run() const {
   if (skeleton == nullptr || joints == nullptr) return Status::Error("FeatureJob: missing input");
   const size_t channels = skeleton->channel_count();
@@ -139,30 +155,26 @@ Status FeatureJob::Run() const {
   for (size_t f = 0; f < frames; ++f) {
     const GlobalTransformsJob fk{skeleton, values.subspan(f * channels, channels), globals};
     if (Status s = fk.Run(); !s.ok()) return s;
-    const Eigen::Vector3f origin = globals[joints->root].translation();
-    Eigen::Vector3f left =
-        globals[joints->left_hip].translation() - globals[joints->right_hip].translation();
-    left.y() = 0;
-    if (left.norm() < 1e-6f) left = Eigen::Vector3f::UnitX();  // hips stacked: keep world axes
-    left.normalize();
-    const Eigen::Vector3f forward(-left.z(), 0, left.x());  // left x up
-    float* out = &output[f * kFeatureDims];
-    for (int e = 0; e < kEndEffectorCount; ++e) {
-      const Eigen::Vector3f d = globals[joints->effectors[e]].translation() - origin;
-      out[3 * e + 0] = d.dot(left);
-      out[3 * e + 1] = d.y();
-      out[3 * e + 2] = d.dot(forward);
-    }
+    FrameFeatures(globals, *joints, &output[f * kFeatureDims]);
   }
   return Status::Ok();
 }
 
 std::vector<uint32_t> SimplifyCurve(std::span<const float> curve, int dims, double ratio) {
+  std::vector<uint32_t> kept;
+  std::vector<SimplifySegment> heap;
+  SimplifyCurve(curve, dims, ratio, &kept, &heap);
+  return kept;
+}
+
+void SimplifyCurve(std::span<const float> curve, int dims, double ratio,
+                   std::vector<uint32_t>* kept, std::vector<SimplifySegment>* heap) {
+  kept->clear();
+  heap->clear();
   const uint32_t n = dims > 0 ? static_cast<uint32_t>(curve.size() / size_t(dims)) : 0;
   if (n <= 2) {
-    std::vector<uint32_t> all(n);
-    for (uint32_t i = 0; i < n; ++i) all[i] = i;
-    return all;
+    for (uint32_t i = 0; i < n; ++i) kept->push_back(i);
+    return;
   }
   const uint32_t target = std::clamp<uint32_t>(
       static_cast<uint32_t>(std::ceil(std::clamp(ratio, 0.0, 1.0) * n)), 2u, n);
@@ -181,72 +193,108 @@ std::vector<uint32_t> SimplifyCurve(std::span<const float> curve, int dims, doub
     }
     return best;
   };
-  struct Segment {
-    double error;
-    uint32_t a, b, split;
-    bool operator<(const Segment& o) const {
-      return error != o.error ? error < o.error : split > o.split;  // ties: earlier frame first
-    }
+  // A max-heap on the error; ties: earlier frame first.
+  const auto less = [](const SimplifySegment& x, const SimplifySegment& y) {
+    return x.error != y.error ? x.error < y.error : x.split > y.split;
   };
-  std::priority_queue<Segment> queue;
   const auto push = [&](uint32_t a, uint32_t b) {
     if (b > a + 1) {
       const auto [e, i] = farthest(a, b);
-      queue.push({e, a, b, i});
+      heap->push_back({e, a, b, i});
+      std::push_heap(heap->begin(), heap->end(), less);
     }
   };
-  std::vector<uint32_t> kept = {0, n - 1};
+  kept->push_back(0);
+  kept->push_back(n - 1);
   push(0, n - 1);
-  while (kept.size() < target && !queue.empty()) {
-    const Segment s = queue.top();
-    queue.pop();
-    kept.push_back(s.split);
+  while (kept->size() < target && !heap->empty()) {
+    std::pop_heap(heap->begin(), heap->end(), less);
+    const SimplifySegment s = heap->back();
+    heap->pop_back();
+    kept->push_back(s.split);
     push(s.a, s.split);
     push(s.split, s.b);
   }
-  std::sort(kept.begin(), kept.end());
-  return kept;
+  std::sort(kept->begin(), kept->end());
 }
 
-Eigen::MatrixXd FeatureCovariance(std::span<const float> features) {
+FeatureMatrix FeatureCovariance(std::span<const float> features) {
   const size_t n = features.size() / kFeatureDims;
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(kFeatureDims, kFeatureDims);
+  FeatureMatrix cov = FeatureMatrix::Zero();
   if (n == 0) return cov;
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(kFeatureDims);
+  Eigen::Matrix<double, kFeatureDims, 1> mean = Eigen::Matrix<double, kFeatureDims, 1>::Zero();
   for (size_t i = 0; i < n; ++i) {
     for (int k = 0; k < kFeatureDims; ++k) mean[k] += features[i * kFeatureDims + k];
   }
   mean /= double(n);
   for (size_t i = 0; i < n; ++i) {
-    Eigen::VectorXd x(kFeatureDims);
+    Eigen::Matrix<double, kFeatureDims, 1> x;
     for (int k = 0; k < kFeatureDims; ++k) x[k] = features[i * kFeatureDims + k] - mean[k];
     cov.noalias() += x * x.transpose();
   }
   return cov / double(n);
 }
 
-MotionIndex MotionIndexFromCovariance(const Eigen::MatrixXd& covariance, double acc_threshold) {
-  MotionIndex index;
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver(covariance);
-  if (solver.info() != Eigen::Success) return index;
-  const Eigen::VectorXd& values = solver.eigenvalues();  // ascending
+void MotionIndexFromCovariance(const FeatureMatrix& covariance, double acc_threshold,
+                               MotionIndex* index) {
+  index->eigenvalues.clear();
+  index->eigenvectors.clear();
+  const Eigen::SelfAdjointEigenSolver<FeatureMatrix> solver(covariance);
+  if (solver.info() != Eigen::Success) return;
+  const auto& values = solver.eigenvalues();  // ascending
   double total = 0;
   for (int i = 0; i < values.size(); ++i) total += std::max(values[i], 0.0);
-  if (!(total > 0)) return index;  // a motionless clip: an empty index
+  if (!(total > 0)) return;  // a motionless clip: an empty index
   double accumulated = 0;
   for (int i = static_cast<int>(values.size()) - 1; i >= 0 && accumulated <= acc_threshold; --i) {
     const double lambda = std::max(values[i], 0.0);
     accumulated += lambda / total;
-    index.eigenvalues.push_back(static_cast<float>(lambda));
+    index->eigenvalues.push_back(static_cast<float>(lambda));
     for (int k = 0; k < kFeatureDims; ++k) {
-      index.eigenvectors.push_back(static_cast<float>(solver.eigenvectors()(k, i)));
+      index->eigenvectors.push_back(static_cast<float>(solver.eigenvectors()(k, i)));
     }
   }
+}
+
+MotionIndex MotionIndexFromCovariance(const FeatureMatrix& covariance, double acc_threshold) {
+  MotionIndex index;
+  MotionIndexFromCovariance(covariance, acc_threshold, &index);
   return index;
 }
 
 MotionIndex ComputeMotionIndex(std::span<const float> features, double acc_threshold) {
   return MotionIndexFromCovariance(FeatureCovariance(features), acc_threshold);
+}
+
+namespace {
+// The kept frames of the curve, one after another.
+std::span<const float> Simplified(std::span<const float> features, double simplify_ratio,
+                                  CurveIndexScratch* s) {
+  SimplifyCurve(features, kFeatureDims, simplify_ratio, &s->kept, &s->heap);
+  s->simplified.clear();
+  for (uint32_t f : s->kept) {
+    const auto frame = features.subspan(size_t(f) * kFeatureDims, kFeatureDims);
+    s->simplified.insert(s->simplified.end(), frame.begin(), frame.end());
+  }
+  return s->simplified;
+}
+}  // namespace
+
+MotionIndex IndexFeatureCurve(std::span<const float> features, double simplify_ratio,
+                              double acc_threshold, FeatureMatrix* covariance,
+                              uint32_t* kept_frames) {
+  CurveIndexScratch scratch;
+  const FeatureMatrix cov = FeatureCovariance(Simplified(features, simplify_ratio, &scratch));
+  MotionIndex index = MotionIndexFromCovariance(cov, acc_threshold);
+  if (covariance != nullptr) *covariance = cov;
+  if (kept_frames != nullptr) *kept_frames = static_cast<uint32_t>(scratch.kept.size());
+  return index;
+}
+
+void IndexFeatureCurve(std::span<const float> features, double simplify_ratio, double acc_threshold,
+                       CurveIndexScratch* scratch, MotionIndex* out) {
+  const FeatureMatrix cov = FeatureCovariance(Simplified(features, simplify_ratio, scratch));
+  MotionIndexFromCovariance(cov, acc_threshold, out);
 }
 
 double EigenDis(const MotionIndex& query, const MotionIndex& target) {

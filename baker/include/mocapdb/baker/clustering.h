@@ -11,7 +11,7 @@ namespace mocapdb::baker {
 
 // What clustering needs of a clip: its feature covariance and how many frames it came from.
 struct ClusterInput {
-  Eigen::MatrixXd covariance;  // kFeatureDims x kFeatureDims (runtime::FeatureCovariance)
+  runtime::FeatureMatrix covariance;  // kFeatureDims x kFeatureDims (runtime::FeatureCovariance)
   uint32_t frames = 0;
 };
 
@@ -25,7 +25,7 @@ struct ClusterOptions {
 // covariances averaged with frame counts as weights), so a centre is an index like any clip's.
 struct ClusterGroup {
   runtime::MotionIndex center;
-  Eigen::MatrixXd pooled_covariance;
+  runtime::FeatureMatrix pooled_covariance;
   std::vector<uint32_t> members;  // ascending clip numbers
 };
 

@@ -66,6 +66,8 @@ class Database {
 
   const DatabaseParameters& parameters() const { return parameters_; }
   const std::vector<Skeleton>& skeletons() const { return skeletons_; }
+  // The joints each skeleton's features are measured on (as the baker found them).
+  const std::vector<FeatureJoints>& feature_joints() const { return feature_joints_; }
   const std::vector<DatabaseClip>& clips() const { return clips_; }
   const std::vector<MotionIndex>& clip_indexes() const { return clip_indexes_; }
   const std::vector<DatabaseGroup>& groups() const { return groups_; }
@@ -79,17 +81,29 @@ class Database {
   Status ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const;
   // The clip's decoded values (frame-major), through the cache.
   Status DecodedClip(uint32_t clip, std::shared_ptr<const std::vector<float>>* values) const;
+  // The restart block holding `frame`, decoded alone (about one restart interval of work),
+  // through the same cache: its frames from *first_frame on. What streaming playback uses.
+  Status DecodedBlock(uint32_t clip, uint32_t frame,
+                      std::shared_ptr<const std::vector<float>>* values,
+                      uint32_t* first_frame) const;
   // What re-exporting a BVH clip byte for byte needs: its header template and format record.
   Status ReadFormatRecord(uint32_t clip, std::string* header_template,
                           std::vector<uint8_t>* record) const;
   // Checks every section's hash, including the data (reads the whole file).
   Status VerifySections() const;
   size_t cache_bytes_in_use() const;
+  // Drops every decoded clip from the cache (cold-cache measurements, memory pressure).
+  void ClearCache() const;
 
  private:
   Database() = default;
   Status ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* out) const;
   Status Parse(const std::string& path);
+  // Cache keys: clip in the low 32 bits, restart block + 1 above (0: the whole clip).
+  bool CacheLookup(uint64_t key, std::shared_ptr<const std::vector<float>>* values) const;
+  void CacheInsert(uint64_t key, std::shared_ptr<const std::vector<float>> decoded,
+                   std::shared_ptr<const std::vector<float>>* values) const;
+  Status CheckDecoded(uint32_t clip, const CodecInfo& info) const;
 
   int fd_ = -1;
   std::string path_;
@@ -98,18 +112,19 @@ class Database {
   DatabaseParameters parameters_;
   std::vector<DatabaseSection> sections_;
   std::vector<Skeleton> skeletons_;
+  std::vector<FeatureJoints> feature_joints_;
   std::vector<DatabaseClip> clips_;
   std::vector<MotionIndex> clip_indexes_;
   std::vector<DatabaseGroup> groups_;
   std::vector<std::string> templates_;
 
   mutable std::mutex cache_mutex_;
-  mutable std::list<uint32_t> lru_;  // most recent first
+  mutable std::list<uint64_t> lru_;  // most recent first
   struct CacheEntry {
     std::shared_ptr<const std::vector<float>> values;
-    std::list<uint32_t>::iterator position;
+    std::list<uint64_t>::iterator position;
   };
-  mutable std::unordered_map<uint32_t, CacheEntry> cache_;
+  mutable std::unordered_map<uint64_t, CacheEntry> cache_;
   mutable size_t cache_used_ = 0;
 };
 

@@ -9,12 +9,13 @@
 #include <string_view>
 #include <vector>
 
+#include "mocapdb/runtime/motion_index.h"
 #include "mocapdb/runtime/skeleton.h"
 
 namespace mocapdb::runtime::dbformat {
 
 constexpr uint32_t kMagic = 0x4244434Du;  // "MCDB"
-constexpr uint16_t kVersion = 1;
+constexpr uint16_t kVersion = 2;          // 2: feature joints in SKEL
 constexpr size_t kHeaderBytes = 32;
 constexpr size_t kSectionEntryBytes = 32;
 constexpr uint32_t kMaxSections = 64;
@@ -145,6 +146,8 @@ void WriteParameters(ByteWriter& w, const DatabaseParameters& p);
 bool ReadParameters(ByteReader& r, DatabaseParameters* p);
 void WriteSkeleton(ByteWriter& w, const Skeleton& s);
 bool ReadSkeleton(ByteReader& r, Skeleton* s);
+void WriteFeatureJoints(ByteWriter& w, const FeatureJoints& f);
+bool ReadFeatureJoints(ByteReader& r, int joint_count, FeatureJoints* f);
 void WriteClip(ByteWriter& w, const DatabaseClip& c);
 bool ReadClip(ByteReader& r, DatabaseClip* c);
 void WriteIndex(ByteWriter& w, const MotionIndex& m);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -46,10 +47,21 @@ struct FeatureJob {
   Status Run() const;
 };
 
+// The features of one pose from its joints' global transforms (kFeatureDims floats to `out`).
+void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
+                   float* out);
+
 // Error-driven curve simplification: starting from the first and last frame, repeatedly keeps the
 // frame farthest from the linear interpolation of its kept neighbours, until `ratio` of the frames
 // (at least 2) are kept. Returns the kept frame numbers, ascending.
 std::vector<uint32_t> SimplifyCurve(std::span<const float> curve, int dims, double ratio);
+// The same into caller-owned memory (no allocation once the vectors have grown).
+struct SimplifySegment {
+  double error;
+  uint32_t a, b, split;
+};
+void SimplifyCurve(std::span<const float> curve, int dims, double ratio,
+                   std::vector<uint32_t>* kept, std::vector<SimplifySegment>* heap);
 
 // A clip's motion index (paper eq. 1-3): the leading eigenvalues of the features' covariance,
 // kept until their accumulated weight exceeds acc_threshold, with their eigenvectors.
@@ -63,12 +75,32 @@ struct MotionIndex {
 };
 constexpr double kAccThreshold = 0.9;
 
-// Covariance (1/n, about the mean) of frames x kFeatureDims features.
-Eigen::MatrixXd FeatureCovariance(std::span<const float> features);
-MotionIndex MotionIndexFromCovariance(const Eigen::MatrixXd& covariance,
+// Covariance (1/n, about the mean) of frames x kFeatureDims features. Fixed size: computing an
+// index never touches the heap (beyond the index's own vectors).
+using FeatureMatrix = Eigen::Matrix<double, kFeatureDims, kFeatureDims>;
+FeatureMatrix FeatureCovariance(std::span<const float> features);
+MotionIndex MotionIndexFromCovariance(const FeatureMatrix& covariance,
                                       double acc_threshold = kAccThreshold);
+// In place: reuses `out`'s vectors.
+void MotionIndexFromCovariance(const FeatureMatrix& covariance, double acc_threshold,
+                               MotionIndex* out);
 MotionIndex ComputeMotionIndex(std::span<const float> features,
                                double acc_threshold = kAccThreshold);
+
+// A clip's index as the baker computes it (and a query must, to be comparable): on the feature
+// curve simplified to `simplify_ratio` of its frames (SimplifyCurve). Optionally returns the
+// simplified curve's covariance and frame count (the clustering pools them).
+MotionIndex IndexFeatureCurve(std::span<const float> features, double simplify_ratio,
+                              double acc_threshold, FeatureMatrix* covariance = nullptr,
+                              uint32_t* kept_frames = nullptr);
+// The same in place, with reusable working memory: allocation-free once warm.
+struct CurveIndexScratch {
+  std::vector<uint32_t> kept;
+  std::vector<float> simplified;
+  std::vector<SimplifySegment> heap;
+};
+void IndexFeatureCurve(std::span<const float> features, double simplify_ratio, double acc_threshold,
+                       CurveIndexScratch* scratch, MotionIndex* out);
 
 // EigenDis (paper eq. 4): sum over i of w_i * |corr(q_i, t_i)|, w_i the query's eigenvalues
 // normalized over its index. |.| because an eigenvector's sign is arbitrary. Terms past the

@@ -1,0 +1,467 @@
+// `mocapdb bench query`: the paper's retrieval evaluation (Figure 4, Table 2), leave-one-out.
+//
+// Each input folder is baked into a database of its own, all of them together into another, and
+// all of them repeated into a synthetic larger one (latency only: its clips repeat). Every clip of
+// a database is a query against the others; the relevant clips are those with its content label.
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "commands.h"
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/runtime/search.h"
+
+namespace mocapdb::baker {
+
+namespace {
+
+constexpr int kRankDepth = 10;  // precision/recall curves and AP over the top 10
+constexpr int kReportedK[] = {1, 3, 5, 10};
+
+int Fail(const runtime::Status& s) {
+  std::cerr << "error: " << s.message() << "\n";
+  return 1;
+}
+
+struct Config {
+  std::string name;
+  runtime::SearchOptions options;
+  bool cold = true;  // clear the decoded-clip cache before every query
+};
+
+struct ConfigResult {
+  std::string name;
+  std::vector<double> precision, recall;  // at K = 1..kRankDepth, mean over queries
+  double map = 0;                         // mean AP@10
+  double top5_overlap = 0;                // share of nofilter's top 5 found in this top 5
+  std::vector<double> latency_ms;         // per query
+  double candidates = 0, matched = 0, decode_ms = 0, features_ms = 0, dtw_ms = 0, filter_ms = 0;
+  size_t queries = 0;
+};
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, size_t(std::ceil(p * double(v.size()))) - (p > 0));
+  return v[i];
+}
+
+std::string Content(const runtime::DatabaseClip& c) {
+  for (const runtime::Label& l : c.labels) {
+    if (l.key == "content") return l.value;
+  }
+  return "";
+}
+
+struct SetResult {
+  std::string name;
+  size_t clips = 0, queries = 0;
+  uint64_t original_bytes = 0, file_bytes = 0;
+  bool evaluated = true;  // false: latency only (synthetic set)
+  double prepare_ms = 0;  // mean query preparation (features and index of the query)
+  std::vector<ConfigResult> configs;
+};
+
+runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& configs,
+                       size_t max_queries, bool evaluate, SetResult* out) {
+  std::unique_ptr<runtime::Database> db;
+  if (runtime::Status s = runtime::Database::Open(db_path, {}, &db); !s.ok()) return s;
+  out->clips = db->clips().size();
+  out->file_bytes = db->file_size();
+  for (const auto& c : db->clips()) out->original_bytes += c.original_bytes;
+  out->evaluated = evaluate;
+  runtime::DecodedStore store;
+  if (runtime::Status s = runtime::DecodedStore::Load(*db, &store); !s.ok()) return s;
+  runtime::Searcher searcher(*db, &store);
+
+  // Queries: clips with at least one other clip of their content, evenly spread if capped.
+  std::map<std::string, size_t> per_content;
+  for (const auto& c : db->clips()) ++per_content[Content(c)];
+  std::vector<uint32_t> queries;
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    const std::string content = Content(db->clips()[i]);
+    if (!content.empty() && per_content[content] > 1) queries.push_back(i);
+  }
+  if (max_queries > 0 && queries.size() > max_queries) {
+    std::vector<uint32_t> picked;
+    for (size_t k = 0; k < max_queries; ++k)
+      picked.push_back(queries[k * queries.size() / max_queries]);
+    queries = picked;
+  }
+  out->queries = queries.size();
+  out->configs.assign(configs.size(), ConfigResult());
+  for (size_t c = 0; c < configs.size(); ++c) {
+    out->configs[c].name = configs[c].name;
+    out->configs[c].precision.assign(kRankDepth, 0);
+    out->configs[c].recall.assign(kRankDepth, 0);
+  }
+  const size_t nofilter =
+      size_t(std::find_if(configs.begin(), configs.end(),
+                          [](const Config& c) {
+                            return c.options.method == runtime::SearchMethod::kNoFilter;
+                          }) -
+             configs.begin());
+
+  runtime::Query query;
+  std::vector<runtime::SearchHit> hits;
+  std::vector<std::vector<uint32_t>> top(configs.size());
+  for (uint32_t q : queries) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (runtime::Status s = runtime::PrepareQuery(*db, q, {}, &query); !s.ok()) return s;
+    out->prepare_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const std::string content = Content(db->clips()[q]);
+    const double relevant = double(per_content[content] - 1);
+    for (size_t c = 0; c < configs.size(); ++c) {
+      runtime::SearchOptions options = configs[c].options;
+      options.exclude_clip = int(q);
+      if (configs[c].cold) db->ClearCache();
+      runtime::SearchStats st;
+      if (runtime::Status s = searcher.Search(query, options, &hits, &st); !s.ok()) return s;
+      ConfigResult& r = out->configs[c];
+      ++r.queries;
+      r.latency_ms.push_back(st.total_ms);
+      r.candidates += st.clips_passed;
+      r.matched += st.clips_matched;
+      r.decode_ms += st.decode_ms;
+      r.features_ms += st.features_ms;
+      r.dtw_ms += st.dtw_ms;
+      r.filter_ms += st.group_filter_ms + st.clip_filter_ms;
+      top[c].clear();
+      int found = 0;
+      double ap = 0;
+      for (int k = 0; k < kRankDepth; ++k) {
+        if (size_t(k) < hits.size()) {
+          top[c].push_back(hits[k].clip);
+          if (Content(db->clips()[hits[k].clip]) == content) {
+            ++found;
+            ap += double(found) / double(k + 1);
+          }
+        }
+        r.precision[k] += double(found) / double(k + 1);
+        r.recall[k] += double(found) / relevant;
+      }
+      r.map += ap / std::min(relevant, double(kRankDepth));
+    }
+    if (nofilter < configs.size()) {
+      const size_t n = std::min<size_t>(5, top[nofilter].size());
+      const std::set<uint32_t> reference(top[nofilter].begin(), top[nofilter].begin() + long(n));
+      for (size_t c = 0; c < configs.size(); ++c) {
+        size_t shared = 0;
+        for (size_t k = 0; k < std::min<size_t>(5, top[c].size()); ++k)
+          shared += reference.count(top[c][k]);
+        out->configs[c].top5_overlap += n ? double(shared) / double(n) : 1.0;
+      }
+    }
+  }
+  const double nq = std::max<double>(1, double(queries.size()));
+  out->prepare_ms /= nq;
+  for (ConfigResult& r : out->configs) {
+    for (int k = 0; k < kRankDepth; ++k) r.precision[k] /= nq, r.recall[k] /= nq;
+    r.map /= nq;
+    r.top5_overlap /= nq;
+    r.candidates /= nq, r.matched /= nq, r.decode_ms /= nq, r.features_ms /= nq;
+    r.dtw_ms /= nq, r.filter_ms /= nq;
+  }
+  return runtime::Status::Ok();
+}
+
+// The precision/recall picture: one panel per evaluated set, a curve per configuration through
+// K = 1..10 (recall grows with K, precision mostly falls).
+std::string Svg(const std::vector<SetResult>& sets) {
+  std::vector<const SetResult*> shown;
+  for (const SetResult& s : sets) {
+    if (s.evaluated) shown.push_back(&s);
+  }
+  const int w = 360, h = 320, pad = 50;
+  const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+  std::string svg;
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" "
+                "font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%%\" "
+                "height=\"100%%\" fill=\"white\"/>\n",
+                int(w * shown.size()), h + 90);
+  svg += buf;
+  for (size_t p = 0; p < shown.size(); ++p) {
+    const SetResult& s = *shown[p];
+    const int x0 = int(p) * w + pad, y0 = h - pad, pw = w - pad - 15, ph = h - 2 * pad;
+    const auto X = [&](double r) { return x0 + r * pw; };
+    const auto Y = [&](double v) { return y0 - v * ph; };
+    std::snprintf(buf, sizeof buf,
+                  "<text x=\"%d\" y=\"25\" font-size=\"13\">%s (%zu queries)</text>\n"
+                  "<rect x=\"%d\" y=\"%d\" width=\"%d\" height=\"%d\" fill=\"none\" "
+                  "stroke=\"black\"/>\n",
+                  x0, s.name.c_str(), s.queries, x0, y0 - ph, pw, ph);
+    svg += buf;
+    for (int t = 0; t <= 5; ++t) {
+      const double v = t / 5.0;
+      std::snprintf(buf, sizeof buf,
+                    "<text x=\"%.1f\" y=\"%d\" text-anchor=\"middle\">%.1f</text>"
+                    "<text x=\"%d\" y=\"%.1f\" text-anchor=\"end\">%.1f</text>"
+                    "<line x1=\"%d\" x2=\"%d\" y1=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
+                    X(v), y0 + 15, v, x0 - 5, Y(v) + 4, v, x0, x0 + pw, Y(v), Y(v));
+      svg += buf;
+    }
+    std::snprintf(buf, sizeof buf,
+                  "<text x=\"%.1f\" y=\"%d\" text-anchor=\"middle\">recall</text>"
+                  "<text x=\"%d\" y=\"%.1f\" transform=\"rotate(-90 %d %.1f)\" "
+                  "text-anchor=\"middle\">precision</text>\n",
+                  X(0.5), y0 + 32, x0 - 35, Y(0.5), x0 - 35, Y(0.5));
+    svg += buf;
+    for (size_t c = 0; c < s.configs.size(); ++c) {
+      const ConfigResult& r = s.configs[c];
+      std::string points;
+      for (int k = 0; k < kRankDepth; ++k) {
+        std::snprintf(buf, sizeof buf, "%.1f,%.1f ", X(r.recall[k]), Y(r.precision[k]));
+        points += buf;
+      }
+      std::snprintf(buf, sizeof buf,
+                    "<polyline points=\"%s\" fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\"/>\n",
+                    points.c_str(), colors[c % 6]);
+      svg += buf;
+      for (int k = 0; k < kRankDepth; ++k) {
+        std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"/>\n",
+                      X(r.recall[k]), Y(r.precision[k]), colors[c % 6]);
+        svg += buf;
+      }
+    }
+  }
+  // Legend under the panels.
+  if (!shown.empty()) {
+    for (size_t c = 0; c < shown[0]->configs.size(); ++c) {
+      std::snprintf(buf, sizeof buf,
+                    "<rect x=\"%d\" y=\"%d\" width=\"12\" height=\"4\" fill=\"%s\"/>"
+                    "<text x=\"%d\" y=\"%d\">%s</text>\n",
+                    pad + int(c % 3) * 260, h + 20 + int(c / 3) * 18, colors[c % 6],
+                    pad + int(c % 3) * 260 + 18, h + 26 + int(c / 3) * 18,
+                    shown[0]->configs[c].name.c_str());
+      svg += buf;
+    }
+    std::snprintf(buf, sizeof buf,
+                  "<text x=\"%d\" y=\"%d\" fill=\"#555\">points: top K = 1..10, leave-one-out, "
+                  "relevant = same content label</text>\n",
+                  pad, h + 80);
+    svg += buf;
+  }
+  svg += "</svg>\n";
+  return svg;
+}
+
+void PrintSet(const SetResult& s) {
+  std::printf(
+      "\n%s: %zu clips, %.2f MB of BVH in a %.2f MB database, %zu queries%s; query "
+      "preparation %.3f ms mean\n",
+      s.name.c_str(), s.clips, double(s.original_bytes) / 1e6, double(s.file_bytes) / 1e6,
+      s.queries, s.evaluated ? "" : " (latency only: repeated clips)", s.prepare_ms);
+  std::printf("%-26s", "method");
+  if (s.evaluated) {
+    for (int k : kReportedK) std::printf("  P@%-2d  R@%-2d", k, k);
+    std::printf("   MAP  top5/nf");
+  }
+  std::printf("  p50 ms  p99 ms  cand  dtw'd  filt ms  dec ms  feat ms  dtw ms\n");
+  for (const ConfigResult& r : s.configs) {
+    std::printf("%-26s", r.name.c_str());
+    if (s.evaluated) {
+      for (int k : kReportedK) std::printf(" %5.3f %5.3f", r.precision[k - 1], r.recall[k - 1]);
+      std::printf(" %5.3f %7.3f", r.map, r.top5_overlap);
+    }
+    std::printf(" %7.3f %7.3f %5.1f %6.1f %8.3f %7.3f %8.3f %7.3f\n", Percentile(r.latency_ms, 0.5),
+                Percentile(r.latency_ms, 0.99), r.candidates, r.matched, r.filter_ms, r.decode_ms,
+                r.features_ms, r.dtw_ms);
+  }
+}
+
+nlohmann::json SetJson(const SetResult& s) {
+  nlohmann::json methods = nlohmann::json::array();
+  for (const ConfigResult& r : s.configs) {
+    nlohmann::json m = {{"name", r.name},
+                        {"latency_ms",
+                         {{"p50", Percentile(r.latency_ms, 0.5)},
+                          {"p99", Percentile(r.latency_ms, 0.99)},
+                          {"mean_filters", r.filter_ms},
+                          {"mean_decode", r.decode_ms},
+                          {"mean_features", r.features_ms},
+                          {"mean_dtw", r.dtw_ms}}},
+                        {"mean_candidates", r.candidates},
+                        {"mean_matched", r.matched}};
+    if (s.evaluated) {
+      m["precision_at"] = r.precision;
+      m["recall_at"] = r.recall;
+      m["map"] = r.map;
+      m["top5_overlap_with_nofilter"] = r.top5_overlap;
+    }
+    methods.push_back(m);
+  }
+  return {{"set", s.name},
+          {"clips", s.clips},
+          {"queries", s.queries},
+          {"original_bytes", s.original_bytes},
+          {"file_bytes", s.file_bytes},
+          {"evaluated", s.evaluated},
+          {"prepare_ms", s.prepare_ms},
+          {"methods", methods}};
+}
+
+// Table 2 of the paper: response time per query against database size.
+std::string LatencyTable(const std::vector<SetResult>& sets) {
+  std::string md = "| database | clips | BVH MB | database MB |";
+  for (const ConfigResult& r : sets.front().configs) md += " " + r.name + " p50 / p99 ms |";
+  md += "\n|---|---:|---:|---:|";
+  for (size_t i = 0; i < sets.front().configs.size(); ++i) md += "---:|";
+  md += "\n";
+  char buf[128];
+  for (const SetResult& s : sets) {
+    std::snprintf(buf, sizeof buf, "| %s | %zu | %.2f | %.2f |", s.name.c_str(), s.clips,
+                  double(s.original_bytes) / 1e6, double(s.file_bytes) / 1e6);
+    md += buf;
+    for (const ConfigResult& r : s.configs) {
+      std::snprintf(buf, sizeof buf, " %.3f / %.3f |", Percentile(r.latency_ms, 0.5),
+                    Percentile(r.latency_ms, 0.99));
+      md += buf;
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+}  // namespace
+
+void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
+  struct Args {
+    std::vector<std::string> inputs;
+    std::string labels, out_dir = "bench";
+    size_t max_queries = 0, repeat_queries = 40;
+    int repeat = 4, threads = 0;
+    runtime::SearchOptions options;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks");
+  bench->require_subcommand(1);
+  CLI::App* q =
+      bench->add_subcommand("query", "Leave-one-out retrieval: precision, recall, latency");
+  q->add_option("inputs", a->inputs, "Motion folders, one database each (and one of all)")
+      ->required();
+  q->add_option("--labels", a->labels, "Labels CSV with a content column");
+  q->add_option("--out", a->out_dir,
+                "Folder for query_results.json, query_pr.svg, query_latency.md");
+  q->add_option("--queries", a->max_queries, "At most this many queries per set (0: every clip)");
+  q->add_option("--repeat", a->repeat, "Copies of all inputs in the synthetic set (0: none)")
+      ->check(CLI::Range(0, 64));
+  q->add_option("--repeat-queries", a->repeat_queries, "Queries on the synthetic set");
+  q->add_option("--threads", a->threads, "Baking threads (queries run on one)");
+  q->add_option("--top", a->options.top_k, "Results per query")->check(CLI::Range(1, 1000));
+  AddSearchOptions(q, &a->options, nullptr);
+  q->callback([a, exit_code] {
+    const auto tmp =
+        std::filesystem::temp_directory_path() / ("mocapdb-bench-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(tmp);
+    struct Cleanup {
+      std::filesystem::path p;
+      ~Cleanup() {
+        std::error_code ec;
+        std::filesystem::remove_all(p, ec);
+      }
+    } cleanup{tmp};
+    // The configurations: ours (options as given), the paper's thresholds when they differ, and
+    // the paper's three comparison methods with the same settings.
+    std::vector<Config> configs;
+    runtime::SearchOptions ours = a->options;
+    ours.top_k = std::max(ours.top_k, kRankDepth);
+    configs.push_back({"proposed", ours});
+    runtime::SearchOptions paper = ours;
+    paper.group_threshold = 0.2, paper.clip_threshold = 0.45, paper.max_candidates = 0;
+    if (paper.group_threshold != ours.group_threshold ||
+        paper.clip_threshold != ours.clip_threshold ||
+        paper.max_candidates != ours.max_candidates) {
+      configs.push_back({"proposed, paper thresholds", paper});
+    }
+    // A speed-first setting: a stricter clip filter and a cap on what reaches DTW.
+    runtime::SearchOptions fast = ours;
+    fast.clip_threshold = std::max(ours.clip_threshold, 0.75), fast.max_candidates = 20;
+    configs.push_back({"proposed, fast (0.75, <=20)", fast});
+    for (runtime::SearchMethod m : {runtime::SearchMethod::kNoFilter, runtime::SearchMethod::kNoDtw,
+                                    runtime::SearchMethod::kNoCompress}) {
+      runtime::SearchOptions o = ours;
+      o.method = m;
+      configs.push_back({runtime::SearchMethodName(m), o, m != runtime::SearchMethod::kNoCompress});
+    }
+    struct Set {
+      std::string name;
+      std::vector<std::string> inputs;
+      bool evaluate;
+    };
+    std::vector<Set> sets;
+    for (const std::string& in : a->inputs) {
+      sets.push_back({std::filesystem::path(in).filename().string(), {in}, true});
+    }
+    if (a->inputs.size() > 1) {
+      std::string name;
+      for (const Set& s : sets) name += (name.empty() ? "" : " + ") + s.name;
+      sets.push_back({name, a->inputs, true});
+    }
+    if (a->repeat > 1) {
+      Set synthetic{sets.back().name + " x" + std::to_string(a->repeat), {}, false};
+      for (int r = 0; r < a->repeat; ++r)
+        synthetic.inputs.insert(synthetic.inputs.end(), a->inputs.begin(), a->inputs.end());
+      sets.push_back(synthetic);
+    }
+    std::vector<SetResult> results;
+    for (size_t i = 0; i < sets.size(); ++i) {
+      BakeOptions bake;
+      bake.labels_csv = a->labels;
+      bake.threads = a->threads;
+      BakeStats stats;
+      const std::string path = (tmp / ("set" + std::to_string(i) + ".mocapdb")).string();
+      if (runtime::Status s = Bake(sets[i].inputs, path, bake, &stats); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+      SetResult r;
+      r.name = sets[i].name;
+      const size_t max_queries = sets[i].evaluate ? a->max_queries : a->repeat_queries;
+      if (runtime::Status s = RunSet(path, configs, max_queries, sets[i].evaluate, &r); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+      PrintSet(r);
+      results.push_back(std::move(r));
+      std::filesystem::remove(path);
+    }
+    std::filesystem::create_directories(a->out_dir);
+    nlohmann::json j = nlohmann::json::array();
+    for (const SetResult& r : results) j.push_back(SetJson(r));
+    nlohmann::json doc = {{"sets", j},
+                          {"options",
+                           {{"group_threshold", ours.group_threshold},
+                            {"clip_threshold", ours.clip_threshold},
+                            {"max_candidates", ours.max_candidates},
+                            {"band", ours.band},
+                            {"dtw_step", ours.dtw_step},
+                            {"top_k", ours.top_k}}}};
+    const std::filesystem::path dir(a->out_dir);
+    for (const auto& [file, text] : {std::pair{"query_results.json", doc.dump(2) + "\n"},
+                                     std::pair{"query_pr.svg", Svg(results)},
+                                     std::pair{"query_latency.md", LatencyTable(results)}}) {
+      if (runtime::Status s = importers::WriteFileAtomic((dir / file).string(), text); !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+    }
+    std::printf("\nwrote %s, %s and %s\n", (dir / "query_results.json").c_str(),
+                (dir / "query_pr.svg").c_str(), (dir / "query_latency.md").c_str());
+  });
+}
+
+}  // namespace mocapdb::baker

@@ -1,0 +1,190 @@
+/* A host program in plain C, as an engine would be: it loads the plugin at run time, checks the
+ * API version, hands in its own allocator, opens a database, plays a clip by sampling it at 60 Hz
+ * for its whole duration, feeds every pose to a matcher and checks that the lookups find the clip
+ * being played near the frame being played. It also checks that the library allocates only
+ * through the allocator (malloc is interposed below), nothing at all in the per-frame calls once
+ * warm, and gives back everything it took.
+ *
+ * usage: mocapdb_c_host LIBRARY DATABASE CLIP */
+#include <dlfcn.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mocapdb/mocapdb.h"
+
+/* glibc's allocator under the interposed names below. */
+extern void* __libc_malloc(size_t size);
+extern void* __libc_calloc(size_t count, size_t size);
+extern void* __libc_realloc(void* pointer, size_t size);
+extern void* __libc_memalign(size_t alignment, size_t size);
+extern void __libc_free(void* pointer);
+
+static int g_in_library = 0; /* set around calls into the library */
+static long g_direct = 0;    /* malloc-family calls made while in the library */
+void* malloc(size_t size) {
+  if (g_in_library) ++g_direct;
+  return __libc_malloc(size);
+}
+void* calloc(size_t count, size_t size) {
+  if (g_in_library) ++g_direct;
+  return __libc_calloc(count, size);
+}
+void* realloc(void* pointer, size_t size) {
+  if (g_in_library) ++g_direct;
+  return __libc_realloc(pointer, size);
+}
+int posix_memalign(void** pointer, size_t alignment, size_t size) {
+  if (g_in_library) ++g_direct;
+  *pointer = __libc_memalign(alignment, size);
+  return *pointer != NULL ? 0 : ENOMEM;
+}
+void free(void* pointer) { __libc_free(pointer); }
+
+/* The engine's allocator: counts what the library takes and gives back. */
+static long g_allocs = 0, g_frees = 0;
+static void* EngineAlloc(void* user, size_t size, size_t alignment) {
+  (void)user;
+  ++g_allocs;
+  return __libc_memalign(alignment, size == 0 ? 1 : size);
+}
+static void EngineFree(void* user, void* pointer) {
+  (void)user;
+  if (pointer != NULL) ++g_frees;
+  __libc_free(pointer);
+}
+
+static const mocapdb_api* api;
+static int g_failures = 0;
+#define CHECK(condition, ...)                                                \
+  do {                                                                       \
+    if (!(condition)) {                                                      \
+      fprintf(stderr, "FAILED %s:%d: ", __FILE__, __LINE__);                 \
+      fprintf(stderr, __VA_ARGS__);                                          \
+      fprintf(stderr, " (last error: %s)\n", api ? api->last_error() : "-"); \
+      ++g_failures;                                                          \
+    }                                                                        \
+  } while (0)
+#define CALL(expression) (g_in_library = 1, expression)
+#define DONE() (g_in_library = 0)
+
+int main(int argc, char** argv) {
+  if (argc != 4) {
+    fprintf(stderr, "usage: %s LIBRARY DATABASE CLIP\n", argv[0]);
+    return 2;
+  }
+  void* library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+  if (library == NULL) {
+    fprintf(stderr, "dlopen: %s\n", dlerror());
+    return 1;
+  }
+  mocapdb_get_api_fn get_api;
+  *(void**)(&get_api) = dlsym(library, "mocapdb_get_api");
+  if (get_api == NULL) {
+    fprintf(stderr, "dlsym: %s\n", dlerror());
+    return 1;
+  }
+  /* Versions: another major or a newer minor is refused, this header's is served. */
+  CHECK(get_api(MOCAPDB_API_VERSION + (1 << 16), &api) == MOCAPDB_ERROR_VERSION && api == NULL,
+        "a different major version was accepted");
+  CHECK(get_api(MOCAPDB_API_VERSION + 1, &api) == MOCAPDB_ERROR_VERSION,
+        "a newer minor was accepted");
+  if (get_api(MOCAPDB_API_VERSION, &api) != MOCAPDB_OK) {
+    fprintf(stderr, "mocapdb_get_api refused version %x\n", MOCAPDB_API_VERSION);
+    return 1;
+  }
+  CHECK((api->version >> 16) == MOCAPDB_VERSION_MAJOR && api->version_fn() == api->version,
+        "library version %x", api->version);
+  printf("mocapdb %u.%u.%u loaded\n", api->version >> 16, (api->version >> 8) & 0xFF,
+         api->version & 0xFF);
+
+  const mocapdb_allocator allocator = {EngineAlloc, EngineFree, NULL};
+  CHECK(CALL(api->set_allocator(&allocator)) == MOCAPDB_OK, "set_allocator");
+  DONE();
+
+  mocapdb_database* db = NULL;
+  CHECK(CALL(api->open(argv[2], NULL, &db)) == MOCAPDB_OK, "open %s", argv[2]);
+  DONE();
+  if (db == NULL) return 1;
+  uint32_t clip = 0, joints = 0;
+  mocapdb_clip_info info;
+  CHECK(CALL(api->find_clip(db, argv[3], &clip)) == MOCAPDB_OK, "find_clip %s", argv[3]);
+  CHECK(CALL(api->clip_info(db, clip, &info)) == MOCAPDB_OK, "clip_info");
+  CHECK(CALL(api->joint_count(db, info.skeleton, &joints)) == MOCAPDB_OK, "joint_count");
+  DONE();
+  printf("playing %s: %u frames, %.3f s, %u joints\n", info.name, info.frame_count, info.duration,
+         joints);
+  mocapdb_transform* pose = (mocapdb_transform*)__libc_malloc(sizeof(mocapdb_transform) * joints);
+
+  mocapdb_matcher_options options;
+  api->default_matcher_options(&options);
+  options.skeleton = info.skeleton;
+  mocapdb_matcher* matcher = NULL;
+  CHECK(CALL(api->matcher_create(db, &options, &matcher)) == MOCAPDB_OK, "matcher_create");
+  DONE();
+  if (matcher == NULL) return 1;
+  /* As a game does: the clip playing is preferred when others match about as well. */
+  CHECK(CALL(api->matcher_set_current(matcher, (int32_t)clip)) == MOCAPDB_OK, "set_current");
+  DONE();
+
+  /* Two passes at 60 Hz: the first warms the caches, the second must not allocate at all. */
+  const double dt = 1.0 / 60.0;
+  int lookups = 0, found_clip = 0;
+  double worst_frame_error = 0;
+  long allocs_before_second = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    if (pass == 1) allocs_before_second = g_allocs;
+    const int steps = (int)floor(info.duration / dt + 1e-9);
+    for (int step = 0; step <= steps; ++step) {
+      const double t = step * dt;
+      CHECK(CALL(api->sample_clip(db, clip, t, pose, joints)) == MOCAPDB_OK, "sample t=%f", t);
+      CHECK(CALL(api->matcher_push_pose(matcher, pose, joints, step == 0 ? 0.0 : dt)) == MOCAPDB_OK,
+            "push_pose t=%f", t);
+      DONE();
+      if (t >= options.window_seconds && step % 15 == 0) { /* four lookups a second */
+        mocapdb_match match;
+        CHECK(CALL(api->matcher_lookup(matcher, &match)) == MOCAPDB_OK, "lookup t=%f", t);
+        DONE();
+        const double frame = t / info.frame_time;
+        ++lookups;
+        if (match.found && match.clip == clip) {
+          ++found_clip;
+          if (fabs(match.frame - frame) > worst_frame_error)
+            worst_frame_error = fabs(match.frame - frame);
+        }
+      }
+    }
+  }
+  const long steady_allocs = g_allocs - allocs_before_second;
+  printf(
+      "%d lookups, %d found the playing clip, worst frame error %.1f, %ld allocations in the "
+      "warm pass\n",
+      lookups, found_clip, worst_frame_error, steady_allocs);
+  CHECK(lookups > 0, "no lookups: the clip is shorter than the window");
+  CHECK(found_clip == lookups, "%d of %d lookups found another clip", lookups - found_clip,
+        lookups);
+  CHECK(worst_frame_error <= 3.0, "frame off by %.1f", worst_frame_error);
+  CHECK(steady_allocs == 0, "%ld allocations in the warm pass", steady_allocs);
+
+  /* Error paths as a C caller sees them. */
+  mocapdb_match match;
+  CHECK(api->matcher_lookup(NULL, &match) == MOCAPDB_ERROR_INVALID_ARGUMENT, "null matcher");
+  CHECK(strlen(api->last_error()) > 0, "no error message");
+  CHECK(api->sample_clip(db, clip, 0.0, pose, joints - 1) == MOCAPDB_ERROR_BUFFER_TOO_SMALL,
+        "small buffer");
+  CHECK(api->set_allocator(&allocator) == MOCAPDB_ERROR_STATE, "allocator swapped while in use");
+
+  CHECK(CALL(api->matcher_destroy(matcher)) == MOCAPDB_OK, "matcher_destroy");
+  CHECK(CALL(api->close(db)) == MOCAPDB_OK, "close");
+  DONE();
+  printf("allocator: %ld allocations, %ld frees; %ld direct malloc calls from the library\n",
+         g_allocs, g_frees, g_direct);
+  CHECK(g_allocs > 0 && g_allocs == g_frees, "allocations %ld, frees %ld", g_allocs, g_frees);
+  CHECK(g_direct == 0, "%ld allocations bypassed the allocator", g_direct);
+  __libc_free(pose);
+  dlclose(library);
+  if (g_failures == 0) printf("c host: all checks passed\n");
+  return g_failures == 0 ? 0 : 1;
+}

@@ -1,0 +1,255 @@
+/* mocapdb engine plugin: a stable C interface over the runtime (docs/integration.md).
+ *
+ * C99. Opaque handles; every function returns a mocapdb_status; mocapdb_last_error() gives the
+ * calling thread's last error message. No C++ exception crosses this interface. Strings and
+ * arrays returned by the library stay valid while their database is open.
+ *
+ * Load it with dlopen/LoadLibrary and call mocapdb_get_api(MOCAPDB_API_VERSION, &api): the
+ * table of function pointers is returned only when the library implements that API version
+ * (same major, at least that minor); link it directly and call the functions by name otherwise.
+ */
+#ifndef MOCAPDB_MOCAPDB_H_
+#define MOCAPDB_MOCAPDB_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MOCAPDB_VERSION_MAJOR 0
+#define MOCAPDB_VERSION_MINOR 1
+#define MOCAPDB_VERSION_PATCH 0
+/* major << 16 | minor: what a caller built against this header asks for. */
+#define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
+
+#if defined(_WIN32)
+#define MOCAPDB_EXPORT __declspec(dllexport)
+#else
+#define MOCAPDB_EXPORT __attribute__((visibility("default")))
+#endif
+
+typedef enum mocapdb_status {
+  MOCAPDB_OK = 0,
+  MOCAPDB_ERROR_INVALID_ARGUMENT = 1, /* null handle or pointer, index out of range, bad value */
+  MOCAPDB_ERROR_VERSION = 2,          /* the library does not implement the requested API */
+  MOCAPDB_ERROR_IO = 3,               /* a file could not be opened or read */
+  MOCAPDB_ERROR_DAMAGED = 4,          /* a database or file failed its checks */
+  MOCAPDB_ERROR_BUFFER_TOO_SMALL = 5, /* the caller's buffer cannot hold the result */
+  MOCAPDB_ERROR_NOT_FOUND = 6,        /* no such clip, or no result yet */
+  MOCAPDB_ERROR_OUT_OF_MEMORY = 7,    /* the allocator returned null */
+  MOCAPDB_ERROR_STATE = 8,            /* a call that is not valid now (allocator after open...) */
+  MOCAPDB_ERROR_INTERNAL = 9
+} mocapdb_status;
+
+/* The engine's allocator. Set it before anything else; the library then allocates only through
+ * it (except the operating system's own thread and file structures). alloc must return memory
+ * aligned to `alignment` (a power of two, at most 4096) or NULL. */
+typedef struct mocapdb_allocator {
+  void* (*alloc)(void* user, size_t size, size_t alignment);
+  void (*free)(void* user, void* pointer);
+  void* user;
+} mocapdb_allocator;
+
+typedef struct mocapdb_database mocapdb_database;
+typedef struct mocapdb_matcher mocapdb_matcher;
+
+typedef struct mocapdb_open_options {
+  size_t cache_bytes; /* decoded-clip cache budget; 0: 64 MiB */
+} mocapdb_open_options;
+
+typedef struct mocapdb_label {
+  const char* key;
+  const char* value;
+} mocapdb_label;
+
+typedef struct mocapdb_clip_info {
+  const char* name;
+  uint32_t skeleton;
+  uint32_t frame_count;
+  double frame_time; /* seconds */
+  double duration;   /* seconds: (frame_count - 1) * frame_time */
+  uint32_t label_count;
+  const mocapdb_label* labels;
+} mocapdb_clip_info;
+
+typedef struct mocapdb_joint_info {
+  const char* name;
+  int32_t parent; /* -1 for a root; parents come before children */
+  float rest_translation[3];
+  float rest_rotation[4]; /* quaternion x, y, z, w */
+} mocapdb_joint_info;
+
+/* A joint's local transform: translation and unit quaternion (x, y, z, w). */
+typedef struct mocapdb_transform {
+  float translation[3];
+  float rotation[4];
+} mocapdb_transform;
+
+typedef enum mocapdb_method {
+  MOCAPDB_METHOD_PROPOSED = 0, /* group filter, clip filter, DTW on the candidates */
+  MOCAPDB_METHOD_NOFILTER = 1, /* DTW against every clip */
+  MOCAPDB_METHOD_NODTW = 2     /* the filters alone, ranked by EigenDis */
+} mocapdb_method;
+
+typedef struct mocapdb_search_options {
+  uint32_t struct_size; /* sizeof(mocapdb_search_options): lets the struct grow compatibly */
+  mocapdb_method method;
+  double group_threshold; /* FilterThrLel1, 0.2 */
+  double clip_threshold;  /* FilterThrLel2, 0.45 */
+  uint32_t top_k;         /* 5 */
+  double band;            /* Sakoe-Chiba radius, fraction of the matched length: 0.1 */
+  int32_t exclude_clip;   /* -1: none */
+} mocapdb_search_options;
+
+typedef struct mocapdb_search_hit {
+  uint32_t clip;
+  double score; /* EigenDis */
+  double dtw;   /* DTW cost per compared frame; NaN for MOCAPDB_METHOD_NODTW */
+  uint32_t start_frame, end_frame;
+} mocapdb_search_hit;
+
+typedef struct mocapdb_search_stats {
+  double group_filter_ms, clip_filter_ms, decode_ms, dtw_ms, total_ms;
+  uint32_t groups, groups_passed, clips_passed, clips_matched;
+} mocapdb_search_stats;
+
+typedef struct mocapdb_matcher_options {
+  uint32_t struct_size;     /* sizeof(mocapdb_matcher_options) */
+  uint32_t skeleton;        /* the database skeleton the poses are on: 0 */
+  double window_seconds;    /* 1.0 */
+  uint32_t interval_frames; /* look up every N pushed poses; 0: only on request */
+  int32_t use_worker;       /* 1: lookups run on a thread the matcher owns, results polled */
+  double current_clip_bias; /* cost factor for the clip playing: 0.9 */
+  const char* label_key;    /* with label_value: only clips with that label (NULL: all) */
+  const char* label_value;
+  mocapdb_search_options search;
+} mocapdb_matcher_options;
+
+typedef struct mocapdb_match {
+  int32_t found;
+  uint32_t clip;
+  uint32_t frame; /* the clip frame that matches the newest pose */
+  double cost;
+  double search_ms;
+  uint64_t sequence; /* increases with every finished lookup */
+} mocapdb_match;
+
+/* Library */
+MOCAPDB_EXPORT uint32_t mocapdb_version(void); /* major << 16 | minor << 8 | patch */
+MOCAPDB_EXPORT const char* mocapdb_last_error(void);
+MOCAPDB_EXPORT mocapdb_status mocapdb_set_allocator(const mocapdb_allocator* allocator);
+MOCAPDB_EXPORT void mocapdb_default_search_options(mocapdb_search_options* options);
+MOCAPDB_EXPORT void mocapdb_default_matcher_options(mocapdb_matcher_options* options);
+
+/* Databases */
+MOCAPDB_EXPORT mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* options,
+                                           mocapdb_database** database);
+MOCAPDB_EXPORT mocapdb_status mocapdb_close(mocapdb_database* database);
+MOCAPDB_EXPORT mocapdb_status mocapdb_clip_count(const mocapdb_database* database, uint32_t* count);
+MOCAPDB_EXPORT mocapdb_status mocapdb_get_clip_info(const mocapdb_database* database, uint32_t clip,
+                                                    mocapdb_clip_info* info);
+MOCAPDB_EXPORT mocapdb_status mocapdb_find_clip(const mocapdb_database* database, const char* name,
+                                                uint32_t* clip);
+MOCAPDB_EXPORT mocapdb_status mocapdb_skeleton_count(const mocapdb_database* database,
+                                                     uint32_t* count);
+MOCAPDB_EXPORT mocapdb_status mocapdb_joint_count(const mocapdb_database* database,
+                                                  uint32_t skeleton, uint32_t* count);
+MOCAPDB_EXPORT mocapdb_status mocapdb_get_joint_info(const mocapdb_database* database,
+                                                     uint32_t skeleton, uint32_t joint,
+                                                     mocapdb_joint_info* info);
+
+/* Streaming playback: the pose at `time` seconds, interpolated, decoding only the blocks that
+ * hold it (through the cache); `capacity` transforms at `out`, at least the joint count. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_sample_clip(mocapdb_database* database, uint32_t clip,
+                                                  double time, mocapdb_transform* out,
+                                                  uint32_t capacity);
+MOCAPDB_EXPORT mocapdb_status mocapdb_prefetch(mocapdb_database* database, uint32_t clip,
+                                               double time, double seconds);
+
+/* Search (the three-step query). Results: at most `capacity` hits at `hits`, `*count` written;
+ * `stats` may be NULL. The query is frames [first_frame, end_frame) of a database clip
+ * (end_frame 0: to its end), a motion file, or the caller's frames: `frame_count` poses of
+ * `joint_count` local transforms each, on a database skeleton, `frame_time` seconds apart. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_search_clip(mocapdb_database* database, uint32_t clip,
+                                                  uint32_t first_frame, uint32_t end_frame,
+                                                  const mocapdb_search_options* options,
+                                                  mocapdb_search_hit* hits, uint32_t capacity,
+                                                  uint32_t* count, mocapdb_search_stats* stats);
+MOCAPDB_EXPORT mocapdb_status mocapdb_search_file(mocapdb_database* database, const char* path,
+                                                  const mocapdb_search_options* options,
+                                                  mocapdb_search_hit* hits, uint32_t capacity,
+                                                  uint32_t* count, mocapdb_search_stats* stats);
+MOCAPDB_EXPORT mocapdb_status mocapdb_search_poses(mocapdb_database* database, uint32_t skeleton,
+                                                   const mocapdb_transform* poses,
+                                                   uint32_t joint_count, uint32_t frame_count,
+                                                   double frame_time,
+                                                   const mocapdb_search_options* options,
+                                                   mocapdb_search_hit* hits, uint32_t capacity,
+                                                   uint32_t* count, mocapdb_search_stats* stats);
+
+/* Motion matching. Feed the character's pose (local transforms on the skeleton) every frame. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_create(mocapdb_database* database,
+                                                     const mocapdb_matcher_options* options,
+                                                     mocapdb_matcher** matcher);
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_destroy(mocapdb_matcher* matcher);
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* matcher,
+                                                        const mocapdb_transform* pose,
+                                                        uint32_t joint_count, double dt);
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* matcher, int32_t clip);
+/* Looks up now, on the calling thread. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* matcher,
+                                                     mocapdb_match* result);
+/* Asks the worker to look up now (use_worker matchers). */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_request(mocapdb_matcher* matcher);
+/* The latest finished lookup (from push_pose's interval or a request); found = 0 before any. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_result(mocapdb_matcher* matcher,
+                                                     mocapdb_match* result);
+
+/* The function table, for hosts that load the library at run time. */
+typedef struct mocapdb_api {
+  uint32_t version; /* the library's mocapdb_version() */
+  uint32_t (*version_fn)(void);
+  const char* (*last_error)(void);
+  mocapdb_status (*set_allocator)(const mocapdb_allocator*);
+  void (*default_search_options)(mocapdb_search_options*);
+  void (*default_matcher_options)(mocapdb_matcher_options*);
+  mocapdb_status (*open)(const char*, const mocapdb_open_options*, mocapdb_database**);
+  mocapdb_status (*close)(mocapdb_database*);
+  mocapdb_status (*clip_count)(const mocapdb_database*, uint32_t*);
+  mocapdb_status (*clip_info)(const mocapdb_database*, uint32_t, mocapdb_clip_info*);
+  mocapdb_status (*find_clip)(const mocapdb_database*, const char*, uint32_t*);
+  mocapdb_status (*skeleton_count)(const mocapdb_database*, uint32_t*);
+  mocapdb_status (*joint_count)(const mocapdb_database*, uint32_t, uint32_t*);
+  mocapdb_status (*joint_info)(const mocapdb_database*, uint32_t, uint32_t, mocapdb_joint_info*);
+  mocapdb_status (*sample_clip)(mocapdb_database*, uint32_t, double, mocapdb_transform*, uint32_t);
+  mocapdb_status (*prefetch)(mocapdb_database*, uint32_t, double, double);
+  mocapdb_status (*search_clip)(mocapdb_database*, uint32_t, uint32_t, uint32_t,
+                                const mocapdb_search_options*, mocapdb_search_hit*, uint32_t,
+                                uint32_t*, mocapdb_search_stats*);
+  mocapdb_status (*search_file)(mocapdb_database*, const char*, const mocapdb_search_options*,
+                                mocapdb_search_hit*, uint32_t, uint32_t*, mocapdb_search_stats*);
+  mocapdb_status (*search_poses)(mocapdb_database*, uint32_t, const mocapdb_transform*, uint32_t,
+                                 uint32_t, double, const mocapdb_search_options*,
+                                 mocapdb_search_hit*, uint32_t, uint32_t*, mocapdb_search_stats*);
+  mocapdb_status (*matcher_create)(mocapdb_database*, const mocapdb_matcher_options*,
+                                   mocapdb_matcher**);
+  mocapdb_status (*matcher_destroy)(mocapdb_matcher*);
+  mocapdb_status (*matcher_push_pose)(mocapdb_matcher*, const mocapdb_transform*, uint32_t, double);
+  mocapdb_status (*matcher_set_current)(mocapdb_matcher*, int32_t);
+  mocapdb_status (*matcher_lookup)(mocapdb_matcher*, mocapdb_match*);
+  mocapdb_status (*matcher_request)(mocapdb_matcher*);
+  mocapdb_status (*matcher_result)(mocapdb_matcher*, mocapdb_match*);
+} mocapdb_api;
+
+/* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library
+ * has a different major version or an older minor one. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api);
+typedef mocapdb_status (*mocapdb_get_api_fn)(uint32_t api_version, const mocapdb_api** api);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MOCAPDB_MOCAPDB_H_ */

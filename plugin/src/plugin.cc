@@ -1,0 +1,594 @@
+// The C interface over the runtime. Every entry point validates its arguments, runs inside
+// Guard (no exception escapes), and records its error message for mocapdb_last_error.
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "allocator.h"
+#include "mocapdb/importers/bvh.h"
+#include "mocapdb/mocapdb.h"
+#include "mocapdb/runtime/matcher.h"
+#include "mocapdb/runtime/sampling.h"
+#include "mocapdb/runtime/search.h"
+
+namespace rt = mocapdb::runtime;
+
+namespace {
+
+// A fixed buffer per thread: no allocation and no destructor to register.
+thread_local char g_error[1024];
+
+mocapdb_status Fail(mocapdb_status code, const std::string& message) {
+  std::snprintf(g_error, sizeof g_error, "%s", message.c_str());
+  return code;
+}
+mocapdb_status Fail(mocapdb_status code, const char* message) {
+  std::snprintf(g_error, sizeof g_error, "%s", message);
+  return code;
+}
+
+template <typename F>
+mocapdb_status Guard(F&& body) {
+  try {
+    return body();
+  } catch (const std::bad_alloc&) {
+    return Fail(MOCAPDB_ERROR_OUT_OF_MEMORY, "out of memory (the allocator returned null)");
+  } catch (...) {
+    return Fail(MOCAPDB_ERROR_INTERNAL, "internal error");
+  }
+}
+
+#define MOCAPDB_REQUIRE(condition, message) \
+  if (!(condition)) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, message)
+
+// Per-call working memory, pooled per database so that steady-state calls allocate nothing.
+struct Workspace {
+  explicit Workspace(const rt::Database& db) : searcher(db) {}
+  rt::Searcher searcher;
+  rt::Query query;
+  std::vector<rt::SearchHit> hits;
+  std::vector<rt::JointTransform> transforms;
+  std::vector<float> values;
+};
+
+}  // namespace
+
+struct mocapdb_database {
+  std::unique_ptr<rt::Database> db;
+  std::vector<std::vector<mocapdb_label>> labels;  // point into db's strings
+  std::mutex mutex;                                // guards the pool and the feature store
+  std::vector<std::unique_ptr<Workspace>> pool;
+  std::unique_ptr<rt::FeatureStore> features;
+
+  std::unique_ptr<Workspace> Acquire() {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (pool.empty()) return std::make_unique<Workspace>(*db);
+    std::unique_ptr<Workspace> w = std::move(pool.back());
+    pool.pop_back();
+    return w;
+  }
+  void Release(std::unique_ptr<Workspace> w) {
+    std::lock_guard<std::mutex> lock(mutex);
+    pool.push_back(std::move(w));
+  }
+};
+
+struct mocapdb_matcher {
+  mocapdb_database* database = nullptr;
+  std::unique_ptr<rt::Matcher> matcher;
+  std::vector<uint8_t> eligible;
+  std::vector<rt::JointTransform> pose;
+  uint32_t interval = 0, pushed = 0;
+  bool worker = false;
+  rt::MatchResult last;
+};
+
+namespace {
+
+void ToRuntime(const mocapdb_transform& t, rt::JointTransform* out) {
+  out->translation = Eigen::Vector3f(t.translation[0], t.translation[1], t.translation[2]);
+  out->rotation = Eigen::Quaternionf(t.rotation[3], t.rotation[0], t.rotation[1], t.rotation[2]);
+  out->scale = Eigen::Vector3f::Ones();
+}
+
+rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
+  rt::SearchOptions s;
+  if (o == nullptr) return s;
+  s.method = o->method == MOCAPDB_METHOD_NOFILTER ? rt::SearchMethod::kNoFilter
+             : o->method == MOCAPDB_METHOD_NODTW  ? rt::SearchMethod::kNoDtw
+                                                  : rt::SearchMethod::kProposed;
+  s.group_threshold = o->group_threshold;
+  s.clip_threshold = o->clip_threshold;
+  s.top_k = int(o->top_k);
+  s.band = o->band;
+  s.exclude_clip = o->exclude_clip;
+  return s;
+}
+
+bool ValidOptions(const mocapdb_search_options* o) {
+  return o == nullptr || (o->struct_size >= sizeof(mocapdb_search_options) && o->top_k >= 1 &&
+                          o->method <= MOCAPDB_METHOD_NODTW && o->band >= 0 &&
+                          std::isfinite(o->group_threshold) && std::isfinite(o->clip_threshold));
+}
+
+// Runs the prepared query of `w` and copies the hits out.
+mocapdb_status Search(mocapdb_database* d, Workspace& w, const mocapdb_search_options* options,
+                      mocapdb_search_hit* hits, uint32_t capacity, uint32_t* count,
+                      mocapdb_search_stats* stats) {
+  rt::SearchStats st;
+  const rt::SearchOptions o = ToRuntime(options);
+  if (rt::Status s = w.searcher.Search(w.query, o, &w.hits, &st); !s.ok()) {
+    return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+  }
+  if (w.hits.size() > capacity) {
+    *count = uint32_t(w.hits.size());
+    return Fail(MOCAPDB_ERROR_BUFFER_TOO_SMALL, "search: " + std::to_string(w.hits.size()) +
+                                                    " hits, room for " + std::to_string(capacity));
+  }
+  for (size_t i = 0; i < w.hits.size(); ++i) {
+    const rt::SearchHit& h = w.hits[i];
+    hits[i] = {h.clip, h.score, h.dtw, h.start_frame, h.end_frame};
+  }
+  *count = uint32_t(w.hits.size());
+  if (stats != nullptr) {
+    *stats = {st.group_filter_ms, st.clip_filter_ms, st.decode_ms,    st.dtw_ms,       st.total_ms,
+              st.groups,          st.groups_passed,  st.clips_passed, st.clips_matched};
+  }
+  (void)d;
+  return MOCAPDB_OK;
+}
+
+// Runs `prepare` (which fills w.query) and the search with a pooled workspace.
+template <typename Prepare>
+mocapdb_status PooledSearch(mocapdb_database* d, const mocapdb_search_options* options,
+                            mocapdb_search_hit* hits, uint32_t capacity, uint32_t* count,
+                            mocapdb_search_stats* stats, Prepare&& prepare) {
+  MOCAPDB_REQUIRE(d != nullptr, "search: database is null");
+  MOCAPDB_REQUIRE(count != nullptr && (hits != nullptr || capacity == 0),
+                  "search: hits or count is null");
+  MOCAPDB_REQUIRE(ValidOptions(options), "search: bad options (struct_size, top_k, method)");
+  std::unique_ptr<Workspace> w = d->Acquire();
+  mocapdb_status status = prepare(*w);
+  if (status == MOCAPDB_OK) status = Search(d, *w, options, hits, capacity, count, stats);
+  d->Release(std::move(w));
+  return status;
+}
+
+}  // namespace
+
+extern "C" {
+
+uint32_t mocapdb_version(void) {
+  return (MOCAPDB_VERSION_MAJOR << 16) | (MOCAPDB_VERSION_MINOR << 8) | MOCAPDB_VERSION_PATCH;
+}
+
+const char* mocapdb_last_error(void) { return g_error; }
+
+mocapdb_status mocapdb_set_allocator(const mocapdb_allocator* allocator) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(
+        allocator != nullptr && allocator->alloc != nullptr && allocator->free != nullptr,
+        "set_allocator: allocator or its functions are null");
+    if (!mocapdb::plugin::SetAllocator(*allocator)) {
+      return Fail(MOCAPDB_ERROR_STATE,
+                  "set_allocator: objects allocated by the previous allocator are alive");
+    }
+    return MOCAPDB_OK;
+  });
+}
+
+void mocapdb_default_search_options(mocapdb_search_options* o) {
+  if (o == nullptr) return;
+  const rt::SearchOptions s;
+  *o = {sizeof(mocapdb_search_options),
+        MOCAPDB_METHOD_PROPOSED,
+        s.group_threshold,
+        s.clip_threshold,
+        uint32_t(s.top_k),
+        s.band,
+        -1};
+}
+
+void mocapdb_default_matcher_options(mocapdb_matcher_options* o) {
+  if (o == nullptr) return;
+  const rt::MatcherOptions m;
+  *o = {};
+  o->struct_size = sizeof(mocapdb_matcher_options);
+  o->window_seconds = m.window_seconds;
+  o->interval_frames = 0;
+  o->current_clip_bias = m.current_clip_bias;
+  mocapdb_default_search_options(&o->search);
+}
+
+mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* options,
+                            mocapdb_database** database) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(path != nullptr && database != nullptr, "open: path or database is null");
+    *database = nullptr;
+    if (const int fd = ::open(path, O_RDONLY | O_CLOEXEC); fd >= 0) {  // (fopen would malloc)
+      ::close(fd);
+    } else {
+      return Fail(MOCAPDB_ERROR_IO, std::string(path) + ": cannot open: " + std::strerror(errno));
+    }
+    rt::Database::Options o;
+    if (options != nullptr && options->cache_bytes != 0) o.cache_bytes = options->cache_bytes;
+    auto d = std::make_unique<mocapdb_database>();
+    if (rt::Status s = rt::Database::Open(path, o, &d->db); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+    }
+    for (const rt::DatabaseClip& c : d->db->clips()) {
+      d->labels.emplace_back();
+      for (const rt::Label& l : c.labels)
+        d->labels.back().push_back({l.key.c_str(), l.value.c_str()});
+    }
+    *database = d.release();
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_close(mocapdb_database* database) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(database != nullptr, "close: database is null");
+    delete database;
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_clip_count(const mocapdb_database* d, uint32_t* count) {
+  MOCAPDB_REQUIRE(d != nullptr && count != nullptr, "clip_count: database or count is null");
+  *count = uint32_t(d->db->clips().size());
+  return MOCAPDB_OK;
+}
+
+mocapdb_status mocapdb_get_clip_info(const mocapdb_database* d, uint32_t clip,
+                                     mocapdb_clip_info* info) {
+  MOCAPDB_REQUIRE(d != nullptr && info != nullptr, "clip_info: database or info is null");
+  MOCAPDB_REQUIRE(clip < d->db->clips().size(), "clip_info: no such clip");
+  const rt::DatabaseClip& c = d->db->clips()[clip];
+  info->name = c.name.c_str();
+  info->skeleton = c.skeleton;
+  info->frame_count = c.frame_count;
+  info->frame_time = c.frame_time;
+  info->duration = c.frame_count > 0 ? double(c.frame_count - 1) * c.frame_time : 0.0;
+  info->label_count = uint32_t(d->labels[clip].size());
+  info->labels = d->labels[clip].data();
+  return MOCAPDB_OK;
+}
+
+mocapdb_status mocapdb_find_clip(const mocapdb_database* d, const char* name, uint32_t* clip) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(d != nullptr && name != nullptr && clip != nullptr,
+                    "find_clip: database, name or clip is null");
+    const int found = d->db->FindClip(name);
+    if (found < 0)
+      return Fail(MOCAPDB_ERROR_NOT_FOUND, std::string("no clip named '") + name + "'");
+    *clip = uint32_t(found);
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_skeleton_count(const mocapdb_database* d, uint32_t* count) {
+  MOCAPDB_REQUIRE(d != nullptr && count != nullptr, "skeleton_count: database or count is null");
+  *count = uint32_t(d->db->skeletons().size());
+  return MOCAPDB_OK;
+}
+
+mocapdb_status mocapdb_joint_count(const mocapdb_database* d, uint32_t skeleton, uint32_t* count) {
+  MOCAPDB_REQUIRE(d != nullptr && count != nullptr, "joint_count: database or count is null");
+  MOCAPDB_REQUIRE(skeleton < d->db->skeletons().size(), "joint_count: no such skeleton");
+  *count = uint32_t(d->db->skeletons()[skeleton].joint_count());
+  return MOCAPDB_OK;
+}
+
+mocapdb_status mocapdb_get_joint_info(const mocapdb_database* d, uint32_t skeleton, uint32_t joint,
+                                      mocapdb_joint_info* info) {
+  MOCAPDB_REQUIRE(d != nullptr && info != nullptr, "joint_info: database or info is null");
+  MOCAPDB_REQUIRE(skeleton < d->db->skeletons().size(), "joint_info: no such skeleton");
+  const rt::Skeleton& sk = d->db->skeletons()[skeleton];
+  MOCAPDB_REQUIRE(joint < uint32_t(sk.joint_count()), "joint_info: no such joint");
+  info->name = sk.joint_names[joint].c_str();
+  info->parent = sk.parents[joint];
+  for (int k = 0; k < 3; ++k) info->rest_translation[k] = sk.rest_translations[joint][k];
+  const Eigen::Quaternionf& q = sk.rest_rotations[joint];
+  info->rest_rotation[0] = q.x(), info->rest_rotation[1] = q.y();
+  info->rest_rotation[2] = q.z(), info->rest_rotation[3] = q.w();
+  return MOCAPDB_OK;
+}
+
+mocapdb_status mocapdb_sample_clip(mocapdb_database* d, uint32_t clip, double time,
+                                   mocapdb_transform* out, uint32_t capacity) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(d != nullptr && out != nullptr, "sample_clip: database or output is null");
+    MOCAPDB_REQUIRE(clip < d->db->clips().size(), "sample_clip: no such clip");
+    MOCAPDB_REQUIRE(std::isfinite(time), "sample_clip: time is not finite");
+    const rt::Skeleton& sk = d->db->skeletons()[d->db->clips()[clip].skeleton];
+    if (capacity < uint32_t(sk.joint_count())) {
+      return Fail(MOCAPDB_ERROR_BUFFER_TOO_SMALL,
+                  "sample_clip: the skeleton has " + std::to_string(sk.joint_count()) +
+                      " joints, room for " + std::to_string(capacity));
+    }
+    std::unique_ptr<Workspace> w = d->Acquire();
+    w->transforms.resize(size_t(sk.joint_count()));
+    const rt::SampleClipJob job{d->db.get(), clip, time, w->transforms};
+    const rt::Status s = job.Run();
+    if (s.ok()) {
+      for (size_t j = 0; j < w->transforms.size(); ++j) {
+        const rt::JointTransform& t = w->transforms[j];
+        for (int k = 0; k < 3; ++k) out[j].translation[k] = t.translation[k];
+        out[j].rotation[0] = t.rotation.x(), out[j].rotation[1] = t.rotation.y();
+        out[j].rotation[2] = t.rotation.z(), out[j].rotation[3] = t.rotation.w();
+      }
+    }
+    d->Release(std::move(w));
+    return s.ok() ? MOCAPDB_OK : Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+  });
+}
+
+mocapdb_status mocapdb_prefetch(mocapdb_database* d, uint32_t clip, double time, double seconds) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(d != nullptr, "prefetch: database is null");
+    MOCAPDB_REQUIRE(clip < d->db->clips().size(), "prefetch: no such clip");
+    if (rt::Status s = rt::PrefetchClip(*d->db, clip, time, seconds); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+    }
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_search_clip(mocapdb_database* d, uint32_t clip, uint32_t first_frame,
+                                   uint32_t end_frame, const mocapdb_search_options* options,
+                                   mocapdb_search_hit* hits, uint32_t capacity, uint32_t* count,
+                                   mocapdb_search_stats* stats) {
+  return Guard([&] {
+    return PooledSearch(d, options, hits, capacity, count, stats, [&](Workspace& w) {
+      MOCAPDB_REQUIRE(clip < d->db->clips().size(), "search_clip: no such clip");
+      const rt::FrameRange range{first_frame,
+                                 end_frame == 0 ? rt::FrameRange::kAllFrames : end_frame};
+      if (rt::Status s = rt::PrepareQuery(*d->db, clip, range, &w.query); !s.ok()) {
+        return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+      }
+      return MOCAPDB_OK;
+    });
+  });
+}
+
+mocapdb_status mocapdb_search_file(mocapdb_database* d, const char* path,
+                                   const mocapdb_search_options* options, mocapdb_search_hit* hits,
+                                   uint32_t capacity, uint32_t* count,
+                                   mocapdb_search_stats* stats) {
+  return Guard([&] {
+    return PooledSearch(d, options, hits, capacity, count, stats, [&](Workspace& w) {
+      MOCAPDB_REQUIRE(path != nullptr, "search_file: path is null");
+      // BVH only: the plugin carries no glTF parser (bake glTF files, or pass their frames).
+      rt::Clip clip;
+      if (rt::Status s = mocapdb::importers::ReadBvhFile(path, &clip); !s.ok()) {
+        return Fail(MOCAPDB_ERROR_IO, s.message());
+      }
+      rt::FeatureJoints joints;
+      if (rt::Status s = rt::FindFeatureJoints(clip.skeleton, {}, &joints); !s.ok()) {
+        return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, std::string(path) + ": " + s.message());
+      }
+      if (rt::Status s = rt::PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, {},
+                                          d->db->parameters(), &w.query);
+          !s.ok()) {
+        return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, std::string(path) + ": " + s.message());
+      }
+      return MOCAPDB_OK;
+    });
+  });
+}
+
+mocapdb_status mocapdb_search_poses(mocapdb_database* d, uint32_t skeleton,
+                                    const mocapdb_transform* poses, uint32_t joint_count,
+                                    uint32_t frame_count, double frame_time,
+                                    const mocapdb_search_options* options, mocapdb_search_hit* hits,
+                                    uint32_t capacity, uint32_t* count,
+                                    mocapdb_search_stats* stats) {
+  return Guard([&] {
+    return PooledSearch(d, options, hits, capacity, count, stats, [&](Workspace& w) {
+      MOCAPDB_REQUIRE(skeleton < d->db->skeletons().size(), "search_poses: no such skeleton");
+      const rt::Skeleton& sk = d->db->skeletons()[skeleton];
+      MOCAPDB_REQUIRE(poses != nullptr && joint_count == uint32_t(sk.joint_count()),
+                      "search_poses: poses are null or not on the skeleton's joints");
+      MOCAPDB_REQUIRE(frame_count >= 2, "search_poses: needs at least 2 poses");
+      MOCAPDB_REQUIRE(frame_time > 0 && std::isfinite(frame_time), "search_poses: bad frame time");
+      // The poses go through a matcher-style history: features from local transforms.
+      rt::FeatureStore none;
+      rt::MatcherOptions mo;
+      mo.skeleton = skeleton;
+      mo.window_seconds = double(frame_count - 1) * frame_time;
+      mo.max_pose_rate = 1.0 / frame_time;
+      rt::Matcher history(*d->db, none, mo);
+      w.transforms.resize(joint_count);
+      for (uint32_t f = 0; f < frame_count; ++f) {
+        for (uint32_t j = 0; j < joint_count; ++j)
+          ToRuntime(poses[size_t(f) * joint_count + j], &w.transforms[j]);
+        if (rt::Status s = history.PushPose(w.transforms, f == 0 ? 0.0 : frame_time); !s.ok()) {
+          return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+        }
+      }
+      if (rt::Status s = history.WindowQuery(&w.query); !s.ok()) {
+        return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+      }
+      return MOCAPDB_OK;
+    });
+  });
+}
+
+mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher_options* options,
+                                      mocapdb_matcher** matcher) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(d != nullptr && options != nullptr && matcher != nullptr,
+                    "matcher_create: database, options or matcher is null");
+    MOCAPDB_REQUIRE(
+        options->struct_size >= sizeof(mocapdb_matcher_options) && ValidOptions(&options->search),
+        "matcher_create: bad options (struct_size, search)");
+    MOCAPDB_REQUIRE(options->search.method != MOCAPDB_METHOD_NODTW,
+                    "matcher_create: the matcher ranks by DTW (method proposed or nofilter)");
+    *matcher = nullptr;
+    rt::MatcherOptions mo;
+    mo.skeleton = options->skeleton;
+    mo.window_seconds = options->window_seconds;
+    mo.current_clip_bias = options->current_clip_bias;
+    mo.search = ToRuntime(&options->search);
+    {
+      std::lock_guard<std::mutex> lock(d->mutex);
+      if (d->features == nullptr) {  // the feature curves of every clip, once per database
+        auto store = std::make_unique<rt::FeatureStore>();
+        if (rt::Status s = rt::FeatureStore::Build(*d->db, store.get()); !s.ok()) {
+          return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+        }
+        d->features = std::move(store);
+      }
+    }
+    auto m = std::make_unique<mocapdb_matcher>();
+    m->database = d;
+    m->matcher = std::make_unique<rt::Matcher>(*d->db, *d->features, mo);
+    if (rt::Status s = m->matcher->Validate(); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+    }
+    if (options->label_key != nullptr && options->label_value != nullptr) {
+      m->eligible.assign(d->db->clips().size(), 0);
+      for (size_t c = 0; c < m->eligible.size(); ++c) {
+        for (const rt::Label& l : d->db->clips()[c].labels) {
+          if (l.key == options->label_key && l.value == options->label_value) m->eligible[c] = 1;
+        }
+      }
+      m->matcher->SetEligible(m->eligible);
+    }
+    m->pose.resize(size_t(d->db->skeletons()[options->skeleton].joint_count()));
+    m->interval = options->interval_frames;
+    m->worker = options->use_worker != 0;
+    *matcher = m.release();
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_destroy(mocapdb_matcher* m) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr, "matcher_destroy: matcher is null");
+    delete m;
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* m, const mocapdb_transform* pose,
+                                         uint32_t joint_count, double dt) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && pose != nullptr, "matcher_push_pose: matcher or pose is null");
+    MOCAPDB_REQUIRE(joint_count == m->pose.size(),
+                    "matcher_push_pose: the pose has " + std::to_string(joint_count) +
+                        " joints, the skeleton " + std::to_string(m->pose.size()));
+    for (uint32_t j = 0; j < joint_count; ++j) ToRuntime(pose[j], &m->pose[j]);
+    if (rt::Status s = m->matcher->PushPose(m->pose, dt); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+    }
+    ++m->pushed;
+    if (m->interval == 0 || m->pushed % m->interval != 0 || m->matcher->pose_count() < 2) {
+      return MOCAPDB_OK;
+    }
+    const rt::Status s = m->worker ? m->matcher->RequestLookup() : m->matcher->Lookup(&m->last);
+    return s.ok() ? MOCAPDB_OK : Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+  });
+}
+
+mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* m, int32_t clip) {
+  MOCAPDB_REQUIRE(m != nullptr, "matcher_set_current: matcher is null");
+  MOCAPDB_REQUIRE(clip < int32_t(m->database->db->clips().size()),
+                  "matcher_set_current: no such clip");
+  m->matcher->SetCurrent(clip);
+  return MOCAPDB_OK;
+}
+
+namespace {
+void ToC(const rt::MatchResult& r, mocapdb_match* out) {
+  *out = {r.found ? 1 : 0, r.clip, r.frame, r.cost, r.search_ms, r.sequence};
+}
+}  // namespace
+
+mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* m, mocapdb_match* result) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && result != nullptr, "matcher_lookup: matcher or result is null");
+    if (rt::Status s = m->matcher->Lookup(&m->last); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_STATE, s.message());
+    }
+    ToC(m->last, result);
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_request(mocapdb_matcher* m) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr, "matcher_request: matcher is null");
+    if (!m->worker) return Fail(MOCAPDB_ERROR_STATE, "matcher_request: the matcher has no worker");
+    if (rt::Status s = m->matcher->RequestLookup(); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_STATE, s.message());
+    }
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_result(mocapdb_matcher* m, mocapdb_match* result) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && result != nullptr, "matcher_result: matcher or result is null");
+    if (m->worker) {
+      if (rt::Status s = m->matcher->Poll(&m->last); !s.ok()) {
+        return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+      }
+    }
+    ToC(m->last, result);
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
+  static const mocapdb_api table = {mocapdb_version(),
+                                    mocapdb_version,
+                                    mocapdb_last_error,
+                                    mocapdb_set_allocator,
+                                    mocapdb_default_search_options,
+                                    mocapdb_default_matcher_options,
+                                    mocapdb_open,
+                                    mocapdb_close,
+                                    mocapdb_clip_count,
+                                    mocapdb_get_clip_info,
+                                    mocapdb_find_clip,
+                                    mocapdb_skeleton_count,
+                                    mocapdb_joint_count,
+                                    mocapdb_get_joint_info,
+                                    mocapdb_sample_clip,
+                                    mocapdb_prefetch,
+                                    mocapdb_search_clip,
+                                    mocapdb_search_file,
+                                    mocapdb_search_poses,
+                                    mocapdb_matcher_create,
+                                    mocapdb_matcher_destroy,
+                                    mocapdb_matcher_push_pose,
+                                    mocapdb_matcher_set_current,
+                                    mocapdb_matcher_lookup,
+                                    mocapdb_matcher_request,
+                                    mocapdb_matcher_result};
+  if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
+  *api = nullptr;
+  const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;
+  if (major != MOCAPDB_VERSION_MAJOR || minor > MOCAPDB_VERSION_MINOR) {
+    return Fail(MOCAPDB_ERROR_VERSION, "get_api: the caller wants API " + std::to_string(major) +
+                                           "." + std::to_string(minor) + ", this library has " +
+                                           std::to_string(MOCAPDB_VERSION_MAJOR) + "." +
+                                           std::to_string(MOCAPDB_VERSION_MINOR));
+  }
+  *api = &table;
+  return MOCAPDB_OK;
+}
+
+}  // extern "C"

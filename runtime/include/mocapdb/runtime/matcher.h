@@ -1,0 +1,97 @@
+// Motion matching during gameplay: the character's recent poses as a query, looked up with the
+// three-step search against feature curves held in memory (docs/integration.md).
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <span>
+#include <thread>
+#include <vector>
+
+#include "mocapdb/runtime/kinematics.h"
+#include "mocapdb/runtime/search.h"
+
+namespace mocapdb::runtime {
+
+struct MatcherOptions {
+  uint32_t skeleton = 0;           // the database skeleton the poses are on
+  double window_seconds = 1.0;     // how much recent motion the query holds
+  double max_pose_rate = 240.0;    // poses per second the history is sized for
+  double current_clip_bias = 0.9;  // cost factor for the clip playing (1: no bias)
+  SearchOptions search;            // thresholds, K, band, DTW step
+};
+
+struct MatchResult {
+  bool found = false;
+  uint32_t clip = 0;
+  uint32_t frame = 0;  // the clip frame matching the newest pose: continue from here
+  double cost = 0;     // DTW cost per compared frame (after the bias)
+  double search_ms = 0;
+  uint64_t sequence = 0;  // counts lookups; a polled result with a new number is new
+};
+
+// Feed it the character's pose every frame; Lookup finds the best continuation for the recent
+// window. Steady state (history full, search memory grown) allocates nothing. One thread drives a
+// Matcher; with StartWorker, lookups run on a thread the matcher owns and are polled.
+class Matcher {
+ public:
+  Matcher(const Database& db, const FeatureStore& store, const MatcherOptions& options);
+  ~Matcher();
+  Matcher(const Matcher&) = delete;
+  Matcher& operator=(const Matcher&) = delete;
+  Status Validate() const;
+
+  // Local transforms of the skeleton's joints, `dt` seconds after the previous pose.
+  Status PushPose(std::span<const JointTransform> locals, double dt);
+  void SetCurrent(int clip) { current_clip_ = clip; }
+  // Only clips with a non-zero entry are returned (empty: all); the span must outlive its use.
+  void SetEligible(std::span<const uint8_t> eligible) { options_.search.eligible = eligible; }
+  size_t pose_count() const { return count_; }
+  // The recent window resampled at the database's frame rate, as a query.
+  Status WindowQuery(Query* out);
+
+  // Synchronous lookup on the current window.
+  Status Lookup(MatchResult* out);
+  // Asynchronous: the worker thread (started on first use) looks up a snapshot of the window;
+  // Poll returns the latest finished result (its `sequence` tells whether it is new).
+  Status RequestLookup();
+  Status Poll(MatchResult* out);
+
+ private:
+  Status Run(const Query& query, const SearchOptions& options, int current, Searcher* searcher,
+             std::vector<SearchHit>* hits, MatchResult* out) const;
+  void WorkerLoop();
+
+  const Database& db_;
+  const FeatureStore& store_;
+  MatcherOptions options_;
+  int current_clip_ = -1;
+  double frame_time_ = 1.0 / 30;  // the query's sampling: ReferenceFrameTime
+  // History: newest at head_, `count_` valid entries, each kFeatureDims features and a time.
+  std::vector<float> features_;
+  std::vector<double> times_;
+  size_t head_ = 0, count_ = 0;
+  double now_ = 0;
+  std::vector<Eigen::Affine3f> globals_;
+  Query query_;
+  CurveIndexScratch index_scratch_;
+  Searcher searcher_;
+  std::vector<SearchHit> hits_;
+  uint64_t sequence_ = 0;
+
+  // Worker state (guarded by mutex_).
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::thread worker_;
+  bool stop_ = false, pending_ = false;
+  Query worker_query_;
+  SearchOptions worker_options_;
+  int worker_current_ = -1;
+  MatchResult worker_result_;
+  Searcher worker_searcher_;
+  std::vector<SearchHit> worker_hits_;
+  Status worker_status_;
+};
+
+}  // namespace mocapdb::runtime

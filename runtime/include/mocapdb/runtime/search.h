@@ -1,0 +1,168 @@
+// The paper's three-step retrieval (section 5) over an open database: group filtering and clip
+// filtering by EigenDis on the two-level index, then decoding only the remaining candidates and
+// ranking them by DTW on the feature curves. docs/search.md has the details and the measurements.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "mocapdb/runtime/database.h"
+#include "mocapdb/runtime/dtw.h"
+#include "mocapdb/runtime/motion_index.h"
+#include "mocapdb/runtime/status.h"
+
+namespace mocapdb::runtime {
+
+// A motion prepared for search: its feature curve and its motion index, computed exactly as the
+// baker computes a clip's (same features, same simplification, same AccThr).
+struct Query {
+  std::vector<float> features;  // frames x kFeatureDims
+  double frame_time = 0;        // seconds between its frames (0: the database's)
+  MotionIndex index;
+  uint32_t frame_count() const { return uint32_t(features.size() / kFeatureDims); }
+};
+
+// Frames [begin, end) of a clip; end = kAllFrames means to the clip's end.
+struct FrameRange {
+  static constexpr uint32_t kAllFrames = UINT32_MAX;
+  uint32_t begin = 0;
+  uint32_t end = kAllFrames;
+};
+
+// From frame-major values on any skeleton whose feature joints are known (FindFeatureJoints);
+// the database's parameters give the simplification ratio and AccThr. At least 2 frames.
+Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
+                    std::span<const float> values, double frame_time, FrameRange range,
+                    const DatabaseParameters& parameters, Query* out);
+// From a clip of the database (decoded through its cache).
+Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out);
+
+// DTW compares curves sampled at the database's reference frame time (the one most of its
+// clips share), whatever each clip's own rate.
+double ReferenceFrameTime(const Database& db);
+// The frame of a clip nearest sample k, for samples `period` seconds apart.
+inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
+  return frame_time > 0 ? uint32_t(std::lround(double(k) * period / frame_time)) : k;
+}
+// The features of the frames nearest every `period` seconds of frame-major values.
+Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
+                       std::span<const float> values, double frame_time, double period,
+                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out);
+
+enum class SearchMethod : uint8_t {
+  kProposed,    // group filter, clip filter, decode the candidates, DTW
+  kNoFilter,    // decode every clip, DTW against all (the paper's "non-filtering")
+  kNoDtw,       // the two filters alone, ranked by EigenDis ("non-DTW")
+  kNoCompress,  // kProposed on clips held decoded in memory (a DecodedStore)
+};
+const char* SearchMethodName(SearchMethod method);
+bool ParseSearchMethod(const std::string& name, SearchMethod* method);
+
+struct SearchOptions {
+  SearchMethod method = SearchMethod::kProposed;
+  double group_threshold = 0.2;  // FilterThrLel1: groups scoring below are dropped
+  double clip_threshold = 0.45;  // FilterThrLel2: clips scoring below are dropped
+  int top_k = 5;
+  // At most this many candidates (the best EigenDis scores) reach step 3; 0: all that pass.
+  int max_candidates = 0;
+  double band = 0.1;  // Sakoe-Chiba radius, fraction of the matched length (>= 1: no band)
+  // DTW compares every dtw_step-th frame of the shorter curve with windows of the longer one
+  // that start at any frame (1: every frame). The cost of one DTW is quadratic in the frames,
+  // so 2 at 30 Hz makes step 3 about twice as cheap.
+  int dtw_step = 2;
+  int exclude_clip = -1;              // leave one clip out (evaluation, or "find others like it")
+  std::span<const uint8_t> eligible;  // per clip, 0 = never returned; empty = every clip
+};
+
+struct SearchHit {
+  uint32_t clip = 0;
+  double score = 0;                         // EigenDis of the query against the clip's index
+  double dtw = 0;                           // DTW cost per matched frame (NaN for kNoDtw)
+  uint32_t start_frame = 0, end_frame = 0;  // matched frames [start, end) of the clip
+};
+
+struct SearchStats {
+  double group_filter_ms = 0, clip_filter_ms = 0, decode_ms = 0, features_ms = 0, dtw_ms = 0,
+         total_ms = 0;
+  uint32_t groups = 0, groups_passed = 0;       // step 1
+  uint32_t clips_scored = 0, clips_passed = 0;  // step 2 (clips of the passing groups)
+  uint32_t clips_matched = 0;                   // step 3: decoded and matched by DTW
+  DtwCounters dtw;
+};
+
+// Clips decoded once and held in memory, for kNoCompress. Read-only once loaded: any number of
+// searchers may share one.
+class DecodedStore {
+ public:
+  static Status Load(const Database& db, DecodedStore* out);
+  std::span<const float> values(uint32_t clip) const { return values_[clip]; }
+  size_t clip_count() const { return values_.size(); }
+  size_t bytes() const;
+
+ private:
+  std::vector<std::vector<float>> values_;
+};
+
+// The feature curve of every clip at the reference rate, computed once (each clip decoded
+// once): what a game keeps in memory to match against, 15 floats a frame (1/9 of the decoded
+// Bandai clips). Read-only once built; any number of searchers may share one.
+class FeatureStore {
+ public:
+  static Status Build(const Database& db, FeatureStore* out);
+  double period() const { return period_; }
+  size_t clip_count() const { return curves_.size(); }
+  std::span<const float> curve(uint32_t clip) const { return curves_[clip]; }
+  size_t bytes() const;
+
+ private:
+  double period_ = 0;
+  std::vector<std::vector<float>> curves_;
+};
+
+// Runs searches on one database. A Searcher holds the working memory of one search at a time:
+// use one per thread. The Database (and the DecodedStore) are shared: any number of Searchers
+// on any threads may use the same ones at once (the database's decoded-clip cache is the only
+// shared mutable state, behind its mutex). After the first searches no heap allocation is made
+// per search, except what the database's cache does when it decodes a clip.
+class Searcher {
+ public:
+  // With a FeatureStore, step 3 matches the stored curves (nothing decoded, nothing computed):
+  // the motion-matching setting.
+  explicit Searcher(const Database& db, const DecodedStore* store = nullptr,
+                    const FeatureStore* features = nullptr)
+      : db_(db),
+        store_(store),
+        feature_store_(features),
+        reference_frame_time_(ReferenceFrameTime(db)) {}
+  // Hits best first (lowest DTW cost; kNoDtw: highest EigenDis), at most top_k.
+  Status Search(const Query& query, const SearchOptions& options, std::vector<SearchHit>* hits,
+                SearchStats* stats);
+
+ private:
+  struct Candidate {
+    uint32_t clip;
+    double score;
+  };
+  Status MatchCandidates(const Query& query, const SearchOptions& options,
+                         std::vector<SearchHit>* hits, SearchStats* stats);
+  // The candidate's curve at every step-th frame: from the feature store, or decoded and computed.
+  Status CandidateCurve(uint32_t clip, const SearchOptions& options, std::span<const float>* curve,
+                        SearchStats* stats);
+
+  const Database& db_;
+  const DecodedStore* store_;
+  const FeatureStore* feature_store_;
+  double reference_frame_time_;
+  std::vector<Candidate> candidates_;
+  std::vector<float> features_, query_features_, shorter_, longer_;
+  std::vector<Eigen::Affine3f> transforms_;
+  std::shared_ptr<const std::vector<float>> decoded_;
+  DtwScratch dtw_;
+};
+
+}  // namespace mocapdb::runtime

@@ -1,0 +1,191 @@
+#include "mocapdb/runtime/dtw.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mocapdb::runtime {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// upper/lower[p] = max/min of x over frames [p - r, p + r] (clipped), per dimension, in O(n)
+// with a monotone queue (Lemire's streaming min-max). `queue` is scratch of n entries.
+void Envelope(const float* x, uint32_t n, int dims, int r, float* upper, float* lower,
+              std::vector<uint32_t>& queue) {
+  queue.resize(n);
+  for (int k = 0; k < dims; ++k) {
+    for (int side = 0; side < 2; ++side) {
+      float* out = side == 0 ? upper : lower;
+      // side 0 keeps a decreasing queue (front = max), side 1 an increasing one (front = min).
+      const auto dominated = [&](uint32_t older, uint32_t newer) {
+        const float a = x[size_t(older) * dims + k], b = x[size_t(newer) * dims + k];
+        return side == 0 ? a <= b : a >= b;
+      };
+      size_t head = 0, tail = 0;
+      uint32_t next = 0;
+      for (uint32_t p = 0; p < n; ++p) {
+        const uint32_t hi = std::min<uint32_t>(n - 1, p + uint32_t(r));
+        for (; next <= hi; ++next) {
+          while (tail > head && dominated(queue[tail - 1], next)) --tail;
+          queue[tail++] = next;
+        }
+        while (int64_t(queue[head]) < int64_t(p) - r) ++head;
+        out[size_t(p) * dims + k] = x[size_t(queue[head]) * dims + k];
+      }
+    }
+  }
+}
+
+// Squared distance from a frame to the box [lower, upper], accumulated in double.
+double BoxDistance(const float* x, const float* upper, const float* lower, int dims) {
+  double d = 0;
+  for (int k = 0; k < dims; ++k) {
+    double e = 0;
+    if (x[k] > upper[k]) e = double(x[k]) - double(upper[k]);
+    if (x[k] < lower[k]) e = double(lower[k]) - double(x[k]);
+    d += e * e;
+  }
+  return d;
+}
+
+// LB_Keogh terms of `x` (n frames) against an envelope, with their sum; stops early (returning
+// the partial sum, which is then already >= limit) when the sum reaches `limit`.
+double KeoghTerms(const float* x, uint32_t n, const float* upper, const float* lower, int dims,
+                  double limit, double* terms) {
+  double sum = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    const size_t o = size_t(i) * dims;
+    terms[i] = BoxDistance(x + o, upper + o, lower + o, dims);
+    sum += terms[i];
+    if (sum >= limit) return sum;
+  }
+  return sum;
+}
+
+void Cumulate(const double* terms, uint32_t n, double* cumulative) {
+  cumulative[n] = 0;
+  for (uint32_t i = n; i-- > 0;) cumulative[i] = cumulative[i + 1] + terms[i];
+}
+
+// Banded DTW of a and b (n frames each), abandoned (kInf) as soon as a row's minimum plus the
+// bound on the rows still to come (per row: `rows_left`, per column: `columns_left`) reaches
+// `limit`. Rows are a's frames; row0/row1 have n + 1 entries.
+double AbandoningDtw(const float* a, const float* b, uint32_t n, int dims, int r, double limit,
+                     const double* rows_left, const double* columns_left, double* prev,
+                     double* cur) {
+  std::fill(prev, prev + n + 1, kInf);
+  std::fill(cur, cur + n + 1, kInf);
+  prev[0] = 0;  // the path starts at (0, 0)
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t lo = i > uint32_t(r) ? i - uint32_t(r) : 0;
+    const uint32_t hi = std::min<uint32_t>(n - 1, i + uint32_t(r));
+    cur[lo] = kInf;  // column lo - 1 is outside the band
+    double row_min = kInf;
+    const float* ai = a + size_t(i) * dims;
+    for (uint32_t j = lo; j <= hi; ++j) {
+      const double best = std::min({prev[j + 1], cur[j], prev[j]});
+      cur[j + 1] = FrameDistance(ai, b + size_t(j) * dims, dims) + best;
+      row_min = std::min(row_min, cur[j + 1]);
+    }
+    if (i == 0) prev[0] = kInf;
+    const uint32_t next_column = std::min<uint32_t>(n, i + uint32_t(r) + 1);
+    if (row_min + std::max(rows_left[i + 1], columns_left[next_column]) >= limit) return kInf;
+    std::swap(prev, cur);
+  }
+  return prev[n];
+}
+
+}  // namespace
+
+int BandRadius(double fraction, uint32_t length) {
+  if (length == 0) return 0;
+  if (!(fraction < 1.0)) return int(length - 1);
+  const double r = std::ceil(std::max(0.0, fraction) * double(length));
+  return int(std::min<double>(r, double(length - 1)));
+}
+
+WindowMatch DtwMatchJob::Run() const {
+  WindowMatch best;
+  if (dims <= 0 || scratch == nullptr) return best;
+  const uint32_t n = static_cast<uint32_t>(shorter.size() / size_t(dims));
+  const uint32_t m = static_cast<uint32_t>(longer.size() / size_t(dims));
+  if (n == 0 || m < n) return best;
+  const int r = BandRadius(band, n);
+  DtwScratch& s = *scratch;
+  const size_t long_values = size_t(m) * dims, short_values = size_t(n) * dims;
+  s.upper.resize(long_values + short_values);
+  s.lower.resize(long_values + short_values);
+  s.row0.resize(n + 1);
+  s.row1.resize(n + 1);
+  s.terms.resize(n);
+  s.cumulative_short.resize(n + 1);
+  s.cumulative_long.resize(n + 1);
+  std::vector<uint32_t>& queue = s.queue;
+  const float* a = shorter.data();
+  float* upper_long = s.upper.data();
+  float* lower_long = s.lower.data();
+  float* upper_short = upper_long + long_values;
+  float* lower_short = lower_long + long_values;
+  Envelope(longer.data(), m, dims, r, upper_long, lower_long, queue);
+  Envelope(a, n, dims, r, upper_short, lower_short, queue);
+
+  DtwCounters local;
+  DtwCounters& c = counters != nullptr ? *counters : local;
+  double limit = threshold * double(n);  // in sums, not per frame
+  for (uint32_t start = 0; start + n <= m; ++start) {
+    ++c.windows;
+    const float* w = longer.data() + size_t(start) * dims;
+    const size_t last = size_t(n - 1) * dims;
+    // LB_Kim: every path holds the first and the last cell (one cell if n == 1).
+    const double kim =
+        FrameDistance(a, w, dims) + (n > 1 ? FrameDistance(a + last, w + last, dims) : 0);
+    if (kim >= limit) {
+      ++c.pruned_kim;
+      continue;
+    }
+    // LB_Keogh, window against the short curve's envelope: one term per column.
+    if (KeoghTerms(w, n, upper_short, lower_short, dims, limit, s.terms.data()) >= limit) {
+      ++c.pruned_keogh;
+      continue;
+    }
+    Cumulate(s.terms.data(), n, s.cumulative_long.data());
+    // LB_Keogh, short curve against the long curve's envelope: one term per row.
+    const size_t o = size_t(start) * dims;
+    if (KeoghTerms(a, n, upper_long + o, lower_long + o, dims, limit, s.terms.data()) >= limit) {
+      ++c.pruned_keogh;
+      continue;
+    }
+    Cumulate(s.terms.data(), n, s.cumulative_short.data());
+    const double cost = AbandoningDtw(a, w, n, dims, r, limit, s.cumulative_short.data(),
+                                      s.cumulative_long.data(), s.row0.data(), s.row1.data());
+    if (cost >= limit) {
+      ++c.abandoned;
+      continue;
+    }
+    ++c.completed;
+    limit = cost;
+    best.cost = cost / double(n);
+    best.start = start;
+    best.length = n;
+  }
+  return best;
+}
+
+double DtwCost(std::span<const float> a, std::span<const float> b, int dims, int radius) {
+  const size_t n = a.size() / size_t(dims);
+  if (n == 0 || b.size() != a.size()) return kInf;
+  std::vector<double> d((n + 1) * (n + 1), kInf);
+  const auto at = [&](size_t i, size_t j) -> double& { return d[i * (n + 1) + j]; };
+  at(0, 0) = 0;
+  for (size_t i = 1; i <= n; ++i) {
+    for (size_t j = 1; j <= n; ++j) {
+      if ((i > j ? i - j : j - i) > size_t(radius)) continue;
+      const double step = std::min({at(i - 1, j), at(i, j - 1), at(i - 1, j - 1)});
+      at(i, j) = FrameDistance(&a[(i - 1) * dims], &b[(j - 1) * dims], dims) + step;
+    }
+  }
+  return at(n, n);
+}
+
+}  // namespace mocapdb::runtime

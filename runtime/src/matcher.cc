@@ -1,0 +1,193 @@
+#include "mocapdb/runtime/matcher.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace mocapdb::runtime {
+
+Matcher::Matcher(const Database& db, const FeatureStore& store, const MatcherOptions& options)
+    : db_(db),
+      store_(store),
+      options_(options),
+      searcher_(db, nullptr, &store),
+      worker_searcher_(db, nullptr, &store) {
+  // The query is sampled at the database's reference rate (the search compares in seconds).
+  frame_time_ = ReferenceFrameTime(db);
+  const size_t capacity = size_t(std::ceil(std::max(options_.window_seconds, 0.0) *
+                                           std::max(options_.max_pose_rate, 1.0))) +
+                          2;
+  features_.resize(capacity * kFeatureDims);
+  times_.resize(capacity);
+  if (options_.skeleton < db.skeletons().size()) {
+    globals_.resize(size_t(db.skeletons()[options_.skeleton].joint_count()));
+  }
+  const size_t samples = size_t(std::lround(options_.window_seconds / frame_time_)) + 1;
+  query_.features.reserve(samples * kFeatureDims);
+  worker_query_.features.reserve(samples * kFeatureDims);
+}
+
+Matcher::~Matcher() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+Status Matcher::Validate() const {
+  if (options_.skeleton >= db_.skeletons().size()) {
+    return Status::Error("matcher: the database has no skeleton " +
+                         std::to_string(options_.skeleton));
+  }
+  if (!(options_.window_seconds > 0) || !std::isfinite(options_.window_seconds)) {
+    return Status::Error("matcher: the window must be a positive number of seconds");
+  }
+  if (store_.clip_count() != db_.clips().size()) {
+    return Status::Error("matcher: the feature store is not the database's");
+  }
+  if (options_.search.method != SearchMethod::kProposed &&
+      options_.search.method != SearchMethod::kNoFilter) {
+    return Status::Error("matcher: only the proposed and nofilter methods rank by DTW");
+  }
+  return Status::Ok();
+}
+
+Status Matcher::PushPose(std::span<const JointTransform> locals, double dt) {
+  const Skeleton& skeleton = db_.skeletons()[options_.skeleton];
+  if (locals.size() != size_t(skeleton.joint_count()) || globals_.size() != locals.size()) {
+    return Status::Error("matcher: a pose has " + std::to_string(locals.size()) +
+                         " joints, the skeleton " + std::to_string(skeleton.joint_count()));
+  }
+  if (!(dt >= 0) || !std::isfinite(dt)) return Status::Error("matcher: dt must be >= 0");
+  for (size_t j = 0; j < locals.size(); ++j) {
+    const JointTransform& t = locals[j];
+    Eigen::Affine3f local =
+        Eigen::Translation3f(t.translation) * t.rotation.normalized() * Eigen::Scaling(t.scale);
+    const int parent = skeleton.parents[j];
+    globals_[j] = parent < 0 ? local : globals_[size_t(parent)] * local;
+  }
+  const size_t capacity = times_.size();
+  const size_t slot = count_ == 0 ? 0 : (head_ + 1) % capacity;
+  FrameFeatures(globals_, db_.feature_joints()[options_.skeleton], &features_[slot * kFeatureDims]);
+  now_ += count_ == 0 ? 0 : dt;
+  times_[slot] = now_;
+  head_ = slot;
+  count_ = std::min(count_ + 1, capacity);
+  return Status::Ok();
+}
+
+Status Matcher::WindowQuery(Query* query) {
+  if (count_ < 2) return Status::Error("matcher: needs at least 2 poses");
+  const size_t capacity = times_.size();
+  const size_t oldest = (head_ + capacity - (count_ - 1)) % capacity;
+  const double span = std::min(options_.window_seconds, now_ - times_[oldest]);
+  const size_t samples = size_t(std::floor(span / frame_time_ + 1e-9)) + 1;
+  if (samples < 2) return Status::Error("matcher: the poses span less than one frame");
+  query->features.resize(samples * kFeatureDims);
+  query->frame_time = frame_time_;
+  // Resample the history at the database's frame rate, newest last, linearly between poses.
+  size_t i = oldest;  // the pose at or before the sample time
+  for (size_t k = 0; k < samples; ++k) {
+    const double t = now_ - double(samples - 1 - k) * frame_time_;
+    size_t next = (i + 1) % capacity;
+    while (i != head_ && times_[next] <= t) i = next, next = (i + 1) % capacity;
+    float* out = &query->features[k * kFeatureDims];
+    const float* a = &features_[i * kFeatureDims];
+    if (i == head_ || times_[next] <= times_[i]) {
+      std::copy(a, a + kFeatureDims, out);
+      continue;
+    }
+    const float* b = &features_[next * kFeatureDims];
+    const float w = float(std::clamp((t - times_[i]) / (times_[next] - times_[i]), 0.0, 1.0));
+    for (int d = 0; d < kFeatureDims; ++d) out[d] = a[d] + w * (b[d] - a[d]);
+  }
+  IndexFeatureCurve(query->features, db_.parameters().simplify_ratio,
+                    db_.parameters().acc_threshold, &index_scratch_, &query->index);
+  return Status::Ok();
+}
+
+Status Matcher::Run(const Query& query, const SearchOptions& options, int current,
+                    Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  SearchOptions o = options;
+  o.top_k = std::max(o.top_k, 1);
+  SearchStats stats;
+  if (Status s = searcher->Search(query, o, hits, &stats); !s.ok()) return s;
+  MatchResult r;
+  for (const SearchHit& h : *hits) {
+    const double cost = h.dtw * (int(h.clip) == current ? options_.current_clip_bias : 1.0);
+    if (!r.found || cost < r.cost) {
+      r.found = true;
+      r.clip = h.clip;
+      r.cost = cost;
+      r.frame = h.end_frame > 0 ? h.end_frame - 1 : 0;
+    }
+  }
+  r.search_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  *out = r;
+  return Status::Ok();
+}
+
+Status Matcher::Lookup(MatchResult* out) {
+  if (Status s = Validate(); !s.ok()) return s;
+  if (Status s = WindowQuery(&query_); !s.ok()) return s;
+  if (Status s = Run(query_, options_.search, current_clip_, &searcher_, &hits_, out); !s.ok()) {
+    return s;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);  // the worker counts too
+  out->sequence = ++sequence_;
+  return Status::Ok();
+}
+
+Status Matcher::RequestLookup() {
+  if (Status s = Validate(); !s.ok()) return s;
+  if (Status s = WindowQuery(&query_); !s.ok()) return s;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    worker_query_.features.assign(query_.features.begin(), query_.features.end());
+    worker_query_.index.eigenvalues.assign(query_.index.eigenvalues.begin(),
+                                           query_.index.eigenvalues.end());
+    worker_query_.index.eigenvectors.assign(query_.index.eigenvectors.begin(),
+                                            query_.index.eigenvectors.end());
+    worker_options_ = options_.search;  // the caller may change its own meanwhile
+    worker_current_ = current_clip_;
+    pending_ = true;
+    if (!worker_.joinable()) worker_ = std::thread([this] { WorkerLoop(); });
+  }
+  wake_.notify_one();
+  return Status::Ok();
+}
+
+Status Matcher::Poll(MatchResult* out) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!worker_status_.ok()) return worker_status_;
+  *out = worker_result_;
+  return Status::Ok();
+}
+
+void Matcher::WorkerLoop() {
+  Query query;
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    wake_.wait(lock, [this] { return stop_ || pending_; });
+    if (stop_) return;
+    pending_ = false;
+    std::swap(query, worker_query_);  // the next request fills the other one
+    const SearchOptions options = worker_options_;
+    const int current = worker_current_;
+    lock.unlock();
+    MatchResult result;
+    Status status = Run(query, options, current, &worker_searcher_, &worker_hits_, &result);
+    lock.lock();
+    worker_status_ = status;
+    if (status.ok()) {
+      result.sequence = ++sequence_;
+      worker_result_ = result;
+    }
+  }
+}
+
+}  // namespace mocapdb::runtime

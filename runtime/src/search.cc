@@ -1,0 +1,348 @@
+#include "mocapdb/runtime/search.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace mocapdb::runtime {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+constexpr const char* kMethodNames[] = {"proposed", "nofilter", "nodtw", "nocompress"};
+
+// Keeps the best `k` hits sorted by (dtw, clip); returns the cost a new hit must beat.
+double Admit(std::vector<SearchHit>* hits, const SearchHit& hit, size_t k) {
+  const auto better = [](const SearchHit& a, const SearchHit& b) {
+    return a.dtw != b.dtw ? a.dtw < b.dtw : a.clip < b.clip;
+  };
+  if (hits->size() < k || better(hit, hits->back())) {
+    if (hits->size() == k) hits->pop_back();
+    hits->insert(std::upper_bound(hits->begin(), hits->end(), hit, better), hit);
+  }
+  return hits->size() < k ? std::numeric_limits<double>::infinity() : hits->back().dtw;
+}
+
+}  // namespace
+
+const char* SearchMethodName(SearchMethod method) { return kMethodNames[static_cast<int>(method)]; }
+
+bool ParseSearchMethod(const std::string& name, SearchMethod* method) {
+  for (int i = 0; i < 4; ++i) {
+    if (name == kMethodNames[i]) {
+      *method = static_cast<SearchMethod>(i);
+      return true;
+    }
+  }
+  return false;
+}
+
+Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
+                    std::span<const float> values, double frame_time, FrameRange range,
+                    const DatabaseParameters& parameters, Query* out) {
+  const size_t channels = skeleton.channel_count();
+  if (channels == 0 || values.size() % channels != 0) {
+    return Status::Error("query: values are not whole frames of the skeleton");
+  }
+  const uint32_t frames = uint32_t(values.size() / channels);
+  const uint32_t end = range.end == FrameRange::kAllFrames ? frames : range.end;
+  if (end > frames) {
+    return Status::Error("query: frame range " + std::to_string(range.begin) + ":" +
+                         std::to_string(end) + " ends past the clip's " + std::to_string(frames) +
+                         " frames");
+  }
+  if (range.begin >= end) {
+    return Status::Error("query: empty frame range " + std::to_string(range.begin) + ":" +
+                         std::to_string(end));
+  }
+  if (end - range.begin < 2) return Status::Error("query: needs at least 2 frames");
+  const auto slice =
+      values.subspan(size_t(range.begin) * channels, size_t(end - range.begin) * channels);
+  out->features.resize(size_t(end - range.begin) * kFeatureDims);
+  std::vector<Eigen::Affine3f> scratch(skeleton.joint_count());
+  if (Status s = FeatureJob{&skeleton, &joints, slice, out->features, scratch}.Run(); !s.ok()) {
+    return s;
+  }
+  out->frame_time = frame_time;
+  out->index =
+      IndexFeatureCurve(out->features, parameters.simplify_ratio, parameters.acc_threshold);
+  return Status::Ok();
+}
+
+Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out) {
+  if (clip >= db.clips().size()) return Status::Error("query: no clip " + std::to_string(clip));
+  std::shared_ptr<const std::vector<float>> values;
+  if (Status s = db.DecodedClip(clip, &values); !s.ok()) return s;
+  const uint32_t skeleton = db.clips()[clip].skeleton;
+  return PrepareQuery(db.skeletons()[skeleton], db.feature_joints()[skeleton], *values,
+                      db.clips()[clip].frame_time, range, db.parameters(), out);
+}
+
+Status DecodedStore::Load(const Database& db, DecodedStore* out) {
+  out->values_.clear();
+  out->values_.resize(db.clips().size());
+  std::vector<uint8_t> blob;
+  for (uint32_t c = 0; c < db.clips().size(); ++c) {
+    if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;
+    if (Status s = DecodeClipValues(blob, &out->values_[c], nullptr); !s.ok()) {
+      return Status::Error(db.clips()[c].name + ": " + s.message());
+    }
+  }
+  return Status::Ok();
+}
+
+size_t DecodedStore::bytes() const {
+  size_t n = 0;
+  for (const auto& v : values_) n += v.size() * sizeof(float);
+  return n;
+}
+
+Status Searcher::Search(const Query& query, const SearchOptions& options,
+                        std::vector<SearchHit>* hits, SearchStats* stats) {
+  const auto t0 = Clock::now();
+  *stats = SearchStats();
+  hits->clear();
+  if (options.top_k <= 0) return Status::Error("search: top K must be at least 1");
+  if (query.frame_count() < 2) return Status::Error("search: the query has fewer than 2 frames");
+  const size_t clip_count = db_.clips().size();
+  if (!options.eligible.empty() && options.eligible.size() != clip_count) {
+    return Status::Error("search: the eligible-clip mask has " +
+                         std::to_string(options.eligible.size()) + " entries, the database " +
+                         std::to_string(clip_count) + " clips");
+  }
+  if (options.method == SearchMethod::kNoCompress &&
+      (store_ == nullptr || store_->clip_count() != clip_count)) {
+    return Status::Error("search: method nocompress needs the clips loaded (DecodedStore)");
+  }
+  const auto wanted = [&](uint32_t c) {
+    return int64_t(c) != options.exclude_clip &&
+           (options.eligible.empty() || options.eligible[c] != 0);
+  };
+
+  candidates_.clear();
+  if (options.method == SearchMethod::kNoFilter) {
+    for (uint32_t c = 0; c < clip_count; ++c) {
+      if (wanted(c)) candidates_.push_back({c, std::numeric_limits<double>::quiet_NaN()});
+    }
+    stats->clips_passed = uint32_t(candidates_.size());
+  } else {
+    // Step 1: groups whose centre scores at least FilterThrLel1.
+    const auto& groups = db_.groups();
+    stats->groups = uint32_t(groups.size());
+    const auto t1 = Clock::now();
+    for (const DatabaseGroup& g : groups) {
+      if (EigenDis(query.index, g.center) < options.group_threshold) continue;
+      ++stats->groups_passed;
+      // Step 2: the group's clips scoring at least FilterThrLel2.
+      for (uint32_t c : g.members) {
+        if (!wanted(c)) continue;
+        ++stats->clips_scored;
+        const double score = EigenDis(query.index, db_.clip_indexes()[c]);
+        if (score >= options.clip_threshold) candidates_.push_back({c, score});
+      }
+    }
+    const auto t2 = Clock::now();
+    // The step-2 work was interleaved with step 1; split the time by the work done.
+    const double work = double(stats->groups) + double(stats->clips_scored);
+    const double total = Ms(t1, t2);
+    stats->group_filter_ms = work > 0 ? total * double(stats->groups) / work : 0;
+    stats->clip_filter_ms = total - stats->group_filter_ms;
+    // Best scores first: likely matches come first and tighten the DTW threshold early.
+    std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
+      return a.score != b.score ? a.score > b.score : a.clip < b.clip;
+    });
+    if (options.max_candidates > 0 && candidates_.size() > size_t(options.max_candidates)) {
+      candidates_.resize(size_t(options.max_candidates));
+    }
+    stats->clips_passed = uint32_t(candidates_.size());
+  }
+
+  if (options.method == SearchMethod::kNoDtw) {
+    for (const Candidate& c : candidates_) {
+      if (hits->size() == size_t(options.top_k)) break;
+      hits->push_back({c.clip, c.score, std::numeric_limits<double>::quiet_NaN(), 0,
+                       db_.clips()[c.clip].frame_count});
+    }
+  } else if (Status s = MatchCandidates(query, options, hits, stats); !s.ok()) {
+    return s;
+  }
+  stats->total_ms = Ms(t0, Clock::now());
+  return Status::Ok();
+}
+
+Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options,
+                                std::span<const float>* curve, SearchStats* stats) {
+  if (feature_store_ != nullptr && options.method != SearchMethod::kNoCompress) {
+    *curve = feature_store_->curve(clip_id);
+    return Status::Ok();
+  }
+  const DatabaseClip& clip = db_.clips()[clip_id];
+  const auto t0 = Clock::now();
+  std::span<const float> values;
+  if (options.method == SearchMethod::kNoCompress) {
+    values = store_->values(clip_id);
+  } else {
+    if (Status s = db_.DecodedClip(clip_id, &decoded_); !s.ok()) return s;
+    values = *decoded_;
+  }
+  const auto t1 = Clock::now();
+  const Skeleton& skeleton = db_.skeletons()[clip.skeleton];
+  transforms_.resize(size_t(skeleton.joint_count()));
+  if (Status s = SampledFeatures(skeleton, db_.feature_joints()[clip.skeleton], values,
+                                 clip.frame_time, reference_frame_time_, transforms_, &features_);
+      !s.ok()) {
+    return Status::Error(clip.name + ": " + s.message());
+  }
+  *curve = features_;
+  stats->decode_ms += Ms(t0, t1);
+  stats->features_ms += Ms(t1, Clock::now());
+  return Status::Ok();
+}
+
+namespace {
+// Every stride-th frame of a curve from `phase` on, into `out`.
+std::span<const float> Strided(std::span<const float> curve, uint32_t stride, uint32_t phase,
+                               std::vector<float>* out) {
+  out->clear();
+  for (size_t f = phase; f < curve.size() / kFeatureDims; f += stride) {
+    const auto frame = curve.subspan(f * kFeatureDims, kFeatureDims);
+    out->insert(out->end(), frame.begin(), frame.end());
+  }
+  return *out;
+}
+}  // namespace
+
+Status Searcher::MatchCandidates(const Query& query, const SearchOptions& options,
+                                 std::vector<SearchHit>* hits, SearchStats* stats) {
+  const size_t k = size_t(options.top_k);
+  double threshold = std::numeric_limits<double>::infinity();
+  const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
+  // The query at the reference rate, as the candidates' curves are.
+  const double query_frame_time = query.frame_time > 0 ? query.frame_time : reference_frame_time_;
+  query_features_.clear();
+  for (uint32_t sample = 0;; ++sample) {
+    const uint32_t f = SampleFrame(sample, reference_frame_time_, query_frame_time);
+    if (f >= query.frame_count()) break;
+    const auto frame =
+        std::span<const float>(query.features).subspan(size_t(f) * kFeatureDims, kFeatureDims);
+    query_features_.insert(query_features_.end(), frame.begin(), frame.end());
+  }
+  const std::span<const float> query_curve = query_features_;
+  for (const Candidate& cand : candidates_) {
+    const DatabaseClip& clip = db_.clips()[cand.clip];
+    std::span<const float> curve;
+    if (Status s = CandidateCurve(cand.clip, options, &curve, stats); !s.ok()) return s;
+    const auto t0 = Clock::now();
+    // The shorter curve, at every stride-th frame, is matched whole against windows of the
+    // longer one at every phase: a window may start at any frame (a stride of 2 halves the
+    // frames compared, not the places a match can be).
+    const bool clip_is_longer = curve.size() >= query_curve.size();
+    const std::span<const float> shorter =
+        Strided(clip_is_longer ? query_curve : curve, stride, 0, &shorter_);
+    WindowMatch best;
+    uint32_t best_phase = 0;
+    for (uint32_t phase = 0; phase < stride; ++phase) {
+      DtwMatchJob match;
+      match.shorter = shorter;
+      match.longer = Strided(clip_is_longer ? curve : query_curve, stride, phase, &longer_);
+      match.dims = kFeatureDims;
+      match.band = options.band;
+      match.threshold = std::min(threshold, best.cost);
+      match.scratch = &dtw_;
+      match.counters = &stats->dtw;
+      if (const WindowMatch m = match.Run(); m.found()) best = m, best_phase = phase;
+    }
+    ++stats->clips_matched;
+    if (best.found()) {
+      SearchHit hit{cand.clip, cand.score, best.cost, 0, clip.frame_count};
+      if (clip_is_longer) {
+        // The window covers as many reference frames as the query.
+        const uint32_t first = best_phase + best.start * stride;
+        const uint32_t end = first + uint32_t(query_curve.size() / kFeatureDims);
+        hit.start_frame =
+            std::min(clip.frame_count, SampleFrame(first, reference_frame_time_, clip.frame_time));
+        hit.end_frame =
+            std::min(clip.frame_count, SampleFrame(end, reference_frame_time_, clip.frame_time));
+      }
+      if (std::isnan(hit.score)) hit.score = EigenDis(query.index, db_.clip_indexes()[cand.clip]);
+      threshold = Admit(hits, hit, k);
+    }
+    stats->dtw_ms += Ms(t0, Clock::now());
+  }
+  decoded_.reset();  // the cache decides what stays decoded
+  return Status::Ok();
+}
+
+double ReferenceFrameTime(const Database& db) {
+  std::vector<std::pair<double, int>> counts;  // few distinct rates: a linear scan is fine
+  for (const DatabaseClip& c : db.clips()) {
+    auto it = std::find_if(counts.begin(), counts.end(),
+                           [&](const auto& p) { return p.first == c.frame_time; });
+    if (it == counts.end()) {
+      counts.push_back({c.frame_time, 1});
+    } else {
+      ++it->second;
+    }
+  }
+  double best = 1.0 / 30, best_count = 0;
+  for (const auto& [t, n] : counts) {
+    if (t > 0 && (n > best_count || (n == best_count && t < best))) best = t, best_count = n;
+  }
+  return best;
+}
+
+Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
+                       std::span<const float> values, double frame_time, double period,
+                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out) {
+  const size_t channels = skeleton.channel_count();
+  if (channels == 0 || values.size() % channels != 0 || !(period > 0)) {
+    return Status::Error("features: values are not whole frames");
+  }
+  const size_t frames = values.size() / channels;
+  out->clear();
+  for (uint32_t k = 0;; ++k) {
+    const size_t f = SampleFrame(k, period, frame_time);
+    if (f >= frames) break;
+    out->resize(out->size() + kFeatureDims);
+    const FeatureJob job{&skeleton, &joints, values.subspan(f * channels, channels),
+                         std::span<float>(*out).last(kFeatureDims), scratch};
+    if (Status s = job.Run(); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+Status FeatureStore::Build(const Database& db, FeatureStore* out) {
+  out->period_ = ReferenceFrameTime(db);
+  out->curves_.assign(db.clips().size(), {});
+  std::vector<uint8_t> blob;
+  std::vector<float> values;
+  std::vector<Eigen::Affine3f> scratch;
+  for (uint32_t c = 0; c < db.clips().size(); ++c) {
+    const DatabaseClip& clip = db.clips()[c];
+    if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;
+    if (Status s = DecodeClipValues(blob, &values, nullptr); !s.ok()) {
+      return Status::Error(clip.name + ": " + s.message());
+    }
+    const Skeleton& skeleton = db.skeletons()[clip.skeleton];
+    scratch.resize(size_t(skeleton.joint_count()));
+    if (Status s = SampledFeatures(skeleton, db.feature_joints()[clip.skeleton], values,
+                                   clip.frame_time, out->period_, scratch, &out->curves_[c]);
+        !s.ok()) {
+      return Status::Error(clip.name + ": " + s.message());
+    }
+  }
+  return Status::Ok();
+}
+
+size_t FeatureStore::bytes() const {
+  size_t n = 0;
+  for (const auto& c : curves_) n += c.size() * sizeof(float);
+  return n;
+}
+
+}  // namespace mocapdb::runtime

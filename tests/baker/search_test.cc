@@ -1,0 +1,374 @@
+// The three-step search on baked databases: each step's effect, the subsequence match, exactness
+// against a brute-force DTW over every clip and window, the methods, errors and concurrency.
+
+#include "mocapdb/runtime/search.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <thread>
+
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/runtime/database_format.h"
+#include "test_data.h"
+
+namespace mocapdb::runtime {
+namespace {
+
+std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+
+std::unique_ptr<Database> OpenDb(const std::string& path, size_t cache = size_t{64} << 20) {
+  std::unique_ptr<Database> db;
+  const Status s = Database::Open(path, {cache}, &db);
+  EXPECT_TRUE(s.ok()) << s.message();
+  return db;
+}
+
+std::string Content(const DatabaseClip& c) {
+  for (const Label& l : c.labels) {
+    if (l.key == "content") return l.value;
+  }
+  return "";
+}
+
+// Brute force: every eligible clip decoded, features at the reference rate; the shorter curve
+// at every dtw_step-th frame against every window of the longer one (starting at any frame,
+// phase by phase as the search takes them, so that ties resolve alike) by the plain DTW; the k
+// best clips by (cost, clip).
+std::vector<SearchHit> Reference(const Database& db, const Query& q, const SearchOptions& o) {
+  const double ref = ReferenceFrameTime(db);
+  const size_t stride = size_t(std::max(1, o.dtw_step));
+  const auto sample = [&](const std::vector<float>& full, double frame_time) {
+    std::vector<float> curve;
+    for (uint32_t k = 0;; ++k) {
+      const size_t f = size_t(std::lround(k * ref / frame_time));
+      if (f >= full.size() / kFeatureDims) return curve;
+      curve.insert(curve.end(), full.begin() + f * kFeatureDims,
+                   full.begin() + (f + 1) * kFeatureDims);
+    }
+  };
+  const auto frames = [&](const std::vector<float>& c, size_t first, size_t count) {
+    std::vector<float> out;
+    for (size_t j = 0; j < count; ++j) {
+      const size_t f = first + j * stride;
+      out.insert(out.end(), c.begin() + f * kFeatureDims, c.begin() + (f + 1) * kFeatureDims);
+    }
+    return out;
+  };
+  const std::vector<float> query = sample(q.features, q.frame_time);
+  std::vector<SearchHit> all;
+  for (uint32_t c = 0; c < db.clips().size(); ++c) {
+    if (int(c) == o.exclude_clip) continue;
+    std::shared_ptr<const std::vector<float>> values;
+    EXPECT_TRUE(db.DecodedClip(c, &values).ok());
+    const DatabaseClip& clip = db.clips()[c];
+    const Skeleton& sk = db.skeletons()[clip.skeleton];
+    std::vector<float> full(size_t(clip.frame_count) * kFeatureDims);
+    std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+    const FeatureJob job{&sk, &db.feature_joints()[clip.skeleton], *values, full, scratch};
+    EXPECT_TRUE(job.Run().ok());
+    const std::vector<float> curve = sample(full, clip.frame_time);
+    const bool clip_longer = curve.size() >= query.size();
+    const std::vector<float>& s_full = clip_longer ? query : curve;
+    const std::vector<float>& longer = clip_longer ? curve : query;
+    const size_t n_full = s_full.size() / kFeatureDims, m = longer.size() / kFeatureDims;
+    const size_t n = (n_full + stride - 1) / stride;
+    const std::vector<float> shorter = frames(s_full, 0, n);
+    const int radius = BandRadius(o.band, uint32_t(n));
+    SearchHit best{c, 0, INFINITY, 0, clip.frame_count};
+    for (size_t phase = 0; phase < stride; ++phase) {
+      for (size_t s = phase; s + (n - 1) * stride < m; s += stride) {
+        const double cost =
+            DtwCost(shorter, frames(longer, s, n), kFeatureDims, radius) / double(n);
+        if (cost < best.dtw) {
+          best.dtw = cost;
+          if (clip_longer)
+            best.start_frame = uint32_t(std::lround(double(s) * ref / clip.frame_time));
+        }
+      }
+    }
+    all.push_back(best);
+  }
+  std::sort(all.begin(), all.end(), [](const SearchHit& a, const SearchHit& b) {
+    return a.dtw != b.dtw ? a.dtw < b.dtw : a.clip < b.clip;
+  });
+  all.resize(std::min(all.size(), size_t(o.top_k)));
+  return all;
+}
+
+void ExpectSameHits(const std::vector<SearchHit>& got, const std::vector<SearchHit>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].clip, want[i].clip) << "rank " << i;
+    EXPECT_NEAR(got[i].dtw, want[i].dtw, 1e-9 * std::max(1.0, want[i].dtw)) << "rank " << i;
+    EXPECT_EQ(got[i].start_frame, want[i].start_frame) << "rank " << i;
+  }
+}
+
+class AssetsSearch : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    path_ = Temp("search_assets.mocapdb");
+    baker::BakeStats stats;
+    const Status s = baker::Bake({testing::Assets("")}, path_, {}, &stats);
+    ASSERT_TRUE(s.ok()) << s.message();
+  }
+  static inline std::string path_;
+};
+
+TEST_F(AssetsSearch, AClipFindsItselfFirstWithScoreOneAndCostZero) {
+  const auto db = OpenDb(path_);
+  Searcher searcher(*db);
+  for (uint32_t c = 0; c < db->clips().size(); ++c) {
+    Query q;
+    ASSERT_TRUE(PrepareQuery(*db, c, {}, &q).ok());
+    // The query's index is computed as the baker computed the clip's.
+    EXPECT_NEAR(EigenDis(q.index, db->clip_indexes()[c]), 1.0, 1e-6);
+    std::vector<SearchHit> hits;
+    SearchStats st;
+    SearchOptions o;
+    o.group_threshold = 0;  // every group: the clip's own centre may score low
+    ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+    ASSERT_FALSE(hits.empty());
+    EXPECT_EQ(hits[0].clip, c) << db->clips()[c].name;
+    EXPECT_EQ(hits[0].dtw, 0.0);
+    EXPECT_EQ(hits[0].start_frame, 0u);
+    EXPECT_EQ(hits[0].end_frame, db->clips()[c].frame_count);
+  }
+}
+
+TEST_F(AssetsSearch, AShortQueryFindsThePartOfTheClipItCameFrom) {
+  const auto db = OpenDb(path_);
+  Searcher searcher(*db);
+  const uint32_t clip = uint32_t(db->FindClip("wave_002"));  // 30 Hz, the reference rate
+  for (int step : {1, 2}) {
+    Query q;
+    ASSERT_TRUE(PrepareQuery(*db, clip, {40, 70}, &q).ok());
+    EXPECT_EQ(q.frame_count(), 30u);
+    SearchOptions o;
+    o.method = SearchMethod::kNoFilter;
+    o.dtw_step = step;
+    std::vector<SearchHit> hits;
+    SearchStats st;
+    ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+    ASSERT_FALSE(hits.empty());
+    EXPECT_EQ(hits[0].clip, clip);
+    EXPECT_EQ(hits[0].dtw, 0.0);
+    EXPECT_EQ(hits[0].start_frame, 40u);
+    EXPECT_EQ(hits[0].end_frame, 70u);  // as long as the query
+  }
+}
+
+TEST_F(AssetsSearch, EveryMethodAgreesWithTheBruteForceReference) {
+  const auto db = OpenDb(path_);
+  DecodedStore store;
+  ASSERT_TRUE(DecodedStore::Load(*db, &store).ok());
+  EXPECT_GT(store.bytes(), 0u);
+  Searcher searcher(*db, &store);
+  for (uint32_t c = 0; c < db->clips().size(); c += 3) {
+    Query q;
+    ASSERT_TRUE(PrepareQuery(*db, c, {}, &q).ok());
+    SearchOptions o;
+    o.exclude_clip = int(c);
+    o.top_k = 6;
+    o.dtw_step = 1 + int(c % 2);
+    std::vector<SearchHit> hits, again;
+    SearchStats st;
+    o.method = SearchMethod::kNoFilter;
+    ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+    EXPECT_EQ(st.clips_matched, db->clips().size() - 1);
+    ExpectSameHits(hits, Reference(*db, q, o));
+    for (const SearchHit& h : hits) EXPECT_NE(h.clip, c);  // left out
+
+    // Proposed: the reference over the clips that pass both filters, and nothing else.
+    o.method = SearchMethod::kProposed;
+    ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+    for (const SearchHit& h : hits) {
+      EXPECT_GE(h.score, o.clip_threshold);
+      EXPECT_GE(EigenDis(q.index, db->groups()[db->clips()[h.clip].group].center),
+                o.group_threshold);
+    }
+    EXPECT_LE(st.clips_passed, st.clips_scored);
+    EXPECT_EQ(st.clips_matched, st.clips_passed);
+    // No compression: the same answer from clips held in memory.
+    o.method = SearchMethod::kNoCompress;
+    ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
+    ExpectSameHits(again, hits);
+    // No DTW: the filtered clips by EigenDis, best first, no decoding.
+    o.method = SearchMethod::kNoDtw;
+    ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
+    EXPECT_EQ(st.clips_matched, 0u);
+    for (size_t i = 0; i < again.size(); ++i) {
+      EXPECT_TRUE(std::isnan(again[i].dtw));
+      if (i > 0) {
+        EXPECT_GE(again[i - 1].score, again[i].score);
+      }
+    }
+  }
+}
+
+TEST_F(AssetsSearch, FiltersThresholdsAndEligibilityLimitTheCandidates) {
+  const auto db = OpenDb(path_);
+  Searcher searcher(*db);
+  Query q;
+  ASSERT_TRUE(PrepareQuery(*db, uint32_t(db->FindClip("walk_001")), {}, &q).ok());
+  std::vector<SearchHit> hits;
+  SearchStats st;
+  SearchOptions o;
+  o.group_threshold = 1.01;  // no group can pass
+  ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+  EXPECT_EQ(st.groups, db->groups().size());
+  EXPECT_EQ(st.groups_passed, 0u);
+  EXPECT_EQ(st.clips_passed, 0u);
+  EXPECT_TRUE(hits.empty());
+  o.group_threshold = 0, o.clip_threshold = 1.01;  // every group, no clip
+  ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+  EXPECT_EQ(st.groups_passed, db->groups().size());
+  EXPECT_EQ(st.clips_scored, db->clips().size());
+  EXPECT_EQ(st.clips_passed, 0u);
+  o.clip_threshold = 0, o.max_candidates = 3;
+  ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+  EXPECT_EQ(st.clips_matched, 3u);
+  // Only wave clips are eligible: only wave clips come back.
+  std::vector<uint8_t> eligible(db->clips().size());
+  for (size_t c = 0; c < eligible.size(); ++c) eligible[c] = Content(db->clips()[c]) == "wave";
+  o.max_candidates = 0;
+  o.eligible = eligible;
+  o.top_k = 10;
+  ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+  EXPECT_EQ(hits.size(), 4u);
+  for (const SearchHit& h : hits) EXPECT_EQ(Content(db->clips()[h.clip]), "wave");
+}
+
+TEST_F(AssetsSearch, BadQueriesAndOptionsAreClearErrors) {
+  const auto db = OpenDb(path_);
+  Searcher searcher(*db);
+  Query q;
+  const auto message = [](const Status& s) { return s.ok() ? std::string("ok") : s.message(); };
+  EXPECT_NE(message(PrepareQuery(*db, 0, {5, 5}, &q)).find("empty frame range 5:5"),
+            std::string::npos);
+  EXPECT_NE(message(PrepareQuery(*db, 0, {0, 100000}, &q)).find("ends past"), std::string::npos);
+  EXPECT_NE(message(PrepareQuery(*db, 0, {3, 4}, &q)).find("at least 2 frames"), std::string::npos);
+  EXPECT_FALSE(PrepareQuery(*db, 999, {}, &q).ok());
+  ASSERT_TRUE(PrepareQuery(*db, 0, {}, &q).ok());
+  std::vector<SearchHit> hits;
+  SearchStats st;
+  SearchOptions o;
+  o.top_k = 0;
+  EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("top K"), std::string::npos);
+  o.top_k = 5;
+  std::vector<uint8_t> wrong(3, 1);
+  o.eligible = wrong;
+  EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("mask"), std::string::npos);
+  o.eligible = {};
+  o.method = SearchMethod::kNoCompress;
+  EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("DecodedStore"), std::string::npos);
+  Query empty;
+  o.method = SearchMethod::kProposed;
+  EXPECT_FALSE(searcher.Search(empty, o, &hits, &st).ok());
+  // A query skeleton whose values do not fit.
+  const Skeleton& sk = db->skeletons()[0];
+  std::vector<float> odd(sk.channel_count() * 3 + 1);
+  EXPECT_NE(
+      message(PrepareQuery(sk, db->feature_joints()[0], odd, 1.0 / 30, {}, db->parameters(), &q))
+          .find("whole frames"),
+      std::string::npos);
+}
+
+TEST(Search, ADamagedClipFailsTheSearchWithAClearError) {
+  const std::string path = Temp("search_damaged.mocapdb");
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({testing::Assets("bvh")}, path, {}, &stats).ok());
+  std::string bytes;
+  ASSERT_TRUE(importers::ReadFile(path, 1u << 30, &bytes).ok());
+  auto db = OpenDb(path);
+  Query q;
+  ASSERT_TRUE(PrepareQuery(*db, 0, {}, &q).ok());
+  ASSERT_NE(db->FindSection(dbformat::kData), nullptr);
+  const DatabaseSection data = *db->FindSection(dbformat::kData);
+  const DatabaseClip victim = db->clips()[5];
+  db.reset();
+  bytes[data.offset + victim.data_offset + victim.data_size / 2] ^= 0x10;
+  ASSERT_TRUE(importers::WriteFileAtomic(path, bytes).ok());
+  db = OpenDb(path);  // the index is intact: opening works
+  Searcher searcher(*db);
+  SearchOptions o;
+  o.method = SearchMethod::kNoFilter;
+  std::vector<SearchHit> hits;
+  SearchStats st;
+  const Status s = searcher.Search(q, o, &hits, &st);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("damaged"), std::string::npos) << s.message();
+}
+
+TEST_F(AssetsSearch, ManyThreadsSearchOneDatabaseWithTheSingleThreadAnswers) {
+  const auto db = OpenDb(path_, 200000);  // a small cache: clips are evicted while others search
+  std::vector<Query> queries(db->clips().size());
+  std::vector<std::vector<SearchHit>> want(queries.size());
+  SearchOptions o;
+  o.group_threshold = 0.1;
+  Searcher single(*db);
+  for (uint32_t c = 0; c < queries.size(); ++c) {
+    ASSERT_TRUE(PrepareQuery(*db, c, {}, &queries[c]).ok());
+    SearchStats st;
+    ASSERT_TRUE(single.Search(queries[c], o, &want[c], &st).ok());
+  }
+  std::atomic<int> mismatches{0}, failures{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      Searcher searcher(*db);  // one per thread; the database is shared
+      std::vector<SearchHit> hits;
+      SearchStats st;
+      for (int round = 0; round < 3; ++round) {
+        for (size_t c = size_t(t); c < queries.size(); c += 2) {
+          if (!searcher.Search(queries[c], o, &hits, &st).ok()) ++failures;
+          if (hits.size() != want[c].size()) {
+            ++mismatches;
+            continue;
+          }
+          for (size_t i = 0; i < hits.size(); ++i) {
+            if (hits[i].clip != want[c][i].clip || hits[i].dtw != want[c][i].dtw) ++mismatches;
+          }
+        }
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(mismatches.load(), 0);
+  EXPECT_LE(db->cache_bytes_in_use(), 200000u);
+}
+
+TEST(SearchSharedData, PrunedSearchMatchesBruteForceOnBandai) {
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
+  const std::string path = Temp("search_bandai1.mocapdb");
+  baker::BakeOptions options;
+  options.labels_csv = testing::SharedData("labels.csv");
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({testing::SharedData("bandai1")}, path, options, &stats).ok());
+  const auto db = OpenDb(path, size_t{256} << 20);
+  Searcher searcher(*db);
+  // 1-second windows of three clips: the subsequence case, against all 174 clips.
+  for (uint32_t c : {0u, 60u, 150u}) {
+    Query q;
+    ASSERT_TRUE(PrepareQuery(*db, c, {30, 60}, &q).ok());
+    SearchOptions o;
+    o.method = SearchMethod::kNoFilter;
+    o.top_k = 5;
+    o.dtw_step = 2;
+    std::vector<SearchHit> hits;
+    SearchStats st;
+    ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+    ExpectSameHits(hits, Reference(*db, q, o));
+    EXPECT_EQ(hits[0].clip, c);  // not left out: the window's own clip, where it came from
+    EXPECT_EQ(hits[0].start_frame, 30u);
+    // The bounds did the work: most windows never reached a full DTW.
+    EXPECT_LT(st.dtw.completed * 10, st.dtw.windows);
+  }
+}
+
+}  // namespace
+}  // namespace mocapdb::runtime

@@ -1,0 +1,410 @@
+// Every function of the C interface, with its error paths, against a database baked from the
+// bundled assets. The library is linked directly (the C host test loads it with dlopen).
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/mocapdb.h"
+#include "mocapdb/runtime/database.h"
+#include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/kinematics.h"
+#include "test_data.h"
+
+namespace {
+
+std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+
+// The bundled assets baked once for all tests of this file.
+const std::string& AssetsDb() {
+  static const std::string path = [] {
+    const std::string p = Temp("plugin_assets.mocapdb");
+    mocapdb::baker::BakeStats stats;
+    EXPECT_TRUE(mocapdb::baker::Bake({mocapdb::testing::Assets("")}, p, {}, &stats).ok());
+    return p;
+  }();
+  return path;
+}
+
+class Plugin : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { path_ = AssetsDb(); }
+  void SetUp() override {
+    ASSERT_EQ(mocapdb_open(path_.c_str(), nullptr, &db_), MOCAPDB_OK) << mocapdb_last_error();
+    ASSERT_EQ(mocapdb_find_clip(db_, "kick_002", &clip_), MOCAPDB_OK);
+    ASSERT_EQ(mocapdb_get_clip_info(db_, clip_, &info_), MOCAPDB_OK);
+    ASSERT_EQ(mocapdb_joint_count(db_, info_.skeleton, &joints_), MOCAPDB_OK);
+  }
+  void TearDown() override {
+    if (db_ != nullptr) {
+      EXPECT_EQ(mocapdb_close(db_), MOCAPDB_OK);
+    }
+  }
+  std::vector<mocapdb_transform> Pose(double t) {
+    std::vector<mocapdb_transform> pose(joints_);
+    EXPECT_EQ(mocapdb_sample_clip(db_, clip_, t, pose.data(), joints_), MOCAPDB_OK)
+        << mocapdb_last_error();
+    return pose;
+  }
+  static inline std::string path_;
+  mocapdb_database* db_ = nullptr;
+  uint32_t clip_ = 0, joints_ = 0;
+  mocapdb_clip_info info_{};
+};
+
+TEST(PluginApi, VersionTableAndMismatches) {
+  const mocapdb_api* api = nullptr;
+  ASSERT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION, &api), MOCAPDB_OK);
+  ASSERT_NE(api, nullptr);
+  EXPECT_EQ(api->version, mocapdb_version());
+  EXPECT_EQ(api->version >> 16, uint32_t(MOCAPDB_VERSION_MAJOR));
+  EXPECT_EQ(api->open, &mocapdb_open);
+  EXPECT_EQ(api->matcher_result, &mocapdb_matcher_result);
+  EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + (1 << 16), &api), MOCAPDB_ERROR_VERSION);
+  EXPECT_EQ(api, nullptr);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("wants API 1.1"), std::string::npos)
+      << mocapdb_last_error();
+  EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + 1, &api), MOCAPDB_ERROR_VERSION);
+  EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  // An older minor of the same major is served (none exists below 0.1 yet, 0.0 is older).
+  EXPECT_EQ(mocapdb_get_api(MOCAPDB_VERSION_MAJOR << 16, &api), MOCAPDB_OK);
+}
+
+TEST(PluginApi, LastErrorIsPerThread) {
+  EXPECT_EQ(mocapdb_close(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  const std::string here = mocapdb_last_error();
+  EXPECT_NE(here.find("close"), std::string::npos);
+  std::string there;
+  std::thread([&] {
+    mocapdb_database* db = nullptr;
+    EXPECT_EQ(mocapdb_open("/nonexistent/x.mocapdb", nullptr, &db), MOCAPDB_ERROR_IO);
+    there = mocapdb_last_error();
+  }).join();
+  EXPECT_NE(there.find("cannot open"), std::string::npos);
+  EXPECT_EQ(std::string(mocapdb_last_error()), here);
+}
+
+long g_allocs = 0, g_frees = 0;
+void* CountingAlloc(void*, size_t size, size_t alignment) {
+  ++g_allocs;
+  void* p = nullptr;
+  return posix_memalign(&p, alignment < sizeof(void*) ? sizeof(void*) : alignment, size ? size : 1)
+             ? nullptr
+             : p;
+}
+void CountingFree(void*, void* p) {
+  if (p != nullptr) ++g_frees;
+  std::free(p);
+}
+void* FailingAlloc(void*, size_t, size_t) { return nullptr; }
+
+TEST(PluginApi, AllocatorServesEverythingAndOutOfMemoryIsAnError) {
+  const mocapdb_allocator counting{CountingAlloc, CountingFree, nullptr};
+  ASSERT_EQ(mocapdb_set_allocator(&counting), MOCAPDB_OK) << mocapdb_last_error();
+  mocapdb_database* db = nullptr;
+  ASSERT_EQ(mocapdb_open(AssetsDb().c_str(), nullptr, &db), MOCAPDB_OK);
+  EXPECT_GT(g_allocs, 0);
+  EXPECT_EQ(mocapdb_set_allocator(&counting), MOCAPDB_ERROR_STATE);  // memory is out
+  EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
+  EXPECT_EQ(g_allocs, g_frees);
+  const mocapdb_allocator failing{FailingAlloc, CountingFree, nullptr};
+  ASSERT_EQ(mocapdb_set_allocator(&failing), MOCAPDB_OK);
+  EXPECT_EQ(mocapdb_open(AssetsDb().c_str(), nullptr, &db), MOCAPDB_ERROR_OUT_OF_MEMORY);
+  EXPECT_EQ(db, nullptr);
+  ASSERT_EQ(mocapdb_set_allocator(&counting), MOCAPDB_OK);
+  const mocapdb_allocator incomplete{CountingAlloc, nullptr, nullptr};
+  EXPECT_EQ(mocapdb_set_allocator(&incomplete), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_set_allocator(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+TEST(PluginApi, OpenRejectsMissingForeignAndDamagedFiles) {
+  mocapdb_database* db = nullptr;
+  EXPECT_EQ(mocapdb_open(nullptr, nullptr, &db), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_open("x", nullptr, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_open("/nonexistent/x.mocapdb", nullptr, &db), MOCAPDB_ERROR_IO);
+  EXPECT_EQ(mocapdb_open(mocapdb::testing::Assets("bvh/walk_001.bvh").c_str(), nullptr, &db),
+            MOCAPDB_ERROR_DAMAGED);
+  std::string bytes;
+  ASSERT_TRUE(mocapdb::importers::ReadFile(AssetsDb(), 1 << 30, &bytes).ok());
+  bytes.resize(bytes.size() / 2);
+  ASSERT_TRUE(mocapdb::importers::WriteFileAtomic(Temp("half.mocapdb"), bytes).ok());
+  EXPECT_EQ(mocapdb_open(Temp("half.mocapdb").c_str(), nullptr, &db), MOCAPDB_ERROR_DAMAGED);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("half.mocapdb"), std::string::npos);
+  EXPECT_EQ(db, nullptr);
+}
+
+TEST_F(Plugin, ClipsSkeletonsAndJoints) {
+  uint32_t count = 0;
+  ASSERT_EQ(mocapdb_clip_count(db_, &count), MOCAPDB_OK);
+  EXPECT_EQ(count, 24u);
+  EXPECT_STREQ(info_.name, "kick_002");
+  EXPECT_EQ(info_.frame_count, 76u);
+  EXPECT_NEAR(info_.duration, 75 * info_.frame_time, 1e-12);
+  ASSERT_GE(info_.label_count, 1u);
+  EXPECT_STREQ(info_.labels[0].key, "content");
+  EXPECT_STREQ(info_.labels[0].value, "kick");
+  uint32_t skeletons = 0;
+  ASSERT_EQ(mocapdb_skeleton_count(db_, &skeletons), MOCAPDB_OK);
+  EXPECT_EQ(skeletons, 2u);
+  mocapdb_joint_info joint{};
+  ASSERT_EQ(mocapdb_get_joint_info(db_, info_.skeleton, 0, &joint), MOCAPDB_OK);
+  EXPECT_EQ(joint.parent, -1);
+  ASSERT_EQ(mocapdb_get_joint_info(db_, info_.skeleton, 1, &joint), MOCAPDB_OK);
+  EXPECT_EQ(joint.parent, 0);
+  EXPECT_GT(std::strlen(joint.name), 0u);
+  // Errors.
+  EXPECT_EQ(mocapdb_clip_count(nullptr, &count), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_clip_count(db_, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_clip_info(db_, 24, &info_), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_clip_info(nullptr, 0, &info_), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  uint32_t c = 0;
+  EXPECT_EQ(mocapdb_find_clip(db_, "no_such_clip", &c), MOCAPDB_ERROR_NOT_FOUND);
+  EXPECT_EQ(mocapdb_find_clip(db_, nullptr, &c), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_skeleton_count(nullptr, &skeletons), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_joint_count(db_, 2, &count), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_joint_count(nullptr, 0, &count), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_joint_info(db_, 0, joints_ + 100, &joint), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_joint_info(db_, 5, 0, &joint), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_joint_info(nullptr, 0, 0, &joint), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+TEST_F(Plugin, SamplingGivesTheFramesAndBlendsBetweenThem) {
+  // At a frame's time: that frame's local transforms, as the runtime computes them.
+  std::unique_ptr<mocapdb::runtime::Database> db;
+  ASSERT_TRUE(mocapdb::runtime::Database::Open(path_, {}, &db).ok());
+  std::shared_ptr<const std::vector<float>> values;
+  ASSERT_TRUE(db->DecodedClip(clip_, &values).ok());
+  const mocapdb::runtime::Skeleton& sk = db->skeletons()[info_.skeleton];
+  for (uint32_t f : {0u, 13u, 40u, 75u}) {
+    const auto pose = Pose(f * info_.frame_time);
+    const auto frame =
+        std::span<const float>(*values).subspan(f * sk.channel_count(), sk.channel_count());
+    for (uint32_t j = 0; j < joints_; ++j) {
+      const auto t = mocapdb::runtime::LocalTransform(sk, int(j), frame);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(pose[j].translation[k], t.translation[k], 1e-4);
+      EXPECT_NEAR(std::fabs(pose[j].rotation[3]), std::fabs(t.rotation.w()), 1e-5);
+    }
+  }
+  // Half way: between its neighbours; before the start and after the end: clamped.
+  const auto a = Pose(10 * info_.frame_time), b = Pose(11 * info_.frame_time);
+  const auto mid = Pose(10.5 * info_.frame_time);
+  EXPECT_NEAR(mid[0].translation[1], 0.5f * (a[0].translation[1] + b[0].translation[1]), 1e-3);
+  const auto first = Pose(0), before = Pose(-5), after = Pose(1e6), last = Pose(info_.duration);
+  EXPECT_EQ(before[0].translation[1], first[0].translation[1]);
+  EXPECT_EQ(after[0].translation[1], last[0].translation[1]);
+  EXPECT_EQ(mocapdb_prefetch(db_, clip_, 0.5, 1.0), MOCAPDB_OK);
+  // Errors.
+  std::vector<mocapdb_transform> pose(joints_);
+  EXPECT_EQ(mocapdb_sample_clip(db_, clip_, 0, pose.data(), joints_ - 1),
+            MOCAPDB_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(mocapdb_sample_clip(db_, clip_, NAN, pose.data(), joints_),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_sample_clip(db_, 99, 0, pose.data(), joints_), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_sample_clip(nullptr, clip_, 0, pose.data(), joints_),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_sample_clip(db_, clip_, 0, nullptr, joints_), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_prefetch(db_, 99, 0, 1), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_prefetch(nullptr, 0, 0, 1), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+TEST_F(Plugin, SearchByClipFileAndPoses) {
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  EXPECT_EQ(o.top_k, 5u);
+  EXPECT_EQ(o.group_threshold, 0.2);
+  mocapdb_search_hit hits[8];
+  uint32_t count = 0;
+  mocapdb_search_stats st{};
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 8, &count, &st), MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_EQ(hits[0].clip, clip_);
+  EXPECT_EQ(hits[0].start_frame, 20u);
+  EXPECT_EQ(hits[0].end_frame, 50u);
+  EXPECT_GE(st.total_ms, 0.0);
+  EXPECT_EQ(st.clips_matched, st.clips_passed);
+  // A file (BVH).
+  ASSERT_EQ(mocapdb_search_file(db_, mocapdb::testing::Assets("bvh/kick_002.bvh").c_str(), nullptr,
+                                hits, 8, &count, nullptr),
+            MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_EQ(hits[0].clip, clip_);
+  EXPECT_EQ(hits[0].dtw, 0.0);
+  // The caller's poses: one second of the clip, sampled at 60 Hz.
+  std::vector<mocapdb_transform> poses;
+  for (int f = 0; f <= 60; ++f) {
+    const auto p = Pose(0.5 + f / 60.0);
+    poses.insert(poses.end(), p.begin(), p.end());
+  }
+  ASSERT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_, 61, 1.0 / 60, &o, hits,
+                                 8, &count, nullptr),
+            MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_EQ(hits[0].clip, clip_);
+  EXPECT_NEAR(double(hits[0].start_frame), 0.5 / info_.frame_time, 2.0);
+  // No DTW: EigenDis only, dtw is NaN.
+  o.method = MOCAPDB_METHOD_NODTW;
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &o, hits, 8, &count, nullptr), MOCAPDB_OK);
+  EXPECT_TRUE(std::isnan(hits[0].dtw));
+  o.method = MOCAPDB_METHOD_NOFILTER;
+  o.exclude_clip = int32_t(clip_);
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &o, hits, 8, &count, nullptr), MOCAPDB_OK);
+  for (uint32_t i = 0; i < count; ++i) EXPECT_NE(hits[i].clip, clip_);
+  // Errors: a buffer too small says how many there are; bad options, ranges, files, poses.
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &o, hits, 1, &count, nullptr),
+            MOCAPDB_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(count, 5u);
+  mocapdb_search_options bad = o;
+  bad.struct_size = 4;
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &bad, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  bad = o;
+  bad.top_k = 0;
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &bad, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 30, 30, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("empty frame range"), std::string::npos);
+  EXPECT_EQ(mocapdb_search_clip(db_, 99, 0, 0, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_clip(nullptr, 0, 0, 0, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_clip(db_, 0, 0, 0, &o, hits, 8, nullptr, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_file(db_, "/nonexistent.bvh", &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_IO);
+  EXPECT_EQ(mocapdb_search_file(db_, nullptr, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_ - 1, 61, 1.0 / 60, &o,
+                                 hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_, 1, 1.0 / 60, &o, hits,
+                                 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_, 61, 0, &o, hits, 8,
+                                 &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, 7, poses.data(), joints_, 61, 1.0 / 60, &o, hits, 8, &count,
+                                 nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
+  for (int worker : {0, 1}) {
+    mocapdb_matcher_options o;
+    mocapdb_default_matcher_options(&o);
+    o.skeleton = info_.skeleton;
+    o.use_worker = worker;
+    o.interval_frames = 10;
+    o.label_key = "content";
+    o.label_value = "kick";  // only kicks may come back
+    mocapdb_matcher* m = nullptr;
+    ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK) << mocapdb_last_error();
+    ASSERT_EQ(mocapdb_matcher_set_current(m, int32_t(clip_)), MOCAPDB_OK);
+    mocapdb_match r{};
+    ASSERT_EQ(mocapdb_matcher_result(m, &r), MOCAPDB_OK);
+    EXPECT_EQ(r.found, 0);                                          // nothing looked up yet
+    EXPECT_EQ(mocapdb_matcher_lookup(m, &r), MOCAPDB_ERROR_STATE);  // no poses yet
+    const double dt = 1.0 / 60;
+    for (int i = 0; i <= 90; ++i) {
+      const auto pose = Pose(i * dt);
+      ASSERT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, i ? dt : 0), MOCAPDB_OK)
+          << mocapdb_last_error();
+    }
+    if (worker) {
+      ASSERT_EQ(mocapdb_matcher_request(m), MOCAPDB_OK);
+      for (int wait = 0; wait < 5000 && r.sequence == 0; ++wait) {  // a lookup takes about a ms
+        ASSERT_EQ(mocapdb_matcher_result(m, &r), MOCAPDB_OK);
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      EXPECT_GE(r.sequence, 1u);
+      // Requests made while the worker is busy fold into one; let the last one finish.
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      ASSERT_EQ(mocapdb_matcher_result(m, &r), MOCAPDB_OK);
+    } else {
+      ASSERT_EQ(mocapdb_matcher_result(m, &r), MOCAPDB_OK);  // from the interval
+      EXPECT_EQ(r.sequence, 9u);
+      ASSERT_EQ(mocapdb_matcher_lookup(m, &r), MOCAPDB_OK);
+      EXPECT_EQ(r.sequence, 10u);
+      EXPECT_EQ(mocapdb_matcher_request(m), MOCAPDB_ERROR_STATE);  // no worker
+    }
+    EXPECT_EQ(r.found, 1);
+    EXPECT_EQ(r.clip, clip_);
+    EXPECT_NEAR(double(r.frame), 1.5 / info_.frame_time, 3.0);
+    // Errors.
+    std::vector<mocapdb_transform> pose(joints_);
+    EXPECT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_ + 1, dt),
+              MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, -1),
+              MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_push_pose(m, nullptr, joints_, dt), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_push_pose(nullptr, pose.data(), joints_, dt),
+              MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_set_current(m, 1000), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_set_current(nullptr, 0), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_lookup(nullptr, &r), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_lookup(m, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_request(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_result(nullptr, &r), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
+  }
+  mocapdb_matcher_options o;
+  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher* m = nullptr;
+  EXPECT_EQ(mocapdb_matcher_create(nullptr, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_create(db_, nullptr, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  o.struct_size = 8;
+  EXPECT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  mocapdb_default_matcher_options(&o);
+  o.search.method = MOCAPDB_METHOD_NODTW;
+  EXPECT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  mocapdb_default_matcher_options(&o);
+  o.window_seconds = 0;
+  EXPECT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  o.window_seconds = 1;
+  o.skeleton = 9;
+  EXPECT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(m, nullptr);
+  EXPECT_EQ(mocapdb_matcher_destroy(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+TEST(PluginDamage, ADamagedClipIsAnErrorNotACrash) {
+  const std::string path = Temp("plugin_damaged.mocapdb");
+  mocapdb::baker::BakeStats stats;
+  ASSERT_TRUE(mocapdb::baker::Bake({mocapdb::testing::Assets("bvh")}, path, {}, &stats).ok());
+  std::string bytes;
+  ASSERT_TRUE(mocapdb::importers::ReadFile(path, 1 << 30, &bytes).ok());
+  uint64_t data_offset = 0, clip_offset = 0, clip_size = 0;
+  {
+    std::unique_ptr<mocapdb::runtime::Database> db;
+    ASSERT_TRUE(mocapdb::runtime::Database::Open(path, {}, &db).ok());
+    data_offset = db->FindSection(mocapdb::runtime::dbformat::kData)->offset;
+    clip_offset = db->clips()[0].data_offset;
+    clip_size = db->clips()[0].data_size;
+  }
+  bytes[data_offset + clip_offset + clip_size / 2] ^= 0x01;
+  ASSERT_TRUE(mocapdb::importers::WriteFileAtomic(path, bytes).ok());
+  mocapdb_database* db = nullptr;
+  ASSERT_EQ(mocapdb_open(path.c_str(), nullptr, &db), MOCAPDB_OK);  // the index is intact
+  std::vector<mocapdb_transform> pose(64);
+  EXPECT_EQ(mocapdb_sample_clip(db, 0, 0.1, pose.data(), 64), MOCAPDB_ERROR_DAMAGED);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("checksum"), std::string::npos)
+      << mocapdb_last_error();
+  EXPECT_EQ(mocapdb_prefetch(db, 0, 0, 1), MOCAPDB_ERROR_DAMAGED);
+  mocapdb_matcher_options o;
+  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher* m = nullptr;
+  EXPECT_EQ(mocapdb_matcher_create(db, &o, &m), MOCAPDB_ERROR_DAMAGED);  // builds the curves
+  EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
+}
+
+}  // namespace
