@@ -177,6 +177,22 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
   return runtime::Status::Ok();
 }
 
+std::string XmlEscaped(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '<') {
+      out += "&lt;";
+    } else if (c == '>') {
+      out += "&gt;";
+    } else if (c == '&') {
+      out += "&amp;";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 // The precision/recall picture: one panel per evaluated set, a curve per configuration through
 // K = 1..10 (recall grows with K, precision mostly falls).
 std::string Svg(const std::vector<SetResult>& sets) {
@@ -203,7 +219,7 @@ std::string Svg(const std::vector<SetResult>& sets) {
                   "<text x=\"%d\" y=\"25\" font-size=\"13\">%s (%zu queries)</text>\n"
                   "<rect x=\"%d\" y=\"%d\" width=\"%d\" height=\"%d\" fill=\"none\" "
                   "stroke=\"black\"/>\n",
-                  x0, s.name.c_str(), s.queries, x0, y0 - ph, pw, ph);
+                  x0, XmlEscaped(s.name).c_str(), s.queries, x0, y0 - ph, pw, ph);
     svg += buf;
     for (int t = 0; t <= 5; ++t) {
       const double v = t / 5.0;
@@ -246,7 +262,7 @@ std::string Svg(const std::vector<SetResult>& sets) {
                     "<text x=\"%d\" y=\"%d\">%s</text>\n",
                     pad + int(c % 3) * 260, h + 20 + int(c / 3) * 18, colors[c % 6],
                     pad + int(c % 3) * 260 + 18, h + 26 + int(c / 3) * 18,
-                    shown[0]->configs[c].name.c_str());
+                    XmlEscaped(shown[0]->configs[c].name).c_str());
       svg += buf;
     }
     std::snprintf(buf, sizeof buf,
@@ -390,7 +406,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     // A speed-first setting: a stricter clip filter and a cap on what reaches DTW.
     runtime::SearchOptions fast = ours;
     fast.clip_threshold = std::max(ours.clip_threshold, 0.75), fast.max_candidates = 20;
-    configs.push_back({"proposed, fast (0.75, <=20)", fast});
+    configs.push_back({"proposed, fast (0.75, max 20)", fast});
     for (runtime::SearchMethod m : {runtime::SearchMethod::kNoFilter, runtime::SearchMethod::kNoDtw,
                                     runtime::SearchMethod::kNoCompress}) {
       runtime::SearchOptions o = ours;

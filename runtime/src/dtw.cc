@@ -127,8 +127,7 @@ WindowMatch DtwMatchJob::Run() const {
   float* lower_long = s.lower.data();
   float* upper_short = upper_long + long_values;
   float* lower_short = lower_long + long_values;
-  Envelope(longer.data(), m, dims, r, upper_long, lower_long, queue);
-  Envelope(a, n, dims, r, upper_short, lower_short, queue);
+  bool envelopes = false;  // computed when a window first passes LB_Kim (often none does)
 
   DtwCounters local;
   DtwCounters& c = counters != nullptr ? *counters : local;
@@ -137,12 +136,18 @@ WindowMatch DtwMatchJob::Run() const {
     ++c.windows;
     const float* w = longer.data() + size_t(start) * dims;
     const size_t last = size_t(n - 1) * dims;
-    // LB_Kim: every path holds the first and the last cell (one cell if n == 1).
-    const double kim =
-        FrameDistance(a, w, dims) + (n > 1 ? FrameDistance(a + last, w + last, dims) : 0);
+    // LB_Kim: every path holds the first and the last cell (one cell if n == 1); the first
+    // alone often decides.
+    double kim = FrameDistance(a, w, dims);
+    if (kim < limit && n > 1) kim += FrameDistance(a + last, w + last, dims);
     if (kim >= limit) {
       ++c.pruned_kim;
       continue;
+    }
+    if (!envelopes) {
+      Envelope(longer.data(), m, dims, r, upper_long, lower_long, queue);
+      Envelope(a, n, dims, r, upper_short, lower_short, queue);
+      envelopes = true;
     }
     // LB_Keogh, window against the short curve's envelope: one term per column.
     if (KeoghTerms(w, n, upper_short, lower_short, dims, limit, s.terms.data()) >= limit) {
@@ -170,6 +175,27 @@ WindowMatch DtwMatchJob::Run() const {
     best.length = n;
   }
   return best;
+}
+
+void CurveBox(std::span<const float> curve, int dims, float* upper, float* lower) {
+  for (int k = 0; k < dims; ++k) {
+    upper[k] = -std::numeric_limits<float>::infinity();
+    lower[k] = std::numeric_limits<float>::infinity();
+  }
+  for (size_t i = 0; i + size_t(dims) <= curve.size(); i += size_t(dims)) {
+    for (int k = 0; k < dims; ++k) {
+      upper[k] = std::max(upper[k], curve[i + size_t(k)]);
+      lower[k] = std::min(lower[k], curve[i + size_t(k)]);
+    }
+  }
+}
+
+double BoxBound(std::span<const float> shorter, const float* upper, const float* lower, int dims) {
+  double sum = 0;
+  for (size_t i = 0; i + size_t(dims) <= shorter.size(); i += size_t(dims)) {
+    sum += BoxDistance(&shorter[i], upper, lower, dims);
+  }
+  return sum;
 }
 
 double DtwCost(std::span<const float> a, std::span<const float> b, int dims, int radius) {

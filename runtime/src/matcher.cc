@@ -111,19 +111,21 @@ Status Matcher::WindowQuery(Query* query) {
 Status Matcher::Run(const Query& query, const SearchOptions& options, int current,
                     Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const {
   const auto t0 = std::chrono::steady_clock::now();
+  // The best match only; the clip playing is matched first with its bias, so its cost bounds
+  // the others from the start.
   SearchOptions o = options;
-  o.top_k = std::max(o.top_k, 1);
+  o.top_k = 1;
+  o.first_clip = current;
+  o.first_clip_factor = options_.current_clip_bias;
   SearchStats stats;
   if (Status s = searcher->Search(query, o, hits, &stats); !s.ok()) return s;
   MatchResult r;
-  for (const SearchHit& h : *hits) {
-    const double cost = h.dtw * (int(h.clip) == current ? options_.current_clip_bias : 1.0);
-    if (!r.found || cost < r.cost) {
-      r.found = true;
-      r.clip = h.clip;
-      r.cost = cost;
-      r.frame = h.end_frame > 0 ? h.end_frame - 1 : 0;
-    }
+  if (!hits->empty()) {
+    const SearchHit& h = hits->front();
+    r.found = true;
+    r.clip = h.clip;
+    r.cost = h.dtw;
+    r.frame = h.end_frame > 0 ? h.end_frame - 1 : 0;
   }
   r.search_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

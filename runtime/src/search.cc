@@ -161,6 +161,19 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
     }
     stats->clips_passed = uint32_t(candidates_.size());
   }
+  // The clip playing first, whatever the filters said of it: its cost bounds every later DTW.
+  if (options.first_clip >= 0 && size_t(options.first_clip) < clip_count &&
+      wanted(uint32_t(options.first_clip)) && options.method != SearchMethod::kNoDtw) {
+    const auto first =
+        std::find_if(candidates_.begin(), candidates_.end(),
+                     [&](const Candidate& c) { return int64_t(c.clip) == options.first_clip; });
+    if (first != candidates_.end()) {
+      std::rotate(candidates_.begin(), first, first + 1);
+    } else {
+      const uint32_t c = uint32_t(options.first_clip);
+      candidates_.insert(candidates_.begin(), {c, EigenDis(query.index, db_.clip_indexes()[c])});
+    }
+  }
 
   if (options.method == SearchMethod::kNoDtw) {
     for (const Candidate& c : candidates_) {
@@ -176,9 +189,11 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
 }
 
 Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options,
-                                std::span<const float>* curve, SearchStats* stats) {
+                                std::span<const float>* curve, const float** box,
+                                SearchStats* stats) {
   if (feature_store_ != nullptr && options.method != SearchMethod::kNoCompress) {
     *curve = feature_store_->curve(clip_id);
+    *box = feature_store_->box(clip_id);
     return Status::Ok();
   }
   const DatabaseClip& clip = db_.clips()[clip_id];
@@ -199,6 +214,8 @@ Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options,
     return Status::Error(clip.name + ": " + s.message());
   }
   *curve = features_;
+  CurveBox(features_, kFeatureDims, box_, box_ + kFeatureDims);
+  *box = box_;
   stats->decode_ms += Ms(t0, t1);
   stats->features_ms += Ms(t1, Clock::now());
   return Status::Ok();
@@ -233,10 +250,12 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
     query_features_.insert(query_features_.end(), frame.begin(), frame.end());
   }
   const std::span<const float> query_curve = query_features_;
+  CurveBox(query_curve, kFeatureDims, query_box_, query_box_ + kFeatureDims);
   for (const Candidate& cand : candidates_) {
     const DatabaseClip& clip = db_.clips()[cand.clip];
     std::span<const float> curve;
-    if (Status s = CandidateCurve(cand.clip, options, &curve, stats); !s.ok()) return s;
+    const float* box = nullptr;
+    if (Status s = CandidateCurve(cand.clip, options, &curve, &box, stats); !s.ok()) return s;
     const auto t0 = Clock::now();
     // The shorter curve, at every stride-th frame, is matched whole against windows of the
     // longer one at every phase: a window may start at any frame (a stride of 2 halves the
@@ -244,9 +263,17 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
     const bool clip_is_longer = curve.size() >= query_curve.size();
     const std::span<const float> shorter =
         Strided(clip_is_longer ? query_curve : curve, stride, 0, &shorter_);
+    const uint64_t pruned_before = stats->dtw.pruned_clips;
     WindowMatch best;
     uint32_t best_phase = 0;
-    for (uint32_t phase = 0; phase < stride; ++phase) {
+    const uint32_t samples = uint32_t(shorter.size() / kFeatureDims);
+    const float* longer_box = clip_is_longer ? box : query_box_;
+    if (threshold < std::numeric_limits<double>::infinity() &&
+        BoxBound(shorter, longer_box, longer_box + kFeatureDims, kFeatureDims) >=
+            threshold * double(samples)) {
+      ++stats->dtw.pruned_clips;  // no window of it can enter the results
+    }
+    for (uint32_t phase = 0; phase < stride && stats->dtw.pruned_clips == pruned_before; ++phase) {
       DtwMatchJob match;
       match.shorter = shorter;
       match.longer = Strided(clip_is_longer ? curve : query_curve, stride, phase, &longer_);
@@ -270,6 +297,7 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
             std::min(clip.frame_count, SampleFrame(end, reference_frame_time_, clip.frame_time));
       }
       if (std::isnan(hit.score)) hit.score = EigenDis(query.index, db_.clip_indexes()[cand.clip]);
+      if (int64_t(cand.clip) == options.first_clip) hit.dtw *= options.first_clip_factor;
       threshold = Admit(hits, hit, k);
     }
     stats->dtw_ms += Ms(t0, Clock::now());
@@ -319,6 +347,7 @@ Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
 Status FeatureStore::Build(const Database& db, FeatureStore* out) {
   out->period_ = ReferenceFrameTime(db);
   out->curves_.assign(db.clips().size(), {});
+  out->boxes_.assign(db.clips().size() * 2 * kFeatureDims, 0.0f);
   std::vector<uint8_t> blob;
   std::vector<float> values;
   std::vector<Eigen::Affine3f> scratch;
@@ -335,6 +364,8 @@ Status FeatureStore::Build(const Database& db, FeatureStore* out) {
         !s.ok()) {
       return Status::Error(clip.name + ": " + s.message());
     }
+    float* box = &out->boxes_[size_t(c) * 2 * kFeatureDims];
+    CurveBox(out->curves_[c], kFeatureDims, box, box + kFeatureDims);
   }
   return Status::Ok();
 }

@@ -46,6 +46,7 @@ struct DtwCounters {
   uint64_t pruned_keogh = 0;  // rejected by LB_Keogh (either envelope)
   uint64_t abandoned = 0;     // DTW started and abandoned early
   uint64_t completed = 0;     // DTW run to the end
+  uint64_t pruned_clips = 0;  // whole candidates rejected by BoxBound
 };
 
 // Per-thread working memory of DtwMatchJob; grows to the largest curves seen, then stays.
@@ -69,6 +70,13 @@ struct DtwMatchJob {
   DtwCounters* counters = nullptr;  // optional
   WindowMatch Run() const;
 };
+
+// The per-dimension range of a curve's frames: upper and lower, `dims` floats each.
+void CurveBox(std::span<const float> curve, int dims, float* upper, float* lower);
+// A bound on the cost (sum) of matching `shorter` whole with any window of a curve whose frames
+// lie in the box [lower, upper]: each of its frames meets some frame of that curve, so at least
+// its distance to the box. O(frames): decides for a whole clip whether any window can compete.
+double BoxBound(std::span<const float> shorter, const float* upper, const float* lower, int dims);
 
 // Plain banded DTW cost (sum, not divided) of two curves of equal length: the reference the
 // pruned search is tested against, and the cost of one window.

@@ -75,7 +75,12 @@ struct SearchOptions {
   // that start at any frame (1: every frame). The cost of one DTW is quadratic in the frames,
   // so 2 at 30 Hz makes step 3 about twice as cheap.
   int dtw_step = 2;
-  int exclude_clip = -1;              // leave one clip out (evaluation, or "find others like it")
+  int exclude_clip = -1;  // leave one clip out (evaluation, or "find others like it")
+  // Matched first (even when the filters drop it), its DTW cost multiplied by
+  // first_clip_factor: the clip playing, with a bias toward it (< 1), whose cost then bounds
+  // every later DTW.
+  int first_clip = -1;
+  double first_clip_factor = 1.0;
   std::span<const uint8_t> eligible;  // per clip, 0 = never returned; empty = every clip
 };
 
@@ -117,11 +122,14 @@ class FeatureStore {
   double period() const { return period_; }
   size_t clip_count() const { return curves_.size(); }
   std::span<const float> curve(uint32_t clip) const { return curves_[clip]; }
+  // The curve's per-dimension range (CurveBox): upper, then lower, kFeatureDims floats each.
+  const float* box(uint32_t clip) const { return &boxes_[size_t(clip) * 2 * kFeatureDims]; }
   size_t bytes() const;
 
  private:
   double period_ = 0;
   std::vector<std::vector<float>> curves_;
+  std::vector<float> boxes_;
 };
 
 // Runs searches on one database. A Searcher holds the working memory of one search at a time:
@@ -152,7 +160,7 @@ class Searcher {
                          std::vector<SearchHit>* hits, SearchStats* stats);
   // The candidate's curve at every step-th frame: from the feature store, or decoded and computed.
   Status CandidateCurve(uint32_t clip, const SearchOptions& options, std::span<const float>* curve,
-                        SearchStats* stats);
+                        const float** box, SearchStats* stats);
 
   const Database& db_;
   const DecodedStore* store_;
@@ -162,6 +170,7 @@ class Searcher {
   std::vector<float> features_, query_features_, shorter_, longer_;
   std::vector<Eigen::Affine3f> transforms_;
   std::shared_ptr<const std::vector<float>> decoded_;
+  float box_[2 * kFeatureDims], query_box_[2 * kFeatureDims];
   DtwScratch dtw_;
 };
 

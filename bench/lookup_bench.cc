@@ -1,0 +1,167 @@
+// Gameplay lookup through the engine plugin's C interface: every clip (or every n-th) is played
+// at 60 Hz, its poses fed to a matcher, and a lookup made every 10 frames once a window of
+// motion is in. Prints the lookup time distribution (the budget is a game frame) with the time of
+// the per-frame calls, and how often the lookup finds the clip being played.
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/mocapdb.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Us(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, size_t(p * double(v.size())))];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Motion-matching lookup latency through the C plugin"};
+  std::vector<std::string> inputs;
+  std::string labels, json_path;
+  int every = 1;
+  double window = 1.0;
+  app.add_option("inputs", inputs, "Motion folders to bake into the database")->required();
+  app.add_option("--labels", labels, "Labels CSV");
+  app.add_option("--every", every, "Play every n-th clip")->check(CLI::Range(1, 100000));
+  app.add_option("--window", window, "Matcher window in seconds");
+  app.add_option("--json", json_path, "Write the results as JSON");
+  CLI11_PARSE(app, argc, argv);
+
+  const std::string db_path = (std::filesystem::temp_directory_path() /
+                               ("mocapdb-lookup-" + std::to_string(::getpid()) + ".mocapdb"))
+                                  .string();
+  mocapdb::baker::BakeOptions bake;
+  bake.labels_csv = labels;
+  mocapdb::baker::BakeStats stats;
+  if (auto s = mocapdb::baker::Bake(inputs, db_path, bake, &stats); !s.ok()) {
+    std::fprintf(stderr, "error: %s\n", s.message().c_str());
+    return 1;
+  }
+  mocapdb_database* db = nullptr;
+  if (mocapdb_open(db_path.c_str(), nullptr, &db) != MOCAPDB_OK) {
+    std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
+    return 1;
+  }
+  std::filesystem::remove(db_path);  // open: the file stays readable until closed
+  mocapdb_matcher_options options;
+  mocapdb_default_matcher_options(&options);
+  options.window_seconds = window;
+  // One matcher per skeleton (poses are on one skeleton; the features compare across them).
+  uint32_t clips = 0, skeletons = 0;
+  mocapdb_clip_count(db, &clips);
+  mocapdb_skeleton_count(db, &skeletons);
+  std::vector<mocapdb_matcher*> matchers(skeletons, nullptr);
+  const auto t_create = Clock::now();
+  for (uint32_t s = 0; s < skeletons; ++s) {
+    options.skeleton = s;
+    if (mocapdb_matcher_create(db, &options, &matchers[s]) != MOCAPDB_OK) {
+      std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
+      return 1;
+    }
+  }
+  const double create_ms = Us(t_create, Clock::now()) / 1000;
+  std::vector<mocapdb_transform> pose;
+  std::vector<double> lookup_us, sample_us, push_us, frame_error;
+  size_t lookups = 0, same_clip = 0, played = 0;
+  const double dt = 1.0 / 60;
+  for (uint32_t c = 0; c < clips; c += uint32_t(every)) {
+    mocapdb_clip_info info;
+    mocapdb_get_clip_info(db, c, &info);
+    if (info.duration < window + 0.5) continue;
+    ++played;
+    mocapdb_matcher* matcher = matchers[info.skeleton];
+    uint32_t joints = 0;
+    mocapdb_joint_count(db, info.skeleton, &joints);
+    pose.resize(joints);
+    mocapdb_matcher_set_current(matcher, int32_t(c));
+    const int steps = int(std::floor(info.duration / dt));
+    for (int i = 0; i <= steps; ++i) {
+      const double t = i * dt;
+      auto t0 = Clock::now();
+      if (mocapdb_sample_clip(db, c, t, pose.data(), joints) != MOCAPDB_OK) {
+        std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
+        return 1;
+      }
+      auto t1 = Clock::now();
+      mocapdb_matcher_push_pose(matcher, pose.data(), joints, i == 0 ? 0.0 : dt);
+      auto t2 = Clock::now();
+      sample_us.push_back(Us(t0, t1));
+      push_us.push_back(Us(t1, t2));
+      if (t < window || i % 10 != 0) continue;
+      mocapdb_match m;
+      t0 = Clock::now();
+      if (mocapdb_matcher_lookup(matcher, &m) != MOCAPDB_OK) {
+        std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
+        return 1;
+      }
+      lookup_us.push_back(Us(t0, Clock::now()));
+      ++lookups;
+      if (m.found && m.clip == c) {
+        ++same_clip;
+        frame_error.push_back(std::fabs(double(m.frame) - t / info.frame_time));
+      }
+    }
+  }
+  const double found = lookups ? double(same_clip) / double(lookups) : 0;
+  std::printf(
+      "%u clips on %u skeletons (%.2f MB of BVH), %zu played at 60 Hz (at least %.1f s "
+      "long); matchers and feature store made in %.1f ms\n",
+      clips, skeletons, double(stats.original_bytes) / 1e6, played, window + 0.5, create_ms);
+  std::printf(
+      "lookup (%.1f s window, every 10 frames): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
+      "max %.3f ms\n",
+      window, lookups, Percentile(lookup_us, 0.5) / 1000, Percentile(lookup_us, 0.99) / 1000,
+      Percentile(lookup_us, 1.0) / 1000);
+  std::printf(
+      "found the clip being played in %.1f%% of lookups; frame error p50 %.1f, p90 %.1f "
+      "frames\n",
+      100 * found, Percentile(frame_error, 0.5), Percentile(frame_error, 0.9));
+  std::printf(
+      "per frame: sample_clip p50 %.2f us, p99 %.2f us; push_pose p50 %.2f us, p99 %.2f us\n",
+      Percentile(sample_us, 0.5), Percentile(sample_us, 0.99), Percentile(push_us, 0.5),
+      Percentile(push_us, 0.99));
+  if (!json_path.empty()) {
+    const nlohmann::json j = {
+        {"clips", clips},
+        {"played", played},
+        {"window_seconds", window},
+        {"lookups", lookups},
+        {"lookup_ms",
+         {{"p50", Percentile(lookup_us, 0.5) / 1000},
+          {"p99", Percentile(lookup_us, 0.99) / 1000},
+          {"max", Percentile(lookup_us, 1.0) / 1000}}},
+        {"found_playing_clip", found},
+        {"frame_error",
+         {{"p50", Percentile(frame_error, 0.5)}, {"p90", Percentile(frame_error, 0.9)}}},
+        {"sample_clip_us",
+         {{"p50", Percentile(sample_us, 0.5)}, {"p99", Percentile(sample_us, 0.99)}}},
+        {"push_pose_us", {{"p50", Percentile(push_us, 0.5)}, {"p99", Percentile(push_us, 0.99)}}},
+        {"feature_store_ms", create_ms}};
+    if (auto s = mocapdb::importers::WriteFileAtomic(json_path, j.dump(2) + "\n"); !s.ok()) {
+      std::fprintf(stderr, "error: %s\n", s.message().c_str());
+      return 1;
+    }
+  }
+  for (mocapdb_matcher* m : matchers) mocapdb_matcher_destroy(m);
+  mocapdb_close(db);
+  return 0;
+}
