@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -91,7 +92,8 @@ TEST(PluginApi, LastErrorIsPerThread) {
   EXPECT_EQ(std::string(mocapdb_last_error()), here);
 }
 
-long g_allocs = 0, g_frees = 0;
+// Called from the library's threads too (matcher workers): thread-safe, as the header asks.
+std::atomic<long> g_allocs{0}, g_frees{0};
 void* CountingAlloc(void*, size_t size, size_t alignment) {
   ++g_allocs;
   void* p = nullptr;
@@ -110,10 +112,10 @@ TEST(PluginApi, AllocatorServesEverythingAndOutOfMemoryIsAnError) {
   ASSERT_EQ(mocapdb_set_allocator(&counting), MOCAPDB_OK) << mocapdb_last_error();
   mocapdb_database* db = nullptr;
   ASSERT_EQ(mocapdb_open(AssetsDb().c_str(), nullptr, &db), MOCAPDB_OK);
-  EXPECT_GT(g_allocs, 0);
+  EXPECT_GT(g_allocs.load(), 0);
   EXPECT_EQ(mocapdb_set_allocator(&counting), MOCAPDB_ERROR_STATE);  // memory is out
   EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
-  EXPECT_EQ(g_allocs, g_frees);
+  EXPECT_EQ(g_allocs.load(), g_frees.load());
   const mocapdb_allocator failing{FailingAlloc, CountingFree, nullptr};
   ASSERT_EQ(mocapdb_set_allocator(&failing), MOCAPDB_OK);
   EXPECT_EQ(mocapdb_open(AssetsDb().c_str(), nullptr, &db), MOCAPDB_ERROR_OUT_OF_MEMORY);

@@ -45,7 +45,8 @@ typedef enum mocapdb_status {
 
 /* The engine's allocator. Set it before anything else; the library then allocates only through
  * it (except the operating system's own thread and file structures). alloc must return memory
- * aligned to `alignment` (a power of two, at most 4096) or NULL. */
+ * aligned to `alignment` (a power of two, at most 4096) or NULL. Both functions are called from
+ * any thread that calls the library and from matcher worker threads: they must be thread-safe. */
 typedef struct mocapdb_allocator {
   void* (*alloc)(void* user, size_t size, size_t alignment);
   void (*free)(void* user, void* pointer);
