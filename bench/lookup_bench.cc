@@ -44,6 +44,9 @@ int main(int argc, char** argv) {
   app.add_option("--every", every, "Play every n-th clip")->check(CLI::Range(1, 100000));
   app.add_option("--window", window, "Matcher window in seconds");
   app.add_option("--json", json_path, "Write the results as JSON");
+  bool no_frame_hint = false;
+  app.add_flag("--no-frame-hint", no_frame_hint,
+               "Tell the matcher the clip playing but not its frame");
   CLI11_PARSE(app, argc, argv);
 
   const std::string db_path = (std::filesystem::temp_directory_path() /
@@ -92,7 +95,6 @@ int main(int argc, char** argv) {
     uint32_t joints = 0;
     mocapdb_joint_count(db, info.skeleton, &joints);
     pose.resize(joints);
-    mocapdb_matcher_set_current(matcher, int32_t(c));
     const int steps = int(std::floor(info.duration / dt));
     for (int i = 0; i <= steps; ++i) {
       const double t = i * dt;
@@ -109,6 +111,9 @@ int main(int argc, char** argv) {
       if (t < window || i % 10 != 0) continue;
       mocapdb_match m;
       t0 = Clock::now();
+      // As a game does: the clip playing and its frame (the lookup must still find them).
+      mocapdb_matcher_set_current(matcher, int32_t(c),
+                                  no_frame_hint ? -1 : int32_t(std::lround(t / info.frame_time)));
       if (mocapdb_matcher_lookup(matcher, &m) != MOCAPDB_OK) {
         std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
         return 1;
@@ -127,9 +132,10 @@ int main(int argc, char** argv) {
       "long); matchers and feature store made in %.1f ms\n",
       clips, skeletons, double(stats.original_bytes) / 1e6, played, window + 0.5, create_ms);
   std::printf(
-      "lookup (%.1f s window, every 10 frames): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
+      "lookup (%.1f s window, every 10 frames, %s): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
       "max %.3f ms\n",
-      window, lookups, Percentile(lookup_us, 0.5) / 1000, Percentile(lookup_us, 0.99) / 1000,
+      window, no_frame_hint ? "clip playing given" : "clip and frame playing given", lookups,
+      Percentile(lookup_us, 0.5) / 1000, Percentile(lookup_us, 0.99) / 1000,
       Percentile(lookup_us, 1.0) / 1000);
   std::printf(
       "found the clip being played in %.1f%% of lookups; frame error p50 %.1f, p90 %.1f "
@@ -144,6 +150,7 @@ int main(int argc, char** argv) {
         {"clips", clips},
         {"played", played},
         {"window_seconds", window},
+        {"frame_hint", !no_frame_hint},
         {"lookups", lookups},
         {"lookup_ms",
          {{"p50", Percentile(lookup_us, 0.5) / 1000},

@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
   DONE();
   if (matcher == NULL) return 1;
   /* As a game does: the clip playing is preferred when others match about as well. */
-  CHECK(CALL(api->matcher_set_current(matcher, (int32_t)clip)) == MOCAPDB_OK, "set_current");
+  CHECK(CALL(api->matcher_set_current(matcher, (int32_t)clip, -1)) == MOCAPDB_OK, "set_current");
   DONE();
 
   /* Two passes at 60 Hz: the first warms the caches, the second must not allocate at all. */

@@ -502,11 +502,11 @@ mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* m, const mocapdb_trans
   });
 }
 
-mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* m, int32_t clip) {
+mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* m, int32_t clip, int32_t frame) {
   MOCAPDB_REQUIRE(m != nullptr, "matcher_set_current: matcher is null");
   MOCAPDB_REQUIRE(clip < int32_t(m->database->db->clips().size()),
                   "matcher_set_current: no such clip");
-  m->matcher->SetCurrent(clip);
+  m->matcher->SetCurrent(clip, clip >= 0 ? frame : -1);
   return MOCAPDB_OK;
 }
 

@@ -132,7 +132,26 @@ WindowMatch DtwMatchJob::Run() const {
   DtwCounters local;
   DtwCounters& c = counters != nullptr ? *counters : local;
   double limit = threshold * double(n);  // in sums, not per frame
+  // The hinted window first, whole: where the caller expects the match (the frame playing), its
+  // cost bounds all the others from the start.
+  const bool hinted = hint >= 0 && uint32_t(hint) + n <= m;
+  if (hinted) {
+    ++c.windows;
+    std::fill(s.cumulative_short.begin(), s.cumulative_short.end(), 0.0);
+    std::fill(s.cumulative_long.begin(), s.cumulative_long.end(), 0.0);
+    const double cost = AbandoningDtw(a, longer.data() + size_t(hint) * dims, n, dims, r, limit,
+                                      s.cumulative_short.data(), s.cumulative_long.data(),
+                                      s.row0.data(), s.row1.data());
+    if (cost < limit) {
+      ++c.completed;
+      limit = cost;
+      best = {cost / double(n), uint32_t(hint), n};
+    } else {
+      ++c.abandoned;
+    }
+  }
   for (uint32_t start = 0; start + n <= m; ++start) {
+    if (hinted && start == uint32_t(hint)) continue;
     ++c.windows;
     const float* w = longer.data() + size_t(start) * dims;
     const size_t last = size_t(n - 1) * dims;

@@ -108,7 +108,7 @@ Status Matcher::WindowQuery(Query* query) {
   return Status::Ok();
 }
 
-Status Matcher::Run(const Query& query, const SearchOptions& options, int current,
+Status Matcher::Run(const Query& query, const SearchOptions& options, int current, int64_t frame,
                     Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const {
   const auto t0 = std::chrono::steady_clock::now();
   // The best match only; the clip playing is matched first with its bias, so its cost bounds
@@ -117,6 +117,7 @@ Status Matcher::Run(const Query& query, const SearchOptions& options, int curren
   o.top_k = 1;
   o.first_clip = current;
   o.first_clip_factor = options_.current_clip_bias;
+  o.first_clip_frame = frame;
   SearchStats stats;
   if (Status s = searcher->Search(query, o, hits, &stats); !s.ok()) return s;
   MatchResult r;
@@ -136,7 +137,9 @@ Status Matcher::Run(const Query& query, const SearchOptions& options, int curren
 Status Matcher::Lookup(MatchResult* out) {
   if (Status s = Validate(); !s.ok()) return s;
   if (Status s = WindowQuery(&query_); !s.ok()) return s;
-  if (Status s = Run(query_, options_.search, current_clip_, &searcher_, &hits_, out); !s.ok()) {
+  if (Status s =
+          Run(query_, options_.search, current_clip_, current_frame_, &searcher_, &hits_, out);
+      !s.ok()) {
     return s;
   }
   std::lock_guard<std::mutex> lock(mutex_);  // the worker counts too
@@ -156,6 +159,7 @@ Status Matcher::RequestLookup() {
                                             query_.index.eigenvectors.end());
     worker_options_ = options_.search;  // the caller may change its own meanwhile
     worker_current_ = current_clip_;
+    worker_frame_ = current_frame_;
     pending_ = true;
     if (!worker_.joinable()) worker_ = std::thread([this] { WorkerLoop(); });
   }
@@ -180,9 +184,10 @@ void Matcher::WorkerLoop() {
     std::swap(query, worker_query_);  // the next request fills the other one
     const SearchOptions options = worker_options_;
     const int current = worker_current_;
+    const int64_t frame = worker_frame_;
     lock.unlock();
     MatchResult result;
-    Status status = Run(query, options, current, &worker_searcher_, &worker_hits_, &result);
+    Status status = Run(query, options, current, frame, &worker_searcher_, &worker_hits_, &result);
     lock.lock();
     worker_status_ = status;
     if (status.ok()) {

@@ -273,8 +273,20 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
             threshold * double(samples)) {
       ++stats->dtw.pruned_clips;  // no window of it can enter the results
     }
-    for (uint32_t phase = 0; phase < stride && stats->dtw.pruned_clips == pruned_before; ++phase) {
+    // The expected window of the clip playing: its phase goes first, with it as the hint.
+    int64_t hint = -1;
+    uint32_t first_phase = 0;
+    if (int64_t(cand.clip) == options.first_clip && options.first_clip_frame >= 0 &&
+        clip_is_longer) {
+      const int64_t end =
+          std::llround(double(options.first_clip_frame) * clip.frame_time / reference_frame_time_);
+      const int64_t start = end + 1 - int64_t(query_curve.size() / kFeatureDims);
+      if (start >= 0) first_phase = uint32_t(start % stride), hint = start / stride;
+    }
+    for (uint32_t p = 0; p < stride && stats->dtw.pruned_clips == pruned_before; ++p) {
+      const uint32_t phase = (first_phase + p) % stride;
       DtwMatchJob match;
+      match.hint = p == 0 ? hint : -1;
       match.shorter = shorter;
       match.longer = Strided(clip_is_longer ? curve : query_curve, stride, phase, &longer_);
       match.dims = kFeatureDims;

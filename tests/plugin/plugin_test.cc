@@ -311,7 +311,7 @@ TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
     o.label_value = "kick";  // only kicks may come back
     mocapdb_matcher* m = nullptr;
     ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK) << mocapdb_last_error();
-    ASSERT_EQ(mocapdb_matcher_set_current(m, int32_t(clip_)), MOCAPDB_OK);
+    ASSERT_EQ(mocapdb_matcher_set_current(m, int32_t(clip_), -1), MOCAPDB_OK);
     mocapdb_match r{};
     ASSERT_EQ(mocapdb_matcher_result(m, &r), MOCAPDB_OK);
     EXPECT_EQ(r.found, 0);                                          // nothing looked up yet
@@ -337,6 +337,15 @@ TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
       EXPECT_EQ(r.sequence, 9u);
       ASSERT_EQ(mocapdb_matcher_lookup(m, &r), MOCAPDB_OK);
       EXPECT_EQ(r.sequence, 10u);
+      // Telling it the frame playing (even a wrong one) changes the order of work, not the answer.
+      for (int32_t frame : {int32_t(r.frame), 10, 70}) {
+        mocapdb_match hinted{};
+        ASSERT_EQ(mocapdb_matcher_set_current(m, int32_t(clip_), frame), MOCAPDB_OK);
+        ASSERT_EQ(mocapdb_matcher_lookup(m, &hinted), MOCAPDB_OK);
+        EXPECT_EQ(hinted.clip, r.clip);
+        EXPECT_EQ(hinted.frame, r.frame);
+        EXPECT_EQ(hinted.cost, r.cost);
+      }
       EXPECT_EQ(mocapdb_matcher_request(m), MOCAPDB_ERROR_STATE);  // no worker
     }
     EXPECT_EQ(r.found, 1);
@@ -351,8 +360,8 @@ TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
     EXPECT_EQ(mocapdb_matcher_push_pose(m, nullptr, joints_, dt), MOCAPDB_ERROR_INVALID_ARGUMENT);
     EXPECT_EQ(mocapdb_matcher_push_pose(nullptr, pose.data(), joints_, dt),
               MOCAPDB_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(mocapdb_matcher_set_current(m, 1000), MOCAPDB_ERROR_INVALID_ARGUMENT);
-    EXPECT_EQ(mocapdb_matcher_set_current(nullptr, 0), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_set_current(m, 1000, -1), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_matcher_set_current(nullptr, 0, -1), MOCAPDB_ERROR_INVALID_ARGUMENT);
     EXPECT_EQ(mocapdb_matcher_lookup(nullptr, &r), MOCAPDB_ERROR_INVALID_ARGUMENT);
     EXPECT_EQ(mocapdb_matcher_lookup(m, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
     EXPECT_EQ(mocapdb_matcher_request(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);

@@ -80,6 +80,26 @@ TEST(Dtw, PrunedSearchFindsThePlainBestWindowOnRandomCurves) {
             counters.pruned_kim + counters.pruned_keogh + counters.abandoned + counters.completed);
 }
 
+TEST(Dtw, AHintSpeedsUpButDoesNotChangeTheAnswer) {
+  std::mt19937 rng(5);
+  DtwScratch scratch;
+  for (int trial = 0; trial < 100; ++trial) {
+    const size_t n = 2 + rng() % 30, m = n + rng() % 80;
+    const std::vector<float> a = RandomCurve(rng, n, 4), b = RandomCurve(rng, m, 4);
+    const WindowMatch plain = DtwMatchJob{a, b, 4, 0.1, INFINITY, &scratch}.Run();
+    DtwMatchJob hinted{a, b, 4, 0.1, INFINITY, &scratch};
+    hinted.hint = int64_t(rng() % (m - n + 1));
+    const WindowMatch got = hinted.Run();
+    EXPECT_EQ(got.start, plain.start) << "trial " << trial;
+    EXPECT_EQ(got.cost, plain.cost) << "trial " << trial;
+  }
+  // A hint past the end is ignored.
+  std::vector<float> a(10 * 4, 0.0f), b(20 * 4, 1.0f);
+  DtwMatchJob job{a, b, 4, 0.1, INFINITY, &scratch};
+  job.hint = 1000;
+  EXPECT_TRUE(job.Run().found());
+}
+
 TEST(Dtw, ThresholdRejectsWindowsThatDoNotBeatIt) {
   std::mt19937 rng(3);
   const std::vector<float> a = RandomCurve(rng, 20, 3), b = RandomCurve(rng, 50, 3);

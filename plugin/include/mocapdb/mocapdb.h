@@ -198,7 +198,10 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_destroy(mocapdb_matcher* matcher);
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* matcher,
                                                         const mocapdb_transform* pose,
                                                         uint32_t joint_count, double dt);
-MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* matcher, int32_t clip);
+/* The clip playing (-1: none) and its frame now (-1: unknown): the bias goes to that clip, and
+ * the window ending at that frame is matched first, which bounds every other match early. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* matcher, int32_t clip,
+                                                          int32_t frame);
 /* Looks up now, on the calling thread. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* matcher,
                                                      mocapdb_match* result);
@@ -238,7 +241,7 @@ typedef struct mocapdb_api {
                                    mocapdb_matcher**);
   mocapdb_status (*matcher_destroy)(mocapdb_matcher*);
   mocapdb_status (*matcher_push_pose)(mocapdb_matcher*, const mocapdb_transform*, uint32_t, double);
-  mocapdb_status (*matcher_set_current)(mocapdb_matcher*, int32_t);
+  mocapdb_status (*matcher_set_current)(mocapdb_matcher*, int32_t, int32_t);
   mocapdb_status (*matcher_lookup)(mocapdb_matcher*, mocapdb_match*);
   mocapdb_status (*matcher_request)(mocapdb_matcher*);
   mocapdb_status (*matcher_result)(mocapdb_matcher*, mocapdb_match*);

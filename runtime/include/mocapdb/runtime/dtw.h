@@ -68,6 +68,9 @@ struct DtwMatchJob {
   double threshold = std::numeric_limits<double>::infinity();
   DtwScratch* scratch = nullptr;
   DtwCounters* counters = nullptr;  // optional
+  // A window start of `longer` to evaluate first (-1: none): a likely match makes the bounds
+  // prune the rest. The result is the same, except that an equal-cost tie goes to the hint.
+  int64_t hint = -1;
   WindowMatch Run() const;
 };
 

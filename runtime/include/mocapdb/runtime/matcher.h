@@ -44,7 +44,9 @@ class Matcher {
 
   // Local transforms of the skeleton's joints, `dt` seconds after the previous pose.
   Status PushPose(std::span<const JointTransform> locals, double dt);
-  void SetCurrent(int clip) { current_clip_ = clip; }
+  // The clip playing and, if known, its frame now (-1: unknown): the bias goes to the clip, and
+  // the window ending at that frame is matched first.
+  void SetCurrent(int clip, int64_t frame = -1) { current_clip_ = clip, current_frame_ = frame; }
   // Only clips with a non-zero entry are returned (empty: all); the span must outlive its use.
   void SetEligible(std::span<const uint8_t> eligible) { options_.search.eligible = eligible; }
   size_t pose_count() const { return count_; }
@@ -59,14 +61,15 @@ class Matcher {
   Status Poll(MatchResult* out);
 
  private:
-  Status Run(const Query& query, const SearchOptions& options, int current, Searcher* searcher,
-             std::vector<SearchHit>* hits, MatchResult* out) const;
+  Status Run(const Query& query, const SearchOptions& options, int current, int64_t frame,
+             Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const;
   void WorkerLoop();
 
   const Database& db_;
   const FeatureStore& store_;
   MatcherOptions options_;
   int current_clip_ = -1;
+  int64_t current_frame_ = -1;
   double frame_time_ = 1.0 / 30;  // the query's sampling: ReferenceFrameTime
   // History: newest at head_, `count_` valid entries, each kFeatureDims features and a time.
   std::vector<float> features_;
@@ -88,6 +91,7 @@ class Matcher {
   Query worker_query_;
   SearchOptions worker_options_;
   int worker_current_ = -1;
+  int64_t worker_frame_ = -1;
   MatchResult worker_result_;
   Searcher worker_searcher_;
   std::vector<SearchHit> worker_hits_;

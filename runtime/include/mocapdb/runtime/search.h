@@ -81,6 +81,9 @@ struct SearchOptions {
   // every later DTW.
   int first_clip = -1;
   double first_clip_factor = 1.0;
+  // Where in first_clip the match is expected to end (the frame playing; -1: unknown): that
+  // window is evaluated first.
+  int64_t first_clip_frame = -1;
   std::span<const uint8_t> eligible;  // per clip, 0 = never returned; empty = every clip
 };
 
