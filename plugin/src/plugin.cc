@@ -122,9 +122,8 @@ bool ValidOptions(const mocapdb_search_options* o) {
 }
 
 // Runs the prepared query of `w` and copies the hits out.
-mocapdb_status Search(mocapdb_database* d, Workspace& w, const mocapdb_search_options* options,
-                      mocapdb_search_hit* hits, uint32_t capacity, uint32_t* count,
-                      mocapdb_search_stats* stats) {
+mocapdb_status Search(Workspace& w, const mocapdb_search_options* options, mocapdb_search_hit* hits,
+                      uint32_t capacity, uint32_t* count, mocapdb_search_stats* stats) {
   rt::SearchStats st;
   const rt::SearchOptions o = ToRuntime(options);
   if (rt::Status s = w.searcher.Search(w.query, o, &w.hits, &st); !s.ok()) {
@@ -144,7 +143,6 @@ mocapdb_status Search(mocapdb_database* d, Workspace& w, const mocapdb_search_op
     *stats = {st.group_filter_ms, st.clip_filter_ms, st.decode_ms,    st.dtw_ms,       st.total_ms,
               st.groups,          st.groups_passed,  st.clips_passed, st.clips_matched};
   }
-  (void)d;
   return MOCAPDB_OK;
 }
 
@@ -159,7 +157,7 @@ mocapdb_status PooledSearch(mocapdb_database* d, const mocapdb_search_options* o
   MOCAPDB_REQUIRE(ValidOptions(options), "search: bad options (struct_size, top_k, method)");
   std::unique_ptr<Workspace> w = d->Acquire();
   mocapdb_status status = prepare(*w);
-  if (status == MOCAPDB_OK) status = Search(d, *w, options, hits, capacity, count, stats);
+  if (status == MOCAPDB_OK) status = Search(*w, options, hits, capacity, count, stats);
   d->Release(std::move(w));
   return status;
 }
