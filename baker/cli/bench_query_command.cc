@@ -29,11 +29,6 @@ namespace {
 constexpr int kRankDepth = 10;  // precision/recall curves and AP over the top 10
 constexpr int kReportedK[] = {1, 3, 5, 10};
 
-int Fail(const runtime::Status& s) {
-  std::cerr << "error: " << s.message() << "\n";
-  return 1;
-}
-
 struct Config {
   std::string name;
   runtime::SearchOptions options;

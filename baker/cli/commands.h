@@ -14,6 +14,9 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code);
 void AddQueryCommand(CLI::App& app, int* exit_code);
 void AddBenchQueryCommand(CLI::App& app, int* exit_code);
 
+// Prints "error: <message>" on stderr; returns the exit code 1.
+int Fail(const runtime::Status& s);
+
 // "LHand,RHand,,," into the five end-effector names (an empty name: the name heuristic).
 runtime::Status ParseEndEffectors(const std::string& text,
                                   std::array<std::string, runtime::kEndEffectorCount>* names);

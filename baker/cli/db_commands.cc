@@ -21,11 +21,6 @@ namespace mocapdb::baker {
 
 namespace {
 
-int Fail(const runtime::Status& s) {
-  std::cerr << "error: " << s.message() << "\n";
-  return 1;
-}
-
 std::string TagName(uint32_t tag) {
   return {char(tag), char(tag >> 8), char(tag >> 16), char(tag >> 24)};
 }
@@ -178,6 +173,11 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
 }
 
 }  // namespace
+
+int Fail(const runtime::Status& s) {
+  std::cerr << "error: " << s.message() << "\n";
+  return 1;
+}
 
 runtime::Status ParseEndEffectors(const std::string& text,
                                   std::array<std::string, runtime::kEndEffectorCount>* names) {

@@ -15,11 +15,6 @@ namespace mocapdb::baker {
 
 namespace {
 
-int Fail(const runtime::Status& s) {
-  std::cerr << "error: " << s.message() << "\n";
-  return 1;
-}
-
 runtime::Status ParseFrameRange(const std::string& text, runtime::FrameRange* range) {
   *range = runtime::FrameRange();
   if (text.empty()) return runtime::Status::Ok();
