@@ -102,7 +102,8 @@ nlohmann::json SearchJson(const runtime::Database& db, const std::vector<runtime
             {"pruned_lb_kim", st.dtw.pruned_kim},
             {"pruned_lb_keogh", st.dtw.pruned_keogh},
             {"abandoned", st.dtw.abandoned},
-            {"completed", st.dtw.completed}}}};
+            {"completed", st.dtw.completed},
+            {"clips_pruned_by_box", st.dtw.pruned_clips}}}};
 }
 
 }  // namespace
