@@ -53,10 +53,8 @@ double Percentile(std::vector<double> v, double p) {
 }
 
 std::string Content(const runtime::DatabaseClip& c) {
-  for (const runtime::Label& l : c.labels) {
-    if (l.key == "content") return l.value;
-  }
-  return "";
+  const std::string* content = runtime::FindLabel(c.labels, "content");
+  return content != nullptr ? *content : "";
 }
 
 struct SetResult {

@@ -196,12 +196,10 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
     for (size_t i = 0; i < hits.size(); ++i) {
       const runtime::SearchHit& h = hits[i];
       const runtime::DatabaseClip& c = db->clips()[h.clip];
-      std::string content;
-      for (const runtime::Label& l : c.labels) {
-        if (l.key == "content") content = l.value;
-      }
+      const std::string* content = runtime::FindLabel(c.labels, "content");
       std::printf("%4zu  %-40s %-22s %7.3f %10.2f %6u:%-6u\n", i + 1, c.name.c_str(),
-                  content.c_str(), h.score, h.dtw, h.start_frame, h.end_frame);
+                  content != nullptr ? content->c_str() : "", h.score, h.dtw, h.start_frame,
+                  h.end_frame);
     }
     std::printf(
         "groups %u/%u, clips %u/%u scored, %u matched by DTW; %.3f ms (filters %.3f, decode "

@@ -458,9 +458,8 @@ mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher
     if (options->label_key != nullptr && options->label_value != nullptr) {
       m->eligible.assign(d->db->clips().size(), 0);
       for (size_t c = 0; c < m->eligible.size(); ++c) {
-        for (const rt::Label& l : d->db->clips()[c].labels) {
-          if (l.key == options->label_key && l.value == options->label_value) m->eligible[c] = 1;
-        }
+        const std::string* value = rt::FindLabel(d->db->clips()[c].labels, options->label_key);
+        m->eligible[c] = value != nullptr && *value == options->label_value;
       }
       m->matcher->SetEligible(m->eligible);
     }

@@ -5,11 +5,15 @@
 
 namespace mocapdb::runtime {
 
-const std::string* Clip::FindLabel(std::string_view key) const {
+const std::string* FindLabel(std::span<const Label> labels, std::string_view key) {
   for (const Label& label : labels) {
     if (label.key == key) return &label.value;
   }
   return nullptr;
+}
+
+const std::string* Clip::FindLabel(std::string_view key) const {
+  return runtime::FindLabel(labels, key);
 }
 
 void Clip::SetLabel(std::string_view key, std::string_view value) {

@@ -27,10 +27,8 @@ std::unique_ptr<Database> OpenDb(const std::string& path, size_t cache = size_t{
 }
 
 std::string Content(const DatabaseClip& c) {
-  for (const Label& l : c.labels) {
-    if (l.key == "content") return l.value;
-  }
-  return "";
+  const std::string* content = FindLabel(c.labels, "content");
+  return content != nullptr ? *content : "";
 }
 
 // Brute force: every eligible clip decoded, features at the reference rate; the shorter curve

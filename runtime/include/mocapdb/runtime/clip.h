@@ -16,6 +16,9 @@ struct Label {
   bool operator==(const Label&) const = default;
 };
 
+// The value of the label with this key, or nullptr (clips and database clips alike).
+const std::string* FindLabel(std::span<const Label> labels, std::string_view key);
+
 // A motion clip: a skeleton and a frames x channels matrix of float32 values.
 //
 // Values are frame-major (values[frame * channel_count + channel]): a frame is one contiguous row,
