@@ -14,6 +14,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
   liblzma-dev libzstd-dev libbz2-dev libfpzip-dev libzfp-dev libblosc-dev  # codec_bench peers
+  libglfw3-dev libimgui-dev libgl-dev    # sample_app: window, UI (with its GLFW/OpenGL3 backends), GL
+  xvfb xauth libgl1-mesa-dri libglx-mesa0  # sample_app's screenshot tests: X server, software GL
 )
 
 missing=()

@@ -120,3 +120,36 @@ add_executable(plugin_tests plugin/plugin_test.cc)
 target_link_libraries(plugin_tests PRIVATE mocapdb_plugin mocapdb::baker mocapdb_test_support
                       GTest::gtest_main mocapdb_warnings)
 gtest_discover_tests(plugin_tests DISCOVERY_TIMEOUT 60)
+
+# The sample app: its state and scene without a window, then screenshots under Xvfb checked for
+# the UI panel and Figure 3's colors (and, as a control, a screenshot without a search has none
+# of those colors). One test at a time uses an X server.
+if(MOCAPDB_BUILD_SAMPLES)
+  add_executable(sample_app_tests sample_app/app_test.cc)
+  target_link_libraries(sample_app_tests PRIVATE mocapdb_sample_core mocapdb::baker
+                        mocapdb_test_support GTest::gtest_main mocapdb_warnings)
+  gtest_discover_tests(sample_app_tests DISCOVERY_TIMEOUT 60)
+
+  add_executable(check_screenshot sample_app/check_screenshot.cc)
+  target_link_libraries(check_screenshot PRIVATE PkgConfig::STB mocapdb_warnings)
+  set(SHOT_DB ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb)
+  function(mocapdb_screenshot_test name args colors)
+    add_test(NAME sample_app.${name} COMMAND ${CMAKE_COMMAND}
+      -DAPP=$<TARGET_FILE:sample_app> -DCHECKER=$<TARGET_FILE:check_screenshot>
+      -DOUT=${CMAKE_CURRENT_BINARY_DIR}/screenshot_${name}.png -DWIDTH=1280 -DHEIGHT=720
+      "-DARGS=${args}" "-DCOLORS=${colors}" ${ARGN}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/sample_app/screenshot_test.cmake)
+    set_tests_properties(sample_app.${name} PROPERTIES FIXTURES_REQUIRED query_db
+                         RESOURCE_LOCK xvfb)
+  endfunction()
+  mocapdb_screenshot_test(search_screenshot
+    "${SHOT_DB};--query;wave_002;--query-frames;10:50;--search;--method;nofilter;--top;6;--time;0.5"
+    "red;blue;green")
+  mocapdb_screenshot_test(file_query_screenshot
+    "${SHOT_DB};--query-file;${PROJECT_SOURCE_DIR}/assets/gltf/kick_004.gltf;--search;--top;2"
+    "red;blue")
+  mocapdb_screenshot_test(no_search_has_no_result_colors "${SHOT_DB};--query;walk_001"
+    "no-red;no-blue;no-green")
+  mocapdb_screenshot_test(bad_database_shows_error "/nonexistent/none.mocapdb" ""
+    "-DEXPECT_STDERR=cannot open database /nonexistent/none.mocapdb")
+endif()

@@ -54,14 +54,7 @@ runtime::Status PrepareQueryArgument(
   *described = query + (clips.size() > 1 ? " (first of " + std::to_string(clips.size()) +
                                                " animations: " + clip.name + ")"
                                          : "");
-  runtime::FeatureJoints joints;
-  if (runtime::Status s = runtime::FindFeatureJoints(clip.skeleton, end_effectors, &joints);
-      !s.ok()) {
-    return runtime::Status::Error(query +
-                                  ": the database cannot match this skeleton: " + s.message());
-  }
-  if (runtime::Status s = runtime::PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time,
-                                                range, db.parameters(), out);
+  if (runtime::Status s = runtime::PrepareQuery(clip, end_effectors, range, db.parameters(), out);
       !s.ok()) {
     return runtime::Status::Error(query + ": " + s.message());
   }

@@ -94,16 +94,35 @@ Status LocalTransformsJob::Run() const {
                       });
 }
 
+Eigen::Affine3f ToMatrix(const JointTransform& t) {
+  Eigen::Affine3f m = Eigen::Affine3f::Identity();
+  m.fromPositionOrientationScale(t.translation, t.rotation, t.scale);
+  return m;
+}
+
+Status LocalToModelJob::Run() const {
+  if (skeleton == nullptr) return Status::Error("LocalToModelJob: no skeleton");
+  const size_t joints = skeleton->joint_count();
+  if (input.size() < joints || output.size() < joints) {
+    return Status::Error("LocalToModelJob: " + std::to_string(joints) + " joints, input holds " +
+                         std::to_string(input.size()) + ", output " +
+                         std::to_string(output.size()));
+  }
+  for (size_t j = 0; j < joints; ++j) {
+    const Eigen::Affine3f m = ToMatrix(input[j]);
+    const int parent = skeleton->parents[j];
+    output[j] = parent < 0 ? m : output[parent] * m;
+  }
+  return Status::Ok();
+}
+
 Status GlobalTransformsJob::Run() const {
   return ForEachFrame(skeleton, values, output.size(), "GlobalTransformsJob",
                       [this](size_t f, std::span<const float> frame) {
                         const int joints = skeleton->joint_count();
                         Eigen::Affine3f* globals = &output[f * joints];
                         for (int j = 0; j < joints; ++j) {
-                          const JointTransform local = LocalTransform(*skeleton, j, frame);
-                          Eigen::Affine3f m = Eigen::Affine3f::Identity();
-                          m.fromPositionOrientationScale(local.translation, local.rotation,
-                                                         local.scale);
+                          const Eigen::Affine3f m = ToMatrix(LocalTransform(*skeleton, j, frame));
                           const int parent = skeleton->parents[j];
                           globals[j] = parent < 0 ? m : globals[parent] * m;
                         }

@@ -19,6 +19,47 @@ Status Frame(const Database& db, uint32_t clip, uint32_t frame,
   return Status::Ok();
 }
 
+// The two frames around `time` and the blend weight between them (time clamped to the clip).
+struct FramePair {
+  uint32_t f0 = 0, f1 = 0;
+  float w = 0;
+};
+FramePair FramesAt(double time, double frame_time, uint32_t frame_count) {
+  const double position =
+      std::clamp(frame_time > 0 ? time / frame_time : 0.0, 0.0, double(frame_count - 1));
+  FramePair p;
+  p.f0 = uint32_t(position);
+  p.f1 = std::min(p.f0 + 1, frame_count - 1);
+  p.w = float(position - p.f0);
+  return p;
+}
+
+// Translation and scale linearly, rotation by slerp (the shorter arc).
+void Blend(const Skeleton& skeleton, std::span<const float> v0, std::span<const float> v1,
+           const FramePair& p, std::span<JointTransform> output) {
+  for (int j = 0; j < skeleton.joint_count(); ++j) {
+    const JointTransform a = LocalTransform(skeleton, j, v0);
+    if (p.f1 == p.f0 || p.w == 0.0f) {
+      output[j] = a;
+      continue;
+    }
+    const JointTransform b = LocalTransform(skeleton, j, v1);
+    output[j].translation = a.translation + p.w * (b.translation - a.translation);
+    output[j].scale = a.scale + p.w * (b.scale - a.scale);
+    output[j].rotation = a.rotation.slerp(p.w, b.rotation);
+  }
+}
+
+Status CheckOutput(const Skeleton& skeleton, size_t outputs, double time) {
+  if (outputs < size_t(skeleton.joint_count())) {
+    return Status::Error("sample: output holds " + std::to_string(outputs) +
+                         " transforms, the skeleton has " + std::to_string(skeleton.joint_count()) +
+                         " joints");
+  }
+  if (std::isnan(time)) return Status::Error("sample: time is NaN");
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status SampleClipJob::Run() const {
@@ -26,33 +67,29 @@ Status SampleClipJob::Run() const {
   if (clip >= db->clips().size()) return Status::Error("sample: no clip " + std::to_string(clip));
   const DatabaseClip& c = db->clips()[clip];
   const Skeleton& skeleton = db->skeletons()[c.skeleton];
-  if (output.size() < size_t(skeleton.joint_count())) {
-    return Status::Error("sample: output holds " + std::to_string(output.size()) +
-                         " transforms, the skeleton has " + std::to_string(skeleton.joint_count()) +
-                         " joints");
-  }
-  if (std::isnan(time)) return Status::Error("sample: time is NaN");
+  if (Status s = CheckOutput(skeleton, output.size(), time); !s.ok()) return s;
   if (c.frame_count == 0) return Status::Error("sample: clip '" + c.name + "' has no frames");
-  const double position =
-      std::clamp(c.frame_time > 0 ? time / c.frame_time : 0.0, 0.0, double(c.frame_count - 1));
-  const uint32_t f0 = uint32_t(position);
-  const uint32_t f1 = std::min(f0 + 1, c.frame_count - 1);
-  const float w = float(position - f0);
+  const FramePair p = FramesAt(time, c.frame_time, c.frame_count);
   std::shared_ptr<const std::vector<float>> b0, b1;
   std::span<const float> v0, v1;
-  if (Status s = Frame(*db, clip, f0, &b0, &v0); !s.ok()) return s;
-  if (Status s = Frame(*db, clip, f1, &b1, &v1); !s.ok()) return s;
-  for (int j = 0; j < skeleton.joint_count(); ++j) {
-    const JointTransform a = LocalTransform(skeleton, j, v0);
-    if (f1 == f0 || w == 0.0f) {
-      output[j] = a;
-      continue;
-    }
-    const JointTransform b = LocalTransform(skeleton, j, v1);
-    output[j].translation = a.translation + w * (b.translation - a.translation);
-    output[j].scale = a.scale + w * (b.scale - a.scale);
-    output[j].rotation = a.rotation.slerp(w, b.rotation);  // takes the shorter arc
+  if (Status s = Frame(*db, clip, p.f0, &b0, &v0); !s.ok()) return s;
+  if (Status s = Frame(*db, clip, p.f1, &b1, &v1); !s.ok()) return s;
+  Blend(skeleton, v0, v1, p, output);
+  return Status::Ok();
+}
+
+Status SampleValuesJob::Run() const {
+  if (skeleton == nullptr) return Status::Error("sample: no skeleton");
+  if (Status s = CheckOutput(*skeleton, output.size(), time); !s.ok()) return s;
+  const size_t channels = skeleton->channel_count();
+  if (channels == 0 || values.empty() || values.size() % channels != 0) {
+    return Status::Error("sample: " + std::to_string(values.size()) +
+                         " values is not a whole, non-zero number of frames of " +
+                         std::to_string(channels) + " channels");
   }
+  const FramePair p = FramesAt(time, frame_time, uint32_t(values.size() / channels));
+  Blend(*skeleton, values.subspan(p.f0 * channels, channels),
+        values.subspan(p.f1 * channels, channels), p, output);
   return Status::Ok();
 }
 

@@ -74,6 +74,16 @@ Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
   return Status::Ok();
 }
 
+Status PrepareQuery(const Clip& clip,
+                    const std::array<std::string, kEndEffectorCount>& end_effectors,
+                    FrameRange range, const DatabaseParameters& parameters, Query* out) {
+  FeatureJoints joints;
+  if (Status s = FindFeatureJoints(clip.skeleton, end_effectors, &joints); !s.ok()) {
+    return Status::Error("the database cannot match this skeleton: " + s.message());
+  }
+  return PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, range, parameters, out);
+}
+
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out) {
   if (clip >= db.clips().size()) return Status::Error("query: no clip " + std::to_string(clip));
   std::shared_ptr<const std::vector<float>> values;

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "mocapdb/runtime/kinematics.h"
+#include "mocapdb/runtime/sampling.h"
 
 namespace mocapdb::runtime {
 namespace {
@@ -173,6 +174,50 @@ TEST(Kinematics, JobsRejectWrongSizes) {
   values.pop_back();
   EXPECT_FALSE((GlobalTransformsJob{&sk, values, enough}).Run().ok());
   EXPECT_FALSE((GlobalTransformsJob{nullptr, values, enough}).Run().ok());
+}
+
+TEST(Kinematics, LocalToModelMatchesGlobalTransforms) {
+  const Skeleton sk =
+      TwoJointSkeleton({ChannelType::kRotationY, ChannelType::kRotationX, ChannelType::kRotationZ},
+                       Vector3f(0.5f, 2, -1));
+  const std::vector<float> values = {1, 2, 3, 30, -45, 60, 10, 20, -80};
+  const auto globals = Globals(sk, values);
+  std::vector<JointTransform> locals(sk.joint_count());
+  ASSERT_TRUE((LocalTransformsJob{&sk, values, locals}).Run().ok());
+  std::vector<Eigen::Affine3f> models(sk.joint_count());
+  ASSERT_TRUE((LocalToModelJob{&sk, locals, models}).Run().ok());
+  for (int j = 0; j < sk.joint_count(); ++j) {
+    EXPECT_TRUE(models[j].matrix().isApprox(globals[j].matrix(), 1e-6f)) << j;
+  }
+  std::vector<Eigen::Affine3f> small(sk.joint_count() - 1);
+  EXPECT_FALSE((LocalToModelJob{&sk, locals, small}).Run().ok());
+}
+
+// In-memory sampling: frames at their times, blends between them, clamps outside the clip.
+TEST(Kinematics, SampleValuesBlendsNeighbourFrames) {
+  const Skeleton sk =
+      TwoJointSkeleton({ChannelType::kRotationZ, ChannelType::kRotationX, ChannelType::kRotationY},
+                       Vector3f(0, 1, 0));
+  const std::vector<float> values = {0, 0, 0, 0, 0, 0, 0,  0, 0,  // frame 0
+                                     2, 4, 6, 0, 0, 0, 0,  0, 0,  // frame 1
+                                     4, 0, 0, 0, 0, 0, 90, 0, 0};
+  std::vector<JointTransform> pose(sk.joint_count());
+  const auto sample = [&](double time) {
+    const Status s = SampleValuesJob{&sk, values, 0.5, time, pose}.Run();
+    EXPECT_TRUE(s.ok()) << s.message();
+  };
+  sample(0.5);  // frame 1 exactly
+  EXPECT_EQ(pose[0].translation, Vector3f(2, 4, 6));
+  sample(0.75);  // halfway to frame 2: translation averaged, the child's Z turn halved
+  EXPECT_TRUE(pose[0].translation.isApprox(Vector3f(3, 2, 3)));
+  EXPECT_NEAR(pose[1].rotation.angularDistance(Eigen::Quaternionf::Identity()), M_PI / 4, 1e-5);
+  sample(100.0);  // clamped to the last frame
+  EXPECT_EQ(pose[0].translation, Vector3f(4, 0, 0));
+  sample(-1.0);
+  EXPECT_EQ(pose[0].translation, Vector3f(0, 0, 0));
+  EXPECT_FALSE(
+      (SampleValuesJob{&sk, std::span<const float>(values).first(10), 0.5, 0, pose}).Run().ok());
+  EXPECT_FALSE((SampleValuesJob{&sk, values, 0.5, std::nan(""), pose}).Run().ok());
 }
 
 }  // namespace

@@ -34,6 +34,18 @@ struct GlobalTransformsJob {
   Status Run() const;
 };
 
+// Model-space transforms from local ones (one pose, parents first), as ozz's LocalToModelJob:
+// what drawing a sampled pose needs. Input: joint_count local transforms; output as many.
+struct LocalToModelJob {
+  const Skeleton* skeleton = nullptr;
+  std::span<const JointTransform> input;
+  std::span<Eigen::Affine3f> output;
+  Status Run() const;
+};
+
+// The matrix T * R * S of a local transform.
+Eigen::Affine3f ToMatrix(const JointTransform& t);
+
 // Local transform of one joint from one frame's channel values (no checks; hot path).
 JointTransform LocalTransform(const Skeleton& skeleton, int joint, std::span<const float> frame);
 

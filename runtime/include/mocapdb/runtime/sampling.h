@@ -22,6 +22,17 @@ struct SampleClipJob {
   Status Run() const;
 };
 
+// The same sampling of frame-major values held in memory (a clip from an importer, a query):
+// values holds frame_count x channel_count floats, frame_time seconds apart.
+struct SampleValuesJob {
+  const Skeleton* skeleton = nullptr;
+  std::span<const float> values;
+  double frame_time = 0;
+  double time = 0;
+  std::span<JointTransform> output;  // at least the skeleton's joint count
+  Status Run() const;
+};
+
 // Decodes the blocks covering [time, time + seconds] into the cache ahead of playback.
 Status PrefetchClip(const Database& db, uint32_t clip, double time, double seconds);
 

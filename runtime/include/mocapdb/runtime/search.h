@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -39,6 +40,12 @@ struct FrameRange {
 Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
                     std::span<const float> values, double frame_time, FrameRange range,
                     const DatabaseParameters& parameters, Query* out);
+// From a clip of any importer: its feature joints found by FindFeatureJoints (a non-empty name
+// in end_effectors overrides the heuristic), then as above. The error says so when the clip's
+// skeleton lacks what the features need (the database cannot match it).
+Status PrepareQuery(const Clip& clip,
+                    const std::array<std::string, kEndEffectorCount>& end_effectors,
+                    FrameRange range, const DatabaseParameters& parameters, Query* out);
 // From a clip of the database (decoded through its cache).
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out);
 

@@ -1,0 +1,151 @@
+#include "scene.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "mocapdb/runtime/sampling.h"
+
+namespace mocapdb::sample {
+
+using runtime::Status;
+
+void Scene::Clear() {
+  tracks_.clear();
+  offsets_.clear();
+  bones_.clear();
+  anchors_.clear();
+  time_ = duration_ = 0;
+  bounds_.setEmpty();
+  ++generation_;
+}
+
+Status Scene::Set(const runtime::Database* db, std::vector<Track> tracks, SyncMode sync) {
+  Clear();
+  db_ = db;
+  tracks_ = std::move(tracks);
+  sync_ = sync;
+  duration_ = tracks_.empty() ? 0.0 : std::max(0.0, tracks_[0].end - tracks_[0].start);
+  offsets_.assign(tracks_.size(), Eigen::Vector3f::Zero());
+  bones_.assign(tracks_.size(), {});
+  anchors_.assign(tracks_.size(), 0);
+  // Lanes along x, as wide as the tallest skeleton, centred on the first track.
+  std::vector<Eigen::AlignedBox3f> boxes(tracks_.size());
+  std::vector<Eigen::Vector3f> start_anchor(tracks_.size());
+  starts_.assign(tracks_.size(), Eigen::Vector3f::Zero());
+  float lane = 0;
+  std::vector<Eigen::Vector3f> joints;
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    if (Status s = FindBones(i); !s.ok()) return s;
+    if (Status s = TrackPose(i, 0.0, &joints); !s.ok()) return s;
+    start_anchor[i] = joints[anchors_[i]];
+    // The figure is what its bones join (a static root far from the body is left out).
+    const std::vector<int32_t>& parents = tracks_[i].skeleton->parents;
+    for (size_t j = 0; j < joints.size(); ++j) {
+      if (!bones_[i][j]) continue;
+      boxes[i].extend(joints[j]);
+      boxes[i].extend(joints[size_t(parents[j])]);
+    }
+    if (boxes[i].isEmpty()) {
+      for (const Eigen::Vector3f& p : joints) boxes[i].extend(p);
+    }
+    lane = std::max(lane, boxes[i].sizes().maxCoeff());
+  }
+  lane = lane > 0 ? lane * 0.9f : 1.0f;
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    const Eigen::Vector3f centre = boxes[i].center();
+    // Query in the middle, results alternating right and left of it.
+    const float slot = i == 0 ? 0.0f : float((i + 1) / 2) * (i % 2 ? 1.0f : -1.0f);
+    offsets_[i] = Eigen::Vector3f(slot * lane - centre.x(), 0.0f, -centre.z());
+    starts_[i] = start_anchor[i] + offsets_[i];
+    bounds_.extend(boxes[i].min() + offsets_[i]);
+    bounds_.extend(boxes[i].max() + offsets_[i]);
+  }
+  return Status::Ok();
+}
+
+void Scene::set_time(double t) { time_ = std::clamp(t, 0.0, duration_); }
+
+void Scene::Advance(double dt, double speed, bool loop) {
+  if (duration_ <= 0) return;
+  time_ += dt * speed;
+  if (loop) {
+    time_ = std::fmod(time_, duration_);
+    if (time_ < 0) time_ += duration_;
+  } else {
+    time_ = std::clamp(time_, 0.0, duration_);
+  }
+}
+
+double Scene::TrackTime(size_t i, double t) const {
+  const Track& k = tracks_[i];
+  if (i == 0 || duration_ <= 0) return k.start + t;
+  if (sync_ == SyncMode::kMatchedRange) return k.start + t * (k.end - k.start) / duration_;
+  return std::min(k.start + t, k.end);
+}
+
+Status Scene::TrackPose(size_t i, double t, std::vector<Eigen::Vector3f>* joints) {
+  const Track& k = tracks_[i];
+  const size_t n = size_t(k.skeleton->joint_count());
+  locals_.resize(n);
+  models_.resize(n);
+  const double at = TrackTime(i, t);
+  if (k.clip >= 0) {
+    const runtime::SampleClipJob job{db_, uint32_t(k.clip), at, locals_};
+    if (Status s = job.Run(); !s.ok()) return s;
+  } else {
+    const runtime::SampleValuesJob job{k.skeleton, k.values, k.frame_time, at, locals_};
+    if (Status s = job.Run(); !s.ok()) return s;
+  }
+  const runtime::LocalToModelJob to_model{k.skeleton, locals_, models_};
+  if (Status s = to_model.Run(); !s.ok()) return s;
+  joints->resize(n);
+  for (size_t j = 0; j < n; ++j) (*joints)[j] = models_[j].translation();
+  return Status::Ok();
+}
+
+Status Scene::FindBones(size_t i) {
+  const Track& k = tracks_[i];
+  const std::vector<int32_t>& parents = k.skeleton->parents;
+  const size_t n = parents.size();
+  std::vector<float> shortest(n, 1e30f), longest(n, 0.0f);
+  std::vector<Eigen::Vector3f> joints;
+  constexpr int kSamples = 9;
+  for (int s = 0; s < kSamples; ++s) {
+    if (Status st = TrackPose(i, duration_ * s / (kSamples - 1), &joints); !st.ok()) return st;
+    for (size_t j = 0; j < n; ++j) {
+      if (parents[j] < 0) continue;
+      const float d = (joints[j] - joints[size_t(parents[j])]).norm();
+      shortest[j] = std::min(shortest[j], d);
+      longest[j] = std::max(longest[j], d);
+    }
+  }
+  bones_[i].assign(n, 0);
+  anchors_[i] = n;
+  for (size_t j = 0; j < n; ++j) {
+    bones_[i][j] = parents[j] >= 0 && longest[j] - shortest[j] <= 0.01f * longest[j];
+    if (bones_[i][j]) anchors_[i] = std::min(anchors_[i], size_t(parents[j]));
+  }
+  if (anchors_[i] == n) anchors_[i] = 0;
+  return Status::Ok();
+}
+
+Status Scene::Evaluate(std::vector<Pose>* poses) {
+  poses->resize(tracks_.size());
+  for (size_t i = 0; i < tracks_.size(); ++i) {
+    Pose& p = (*poses)[i];
+    if (Status s = TrackPose(i, time_, &p.joints); !s.ok()) return s;
+    Eigen::Vector3f offset = offsets_[i];
+    if (in_place && !p.joints.empty()) {
+      // Keep the anchor where it was at the start: lane centre plus its start offset.
+      offset.x() = starts_[i].x() - p.joints[anchors_[i]].x();
+      offset.z() = starts_[i].z() - p.joints[anchors_[i]].z();
+    }
+    for (Eigen::Vector3f& j : p.joints) j += offset;
+    p.parents = &tracks_[i].skeleton->parents;
+    p.bones = &bones_[i];
+    p.color = tracks_[i].color;
+  }
+  return Status::Ok();
+}
+
+}  // namespace mocapdb::sample

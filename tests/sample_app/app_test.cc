@@ -1,0 +1,189 @@
+// The sample app's state and scene, without a window: what the UI's buttons call.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "app.h"
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/runtime/sampling.h"
+#include "test_data.h"
+
+namespace mocapdb::sample {
+namespace {
+
+class SampleApp : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    path_ = ::testing::TempDir() + "/sample_app_assets.mocapdb";
+    baker::BakeStats stats;
+    const runtime::Status s = baker::Bake({testing::Assets("")}, path_, {}, &stats);
+    ASSERT_TRUE(s.ok()) << s.message();
+  }
+  static inline std::string path_;
+};
+
+bool SameColor(Color a, Color b) { return a.r == b.r && a.g == b.g && a.b == b.b; }
+
+TEST_F(SampleApp, BadDatabaseIsReportedNotFatal) {
+  App app;
+  EXPECT_FALSE(app.OpenDatabase("/nonexistent/none.mocapdb"));
+  EXPECT_EQ(app.db(), nullptr);
+  EXPECT_NE(app.error.find("/nonexistent/none.mocapdb"), std::string::npos) << app.error;
+  EXPECT_FALSE(app.RunSearch());  // no database: an error, nothing else
+  EXPECT_TRUE(app.scene().tracks().empty());
+  app.Update(0.1);
+  // A file that is not a database at all.
+  EXPECT_FALSE(app.OpenDatabase(testing::Assets("labels.csv")));
+  EXPECT_NE(app.error.find("labels.csv"), std::string::npos) << app.error;
+  // Then a good one opens and plays its first clip.
+  EXPECT_TRUE(app.OpenDatabase(path_));
+  EXPECT_TRUE(app.error.empty());
+  EXPECT_EQ(app.playing_clip, 0);
+  EXPECT_EQ(app.scene().tracks().size(), 1u);
+}
+
+TEST_F(SampleApp, RangeSearchPlaysQueryAndResultsInFigure3Colors) {
+  App app;
+  ASSERT_TRUE(app.OpenDatabase(path_));
+  const int wave = app.db()->FindClip("wave_002");
+  ASSERT_GE(wave, 0);
+  app.PlayClip(wave);
+  app.source = QuerySource::kClipRange;
+  app.range_begin = 10;
+  app.range_end = 50;
+  app.options.method = runtime::SearchMethod::kNoFilter;  // every clip ranked: more than 3 hits
+  app.options.top_k = 6;
+  ASSERT_TRUE(app.RunSearch()) << app.error;
+  ASSERT_EQ(app.hits().size(), 6u);
+  for (const runtime::SearchHit& h : app.hits()) EXPECT_NE(int(h.clip), wave);  // left out
+  const std::vector<Track>& tracks = app.scene().tracks();
+  ASSERT_EQ(tracks.size(), 7u);
+  EXPECT_TRUE(SameColor(tracks[0].color, kQueryColor));
+  for (size_t i = 1; i < tracks.size(); ++i) {
+    EXPECT_TRUE(SameColor(tracks[i].color, i <= 3 ? kBestColor : kOtherColor)) << i;
+    EXPECT_EQ(tracks[i].clip, int(app.hits()[i - 1].clip));
+  }
+  // The query plays frames [10, 50): 39 frame times.
+  const double ft = app.db()->clips()[size_t(wave)].frame_time;
+  EXPECT_DOUBLE_EQ(app.scene().duration(), 39 * ft);
+
+  // Matched-range sync: at the query's last frame every result is at its last matched frame.
+  Scene& scene = app.scene();
+  scene.set_time(scene.duration());
+  std::vector<Pose> poses;
+  ASSERT_TRUE(scene.Evaluate(&poses).ok());
+  const runtime::SearchHit& best = app.hits()[0];
+  const runtime::DatabaseClip& c = app.db()->clips()[best.clip];
+  const runtime::Skeleton& sk = app.db()->skeletons()[c.skeleton];
+  std::vector<runtime::JointTransform> locals(sk.joint_count());
+  std::vector<Eigen::Affine3f> models(sk.joint_count());
+  ASSERT_TRUE(
+      (runtime::SampleClipJob{app.db(), best.clip, (best.end_frame - 1) * c.frame_time, locals})
+          .Run()
+          .ok());
+  ASSERT_TRUE((runtime::LocalToModelJob{&sk, locals, models}).Run().ok());
+  // Same pose up to the lane offset (a translation): compare bone vectors.
+  for (int j = 1; j < sk.joint_count(); ++j) {
+    const int p = sk.parents[j];
+    if (p < 0) continue;
+    const Eigen::Vector3f expected = models[j].translation() - models[p].translation();
+    const Eigen::Vector3f got = poses[1].joints[j] - poses[1].joints[p];
+    EXPECT_TRUE(got.isApprox(expected, 1e-4f) || (got - expected).norm() < 1e-4f) << j;
+  }
+
+  // Lanes side by side: the start poses' boxes do not overlap along x.
+  scene.set_time(0);
+  ASSERT_TRUE(scene.Evaluate(&poses).ok());
+  std::vector<std::pair<float, float>> spans;
+  for (const Pose& pose : poses) {
+    float lo = 1e30f, hi = -1e30f;
+    for (const Eigen::Vector3f& j : pose.joints) lo = std::min(lo, j.x()), hi = std::max(hi, j.x());
+    spans.push_back({lo, hi});
+  }
+  std::sort(spans.begin(), spans.end());
+  for (size_t i = 1; i < spans.size(); ++i) EXPECT_LT(spans[i - 1].second, spans[i].first) << i;
+
+  // A click on a result plays it alone from its matched frames.
+  app.PlayResult(1);
+  EXPECT_FALSE(app.showing_results);
+  EXPECT_EQ(app.playing_clip, int(app.hits()[1].clip));
+  EXPECT_EQ(app.scene().tracks().size(), 1u);
+  EXPECT_NEAR(app.scene().time(),
+              app.hits()[1].start_frame * app.db()->clips()[app.hits()[1].clip].frame_time, 1e-9);
+}
+
+TEST_F(SampleApp, FileQueryAndImportErrors) {
+  App app;
+  ASSERT_TRUE(app.OpenDatabase(path_));
+  EXPECT_FALSE(app.LoadQueryFile(testing::Assets("labels.csv")));
+  EXPECT_FALSE(app.error.empty());
+  EXPECT_FALSE(app.LoadQueryFile(testing::Assets("bvh/missing.bvh")));
+  ASSERT_TRUE(app.LoadQueryFile(testing::Assets("bvh/kick_002.bvh"))) << app.error;
+  EXPECT_EQ(app.source, QuerySource::kFile);
+  app.options.top_k = 3;
+  ASSERT_TRUE(app.RunSearch()) << app.error;
+  ASSERT_FALSE(app.hits().empty());
+  // The file is the same motion as the database's kick_002 (not left out: it is a file).
+  EXPECT_EQ(app.db()->clips()[app.hits()[0].clip].name, "kick_002");
+  EXPECT_EQ(app.scene().tracks()[0].clip, -1);  // the query plays from the file's values
+  std::vector<Pose> poses;
+  app.Update(0.25);
+  EXPECT_TRUE(app.scene().Evaluate(&poses).ok());
+  // Loading another file stops the scene that plays the old one's values.
+  ASSERT_TRUE(app.LoadQueryFile(testing::Assets("bvh/walk_001.bvh")));
+  EXPECT_TRUE(app.scene().tracks().empty());
+}
+
+TEST_F(SampleApp, PlaybackLoopsOrStopsAtTheEnd) {
+  App app;
+  ASSERT_TRUE(app.OpenDatabase(path_));
+  Scene& scene = app.scene();
+  const double d = scene.duration();
+  ASSERT_GT(d, 0);
+  app.loop = true;
+  app.Update(d + 0.25);
+  EXPECT_NEAR(scene.time(), 0.25, 1e-9);
+  app.loop = false;
+  app.Update(d);
+  EXPECT_DOUBLE_EQ(scene.time(), d);
+  app.speed = -1;  // backwards, clamped at the start
+  app.Update(2 * d);
+  EXPECT_DOUBLE_EQ(scene.time(), 0.0);
+  app.playing = false;
+  app.speed = 1;
+  app.Update(0.5);
+  EXPECT_DOUBLE_EQ(scene.time(), 0.0);
+}
+
+TEST_F(SampleApp, BakesAFolderInTheBackgroundThenOpensIt) {
+  App app;
+  const std::string out = ::testing::TempDir() + "/sample_app_baked.mocapdb";
+  std::remove(out.c_str());
+  app.StartBake(testing::Assets("bvh"), out);
+  for (int i = 0; i < 6000 && app.baking(); ++i) {  // at most a minute
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    app.PollBake();
+  }
+  ASSERT_FALSE(app.baking());
+  ASSERT_NE(app.db(), nullptr) << app.error;
+  EXPECT_EQ(app.db_path(), out);
+  size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(testing::Assets("bvh"))) {
+    files += e.path().extension() == ".bvh";
+  }
+  EXPECT_EQ(app.db()->clips().size(), files);
+  // A folder without motion files fails with a message, and nothing is opened in its place.
+  app.StartBake(testing::Assets("generator"), out + ".2");
+  for (int i = 0; i < 6000 && app.baking(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    app.PollBake();
+  }
+  EXPECT_FALSE(app.error.empty());
+}
+
+}  // namespace
+}  // namespace mocapdb::sample
