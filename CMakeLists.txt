@@ -12,6 +12,9 @@ endif()
 option(MOCAPDB_WERROR "Treat compiler warnings as errors" OFF)
 option(MOCAPDB_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MOCAPDB_BUILD_BENCH "Build the benchmarks (need the comparison compressors)" ON)
+set(MOCAPDB_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, as -fsanitize= takes them: address,undefined or thread")
+option(MOCAPDB_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 option(MOCAPDB_BUILD_SAMPLES "Build the sample app (needs GLFW, Dear ImGui and OpenGL)" ON)
 set(MOCAPDB_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the shared motion data used by integration tests and benchmarks")
@@ -33,6 +36,15 @@ find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+if(MOCAPDB_SANITIZE)
+  add_compile_options(-fsanitize=${MOCAPDB_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${MOCAPDB_SANITIZE})
+endif()
+if(MOCAPDB_BUILD_FUZZERS)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer in every library
+endif()
+
 # Everything can end up in the engine plugin, a shared library.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 add_subdirectory(runtime)
@@ -45,6 +57,10 @@ if(MOCAPDB_BUILD_SAMPLES)
 endif()
 if(MOCAPDB_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+if(MOCAPDB_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(MOCAPDB_BUILD_TESTS)

@@ -13,8 +13,11 @@ target_link_libraries(mocapdb_plugin PRIVATE mocapdb::runtime mocapdb::importers
 # runtime is never shared); exported names from the map; glTF's parser is not needed (BVH only).
 target_link_options(mocapdb_plugin PRIVATE
   -static-libstdc++ -static-libgcc
-  -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/exports.map
-  -Wl,--as-needed -Wl,--no-undefined)
+  -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/exports.map -Wl,--as-needed)
+# With clang's sanitizers the runtime lives in the executable that loads the library.
+if(NOT (MOCAPDB_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang"))
+  target_link_options(mocapdb_plugin PRIVATE -Wl,--no-undefined)
+endif()
 set_target_properties(mocapdb_plugin PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/exports.map)
 
 # A host in plain C that loads the library at run time, as an engine does.
@@ -23,3 +26,7 @@ target_include_directories(mocapdb_c_host PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(mocapdb_c_host PRIVATE ${CMAKE_DL_LIBS} m)
 target_compile_options(mocapdb_c_host PRIVATE -std=c99 -Wall -Wextra -Wpedantic $<$<BOOL:${MOCAPDB_WERROR}>:-Werror>)
 add_dependencies(mocapdb_c_host mocapdb_plugin)
+# A sanitizer owns malloc: the host then leaves it alone (and skips its direct-malloc count).
+if(MOCAPDB_SANITIZE)
+  target_compile_definitions(mocapdb_c_host PRIVATE MOCAPDB_HOST_KEEPS_MALLOC)
+endif()

@@ -16,6 +16,7 @@ PACKAGES=(
   liblzma-dev libzstd-dev libbz2-dev libfpzip-dev libzfp-dev libblosc-dev  # codec_bench peers
   libglfw3-dev libimgui-dev libgl-dev    # sample_app: window, UI (with its GLFW/OpenGL3 backends), GL
   xvfb xauth libgl1-mesa-dri libglx-mesa0  # sample_app's screenshot tests: X server, software GL
+  clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer (and its sanitizer runtimes)
 )
 
 missing=()

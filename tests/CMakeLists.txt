@@ -21,6 +21,7 @@ add_executable(importers_tests
   importers/codec_shared_data_test.cc
   importers/gltf_test.cc
   importers/import_test.cc
+  importers/limits_test.cc
 )
 target_link_libraries(importers_tests PRIVATE mocapdb::importers mocapdb_test_support
                       nlohmann_json::nlohmann_json
@@ -81,10 +82,13 @@ endif()
 # The sources follow .clang-format.
 add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 
-add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/search_test.cc)
+add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/damage_test.cc
+  baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
                       mocapdb_warnings)
+target_compile_definitions(baker_tests PRIVATE MOCAPDB_CLI="$<TARGET_FILE:mocapdb>")
+add_dependencies(baker_tests mocapdb)
 gtest_discover_tests(baker_tests DISCOVERY_TIMEOUT 60)
 
 # The database commands on the bundled assets: bake, info, verify, extract (BVH byte for byte).

@@ -113,6 +113,8 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
             const BakeOptions& options, BakeStats* stats) {
   const auto t_start = Clock::now();
   *stats = BakeStats();
+  // What an earlier bake to this path left when it was killed goes first, even if this one fails.
+  importers::RemoveStaleTemporaries(out_path);
   // Files, in input order (each folder sorted), and their labels.
   std::vector<std::string> files;
   std::vector<importers::LabelTable> tables(inputs.size());
@@ -183,6 +185,26 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
       if (added) templates.push_back(c.record.header_template);
       c.info.format_template = it->second;
     }
+  }
+  // The reader refuses longer strings: refuse them here, naming the file, not write a database
+  // that cannot be opened.
+  for (const BakedClip& c : clips) {
+    const auto check = [&c](const std::string& text, const char* what) {
+      if (text.size() <= fmt::kMaxStringBytes) return Status::Ok();
+      return Status::Error(c.info.source_path + ": " + what + " is " + std::to_string(text.size()) +
+                           " bytes, over the database's limit of " +
+                           std::to_string(fmt::kMaxStringBytes));
+    };
+    Status s = check(c.info.name, "the clip name");
+    for (const runtime::Label& l : c.info.labels) {
+      if (s.ok()) s = check(l.key, "a label key");
+      if (s.ok()) s = check(l.value, "a label value");
+    }
+    for (const std::string& j : c.skeleton.joint_names) {
+      if (s.ok()) s = check(j, "a joint name");
+    }
+    if (s.ok() && c.has_record) s = check(c.record.header_template, "the BVH header");
+    if (!s.ok()) return s;
   }
   const auto t_cluster = Clock::now();
   std::vector<ClusterInput> cluster_inputs;

@@ -352,8 +352,9 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
         pos += format->separator.size();
       }
       size_t end = pos;
+      // A token ends at any blank the reader splits on; \v or \f there break the layout.
       while (end < motion.size() && !IsLayoutBlank(motion[end]) && motion[end] != '\r' &&
-             motion[end] != '\n') {
+             motion[end] != '\n' && motion[end] != '\v' && motion[end] != '\f') {
         ++end;
       }
       const std::string_view token = motion.substr(pos, end - pos);

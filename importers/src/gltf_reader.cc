@@ -64,6 +64,17 @@ class Importer {
     if (a.count > static_cast<size_t>(GltfLimits::kMaxFrames) * 3) {
       return Error(where + ": " + std::to_string(a.count) + " elements is over the limit");
     }
+    if (a.bufferView >= 0) {
+      // The view must hold the elements before memory is committed to them: a tiny file may
+      // claim millions.
+      size_t stride = 0;
+      const unsigned char* data = nullptr;
+      if (Status s = CheckView(where, a.bufferView, a.byteOffset, a.count, comps * comp_size,
+                               &stride, &data);
+          !s.ok()) {
+        return s;
+      }
+    }
     out->assign(a.count * comps, 0.0f);
     if (a.bufferView >= 0) {
       if (Status s = ReadElements(where, a.bufferView, a.byteOffset, a.count, comps, comp_size, ct,
@@ -544,6 +555,15 @@ Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const Skel
     clip->frame_time = 1.0 / options.resample_fps;
     clip->SetLabel("gltf_resampled_fps", ShortestText(options.resample_fps));
   }
+  if (frames > GltfLimits::kMaxFrames) {
+    return im.Error("animation '" + anim.name + "' has " + std::to_string(frames) +
+                    " keyframes, over the limit of " + std::to_string(GltfLimits::kMaxFrames));
+  }
+  if (uint64_t(frames) * channels > GltfLimits::kMaxValues) {
+    return im.Error("animation '" + anim.name + "': " + std::to_string(frames) + " frames x " +
+                    std::to_string(channels) + " channels is over the limit of " +
+                    std::to_string(GltfLimits::kMaxValues) + " values");
+  }
   if (start != 0) clip->SetLabel("gltf_start_time", ShortestText(start));
   clip->frame_count = static_cast<int32_t>(frames);
   clip->values.resize(static_cast<size_t>(frames) * channels);
@@ -566,6 +586,19 @@ Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const Skel
   return Status::Ok();
 }
 
+// External buffers go through ReadFile: regular files only, at most the glTF size limit (a uri
+// naming a device or a huge file is an error, not unbounded memory).
+bool ReadBoundedFile(std::vector<unsigned char>* out, std::string* err, const std::string& path,
+                     void*) {
+  std::string bytes;
+  if (const Status s = ReadFile(path, GltfLimits::kMaxFileBytes, &bytes); !s.ok()) {
+    if (err != nullptr) *err += s.message() + "\n";
+    return false;
+  }
+  out->assign(bytes.begin(), bytes.end());
+  return true;
+}
+
 }  // namespace
 
 Status ReadGltf(std::string_view bytes, const std::string& file_name,
@@ -576,6 +609,8 @@ Status ReadGltf(std::string_view bytes, const std::string& file_name,
   }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(SkipImage, nullptr);
+  loader.SetFsCallbacks({&tinygltf::FileExists, &tinygltf::ExpandFilePath, &ReadBoundedFile,
+                         &tinygltf::WriteWholeFile, nullptr});
   tinygltf::Model model;
   std::string err, warn;
   const std::string base_dir = std::filesystem::path(file_name).parent_path().string();

@@ -11,8 +11,6 @@ using runtime::Status;
 
 namespace {
 
-constexpr uint64_t kMaxCsvBytes = uint64_t{256} << 20;
-
 std::string NormalizedKey(const std::filesystem::path& p) {
   return std::filesystem::weakly_canonical(p).lexically_normal().string();
 }
@@ -68,7 +66,7 @@ std::string LabelsCsvFor(const std::string& input, const std::string& given) {
 
 Status LabelTable::Load(const std::string& csv_path) {
   std::string text;
-  if (Status s = ReadFile(csv_path, kMaxCsvBytes, &text); !s.ok()) return s;
+  if (Status s = ReadFile(csv_path, LabelLimits::kMaxFileBytes, &text); !s.ok()) return s;
   folder_ = std::filesystem::path(csv_path).parent_path().string();
   rows_.clear();
   size_t pos = 0;

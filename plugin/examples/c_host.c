@@ -6,6 +6,7 @@
  * warm, and gives back everything it took.
  *
  * usage: mocapdb_c_host LIBRARY DATABASE CLIP */
+#define _POSIX_C_SOURCE 200112L /* posix_memalign */
 #include <dlfcn.h>
 #include <errno.h>
 #include <math.h>
@@ -15,15 +16,29 @@
 
 #include "mocapdb/mocapdb.h"
 
+#ifdef MOCAPDB_HOST_KEEPS_MALLOC /* sanitizer builds: the sanitizer owns malloc */
+#define HostMalloc malloc
+#define HostFree free
+static void* HostMemalign(size_t alignment, size_t size) {
+  void* p = NULL;
+  if (alignment < sizeof(void*)) alignment = sizeof(void*);
+  return posix_memalign(&p, alignment, size) == 0 ? p : NULL;
+}
+#else
 /* glibc's allocator under the interposed names below. */
+#define HostMalloc __libc_malloc
+#define HostMemalign __libc_memalign
+#define HostFree __libc_free
 extern void* __libc_malloc(size_t size);
 extern void* __libc_calloc(size_t count, size_t size);
 extern void* __libc_realloc(void* pointer, size_t size);
 extern void* __libc_memalign(size_t alignment, size_t size);
 extern void __libc_free(void* pointer);
+#endif
 
 static int g_in_library = 0; /* set around calls into the library */
 static long g_direct = 0;    /* malloc-family calls made while in the library */
+#ifndef MOCAPDB_HOST_KEEPS_MALLOC
 void* malloc(size_t size) {
   if (g_in_library) ++g_direct;
   return __libc_malloc(size);
@@ -42,18 +57,19 @@ int posix_memalign(void** pointer, size_t alignment, size_t size) {
   return *pointer != NULL ? 0 : ENOMEM;
 }
 void free(void* pointer) { __libc_free(pointer); }
+#endif
 
 /* The engine's allocator: counts what the library takes and gives back. */
 static long g_allocs = 0, g_frees = 0;
 static void* EngineAlloc(void* user, size_t size, size_t alignment) {
   (void)user;
   ++g_allocs;
-  return __libc_memalign(alignment, size == 0 ? 1 : size);
+  return HostMemalign(alignment, size == 0 ? 1 : size);
 }
 static void EngineFree(void* user, void* pointer) {
   (void)user;
   if (pointer != NULL) ++g_frees;
-  __libc_free(pointer);
+  HostFree(pointer);
 }
 
 static const mocapdb_api* api;
@@ -116,7 +132,7 @@ int main(int argc, char** argv) {
   DONE();
   printf("playing %s: %u frames, %.3f s, %u joints\n", info.name, info.frame_count, info.duration,
          joints);
-  mocapdb_transform* pose = (mocapdb_transform*)__libc_malloc(sizeof(mocapdb_transform) * joints);
+  mocapdb_transform* pose = (mocapdb_transform*)HostMalloc(sizeof(mocapdb_transform) * joints);
 
   mocapdb_matcher_options options;
   api->default_matcher_options(&options);
@@ -183,7 +199,7 @@ int main(int argc, char** argv) {
          g_allocs, g_frees, g_direct);
   CHECK(g_allocs > 0 && g_allocs == g_frees, "allocations %ld, frees %ld", g_allocs, g_frees);
   CHECK(g_direct == 0, "%ld allocations bypassed the allocator", g_direct);
-  __libc_free(pose);
+  HostFree(pose);
   dlclose(library);
   if (g_failures == 0) printf("c host: all checks passed\n");
   return g_failures == 0 ? 0 : 1;

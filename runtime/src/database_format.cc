@@ -4,8 +4,6 @@
 
 namespace mocapdb::runtime::dbformat {
 
-constexpr uint32_t kMaxJoints = 1u << 16;
-
 void WriteParameters(ByteWriter& w, const DatabaseParameters& p) {
   w.Put<double>(p.acc_threshold);
   w.Put<double>(p.join_threshold);
@@ -43,7 +41,7 @@ void WriteSkeleton(ByteWriter& w, const Skeleton& s) {
 bool ReadSkeleton(ByteReader& r, Skeleton* s) {
   *s = Skeleton();
   const uint32_t joints = r.Get<uint32_t>();
-  if (!r.ok() || joints > kMaxJoints) return false;
+  if (!r.ok() || joints > kMaxSkeletonJoints) return false;
   std::vector<float> t, q, sc;
   for (uint32_t j = 0; j < joints && r.ok(); ++j) {
     std::string name = r.GetString();

@@ -9,6 +9,7 @@
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/runtime/database.h"
+#include "mocapdb/runtime/database_format.h"
 #include "test_data.h"
 
 namespace mocapdb::baker {
@@ -220,6 +221,115 @@ TEST(Database, EndEffectorOverridesReachTheIndex) {
   ASSERT_TRUE(Database::Open(path, {}, &swapped).ok());
   ASSERT_TRUE(Database::Open(Temp("plain.mocapdb"), {}, &plain).ok());
   EXPECT_NE(swapped->clip_indexes()[0].eigenvectors, plain->clip_indexes()[0].eigenvectors);
+}
+
+// docs/limits.md: a string the reader would refuse (over kMaxStringBytes) is refused by the bake,
+// naming the file, and nothing is written; one at the limit bakes and reads back.
+TEST(DatabaseLimits, StringsAtAndPastTheLimit) {
+  const std::string dir = Temp("long_label");
+  std::filesystem::create_directories(dir);
+  std::string bvh;
+  ASSERT_TRUE(importers::ReadFile(testing::Assets("bvh/walk_001.bvh"), 1u << 30, &bvh).ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/walk.bvh", bvh).ok());
+  for (const size_t length : {size_t{runtime::dbformat::kMaxStringBytes},
+                              size_t{runtime::dbformat::kMaxStringBytes} + 1}) {
+    ASSERT_TRUE(importers::WriteFileAtomic(dir + "/labels.csv",
+                                           "file,note\nwalk.bvh," + std::string(length, 'a') + "\n")
+                    .ok());
+    const std::string out = Temp("long_label.mocapdb");
+    std::filesystem::remove(out);
+    BakeStats stats;
+    const runtime::Status s = Bake({dir}, out, {}, &stats);
+    if (length <= runtime::dbformat::kMaxStringBytes) {
+      ASSERT_TRUE(s.ok()) << s.message();
+      std::unique_ptr<Database> db;
+      ASSERT_TRUE(Database::Open(out, {}, &db).ok());
+      const std::string* note = runtime::FindLabel(db->clips()[0].labels, "note");
+      ASSERT_NE(note, nullptr);
+      EXPECT_EQ(note->size(), length);
+    } else {
+      EXPECT_NE(s.message().find("walk.bvh: a label value is"), std::string::npos) << s.message();
+      EXPECT_FALSE(std::filesystem::exists(out));
+    }
+  }
+}
+
+// A copy of a database with `extra` empty sections of unknown tags (a newer writer's, say)
+// added to its table.
+std::string WithExtraSections(const std::string& good, uint32_t extra) {
+  namespace fmt = runtime::dbformat;
+  uint32_t count;
+  std::memcpy(&count, good.data() + 8, 4);
+  const size_t shift = size_t(extra) * fmt::kSectionEntryBytes;
+  const size_t body = fmt::kHeaderBytes + size_t(count) * fmt::kSectionEntryBytes;
+  std::string table = good.substr(fmt::kHeaderBytes, body - fmt::kHeaderBytes);
+  for (uint32_t i = 0; i < count; ++i) {  // the sections move down by the longer table
+    uint64_t offset;
+    std::memcpy(&offset, &table[i * fmt::kSectionEntryBytes + 8], 8);
+    offset += shift;
+    std::memcpy(&table[i * fmt::kSectionEntryBytes + 8], &offset, 8);
+  }
+  const uint64_t size = good.size() + shift;
+  const uint64_t empty_hash = fmt::Hash64({});
+  for (uint32_t i = 0; i < extra; ++i) {
+    char entry[fmt::kSectionEntryBytes] = {};
+    const uint32_t tag = fmt::Tag("XT00") + (i << 24);
+    std::memcpy(entry, &tag, 4);
+    std::memcpy(entry + 8, &size, 8);  // offset: the end of the file; size 0
+    std::memcpy(entry + 24, &empty_hash, 8);
+    table.append(entry, sizeof(entry));
+  }
+  std::string header = good.substr(0, 24);
+  const uint32_t new_count = count + extra;
+  std::memcpy(&header[8], &new_count, 4);
+  std::memcpy(&header[16], &size, 8);
+  const std::string covered = header + table;
+  const uint64_t hash =
+      fmt::Hash64({reinterpret_cast<const uint8_t*>(covered.data()), covered.size()});
+  header.append(reinterpret_cast<const char*>(&hash), 8);
+  return header + table + good.substr(body);
+}
+
+TEST(DatabaseLimits, SectionsAtAndPastTheLimit) {
+  BakeStats stats;
+  const std::string path = Temp("sections.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
+  const std::string good = Bytes(path);
+  uint32_t count;
+  std::memcpy(&count, good.data() + 8, 4);
+  const std::string other = Temp("sections_more.mocapdb");
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(importers::WriteFileAtomic(
+                  other, WithExtraSections(good, runtime::dbformat::kMaxSections - count))
+                  .ok());
+  runtime::Status s = Database::Open(other, {}, &db);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(db->sections().size(), runtime::dbformat::kMaxSections);
+  EXPECT_TRUE(db->VerifySections().ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(
+                  other, WithExtraSections(good, runtime::dbformat::kMaxSections - count + 1))
+                  .ok());
+  s = Database::Open(other, {}, &db);
+  EXPECT_NE(s.message().find("bad section count"), std::string::npos) << s.message();
+}
+
+TEST(DatabaseLimits, SkeletonJointsAtAndPastTheLimit) {
+  namespace fmt = runtime::dbformat;
+  for (const uint32_t joints : {fmt::kMaxSkeletonJoints, fmt::kMaxSkeletonJoints + 1}) {
+    runtime::Skeleton sk;
+    for (uint32_t j = 0; j < joints; ++j) {
+      const runtime::ChannelType x = runtime::ChannelType::kRotationX;
+      sk.AddJoint("j", int(j) - 1, Eigen::Vector3f::Zero(), {&x, 1});
+    }
+    fmt::ByteWriter w;
+    fmt::WriteSkeleton(w, sk);
+    fmt::ByteReader r(w.bytes());
+    runtime::Skeleton back;
+    EXPECT_EQ(fmt::ReadSkeleton(r, &back), joints <= fmt::kMaxSkeletonJoints) << joints;
+    if (joints <= fmt::kMaxSkeletonJoints) {
+      EXPECT_TRUE(back == sk);
+    }
+  }
 }
 
 }  // namespace

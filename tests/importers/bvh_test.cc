@@ -121,6 +121,11 @@ TEST(Bvh, IrregularMotionTextStaysVerbatim) {
   ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n3  4\n", true);
   // One line without the trailing blank the others have.
   ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 3) + "1 2 \n3 4\n5 6 \n", true);
+  // A vertical tab or form feed the reader splits on, before or after a token (found by
+  // fuzz_bvh: the layout took "\v3" for one token).
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n\v3 4\n", true);
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n3 \f4\n", true);
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n3\v 4\n", true);
 }
 
 TEST(Bvh, OddTokensInAFixedFileAreExceptions) {

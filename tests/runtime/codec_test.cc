@@ -273,5 +273,28 @@ TEST(Codec, LinksFollowTheSkeleton) {
   EXPECT_EQ(links.sibling, (std::vector<int32_t>{-1, 0, 1, -1, 3, 4, -1, 6}));
 }
 
+// docs/limits.md: the codec's limits, at the limit and one past.
+TEST(CodecLimits, ChannelsAtAndPastTheLimit) {
+  const uint32_t at = CodecLimits::kMaxChannels;
+  std::vector<float> values(2 * size_t(at));
+  for (size_t i = 0; i < values.size(); ++i) values[i] = float(i % 97) * 0.5f;
+  ExpectBitExact(values, 2, int(at));
+  values.resize(2 * size_t(at + 1));
+  std::vector<uint8_t> blob;
+  const Status s = EncodeClipValues(values, 2, ChainLinks(int(at + 1)), {}, &blob);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("over the limits"), std::string::npos) << s.message();
+}
+
+TEST(CodecLimits, FramesAtAndPastTheLimit) {
+  const uint32_t at = CodecLimits::kMaxFrames;
+  std::vector<float> values(at);
+  for (uint32_t f = 0; f < at; ++f) values[f] = float(f % 1000) * 0.25f;
+  ExpectBitExact(values, at, 1);
+  values.push_back(0.0f);
+  std::vector<uint8_t> blob;
+  EXPECT_FALSE(EncodeClipValues(values, at + 1, ChainLinks(1), {}, &blob).ok());
+}
+
 }  // namespace
 }  // namespace mocapdb::runtime

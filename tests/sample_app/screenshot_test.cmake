@@ -7,6 +7,10 @@ if(NOT XVFB_RUN)
 endif()
 file(REMOVE ${OUT})
 set(ENV{LIBGL_ALWAYS_SOFTWARE} 1)
+# In sanitizer builds: Mesa's driver leaks at exit and is unloaded before LeakSanitizer can name
+# it, so leak checking is off for this process only (ASan's other checks stay on; the app's own
+# state is leak-checked in sample_app_tests).
+set(ENV{ASAN_OPTIONS} "$ENV{ASAN_OPTIONS}:detect_leaks=0")
 execute_process(
   COMMAND ${XVFB_RUN} -a -s "-screen 0 ${WIDTH}x${HEIGHT}x24"
           ${APP} ${ARGS} --width ${WIDTH} --height ${HEIGHT} --screenshot ${OUT}

@@ -16,8 +16,8 @@ constexpr uint32_t kTag = 0x4344434Du;  // "MCDC"
 constexpr uint16_t kVersion = 1;
 constexpr size_t kFixedHeaderBytes = 28;  // then alphas, channel table, block index, data, hash
 constexpr size_t kHashBytes = 8;
-constexpr uint32_t kMaxChannels = 1u << 16;
-constexpr uint32_t kMaxFrames = 10'000'000;
+constexpr uint32_t kMaxChannels = CodecLimits::kMaxChannels;
+constexpr uint32_t kMaxFrames = CodecLimits::kMaxFrames;
 
 // Predictor choices, one per cluster and varying channel.
 constexpr int kAlphaCount = 8;

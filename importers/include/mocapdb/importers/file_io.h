@@ -13,8 +13,14 @@ namespace mocapdb::importers {
 runtime::Status ReadFile(const std::string& path, uint64_t max_bytes, std::string* out);
 
 // Writes to "<path>.tmp-<pid>" in the same folder, flushes it to disk, then renames it over
-// path: readers see the old file or the new one, never a half-written one, and a failed write
-// removes its temporary file.
+// path (and flushes the folder): readers see the old file or the new one, never a half-written
+// one, even if the process is killed; a failed write removes its temporary file. A killed
+// writer's temporary file is removed by the next write to the same path.
 runtime::Status WriteFileAtomic(const std::string& path, std::string_view bytes);
+
+// Removes "<path>.tmp-<pid>" files left by writers that no longer run (killed mid-write). Files
+// of live processes are kept (a pid reused since is taken for alive: the file then waits for a
+// later write).
+void RemoveStaleTemporaries(const std::string& path);
 
 }  // namespace mocapdb::importers

@@ -17,10 +17,14 @@ struct GltfImportOptions {
   double resample_fps = 30.0;
 };
 
+// Input limits (docs/limits.md), each checked before memory is committed to it.
 struct GltfLimits {
   static constexpr int kMaxFrames = 10'000'000;
   static constexpr int kMaxJoints = 4096;
-  static constexpr uint64_t kMaxFileBytes = uint64_t{1} << 30;
+  static constexpr uint64_t kMaxFileBytes = uint64_t{1} << 30;  // the file and each buffer
+  // Frames x channels of one clip (1 GiB of float32): keyframes shared by many channels, or a
+  // long resampled animation, could otherwise ask for far more than the file holds.
+  static constexpr uint64_t kMaxValues = uint64_t{1} << 28;
 };
 
 // Imports every animation of a glTF 2.0 file (.gltf with embedded or external buffers, or .glb)

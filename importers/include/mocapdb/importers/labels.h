@@ -16,6 +16,10 @@ namespace mocapdb::importers {
 // it is a folder that has one, else "" (no labels).
 std::string LabelsCsvFor(const std::string& input, const std::string& given);
 
+struct LabelLimits {
+  static constexpr uint64_t kMaxFileBytes = uint64_t{256} << 20;  // docs/limits.md
+};
+
 class LabelTable {
  public:
   runtime::Status Load(const std::string& csv_path);

@@ -17,6 +17,13 @@ enum class CodecMode : uint8_t {
   kPaper = 1,  // the paper's Alpha Parallelogram Predictor only (Wang et al. 2011, eq. 5)
 };
 
+// Input limits of a compressed clip (docs/limits.md): larger clips are refused by the encoder,
+// and blobs claiming more by the decoder.
+struct CodecLimits {
+  static constexpr uint32_t kMaxChannels = 1u << 16;
+  static constexpr uint32_t kMaxFrames = 10'000'000;
+};
+
 struct CodecOptions {
   CodecMode mode = CodecMode::kBest;
   int cluster_frames = 10;   // t: frames sharing one predictor choice (the paper's cluster)

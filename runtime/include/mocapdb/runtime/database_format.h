@@ -19,7 +19,8 @@ constexpr uint16_t kVersion = 2;          // 2: feature joints in SKEL
 constexpr size_t kHeaderBytes = 32;
 constexpr size_t kSectionEntryBytes = 32;
 constexpr uint32_t kMaxSections = 64;
-constexpr uint32_t kMaxStringBytes = 1u << 20;
+constexpr uint32_t kMaxSkeletonJoints = 1u << 16;  // joints of one skeleton in SKEL
+constexpr uint32_t kMaxStringBytes = 1u << 24;     // names, labels, BVH header templates
 
 constexpr uint32_t Tag(const char (&s)[5]) {
   return uint32_t(uint8_t(s[0])) | uint32_t(uint8_t(s[1])) << 8 | uint32_t(uint8_t(s[2])) << 16 |
@@ -111,7 +112,7 @@ class ByteReader {
   bool GetFloats(size_t count, std::vector<float>* out) {
     if (count > size_t(end_ - p_) / sizeof(float)) return ok_ = false;
     out->resize(count);
-    std::memcpy(out->data(), p_, count * sizeof(float));
+    if (count > 0) std::memcpy(out->data(), p_, count * sizeof(float));  // data() may be null
     p_ += count * sizeof(float);
     return true;
   }

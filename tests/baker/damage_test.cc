@@ -1,0 +1,182 @@
+// Damaged databases: every byte flipped, every truncation. Whatever the damage, open, verify,
+// decode, re-export and search each end in an error with a message, or return exactly what the
+// intact database returns: never a crash, a hang, or wrong data passed off as good.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <optional>
+
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/bvh.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/runtime/search.h"
+#include "test_data.h"
+
+namespace mocapdb::baker {
+namespace {
+
+using runtime::Database;
+using runtime::Status;
+
+std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+
+// What each operation gave: its result serialized, or nullopt for an error.
+struct Outcome {
+  bool opened = false, verified = false;
+  std::vector<std::optional<std::string>> results;
+  size_t errors_without_message = 0;
+};
+
+std::optional<std::string> Keep(const Status& s, std::string result, Outcome* o) {
+  if (s.ok()) return result;
+  if (s.message().empty()) ++o->errors_without_message;
+  return std::nullopt;
+}
+
+Outcome RunAll(const std::string& path) {
+  Outcome o;
+  std::unique_ptr<Database> db;
+  const Status opened = Database::Open(path, {size_t{1} << 20}, &db);
+  o.opened = opened.ok();
+  if (!o.opened) {
+    o.errors_without_message += opened.message().empty();
+    return o;
+  }
+  const Status verified = db->VerifySections();
+  o.verified = verified.ok();
+  o.errors_without_message += !o.verified && verified.message().empty();
+  for (uint32_t c = 0; c < db->clips().size(); ++c) {
+    // Decode (the values' bits), then re-export as BVH text, as `mocapdb extract` does.
+    std::shared_ptr<const std::vector<float>> values;
+    Status s = db->DecodedClip(c, &values);
+    std::string bits;
+    if (s.ok()) bits.assign(reinterpret_cast<const char*>(values->data()), values->size() * 4);
+    o.results.push_back(Keep(s, bits, &o));
+    std::string tpl, text = "not a BVH source";
+    std::vector<uint8_t> record;
+    importers::BvhFormat format;
+    const bool bvh = db->clips()[c].format_template != UINT32_MAX;
+    if (values == nullptr) s = Status::Error("clip not decoded");  // re-export needs the values
+    if (bvh && s.ok()) s = db->ReadFormatRecord(c, &tpl, &record);
+    if (bvh && s.ok()) s = importers::DeserializeBvhFormat(tpl, record, &format);
+    if (bvh && s.ok()) {
+      runtime::Clip clip;
+      clip.skeleton = db->skeletons()[db->clips()[c].skeleton];
+      clip.frame_time = db->clips()[c].frame_time;
+      clip.frame_count = int32_t(db->clips()[c].frame_count);
+      clip.values = *values;
+      s = importers::WriteBvh(clip, format, &text);
+    }
+    o.results.push_back(Keep(s, text, &o));
+    // Search with this clip as the query.
+    runtime::Query query;
+    s = runtime::PrepareQuery(*db, c, {}, &query);
+    std::vector<runtime::SearchHit> hits;
+    runtime::SearchStats stats;
+    runtime::Searcher searcher(*db);
+    runtime::SearchOptions options;
+    options.method = runtime::SearchMethod::kNoFilter;  // every clip decoded and matched
+    if (s.ok()) s = searcher.Search(query, options, &hits, &stats);
+    std::string ranked;
+    for (const runtime::SearchHit& h : hits) {
+      char line[96];
+      std::snprintf(line, sizeof(line), "%u %.9g %u %u;", h.clip, h.dtw, h.start_frame,
+                    h.end_frame);
+      ranked += line;
+    }
+    o.results.push_back(Keep(s, ranked, &o));
+  }
+  return o;
+}
+
+// The damaged outcome is acceptable if nothing it returned as good differs from the intact one.
+void ExpectNoWrongData(const Outcome& good, const Outcome& bad, const std::string& what,
+                       size_t* wrong) {
+  EXPECT_EQ(bad.errors_without_message, 0u) << what;
+  if (!bad.opened) return;
+  if (bad.results.size() != good.results.size()) {
+    ++*wrong;
+    ADD_FAILURE() << what << ": opened with " << bad.results.size() / 3 << " clips, not "
+                  << good.results.size() / 3;
+    return;
+  }
+  for (size_t i = 0; i < bad.results.size(); ++i) {
+    if (bad.results[i].has_value() && *bad.results[i] != *good.results[i]) {
+      ++*wrong;
+      ADD_FAILURE() << what << ": operation " << i << " returned wrong data as good";
+    }
+  }
+}
+
+class DamagedDatabase : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    // Two short clips (the first 20 frames of two bundled ones) keep the sweep quick.
+    const std::string dir = Temp("damage_inputs");
+    std::filesystem::create_directories(dir);
+    for (const char* name : {"walk_001", "wave_002"}) {
+      std::string text;
+      ASSERT_TRUE(
+          importers::ReadFile(testing::Assets(std::string("bvh/") + name + ".bvh"), 1u << 30, &text)
+              .ok());
+      const size_t frames = text.find("Frames:");
+      const size_t motion = text.find('\n', text.find("Frame Time:", frames)) + 1;
+      size_t end = motion;
+      for (int f = 0; f < 20; ++f) end = text.find('\n', end) + 1;
+      const std::string head = text.substr(0, frames) + "Frames: 20\n";
+      const std::string time_line =
+          text.substr(text.find("Frame Time:", frames), motion - text.find("Frame Time:", frames));
+      Write(dir + "/" + name + ".bvh", head + time_line + text.substr(motion, end - motion));
+    }
+    path_ = Temp("damage_base.mocapdb");
+    BakeStats stats;
+    const Status s = Bake({dir}, path_, {}, &stats);
+    ASSERT_TRUE(s.ok()) << s.message();
+    ASSERT_TRUE(importers::ReadFile(path_, 1u << 30, &bytes_).ok());
+    good_ = RunAll(path_);
+    ASSERT_TRUE(good_.opened && good_.verified);
+    for (const auto& r : good_.results) ASSERT_TRUE(r.has_value());
+  }
+  static void Write(const std::string& path, const std::string& bytes) {
+    FILE* f = std::fopen(path.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    ASSERT_EQ(std::fwrite(bytes.data(), 1, bytes.size(), f), bytes.size());
+    std::fclose(f);
+  }
+  static inline std::string path_, bytes_;
+  static inline Outcome good_;
+};
+
+TEST_F(DamagedDatabase, EveryByteFlipped) {
+  const std::string bad_path = Temp("damage_flip.mocapdb");
+  size_t wrong = 0, verified = 0;
+  for (size_t pos = 0; pos < bytes_.size(); ++pos) {
+    std::string bad = bytes_;
+    bad[pos] = char(bad[pos] ^ (1 << (pos % 8)));  // every bit position, across the file
+    Write(bad_path, bad);
+    const Outcome o = RunAll(bad_path);
+    verified += o.opened && o.verified;
+    ExpectNoWrongData(good_, o, "byte " + std::to_string(pos), &wrong);
+  }
+  EXPECT_EQ(verified, 0u) << "flips that verify, of " << bytes_.size();
+  EXPECT_EQ(wrong, 0u);
+}
+
+TEST_F(DamagedDatabase, EveryTruncation) {
+  const std::string bad_path = Temp("damage_cut.mocapdb");
+  size_t wrong = 0, opened = 0;
+  for (size_t length = 0; length < bytes_.size(); ++length) {
+    Write(bad_path, bytes_.substr(0, length));
+    const Outcome o = RunAll(bad_path);
+    opened += o.opened;
+    ExpectNoWrongData(good_, o, "length " + std::to_string(length), &wrong);
+  }
+  // The header records the file size: a shorter file never opens.
+  EXPECT_EQ(opened, 0u);
+  EXPECT_EQ(wrong, 0u);
+}
+
+}  // namespace
+}  // namespace mocapdb::baker
