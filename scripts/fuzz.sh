@@ -12,6 +12,7 @@ TARGETS=("$@")
 if ((${#TARGETS[@]} == 0)); then TARGETS=(bvh gltf codec database); fi
 
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMOCAPDB_WERROR=ON \
+  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" \
   -DMOCAPDB_SANITIZE=address,undefined -DMOCAPDB_BUILD_FUZZERS=ON -DMOCAPDB_BUILD_TESTS=OFF \
   -DMOCAPDB_BUILD_BENCH=OFF -DMOCAPDB_BUILD_SAMPLES=OFF >/dev/null
 cmake --build build-fuzz -j"$(nproc)" --target "${TARGETS[@]/#/fuzz_}"
