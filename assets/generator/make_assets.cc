@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
   for (int m = 0; m < static_cast<int>(std::size(kMotions)); ++m) {
     const std::string motion = mocapdb::assets::MotionName(kMotions[m]);
     for (int take = 0; take < kBvhTakes + 1; ++take) {
-      char take_id[8];
+      char take_id[16];  // room for any int, so -Wformat-truncation has nothing to say
       std::snprintf(take_id, sizeof(take_id), "%03d", take + 1);
       const std::string name = motion + "_" + take_id;
       const auto clip = mocapdb::assets::MakeHumanoidClip(kMotions[m], StyleFor(m, take), name);
