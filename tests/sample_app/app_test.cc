@@ -185,5 +185,22 @@ TEST_F(SampleApp, BakesAFolderInTheBackgroundThenOpensIt) {
   EXPECT_FALSE(app.error.empty());
 }
 
+TEST_F(SampleApp, SampleDatabaseIsBakedOnFirstRunOnly) {
+  const std::string path = ::testing::TempDir() + "/sample_app_first_run.mocapdb";
+  std::filesystem::remove(path);
+  App app;
+  ASSERT_TRUE(app.OpenOrBakeSample(path, testing::Assets(""))) << app.error;
+  ASSERT_NE(app.db(), nullptr);
+  EXPECT_EQ(app.db()->clips().size(), 24u);  // bvh/ and gltf/ of the assets
+  const auto baked = std::filesystem::last_write_time(path);
+  App again;
+  ASSERT_TRUE(again.OpenOrBakeSample(path, "/nonexistent/assets"));  // present: not baked again
+  EXPECT_EQ(std::filesystem::last_write_time(path), baked);
+  // Missing and unbakeable: an error, no database.
+  App none;
+  EXPECT_FALSE(none.OpenOrBakeSample(path + ".none", "/nonexistent/assets"));
+  EXPECT_NE(none.error.find("cannot bake the sample database"), std::string::npos) << none.error;
+}
+
 }  // namespace
 }  // namespace mocapdb::sample
