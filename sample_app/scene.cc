@@ -11,9 +11,7 @@ using runtime::Status;
 
 void Scene::Clear() {
   tracks_.clear();
-  offsets_.clear();
-  bones_.clear();
-  anchors_.clear();
+  placements_.clear();
   time_ = duration_ = 0;
   bounds_.setEmpty();
   ++generation_;
@@ -25,23 +23,20 @@ Status Scene::Set(const runtime::Database* db, std::vector<Track> tracks, SyncMo
   tracks_ = std::move(tracks);
   sync_ = sync;
   duration_ = tracks_.empty() ? 0.0 : std::max(0.0, tracks_[0].end - tracks_[0].start);
-  offsets_.assign(tracks_.size(), Eigen::Vector3f::Zero());
-  bones_.assign(tracks_.size(), {});
-  anchors_.assign(tracks_.size(), 0);
+  placements_.assign(tracks_.size(), {});
   // Lanes along x, as wide as the tallest skeleton, centred on the first track.
   std::vector<Eigen::AlignedBox3f> boxes(tracks_.size());
-  std::vector<Eigen::Vector3f> start_anchor(tracks_.size());
-  starts_.assign(tracks_.size(), Eigen::Vector3f::Zero());
   float lane = 0;
   std::vector<Eigen::Vector3f> joints;
   for (size_t i = 0; i < tracks_.size(); ++i) {
     if (Status s = FindBones(i); !s.ok()) return s;
     if (Status s = TrackPose(i, 0.0, &joints); !s.ok()) return s;
-    start_anchor[i] = joints[anchors_[i]];
+    Placement& place = placements_[i];
+    place.start = joints[place.anchor];
     // The figure is what its bones join (a static root far from the body is left out).
     const std::vector<int32_t>& parents = tracks_[i].skeleton->parents;
     for (size_t j = 0; j < joints.size(); ++j) {
-      if (!bones_[i][j]) continue;
+      if (!place.bones[j]) continue;
       boxes[i].extend(joints[j]);
       boxes[i].extend(joints[size_t(parents[j])]);
     }
@@ -55,10 +50,11 @@ Status Scene::Set(const runtime::Database* db, std::vector<Track> tracks, SyncMo
     const Eigen::Vector3f centre = boxes[i].center();
     // Query in the middle, results alternating right and left of it.
     const float slot = i == 0 ? 0.0f : float((i + 1) / 2) * (i % 2 ? 1.0f : -1.0f);
-    offsets_[i] = Eigen::Vector3f(slot * lane - centre.x(), 0.0f, -centre.z());
-    starts_[i] = start_anchor[i] + offsets_[i];
-    bounds_.extend(boxes[i].min() + offsets_[i]);
-    bounds_.extend(boxes[i].max() + offsets_[i]);
+    Placement& place = placements_[i];
+    place.offset = Eigen::Vector3f(slot * lane - centre.x(), 0.0f, -centre.z());
+    place.start += place.offset;
+    bounds_.extend(boxes[i].min() + place.offset);
+    bounds_.extend(boxes[i].max() + place.offset);
   }
   return Status::Ok();
 }
@@ -119,13 +115,14 @@ Status Scene::FindBones(size_t i) {
       longest[j] = std::max(longest[j], d);
     }
   }
-  bones_[i].assign(n, 0);
-  anchors_[i] = n;
+  Placement& place = placements_[i];
+  place.bones.assign(n, 0);
+  place.anchor = n;
   for (size_t j = 0; j < n; ++j) {
-    bones_[i][j] = parents[j] >= 0 && longest[j] - shortest[j] <= 0.01f * longest[j];
-    if (bones_[i][j]) anchors_[i] = std::min(anchors_[i], size_t(parents[j]));
+    place.bones[j] = parents[j] >= 0 && longest[j] - shortest[j] <= 0.01f * longest[j];
+    if (place.bones[j]) place.anchor = std::min(place.anchor, size_t(parents[j]));
   }
-  if (anchors_[i] == n) anchors_[i] = 0;
+  if (place.anchor == n) place.anchor = 0;
   return Status::Ok();
 }
 
@@ -134,15 +131,16 @@ Status Scene::Evaluate(std::vector<Pose>* poses) {
   for (size_t i = 0; i < tracks_.size(); ++i) {
     Pose& p = (*poses)[i];
     if (Status s = TrackPose(i, time_, &p.joints); !s.ok()) return s;
-    Eigen::Vector3f offset = offsets_[i];
+    const Placement& place = placements_[i];
+    Eigen::Vector3f offset = place.offset;
     if (in_place && !p.joints.empty()) {
-      // Keep the anchor where it was at the start: lane centre plus its start offset.
-      offset.x() = starts_[i].x() - p.joints[anchors_[i]].x();
-      offset.z() = starts_[i].z() - p.joints[anchors_[i]].z();
+      // The anchor stays where it stood at the start, over the ground.
+      offset.x() = place.start.x() - p.joints[place.anchor].x();
+      offset.z() = place.start.z() - p.joints[place.anchor].z();
     }
     for (Eigen::Vector3f& j : p.joints) j += offset;
     p.parents = &tracks_[i].skeleton->parents;
-    p.bones = &bones_[i];
+    p.bones = &place.bones;
     p.color = tracks_[i].color;
   }
   return Status::Ok();

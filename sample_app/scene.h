@@ -81,11 +81,14 @@ class Scene {
 
   const runtime::Database* db_ = nullptr;
   std::vector<Track> tracks_;
-  std::vector<Eigen::Vector3f> offsets_;
-  std::vector<std::vector<uint8_t>> bones_;
-  std::vector<size_t> anchors_;
-  std::vector<Eigen::Vector3f> starts_;  // where each anchor is placed at the start  // per track,
-                                         // the first joint with a bone: its hips or pelvis
+  // Where each track's figure stands.
+  struct Placement {
+    std::vector<uint8_t> bones;  // per joint: drawn as a bone to its parent
+    size_t anchor = 0;           // the first joint with a bone: its hips or pelvis
+    Eigen::Vector3f offset = Eigen::Vector3f::Zero();  // its lane minus its start centre
+    Eigen::Vector3f start = Eigen::Vector3f::Zero();   // where the anchor stands at the start
+  };
+  std::vector<Placement> placements_;
   SyncMode sync_ = SyncMode::kMatchedRange;
   double time_ = 0, duration_ = 0;
   uint64_t generation_ = 0;
