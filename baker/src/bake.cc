@@ -115,6 +115,11 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   *stats = BakeStats();
   // What an earlier bake to this path left when it was killed goes first, even if this one fails.
   importers::RemoveStaleTemporaries(out_path);
+  const runtime::DatabaseParameters& p = options.parameters;
+  const auto fraction = [](double v) { return v >= 0.0 && v <= 1.0; };
+  if (!fraction(p.acc_threshold) || !fraction(p.join_threshold) || !fraction(p.simplify_ratio)) {
+    return Status::Error("bake: AccThr, ClstThr and the simplification ratio must be in [0, 1]");
+  }
   // Files, in input order (each folder sorted), and their labels.
   std::vector<std::string> files;
   std::vector<importers::LabelTable> tables(inputs.size());

@@ -20,7 +20,10 @@ bool ReadParameters(ByteReader& r, DatabaseParameters* p) {
   p->codec.mode = static_cast<CodecMode>(r.Get<uint8_t>());
   p->codec.cluster_frames = r.Get<uint16_t>();
   p->codec.restart_clusters = r.Get<uint16_t>();
-  return r.ok();
+  // Thresholds and the ratio are fractions; anything else (NaN included) is damage.
+  const auto fraction = [](double v) { return v >= 0.0 && v <= 1.0; };
+  return r.ok() && fraction(p->acc_threshold) && fraction(p->join_threshold) &&
+         fraction(p->simplify_ratio) && uint8_t(p->codec.mode) <= uint8_t(CodecMode::kPaper);
 }
 
 void WriteSkeleton(ByteWriter& w, const Skeleton& s) {

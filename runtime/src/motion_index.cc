@@ -176,8 +176,8 @@ void SimplifyCurve(std::span<const float> curve, int dims, double ratio,
     for (uint32_t i = 0; i < n; ++i) kept->push_back(i);
     return;
   }
-  const uint32_t target = std::clamp<uint32_t>(
-      static_cast<uint32_t>(std::ceil(std::clamp(ratio, 0.0, 1.0) * n)), 2u, n);
+  const double r = ratio > 0.0 ? std::min(ratio, 1.0) : 0.0;  // NaN too: keep the ends only
+  const uint32_t target = std::clamp<uint32_t>(static_cast<uint32_t>(std::ceil(r * n)), 2u, n);
   // Farthest frame of (a, b) from the line between a and b, in time: (error, frame).
   auto farthest = [&](uint32_t a, uint32_t b) {
     std::pair<double, uint32_t> best{-1.0, a};

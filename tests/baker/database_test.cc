@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -329,6 +330,19 @@ TEST(DatabaseLimits, SkeletonJointsAtAndPastTheLimit) {
     if (joints <= fmt::kMaxSkeletonJoints) {
       EXPECT_TRUE(back == sk);
     }
+  }
+}
+
+// Parameters outside [0, 1] (NaN included) are refused by the bake, and by the reader as damage
+// (found by fuzz_database: a NaN simplification ratio reached a float-to-int conversion).
+TEST(DatabaseLimits, ParametersAreFractions) {
+  for (const double bad : {-0.1, 1.5, std::nan("")}) {
+    BakeOptions options;
+    options.parameters.simplify_ratio = bad;
+    BakeStats stats;
+    const runtime::Status s =
+        Bake({testing::Assets("bvh/kick_001.bvh")}, Temp("p.mocapdb"), options, &stats);
+    EXPECT_NE(s.message().find("must be in [0, 1]"), std::string::npos) << s.message();
   }
 }
 
