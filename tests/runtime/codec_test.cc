@@ -6,6 +6,7 @@
 #include <random>
 
 #include "mocapdb/runtime/clip_codec.h"
+#include "mocapdb/runtime/database_format.h"  // Hash64, the blob's hash too
 
 namespace mocapdb::runtime {
 namespace {
@@ -125,6 +126,47 @@ TEST(Codec, DecimalFormatChangingMidClip) {
     values[f * 3 + 2] = float(x);
   }
   ExpectBitExact(values, frames, 3);
+}
+
+TEST(Codec, ValuesCrossingDecadesZeroAndBinades) {
+  // Time predictions run on indices inside a class (one decimal exponent and sign, one binade)
+  // and on values across classes: smooth channels that cross them in both directions.
+  const uint32_t frames = 240;
+  const double starts[] = {0.0999, 9.995, 99.97, -0.3, 0.9, 1e-5};
+  const double speeds[] = {1e-6, 1e-4, 2e-3, 3e-3, 2e-3, 1e-7};
+  const char* formats[] = {"%.6g", "%.6g", "%.6g", "%.4f", "float", "%.6g"};
+  const int channels = 6;
+  std::vector<float> values(size_t{frames} * channels);
+  for (uint32_t f = 0; f < frames; ++f) {
+    for (int c = 0; c < channels; ++c) {
+      // Up, then back down across the same boundary, with a wobble.
+      const double x = starts[c] + speeds[c] * (f < frames / 2 ? double(f) : double(frames - f)) +
+                       0.1 * speeds[c] * std::sin(0.7 * f);
+      char text[32];
+      std::snprintf(text, sizeof(text), std::strcmp(formats[c], "float") == 0 ? "%.9g" : formats[c],
+                    x);
+      values[size_t{f} * channels + c] = std::strtof(text, nullptr);
+    }
+  }
+  ExpectBitExact(values, frames, channels);
+  CodecOptions paper;
+  paper.mode = CodecMode::kPaper;
+  ExpectBitExact(values, frames, channels, paper);
+}
+
+TEST(Codec, RefusesOtherFormatVersions) {
+  std::vector<float> values(30);
+  for (size_t i = 0; i < values.size(); ++i) values[i] = float(i) * 0.5f;
+  std::vector<uint8_t> blob;
+  ASSERT_TRUE(EncodeClipValues(values, 10, ChainLinks(3), {}, &blob).ok());
+  blob[4] = 1, blob[5] = 0;  // version 1: frame-major blocks, an older build's
+  const uint64_t h = dbformat::Hash64(std::span(blob).first(blob.size() - 8));
+  std::memcpy(blob.data() + blob.size() - 8, &h, 8);
+  CodecInfo info;
+  const Status s = ReadCodecInfo(blob, &info);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("format version 1, this build reads version 2"), std::string::npos)
+      << s.message();
 }
 
 TEST(Codec, OneFrameZeroFramesAndTinyBlocks) {

@@ -1,5 +1,7 @@
 #include "blob_format.h"
 
+#include <algorithm>
+
 #include "mocapdb/runtime/database_format.h"
 
 #define XXH_INLINE_ALL  // header-only use: the runtime links nothing but the standard library
@@ -124,10 +126,12 @@ Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout) {
   pos += index_bytes;
   layout->data = b + pos;
   layout->data_size = body - pos;
-  // Channel states, the varying channels' list and three frame rows, plus alignment slack.
-  info.scratch_bytes =
-      size_t{info.channel_count} * (sizeof(ChannelState) + sizeof(uint32_t) + 3 * sizeof(float)) +
-      alignof(ChannelState);
+  // Channel headers, the channel order (varying, then constant) and one block of frames (the
+  // partial blocks at a window's ends), plus alignment slack.
+  const size_t block_frames = std::min(info.block_frames, info.frame_count);
+  info.scratch_bytes = size_t{info.channel_count} * (sizeof(ChannelHeader) + sizeof(uint32_t) +
+                                                     block_frames * sizeof(float)) +
+                       alignof(ChannelHeader);
   return Status::Ok();
 }
 

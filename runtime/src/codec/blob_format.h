@@ -12,8 +12,8 @@
 
 namespace mocapdb::runtime::codec {
 
-constexpr uint32_t kTag = 0x4344434Du;  // "MCDC"
-constexpr uint16_t kVersion = 1;
+constexpr uint32_t kTag = 0x4344434Du;    // "MCDC"
+constexpr uint16_t kVersion = 2;          // 2: channel-major blocks, time predictions on indices
 constexpr size_t kFixedHeaderBytes = 28;  // then alphas, channel table, block index, data, hash
 constexpr size_t kHashBytes = 8;
 constexpr uint32_t kMaxChannels = CodecLimits::kMaxChannels;
@@ -91,14 +91,25 @@ struct ChannelHeader {
   uint8_t nibbles[kContexts] = {};
 };
 
-// Decoder state of one channel, kept in the caller's scratch memory.
-struct ChannelState {
-  ChannelHeader h;
-  Models m;
-  int32_t avg;
-  int32_t last_choice;
-  int64_t last_index;
-};
+// The time predictors on indices: the previous index, or the linear extrapolation of the two
+// previous ones when it stays in their class (the classes of i1 and i2 are k1 and k2): values of
+// one class are evenly spaced, so this is the value-domain prediction in exact integer
+// arithmetic. Elsewhere (false) the prediction is made on values and mapped to the nearest index
+// (PredictionIndex).
+inline bool IndexPrediction(NumberSystem ns, int choice, int64_t i1, int64_t i2, int64_t k1,
+                            int64_t k2, int64_t* out) {
+  if (choice == kPredPrevious) {
+    *out = i1;
+    return true;
+  }
+  if (choice != kPredLinear || k1 != k2) return false;
+  int64_t lo, hi;
+  ClassBounds(ns, k1, &lo, &hi);
+  const int64_t p = 2 * i1 - i2;
+  if (p < lo || p > hi) return false;
+  *out = p;
+  return true;
+}
 
 inline void PutVarint(std::vector<uint8_t>* out, uint64_t v) {
   while (v >= 0x80) {

@@ -1,6 +1,8 @@
-// Clip decoder: restart block by restart block, frame by frame, channel by channel (parents
-// before children, as the predictors need). No allocation: all state lives in caller scratch.
+// Clip decoder: restart block by restart block, channel by channel (parents before children, as
+// the predictors need), each channel's frames of the block in one run. No allocation: all state
+// lives in caller scratch.
 
+#include <algorithm>
 #include <cstring>
 
 #include "blob_format.h"
@@ -25,19 +27,86 @@ uint64_t ReadMantissa(BitReader& bits, int n) {
 }
 
 // Returns the residual length n, or -1 for a length outside 0..64 (damaged data).
-int DecodeLength(RangeDecoder& rc, BitReader& bits, ChannelState& s) {
-  const int ref = RefLength(s.avg);
+int DecodeLength(RangeDecoder& rc, BitReader& bits, Models& m, int32_t& avg) {
+  const int ref = RefLength(avg);
   int n = ref;
-  if (rc.DecodeBit(&s.m.p[1])) {
-    const int positive = rc.DecodeBit(&s.m.p[2]);
+  if (rc.DecodeBit(&m.p[1])) {
+    const int positive = rc.DecodeBit(&m.p[2]);
     int a = 1;
-    while (a <= kUnary && rc.DecodeBit(&s.m.p[2 + a])) ++a;
+    while (a <= kUnary && rc.DecodeBit(&m.p[2 + a])) ++a;
     if (a > kUnary) a = kUnary + 1 + static_cast<int>(bits.Read(7));
     n = positive ? ref + a : ref - a;
   }
   if (n < 0 || n > 64) return -1;
-  s.avg = UpdateAverage(s.avg, n);
+  avg = UpdateAverage(avg, n);
   return n;
+}
+
+// Where one block is decoded: frames [first, first + count) at `base`, `stride` floats apart.
+struct BlockFrames {
+  float* base;
+  size_t stride;
+  uint32_t first, count;
+  float& at(uint32_t f, uint32_t c) const { return base[size_t{f - first} * stride + c]; }
+};
+
+// One varying channel through one block: its stream is contiguous (channel-major), its parent
+// and sibling, lower channels, are already decoded.
+Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
+                     const BlockFrames& out, RangeDecoder& rc, BitReader& bits) {
+  Models m;
+  for (int k = 0; k < kContexts; ++k) m.p[k] = ProbFromNibble(h.nibbles[k]);
+  int32_t avg = h.start_length << 4;
+  int choice = h.default_choice;
+  const bool paper = L.info.mode == CodecMode::kPaper;
+  const uint32_t t = L.cluster_frames;
+  int64_t i1 = 0, i2 = 0, k1 = 0, k2 = 0;  // the two previous indices and their classes
+  for (uint32_t f = out.first; f < out.first + out.count; ++f) {
+    if (f % t == 0) {
+      if (paper) {
+        choice = h.parent >= 0 ? kPredParent + static_cast<int>(bits.Read(3)) : kPredPrevious;
+      } else if (rc.DecodeBit(&m.p[0])) {
+        choice = static_cast<int>(bits.Read(kChoiceBits));
+      }
+      if (choice >= kPredCount || (NeedsParent(choice) && h.parent < 0) ||
+          (NeedsSibling(choice) && h.sibling < 0)) {
+        return Corrupt("predictor choice", f);
+      }
+    }
+    int64_t index;
+    if (f == out.first) {
+      const int n = static_cast<int>(bits.Read(7));
+      if (n > 64) return Corrupt("restart value", f);
+      index = static_cast<int64_t>(static_cast<uint64_t>(h.ref) +
+                                   static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
+    } else {
+      int64_t predicted;
+      if (!IndexPrediction(h.ns, choice, i1, i2, k1, k2, &predicted)) {
+        // The second frame of a block sees its first frame as both previous frames.
+        const uint32_t f2 = f - out.first >= 2 ? f - 2 : f - 1;
+        Neighbourhood nb{out.at(f - 1, c), out.at(f2, c), 0, 0, 0, 0, 0};
+        if (h.parent >= 0) {
+          const uint32_t p = uint32_t(h.parent);
+          nb.p0 = out.at(f, p), nb.p1 = out.at(f - 1, p), nb.p2 = out.at(f2, p);
+        }
+        if (h.sibling >= 0) {
+          nb.s0 = out.at(f, uint32_t(h.sibling)), nb.s1 = out.at(f - 1, uint32_t(h.sibling));
+        }
+        predicted = PredictionIndex(h.ns, Predict(choice, nb, L.alphas), i1);
+      }
+      const int n = DecodeLength(rc, bits, m, avg);
+      if (n < 0) return Corrupt("residual length", f);
+      index = static_cast<int64_t>(static_cast<uint64_t>(predicted) +
+                                   static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
+    }
+    int64_t k;
+    if (!IndexToFloat(h.ns, index, &out.at(f, c), &k)) return Corrupt("value out of range", f);
+    if (f == out.first) {
+      i1 = index, k1 = k;
+    }
+    i2 = i1, k2 = k1, i1 = index, k1 = k;
+  }
+  return Status::Ok();
 }
 
 }  // namespace
@@ -55,33 +124,29 @@ Status DecodeFramesJob::Run() const {
   if (scratch.size() < L.info.scratch_bytes) return Status::Error("decode: scratch too small");
   if (frame_count == 0) return Status::Ok();
 
-  // Carve the scratch memory.
+  // Carve the scratch memory: headers, channel order (varying first, then constant), one block.
   uint8_t* base = scratch.data();
-  base += (alignof(ChannelState) - reinterpret_cast<uintptr_t>(base) % alignof(ChannelState)) %
-          alignof(ChannelState);
-  ChannelState* states = reinterpret_cast<ChannelState*>(base);
-  uint32_t* varying = reinterpret_cast<uint32_t*>(states + C);
-  float* rows = reinterpret_cast<float*>(varying + C);
+  base += (alignof(ChannelHeader) - reinterpret_cast<uintptr_t>(base) % alignof(ChannelHeader)) %
+          alignof(ChannelHeader);
+  ChannelHeader* headers = reinterpret_cast<ChannelHeader*>(base);
+  uint32_t* order = reinterpret_cast<uint32_t*>(headers + C);
+  float* block = reinterpret_cast<float*>(order + C);
 
   const uint8_t* p = L.channel_table;
   const uint8_t* table_end = L.block_index;
-  uint32_t varying_count = 0;
+  uint32_t varying_count = 0, constant_count = 0;
   for (uint32_t c = 0; c < C; ++c) {
-    ChannelHeader& h = states[c].h;
-    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), &h)) {
+    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), &headers[c])) {
       return Status::Error("compressed clip is damaged: channel table entry " + std::to_string(c));
     }
-    if (h.ns.system == System::kConstant) {
-      const uint32_t bits = static_cast<uint32_t>(h.ref);
-      for (int r = 0; r < 3; ++r) std::memcpy(&rows[r * C + c], &bits, 4);
+    if (headers[c].ns.system == System::kConstant) {
+      order[C - 1 - constant_count++] = c;
     } else {
-      varying[varying_count++] = c;
+      order[varying_count++] = c;
     }
   }
   if (p != table_end) return Status::Error("compressed clip is damaged: channel table size");
 
-  const uint32_t t = L.cluster_frames;
-  const bool paper = L.info.mode == CodecMode::kPaper;
   const uint32_t last = first_frame + frame_count;
   for (uint32_t b = first_frame / B; b * B < last; ++b) {
     const uint32_t r0 = GetLE<uint32_t>(L.block_index + 4 * b);
@@ -90,60 +155,24 @@ Status DecodeFramesJob::Run() const {
     if (!(r0 <= raw && raw <= r1 && r1 <= L.data_size)) return Corrupt("block index", b * B);
     RangeDecoder rc(L.data + r0, raw - r0);
     BitReader bits(L.data + raw, r1 - raw);
-    for (uint32_t i = 0; i < varying_count; ++i) {
-      ChannelState& s = states[varying[i]];
-      for (int k = 0; k < kContexts; ++k) s.m.p[k] = ProbFromNibble(s.h.nibbles[k]);
-      s.avg = s.h.start_length << 4;
-      s.last_choice = s.h.default_choice;
+    // A block inside the window is decoded in place; one that sticks out goes through scratch.
+    const uint32_t f0 = b * B, f1 = std::min(F, f0 + B);
+    const bool inside = f0 >= first_frame && f1 <= last;
+    const BlockFrames frames{inside ? &output[size_t{f0 - first_frame} * C] : block, C, f0,
+                             f1 - f0};
+    for (uint32_t i = 0; i < constant_count; ++i) {
+      const uint32_t c = order[C - 1 - i];
+      const uint32_t bits_of_value = static_cast<uint32_t>(headers[c].ref);
+      for (uint32_t f = f0; f < f1; ++f) std::memcpy(&frames.at(f, c), &bits_of_value, 4);
     }
-    const uint32_t f_end = std::min(last, (b + 1) * B);
-    for (uint32_t f = b * B; f < f_end; ++f) {
-      const uint32_t tb = f - b * B;
-      float* row = rows + (f % 3) * C;
-      const float* row1 = rows + ((f + 2) % 3) * C;
-      const float* row2 = tb >= 2 ? rows + ((f + 1) % 3) * C : row1;
-      if (f % t == 0) {
-        for (uint32_t i = 0; i < varying_count; ++i) {
-          ChannelState& s = states[varying[i]];
-          int choice = s.last_choice;
-          if (paper) {
-            choice = s.h.parent >= 0 ? kPredParent + static_cast<int>(bits.Read(3)) : kPredPrevious;
-          } else if (rc.DecodeBit(&s.m.p[0])) {
-            choice = static_cast<int>(bits.Read(kChoiceBits));
-          }
-          if (choice >= kPredCount || (NeedsParent(choice) && s.h.parent < 0) ||
-              (NeedsSibling(choice) && s.h.sibling < 0)) {
-            return Corrupt("predictor choice", f);
-          }
-          s.last_choice = choice;
-        }
-      }
-      for (uint32_t i = 0; i < varying_count; ++i) {
-        const uint32_t c = varying[i];
-        ChannelState& s = states[c];
-        int64_t index;
-        if (tb == 0) {
-          const int n = static_cast<int>(bits.Read(7));
-          if (n > 64) return Corrupt("restart value", f);
-          index = static_cast<int64_t>(static_cast<uint64_t>(s.h.ref) +
-                                       static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
-        } else {
-          Neighbourhood h{row1[c], row2[c], 0, 0, 0, 0, 0};
-          if (s.h.parent >= 0)
-            h.p0 = row[s.h.parent], h.p1 = row1[s.h.parent], h.p2 = row2[s.h.parent];
-          if (s.h.sibling >= 0) h.s0 = row[s.h.sibling], h.s1 = row1[s.h.sibling];
-          const int64_t predicted =
-              PredictionIndex(s.h.ns, Predict(s.last_choice, h, L.alphas), s.last_index);
-          const int n = DecodeLength(rc, bits, s);
-          if (n < 0) return Corrupt("residual length", f);
-          index = static_cast<int64_t>(static_cast<uint64_t>(predicted) +
-                                       static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
-        }
-        if (!IndexToFloat(s.h.ns, index, &row[c])) return Corrupt("value out of range", f);
-        s.last_index = index;
-      }
-      if (f >= first_frame)
-        std::memcpy(&output[size_t{f - first_frame} * C], row, C * sizeof(float));
+    for (uint32_t i = 0; i < varying_count; ++i) {
+      const uint32_t c = order[i];
+      if (Status s = DecodeChannel(L, headers[c], c, frames, rc, bits); !s.ok()) return s;
+    }
+    if (!inside) {
+      const uint32_t from = std::max(f0, first_frame), to = std::min(f1, last);
+      std::memcpy(&output[size_t{from - first_frame} * C], &frames.at(from, 0),
+                  size_t{to - from} * C * sizeof(float));
     }
   }
   return Status::Ok();

@@ -200,6 +200,14 @@ struct Encoder {
 
   void ComputeResiduals() {
     residual.assign(index.size(), 0);
+    std::vector<int64_t> cls(index.size(), 0);  // IndexClass of every value, as the decoder has it
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (!varying(c)) continue;
+      for (uint32_t f = 0; f < frames; ++f) {
+        const size_t i = size_t{f} * channels + c;
+        cls[i] = IndexClass(headers[c].ns, index[i]);
+      }
+    }
     const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
     for (uint32_t f = 0; f < frames; ++f) {
       for (uint32_t c = 0; c < channels; ++c) {
@@ -210,8 +218,15 @@ struct Encoder {
           continue;
         }
         const int ch = choice[size_t{f / t} * channels + c];
-        const double pred = Predict(ch, Around(f, c), alphas);
-        residual[i] = index[i] - PredictionIndex(headers[c].ns, pred, index[i - channels]);
+        const NumberSystem ns = headers[c].ns;
+        // The second frame of a block sees its first frame as both previous frames.
+        const size_t i2 = f % block_frames >= 2 ? i - 2 * channels : i - channels;
+        int64_t predicted;
+        if (!IndexPrediction(ns, ch, index[i - channels], index[i2], cls[i - channels], cls[i2],
+                             &predicted)) {
+          predicted = PredictionIndex(ns, Predict(ch, Around(f, c), alphas), index[i - channels]);
+        }
+        residual[i] = index[i] - predicted;
       }
     }
   }
@@ -329,10 +344,11 @@ struct Encoder {
     }
     const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
     const uint32_t f_end = std::min(frames, (b + 1) * block_frames);
-    for (uint32_t f = b * block_frames; f < f_end; ++f) {
-      if (f % t == 0) {
-        for (uint32_t c = 0; c < channels; ++c) {
-          if (!varying(c)) continue;
+    // Channel-major: each channel's frames of the block in one run, as the decoder reads them.
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (!varying(c)) continue;
+      for (uint32_t f = b * block_frames; f < f_end; ++f) {
+        if (f % t == 0) {
           const int ch = choice[size_t{f / t} * channels + c];
           if (options.mode == CodecMode::kPaper) {
             // As published: the alpha table index, 3 bits, for channels with a parent.
@@ -349,11 +365,8 @@ struct Encoder {
           }
           last[c] = ch;
         }
-      }
-      for (uint32_t c = 0; c < channels; ++c) {
-        if (!varying(c)) continue;
         const int64_t r = residual[size_t{f} * channels + c];
-        if (f % block_frames == 0) {  // restart frame: from the channel's reference, 6-bit length
+        if (f % block_frames == 0) {  // restart frame: from the channel's reference, 7-bit length
           const uint64_t z = ZigZag(r);
           const int n = BitLength(z);
           bits.Write(static_cast<uint64_t>(n), 7);

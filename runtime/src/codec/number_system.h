@@ -146,25 +146,31 @@ inline int64_t FloatBitsIndex(float value) {
 
 }  // namespace detail
 
-// The float an index stands for (false for an index outside the system's range).
-inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value) {
+// The float an index stands for (false for an index outside the system's range), and the
+// index's class: the values of one class are evenly spaced (a decimal exponent and sign of a
+// general system, a sign of a fixed one, a binade of float bits), so that in one class a time
+// prediction is exact integer arithmetic on indices.
+inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value, int64_t* cls) {
   using namespace detail;  // NOLINT
   if (ns.system == System::kFloatBits) {
     if (index < 0 || index > 0xFFFFFFFFll) return false;
     const uint32_t m = static_cast<uint32_t>(index);
     const uint32_t u = (m & 0x80000000u) ? (m & 0x7FFFFFFFu) : ~m;
     std::memcpy(value, &u, 4);
+    *cls = index >> 23;
     return true;
   }
   const bool negative = index < 0;
   const int64_t magnitude = negative ? -(index + 1) : index;
   float v = 0;
+  int64_t k = 0;
   if (ns.system == System::kGeneral) {
     if (magnitude > 0) {
-      int64_t cls = 0, offset = 0;
-      SplitClass(ns.digits, magnitude - 1, &cls, &offset);
-      if (cls > kMaxExp10 - kMinExp10) return false;
-      v = DecimalToFloat(offset + kPow10i[ns.digits - 1], static_cast<int>(cls) + kMinExp10);
+      int64_t offset = 0;
+      SplitClass(ns.digits, magnitude - 1, &k, &offset);
+      if (k > kMaxExp10 - kMinExp10) return false;
+      v = DecimalToFloat(offset + kPow10i[ns.digits - 1], static_cast<int>(k) + kMinExp10);
+      ++k;
     }
   } else if (ns.system == System::kFixed) {
     if (magnitude >= (int64_t{1} << 52)) return false;
@@ -173,7 +179,37 @@ inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value) {
     return false;
   }
   *value = negative ? -v : v;
+  *cls = negative ? -k - 1 : k;
   return true;
+}
+inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value) {
+  int64_t cls;
+  return IndexToFloat(ns, index, value, &cls);
+}
+// The class alone (IndexToFloat); an index out of range has none that matters (-1).
+inline int64_t IndexClass(NumberSystem ns, int64_t index) {
+  float value;
+  int64_t cls;
+  return IndexToFloat(ns, index, &value, &cls) ? cls : -1;
+}
+
+// The indices of class `cls` (as IndexToFloat gives it): [lo, hi].
+inline void ClassBounds(NumberSystem ns, int64_t cls, int64_t* lo, int64_t* hi) {
+  using namespace detail;  // NOLINT
+  if (ns.system == System::kFloatBits) {
+    *lo = cls * (int64_t{1} << 23), *hi = *lo + (int64_t{1} << 23) - 1;
+    return;
+  }
+  const bool negative = cls < 0;
+  const int64_t k = negative ? -cls - 1 : cls;  // class of the magnitude
+  int64_t m_lo = 0, m_hi = 0;                   // its magnitudes
+  if (ns.system == System::kGeneral) {
+    if (k > 0) m_lo = (k - 1) * ClassSize(ns.digits) + 1, m_hi = k * ClassSize(ns.digits);
+  } else {
+    m_hi = (int64_t{1} << 52) - 1;
+  }
+  *lo = negative ? -m_hi - 1 : m_lo;
+  *hi = negative ? -m_lo - 1 : m_hi;
 }
 
 // Index of the representable value nearest a prediction (any double; non-finite -> fallback).
