@@ -40,6 +40,12 @@ ChannelLinks ChannelLinks::FromSkeleton(const Skeleton& sk) {
 
 namespace {
 
+// Estimated bits a parent or sibling predictor must save over a cluster to be chosen over the
+// time predictors. The estimate (residual bit lengths) is rough, and small gains did not survive
+// coding: on bandai1 and bandai2-normal 6 to 10 gave the smallest files (0.15% and 0.2% smaller
+// than 0), 40 and more the time predictors' size.
+constexpr int kLinkedPredictorPenalty = 10;
+
 struct Encoder {
   std::span<const float> values;
   uint32_t frames = 0;
@@ -188,7 +194,8 @@ struct Encoder {
           }
           int best_cost = 1 << 30;
           for (int cand : candidates) {
-            const int cost = costs[cand] - (cand == last ? 3 : 0);
+            const int cost = costs[cand] - (cand == last ? 3 : 0) +
+                             (cand > kPredLinear ? kLinkedPredictorPenalty : 0);
             if (cost < best_cost) best_cost = cost, best = cand;
           }
         }
