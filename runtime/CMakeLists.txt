@@ -4,6 +4,7 @@ add_library(mocapdb_runtime
   src/database.cc
   src/database_format.cc
   src/dtw.cc
+  src/feature_bounds.cc
   src/codec/blob_format.cc
   src/codec/clip_decoder.cc
   src/codec/clip_encoder.cc

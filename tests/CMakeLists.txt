@@ -9,7 +9,8 @@ target_compile_definitions(mocapdb_test_support INTERFACE
   MOCAPDB_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
 
 add_executable(runtime_tests runtime/codec_test.cc runtime/kinematics_test.cc
-  runtime/motion_index_test.cc runtime/skeleton_test.cc runtime/dtw_test.cc)
+  runtime/motion_index_test.cc runtime/skeleton_test.cc runtime/dtw_test.cc
+  runtime/feature_bounds_test.cc)
 target_link_libraries(runtime_tests PRIVATE mocapdb::runtime mocapdb_test_support GTest::gtest_main
                       mocapdb_warnings)
 gtest_discover_tests(runtime_tests DISCOVERY_TIMEOUT 60)

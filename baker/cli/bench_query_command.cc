@@ -41,7 +41,8 @@ struct ConfigResult {
   double map = 0;                         // mean AP@10
   double top5_overlap = 0;                // share of nofilter's top 5 found in this top 5
   std::vector<double> latency_ms;         // per query
-  double candidates = 0, matched = 0, decode_ms = 0, features_ms = 0, dtw_ms = 0, filter_ms = 0;
+  double candidates = 0, matched = 0, bounded = 0, decode_ms = 0, features_ms = 0, dtw_ms = 0,
+         filter_ms = 0, bounds_ms = 0;
   size_t queries = 0;
 };
 
@@ -127,6 +128,8 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
       r.latency_ms.push_back(st.total_ms);
       r.candidates += st.clips_passed;
       r.matched += st.clips_matched;
+      r.bounded += st.clips_bounded;
+      r.bounds_ms += st.bounds_ms;
       r.decode_ms += st.decode_ms;
       r.features_ms += st.features_ms;
       r.dtw_ms += st.dtw_ms;
@@ -165,7 +168,7 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
     r.map /= nq;
     r.top5_overlap /= nq;
     r.candidates /= nq, r.matched /= nq, r.decode_ms /= nq, r.features_ms /= nq;
-    r.dtw_ms /= nq, r.filter_ms /= nq;
+    r.dtw_ms /= nq, r.filter_ms /= nq, r.bounded /= nq, r.bounds_ms /= nq;
   }
   return runtime::Status::Ok();
 }
@@ -279,16 +282,16 @@ void PrintSet(const SetResult& s) {
     for (int k : kReportedK) std::printf("  P@%-2d  R@%-2d", k, k);
     std::printf("   MAP  top5/nf");
   }
-  std::printf("  p50 ms  p99 ms  cand  dtw'd  filt ms  dec ms  feat ms  dtw ms\n");
+  std::printf("  p50 ms  p99 ms  cand  dtw'd  filt ms  bnd ms  dec ms  feat ms  dtw ms\n");
   for (const ConfigResult& r : s.configs) {
     std::printf("%-26s", r.name.c_str());
     if (s.evaluated) {
       for (int k : kReportedK) std::printf(" %5.3f %5.3f", r.precision[k - 1], r.recall[k - 1]);
       std::printf(" %5.3f %7.3f", r.map, r.top5_overlap);
     }
-    std::printf(" %7.3f %7.3f %5.1f %6.1f %8.3f %7.3f %8.3f %7.3f\n", Percentile(r.latency_ms, 0.5),
-                Percentile(r.latency_ms, 0.99), r.candidates, r.matched, r.filter_ms, r.decode_ms,
-                r.features_ms, r.dtw_ms);
+    std::printf(" %7.3f %7.3f %5.1f %6.1f %8.3f %7.3f %7.3f %8.3f %7.3f\n",
+                Percentile(r.latency_ms, 0.5), Percentile(r.latency_ms, 0.99), r.candidates,
+                r.matched, r.filter_ms, r.bounds_ms, r.decode_ms, r.features_ms, r.dtw_ms);
   }
 }
 
@@ -300,11 +303,13 @@ nlohmann::json SetJson(const SetResult& s) {
                          {{"p50", Percentile(r.latency_ms, 0.5)},
                           {"p99", Percentile(r.latency_ms, 0.99)},
                           {"mean_filters", r.filter_ms},
+                          {"mean_bounds", r.bounds_ms},
                           {"mean_decode", r.decode_ms},
                           {"mean_features", r.features_ms},
                           {"mean_dtw", r.dtw_ms}}},
                         {"mean_candidates", r.candidates},
-                        {"mean_matched", r.matched}};
+                        {"mean_matched", r.matched},
+                        {"mean_bounded", r.bounded}};
     if (s.evaluated) {
       m["precision_at"] = r.precision;
       m["recall_at"] = r.recall;

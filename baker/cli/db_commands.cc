@@ -212,6 +212,8 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_option("out", bake->out, "Database file to write")->required();
   b->add_option("inputs", bake->inputs, "Motion files (.bvh, .gltf, .glb) or folders")->required();
   b->add_option("--labels", bake->options.labels_csv, "Labels CSV (file,<key>,...)");
+  b->add_flag("!--no-feature-bounds", bake->options.feature_bounds,
+              "Leave out the feature boxes that let searches skip decoding (a smaller database)");
   b->add_option("--threads", bake->options.threads, "Worker threads (default: one per core)")
       ->check(CLI::Range(0, 256));
   b->add_option("--end-effectors", bake->end_effectors,

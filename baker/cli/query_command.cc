@@ -80,6 +80,7 @@ nlohmann::json SearchJson(const runtime::Database& db, const std::vector<runtime
           {"timings_ms",
            {{"group_filter", st.group_filter_ms},
             {"clip_filter", st.clip_filter_ms},
+            {"bounds", st.bounds_ms},
             {"decode", st.decode_ms},
             {"features", st.features_ms},
             {"dtw", st.dtw_ms},
@@ -89,7 +90,8 @@ nlohmann::json SearchJson(const runtime::Database& db, const std::vector<runtime
             {"groups_total", st.groups},
             {"clips", st.clips_passed},
             {"clips_scored", st.clips_scored},
-            {"clips_matched", st.clips_matched}}},
+            {"clips_matched", st.clips_matched},
+            {"clips_bounded", st.clips_bounded}}},
           {"dtw_windows",
            {{"total", st.dtw.windows},
             {"pruned_lb_kim", st.dtw.pruned_kim},
@@ -195,11 +197,12 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
                   h.end_frame);
     }
     std::printf(
-        "groups %u/%u, clips %u/%u scored, %u matched by DTW; %.3f ms (filters %.3f, decode "
-        "%.3f, features %.3f, DTW %.3f)\n",
+        "groups %u/%u, clips %u/%u scored, %u matched by DTW, %u skipped by their bounds; %.3f ms "
+        "(filters %.3f, bounds %.3f, decode %.3f, features %.3f, DTW %.3f)\n",
         stats.groups_passed, stats.groups, stats.clips_passed, stats.clips_scored,
-        stats.clips_matched, stats.total_ms, stats.group_filter_ms + stats.clip_filter_ms,
-        stats.decode_ms, stats.features_ms, stats.dtw_ms);
+        stats.clips_matched, stats.clips_bounded, stats.total_ms,
+        stats.group_filter_ms + stats.clip_filter_ms, stats.bounds_ms, stats.decode_ms,
+        stats.features_ms, stats.dtw_ms);
   });
 }
 

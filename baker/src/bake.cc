@@ -13,6 +13,8 @@
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/labels.h"
 #include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/feature_bounds.h"
+#include "mocapdb/runtime/search.h"
 
 namespace mocapdb::baker {
 
@@ -33,6 +35,7 @@ struct BakedClip {
   runtime::MotionIndex index;
   ClusterInput cluster;
   std::vector<uint8_t> blob;
+  std::vector<float> features;  // every frame's, for the feature bounds
   bool has_record = false;
   importers::SerializedBvhFormat record;
 };
@@ -89,6 +92,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
                                          options.parameters.acc_threshold, &b.cluster.covariance,
                                          &b.cluster.frames);
     b.joints = joints;
+    if (options.feature_bounds) b.features = std::move(features);
     out.index_seconds += Seconds(t0);
 
     t0 = Clock::now();
@@ -249,15 +253,42 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     stats->frames += c.info.frame_count;
     stats->original_bytes += c.info.original_bytes;
   }
+  // Feature boxes of each clip's curve at the search's reference rate (the frames it compares).
+  fmt::ByteWriter bounds;
+  if (options.feature_bounds) {
+    std::vector<double> frame_times;
+    for (const BakedClip& c : clips) frame_times.push_back(c.info.frame_time);
+    const double period = runtime::ReferenceFrameTime(frame_times);
+    bounds.Put<uint32_t>(runtime::kBoundSegment);
+    bounds.Put<double>(period);
+    bounds.Put<uint32_t>(static_cast<uint32_t>(clips.size()));
+    std::vector<float> curve;
+    std::vector<uint8_t> boxes;
+    for (const BakedClip& c : clips) {
+      curve.clear();
+      for (uint32_t k = 0;; ++k) {
+        const uint32_t f = runtime::SampleFrame(k, period, c.info.frame_time);
+        if (f >= c.info.frame_count) break;
+        const auto frame =
+            std::span(c.features).subspan(size_t(f) * runtime::kFeatureDims, runtime::kFeatureDims);
+        curve.insert(curve.end(), frame.begin(), frame.end());
+      }
+      boxes.clear();
+      runtime::EncodeFeatureBoxes(curve, runtime::kBoundSegment, &boxes);
+      bounds.Put<uint32_t>(static_cast<uint32_t>(curve.size() / runtime::kFeatureDims));
+      bounds.PutBytes(boxes);
+    }
+  }
   high.Put<uint32_t>(static_cast<uint32_t>(clustering.groups.size()));
   for (const ClusterGroup& g : clustering.groups) {
     fmt::WriteGroup(high, runtime::DatabaseGroup{g.center, g.members});
   }
-  const std::pair<uint32_t, fmt::ByteWriter*> sections[] = {
+  std::vector<std::pair<uint32_t, fmt::ByteWriter*>> sections = {
       {fmt::kParameters, &params},     {fmt::kSkeletons, &skel}, {fmt::kClips, &clip_table},
       {fmt::kHighIndex, &high},        {fmt::kLowIndex, &low},   {fmt::kTemplates, &tpl},
       {fmt::kFormatRecords, &records}, {fmt::kData, &data}};
-  const uint32_t count = static_cast<uint32_t>(std::size(sections));
+  if (options.feature_bounds) sections.insert(sections.begin() + 5, {fmt::kFeatureBounds, &bounds});
+  const uint32_t count = static_cast<uint32_t>(sections.size());
   fmt::ByteWriter table;
   uint64_t offset = fmt::kHeaderBytes + uint64_t{count} * fmt::kSectionEntryBytes;
   for (const auto& [tag, w] : sections) {
@@ -293,7 +324,8 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   stats->clips = clips.size();
   stats->groups = clustering.groups.size();
   stats->file_bytes = file.bytes().size();
-  stats->index_bytes = low.bytes().size() + high.bytes().size();
+  stats->bound_bytes = bounds.bytes().size();
+  stats->index_bytes = low.bytes().size() + high.bytes().size() + stats->bound_bytes;
   stats->compressed_bytes = data.bytes().size();
   stats->format_bytes = tpl.bytes().size() + records.bytes().size();
   stats->total_seconds = Seconds(t_start);

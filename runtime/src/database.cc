@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/feature_bounds.h"
 
 namespace mocapdb::runtime {
 
@@ -173,7 +174,36 @@ Status Database::Parse(const std::string& path) {
     if (c.group >= groups_.size())
       return bad("clip '" + c.name + "' in a group that does not exist");
   }
+
+  // Optional: a database without feature bounds is searched by decoding every candidate.
+  if (FindSection(kFeatureBounds) != nullptr) {
+    if (Status s = load(kFeatureBounds, &bounds_); !s.ok()) return s;
+    ByteReader bounds(bounds_);
+    bound_segment_ = bounds.Get<uint32_t>();
+    bound_period_ = bounds.Get<double>();
+    if (bounds.Get<uint32_t>() != clip_count || bound_segment_ == 0 || !(bound_period_ > 0)) {
+      return bad("bad feature bounds section");
+    }
+    bound_at_.resize(clip_count);
+    for (uint32_t i = 0; i < clip_count; ++i) {
+      const uint32_t samples = bounds.Get<uint32_t>();
+      bound_at_[i] = {uint32_t(bounds_.size() - bounds.remaining()), samples};
+      if (!bounds.Skip(FeatureBoxesBytes(samples, bound_segment_))) {
+        return bad("bad feature bounds of clip " + std::to_string(i));
+      }
+    }
+    if (!bounds.done()) return bad("bad feature bounds section");
+  }
   return Status::Ok();
+}
+
+bool Database::FeatureBoundsOf(uint32_t clip, std::span<const uint8_t>* bytes,
+                               uint32_t* samples) const {
+  if (clip >= bound_at_.size()) return false;
+  const auto [offset, n] = bound_at_[clip];
+  *bytes = std::span<const uint8_t>(bounds_).subspan(offset, FeatureBoxesBytes(n, bound_segment_));
+  *samples = n;
+  return true;
 }
 
 int Database::FindClip(const std::string& name) const {

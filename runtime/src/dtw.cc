@@ -37,18 +37,6 @@ void Envelope(const float* x, uint32_t n, int dims, int r, float* upper, float* 
   }
 }
 
-// Squared distance from a frame to the box [lower, upper], accumulated in double.
-double BoxDistance(const float* x, const float* upper, const float* lower, int dims) {
-  double d = 0;
-  for (int k = 0; k < dims; ++k) {
-    double e = 0;
-    if (x[k] > upper[k]) e = double(x[k]) - double(upper[k]);
-    if (x[k] < lower[k]) e = double(lower[k]) - double(x[k]);
-    d += e * e;
-  }
-  return d;
-}
-
 // LB_Keogh terms of `x` (n frames) against an envelope, with their sum; stops early (returning
 // the partial sum, which is then already >= limit) when the sum reaches `limit`.
 double KeoghTerms(const float* x, uint32_t n, const float* upper, const float* lower, int dims,

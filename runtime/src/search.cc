@@ -244,6 +244,57 @@ std::span<const float> Strided(std::span<const float> curve, uint32_t stride, ui
 }
 }  // namespace
 
+bool Searcher::DecodeBoxes(uint32_t clip, const SearchOptions& options) {
+  std::span<const uint8_t> bytes;
+  uint32_t samples = 0;
+  // The clip playing gets no bound: its cost is scaled by first_clip_factor.
+  return int64_t(clip) != options.first_clip && db_.FeatureBoundsOf(clip, &bytes, &samples) &&
+         DecodeFeatureBoxes(bytes, samples, db_.bound_segment(), &boxes_);
+}
+
+double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t clip,
+                                const SearchOptions& options, double limit) {
+  const auto t0 = Clock::now();
+  double bound = 0;
+  if (DecodeBoxes(clip, options)) {
+    // A hair below: the bound's sums run in another order than DTW's.
+    bound = BoxBoundJob{query_curve,  &boxes_,         uint32_t(std::max(1, options.dtw_step)),
+                        options.band, &bound_scratch_, limit}
+                .Run() *
+            (1.0 - 1e-9);
+  }
+  bounds_ms_ += Ms(t0, Clock::now());
+  return bound;
+}
+
+bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchOptions& options,
+                               SearchStats* stats) {
+  bounds_ms_ = 0;
+  if (!options.use_bounds || feature_store_ != nullptr ||
+      options.method == SearchMethod::kNoFilter || db_.bound_period() != reference_frame_time_) {
+    return false;
+  }
+  const auto t0 = Clock::now();
+  for (Candidate& cand : candidates_) {
+    cand.bound = 0;
+    if (DecodeBoxes(cand.clip, options)) {
+      cand.bound =
+          BoxBoundJob{query_curve, &boxes_, uint32_t(std::max(1, options.dtw_step)), options.band}
+              .Coarse() *
+          (1.0 - 1e-9);
+    }
+  }
+  // Lowest bound first (the clip playing stays first): likely matches tighten the threshold early.
+  const auto begin =
+      candidates_.begin() +
+      (!candidates_.empty() && int64_t(candidates_.front().clip) == options.first_clip);
+  std::stable_sort(begin, candidates_.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.bound < b.bound; });
+  bounds_ms_ = Ms(t0, Clock::now());
+  (void)stats;
+  return true;
+}
+
 Status Searcher::MatchCandidates(const Query& query, const SearchOptions& options,
                                  std::vector<SearchHit>* hits, SearchStats* stats) {
   const size_t k = size_t(options.top_k);
@@ -261,7 +312,25 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   }
   const std::span<const float> query_curve = query_features_;
   CurveBox(query_curve, kFeatureDims, query_box_, query_box_ + kFeatureDims);
-  for (const Candidate& cand : candidates_) {
+  const bool bounded = BoundCandidates(query_curve, options, stats);
+  bool refined = false;
+  for (size_t next = 0; next < candidates_.size(); ++next) {
+    if (bounded && !refined && threshold < std::numeric_limits<double>::infinity()) {
+      // The first K hits are in: the banded bound of every candidate left (abandoned at the
+      // threshold, which only falls), then the rest in the order of those bounds.
+      for (size_t i = next; i < candidates_.size(); ++i) {
+        candidates_[i].bound = CandidateBound(query_curve, candidates_[i].clip, options, threshold);
+      }
+      std::stable_sort(candidates_.begin() + long(next), candidates_.end(),
+                       [](const Candidate& a, const Candidate& b) { return a.bound < b.bound; });
+      refined = true;
+    }
+    const Candidate& cand = candidates_[next];
+    if (bounded && cand.bound >= threshold) {
+      // Sorted by bound: neither this candidate nor any after it can enter the results.
+      stats->clips_bounded += uint32_t(candidates_.size() - next);
+      break;
+    }
     const DatabaseClip& clip = db_.clips()[cand.clip];
     std::span<const float> curve;
     const float* box = nullptr;
@@ -325,16 +394,23 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
     stats->dtw_ms += Ms(t0, Clock::now());
   }
   decoded_.reset();  // the cache decides what stays decoded
+  stats->bounds_ms = bounds_ms_;
   return Status::Ok();
 }
 
 double ReferenceFrameTime(const Database& db) {
+  std::vector<double> frame_times;
+  for (const DatabaseClip& c : db.clips()) frame_times.push_back(c.frame_time);
+  return ReferenceFrameTime(frame_times);
+}
+
+double ReferenceFrameTime(std::span<const double> frame_times) {
   std::vector<std::pair<double, int>> counts;  // few distinct rates: a linear scan is fine
-  for (const DatabaseClip& c : db.clips()) {
-    auto it = std::find_if(counts.begin(), counts.end(),
-                           [&](const auto& p) { return p.first == c.frame_time; });
+  for (const double t : frame_times) {
+    auto it =
+        std::find_if(counts.begin(), counts.end(), [&](const auto& p) { return p.first == t; });
     if (it == counts.end()) {
-      counts.push_back({c.frame_time, 1});
+      counts.push_back({t, 1});
     } else {
       ++it->second;
     }

@@ -12,6 +12,7 @@
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/feature_bounds.h"
 #include "test_data.h"
 
 namespace mocapdb::runtime {
@@ -189,7 +190,14 @@ TEST_F(AssetsSearch, EveryMethodAgreesWithTheBruteForceReference) {
                 o.group_threshold);
     }
     EXPECT_LE(st.clips_passed, st.clips_scored);
+    EXPECT_EQ(st.clips_matched + st.clips_bounded, st.clips_passed);
+    // The stored bounds only skip work: without them every candidate is decoded, same hits.
+    o.use_bounds = false;
+    ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
+    EXPECT_EQ(st.clips_bounded, 0u);
     EXPECT_EQ(st.clips_matched, st.clips_passed);
+    ExpectSameHits(again, hits);
+    o.use_bounds = true;
     // No compression: the same answer from clips held in memory.
     o.method = SearchMethod::kNoCompress;
     ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
@@ -366,6 +374,53 @@ TEST(SearchSharedData, PrunedSearchMatchesBruteForceOnBandai) {
     // The bounds did the work: most windows never reached a full DTW.
     EXPECT_LT(st.dtw.completed * 10, st.dtw.windows);
   }
+}
+
+TEST(SearchSharedData, StoredBoundsAreBelowEveryClipsCostAndSkipDecoding) {
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
+  const std::string path = Temp("search_bandai1_bounds.mocapdb");
+  baker::BakeOptions options;
+  options.labels_csv = testing::SharedData("labels.csv");
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({testing::SharedData("bandai1")}, path, options, &stats).ok());
+  EXPECT_GT(stats.bound_bytes, 0u);
+  const auto db = OpenDb(path, size_t{256} << 20);
+  ASSERT_EQ(db->bound_period(), ReferenceFrameTime(*db));
+  Searcher searcher(*db);
+  FeatureBoxes boxes;
+  BoxBoundScratch scratch;
+  uint64_t bounded = 0, passed = 0;
+  for (uint32_t c = 0; c < db->clips().size(); c += 11) {
+    Query q;
+    ASSERT_TRUE(PrepareQuery(*db, c, {}, &q).ok());
+    // Every clip's exact cost (no threshold while fewer than top_k hits are known).
+    SearchOptions all;
+    all.method = SearchMethod::kNoFilter;
+    all.top_k = int(db->clips().size());
+    std::vector<SearchHit> hits;
+    SearchStats st;
+    ASSERT_TRUE(searcher.Search(q, all, &hits, &st).ok());
+    for (const SearchHit& h : hits) {
+      std::span<const uint8_t> bytes;
+      uint32_t samples = 0;
+      ASSERT_TRUE(db->FeatureBoundsOf(h.clip, &bytes, &samples));
+      ASSERT_TRUE(DecodeFeatureBoxes(bytes, samples, db->bound_segment(), &boxes));
+      const double bound = BoxBoundJob{q.features, &boxes, 2, 0.1, &scratch}.Run();
+      ASSERT_LE(bound, h.dtw * (1 + 1e-9)) << "query " << c << ", clip " << h.clip;
+    }
+    // The proposed search with and without them: the same hits, fewer clips decoded.
+    SearchOptions o;
+    o.top_k = 10;
+    o.exclude_clip = int(c);
+    std::vector<SearchHit> with, without;
+    ASSERT_TRUE(searcher.Search(q, o, &with, &st).ok());
+    bounded += st.clips_bounded;
+    passed += st.clips_passed;
+    o.use_bounds = false;
+    ASSERT_TRUE(searcher.Search(q, o, &without, &st).ok());
+    ExpectSameHits(with, without);
+  }
+  EXPECT_GT(bounded * 5, passed);  // more than a fifth of the candidates never decoded
 }
 
 }  // namespace

@@ -18,6 +18,9 @@ struct BakeOptions {
   // Joint names for left hand, right hand, left foot, right foot and head; an empty name leaves
   // that one to FindFeatureJoints' heuristic.
   std::array<std::string, runtime::kEndEffectorCount> end_effectors;
+  // Store each clip's feature boxes (section FBND), so that searches skip candidates without
+  // decoding them; off: a smaller database whose searches decode every candidate.
+  bool feature_bounds = true;
   // Called from the worker threads (serialized) as files finish: (files done, files in all).
   std::function<void(size_t, size_t)> progress;
 };
@@ -26,6 +29,7 @@ struct BakeStats {
   size_t files = 0, clips = 0, groups = 0;
   uint64_t frames = 0, original_bytes = 0, file_bytes = 0;
   uint64_t index_bytes = 0, compressed_bytes = 0, format_bytes = 0;
+  uint64_t bound_bytes = 0;  // the feature bounds (FBND), also counted in index_bytes
   double index_seconds = 0, cluster_seconds = 0, compress_seconds = 0,
          total_seconds = 0;  // index and compress are summed over threads
 };

@@ -74,6 +74,12 @@ class Database {
   const std::vector<DatabaseSection>& sections() const { return sections_; }
   uint64_t file_size() const { return file_size_; }
   int FindClip(const std::string& name) const;
+  // The clip's feature boxes as stored (DecodeFeatureBoxes reads them; `samples` of the curve at
+  // bound_period() seconds apart, bound_segment() per box), or false when the database has none
+  // (baked without them, or before they existed): the search then decodes every candidate.
+  bool FeatureBoundsOf(uint32_t clip, std::span<const uint8_t>* bytes, uint32_t* samples) const;
+  uint32_t bound_segment() const { return bound_segment_; }
+  double bound_period() const { return bound_period_; }
   // The section with this tag (dbformat::kData, ...), or nullptr.
   const DatabaseSection* FindSection(uint32_t tag) const;
 
@@ -117,6 +123,10 @@ class Database {
   std::vector<MotionIndex> clip_indexes_;
   std::vector<DatabaseGroup> groups_;
   std::vector<std::string> templates_;
+  uint32_t bound_segment_ = 0;
+  double bound_period_ = 0;
+  std::vector<uint8_t> bounds_;                          // the FBND section
+  std::vector<std::pair<uint32_t, uint32_t>> bound_at_;  // per clip: offset in bounds_, samples
 
   mutable std::mutex cache_mutex_;
   mutable std::list<uint64_t> lru_;  // most recent first

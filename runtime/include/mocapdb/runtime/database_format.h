@@ -34,6 +34,7 @@ constexpr uint32_t kLowIndex = Tag("LIDX");
 constexpr uint32_t kTemplates = Tag("FTPL");      // BVH header templates, one per hierarchy
 constexpr uint32_t kFormatRecords = Tag("FREC");  // per-clip BVH format records
 constexpr uint32_t kData = Tag("DATA");
+constexpr uint32_t kFeatureBounds = Tag("FBND");  // per-clip feature boxes (optional)
 
 uint64_t Hash64(std::span<const uint8_t> bytes);
 
@@ -119,6 +120,11 @@ class ByteReader {
   bool ok() const { return ok_; }
   bool done() const { return ok_ && p_ == end_; }
   size_t remaining() const { return size_t(end_ - p_); }
+  bool Skip(size_t n) {
+    if (!Need(n)) return false;
+    p_ += n;
+    return true;
+  }
 
  private:
   bool Need(size_t n) {

@@ -32,6 +32,19 @@ inline double FrameDistance(const float* a, const float* b, int dims) {
   return d;
 }
 
+// Squared distance from a frame to the box [lower, upper], accumulated in double: never above
+// FrameDistance to a frame inside the box.
+inline double BoxDistance(const float* x, const float* upper, const float* lower, int dims) {
+  double d = 0;
+  for (int k = 0; k < dims; ++k) {
+    double e = 0;
+    if (x[k] > upper[k]) e = double(x[k]) - double(upper[k]);
+    if (x[k] < lower[k]) e = double(lower[k]) - double(x[k]);
+    d += e * e;
+  }
+  return d;
+}
+
 struct WindowMatch {
   double cost = std::numeric_limits<double>::infinity();  // per frame of the window
   uint32_t start = 0;                                     // window start in the longer curve

@@ -14,6 +14,7 @@
 
 #include "mocapdb/runtime/database.h"
 #include "mocapdb/runtime/dtw.h"
+#include "mocapdb/runtime/feature_bounds.h"
 #include "mocapdb/runtime/motion_index.h"
 #include "mocapdb/runtime/status.h"
 
@@ -52,6 +53,7 @@ Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* 
 // DTW compares curves sampled at the database's reference frame time (the one most of its
 // clips share), whatever each clip's own rate.
 double ReferenceFrameTime(const Database& db);
+double ReferenceFrameTime(std::span<const double> frame_times);  // the baker's, before a database
 // The frame of a clip nearest sample k, for samples `period` seconds apart.
 inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
   return frame_time > 0 ? uint32_t(std::lround(double(k) * period / frame_time)) : k;
@@ -92,6 +94,11 @@ struct SearchOptions {
   // window is evaluated first.
   int64_t first_clip_frame = -1;
   std::span<const uint8_t> eligible;  // per clip, 0 = never returned; empty = every clip
+  // kProposed and kNoCompress: bound each candidate's cost from the database's feature boxes
+  // (feature_bounds.h) before decoding it, match in the order of the bounds, and stop decoding
+  // when the bound reaches the K-th best cost. The hits are the same; off: every candidate is
+  // decoded (also when the database has no bounds).
+  bool use_bounds = true;
 };
 
 struct SearchHit {
@@ -102,11 +109,12 @@ struct SearchHit {
 };
 
 struct SearchStats {
-  double group_filter_ms = 0, clip_filter_ms = 0, decode_ms = 0, features_ms = 0, dtw_ms = 0,
-         total_ms = 0;
+  double group_filter_ms = 0, clip_filter_ms = 0, bounds_ms = 0, decode_ms = 0, features_ms = 0,
+         dtw_ms = 0, total_ms = 0;
   uint32_t groups = 0, groups_passed = 0;       // step 1
   uint32_t clips_scored = 0, clips_passed = 0;  // step 2 (clips of the passing groups)
   uint32_t clips_matched = 0;                   // step 3: decoded and matched by DTW
+  uint32_t clips_bounded = 0;  // step 3: skipped by their stored bounds, never decoded
   DtwCounters dtw;
 };
 
@@ -165,7 +173,17 @@ class Searcher {
   struct Candidate {
     uint32_t clip;
     double score;
+    double bound = 0;  // coarse lower bound on its DTW cost (0: none)
   };
+  // Fills each candidate's coarse bound from its stored feature boxes and sorts by it; false
+  // when the bounds are not used (option, method, database without them).
+  bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options,
+                       SearchStats* stats);
+  // The candidate's boxes into boxes_ (false: none, or the clip playing).
+  bool DecodeBoxes(uint32_t clip, const SearchOptions& options);
+  // Its banded bound (BoxBoundJob::Run), abandoned at `limit`.
+  double CandidateBound(std::span<const float> query_curve, uint32_t clip,
+                        const SearchOptions& options, double limit);
   Status MatchCandidates(const Query& query, const SearchOptions& options,
                          std::vector<SearchHit>* hits, SearchStats* stats);
   // The candidate's curve at every step-th frame: from the feature store, or decoded and computed.
@@ -182,6 +200,9 @@ class Searcher {
   std::shared_ptr<const std::vector<float>> decoded_;
   float box_[2 * kFeatureDims], query_box_[2 * kFeatureDims];
   DtwScratch dtw_;
+  FeatureBoxes boxes_;
+  BoxBoundScratch bound_scratch_;
+  double bounds_ms_ = 0;
 };
 
 }  // namespace mocapdb::runtime

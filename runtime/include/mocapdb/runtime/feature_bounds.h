@@ -1,0 +1,65 @@
+// Feature bounds: per clip, the boxes of its feature curve over runs of a few samples, stored in
+// the database's index (section FBND, docs/database.md). From them the search bounds a
+// candidate's DTW cost from below without decoding it, so a candidate that cannot enter the
+// results is never decoded (docs/search.md).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "mocapdb/runtime/motion_index.h"
+
+namespace mocapdb::runtime {
+
+// Samples per box: 4 keeps the bound close (on bandai1 it prunes about as much as LB_Keogh on
+// 2-sample envelopes) at 30 bytes per box, 3% of a Bandai database.
+constexpr uint32_t kBoundSegment = 4;
+
+// The boxes of one curve (samples x kFeatureDims), stored as the curve's per-dimension minimum
+// and a step (2 x 15 floats), then per box 15 lower and 15 upper codes of one byte, rounded
+// outward so that the decoded box holds every sample of its run. Appends to *out.
+void EncodeFeatureBoxes(std::span<const float> curve, uint32_t segment, std::vector<uint8_t>* out);
+// Bytes EncodeFeatureBoxes writes for a curve of `samples` samples.
+size_t FeatureBoxesBytes(uint32_t samples, uint32_t segment);
+
+// One clip's boxes, decoded: box b covers samples [b * segment, (b + 1) * segment).
+struct FeatureBoxes {
+  uint32_t samples = 0;
+  uint32_t segment = 0;
+  std::vector<float> upper, lower;                         // boxes x kFeatureDims
+  float all_upper[kFeatureDims], all_lower[kFeatureDims];  // the box of all samples
+  uint32_t count() const { return uint32_t(upper.size() / kFeatureDims); }
+};
+// False if the bytes are not the boxes of `samples` samples (damage). Widens every box by a
+// margin far above float rounding, so that features computed by another build of the library
+// (another compiler, FMA contraction) still lie inside.
+bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32_t segment,
+                        FeatureBoxes* out);
+
+struct BoxBoundScratch {
+  std::vector<double> distance, sums;
+  std::vector<uint32_t> queue;
+};
+
+// A lower bound on the cost the search's DTW (DtwMatchJob through every window and phase, see
+// Searcher) gives a candidate whose curve lies in `boxes`, for `query` (all samples, at the same
+// rate): per compared frame, like WindowMatch::cost. Each compared frame of the shorter curve
+// meets, inside the band, frames of the longer one that lie in known boxes, so it costs at least
+// its distance to the nearest of them; windows are taken in groups of `segment` starts.
+struct BoxBoundJob {
+  std::span<const float> query;
+  const FeatureBoxes* boxes = nullptr;
+  uint32_t stride = 2;  // SearchOptions::dtw_step
+  double band = 0.1;    // SearchOptions::band
+  BoxBoundScratch* scratch = nullptr;
+  // Stops as soon as the bound is known to reach `limit` (then returns a value >= limit).
+  double limit = std::numeric_limits<double>::infinity();
+  double Run() const;
+  // A looser bound in O(samples + boxes), from the box of all samples alone: the order in which
+  // the search takes candidates.
+  double Coarse() const;
+};
+
+}  // namespace mocapdb::runtime

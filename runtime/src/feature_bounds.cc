@@ -1,0 +1,232 @@
+#include "mocapdb/runtime/feature_bounds.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "mocapdb/runtime/dtw.h"
+
+namespace mocapdb::runtime {
+
+namespace {
+
+constexpr int D = kFeatureDims;
+constexpr float kUnbounded = -1.0f;  // step of a dimension with non-finite values: no bound
+
+// The one dequantization, shared by the encoder's outward rounding and the decoder.
+float Dequantize(float lo, float step, int code) { return lo + float(code) * step; }
+
+uint32_t BoxCount(uint32_t samples, uint32_t segment) {
+  return segment == 0 ? 0 : (samples + segment - 1) / segment;
+}
+
+// For g = 0..groups-1: sums[g] += weight * min(v[lo(g)..hi(g)]), where lo and hi never decrease
+// with g (a monotone queue: O(n + groups)).
+template <typename Range>
+void AddSlidingMinima(const double* v, uint32_t groups, Range range, double weight, double* sums,
+                      std::vector<uint32_t>& queue, uint32_t n) {
+  queue.resize(n);
+  size_t head = 0, tail = 0;
+  uint32_t next = 0;
+  for (uint32_t g = 0; g < groups; ++g) {
+    const auto [lo, hi] = range(g);
+    for (; next <= hi; ++next) {
+      while (tail > head && v[queue[tail - 1]] >= v[next]) --tail;
+      queue[tail++] = next;
+    }
+    while (queue[head] < lo) ++head;
+    sums[g] += weight * v[queue[head]];
+  }
+}
+
+}  // namespace
+
+size_t FeatureBoxesBytes(uint32_t samples, uint32_t segment) {
+  return 2 * D * sizeof(float) + size_t{BoxCount(samples, segment)} * 2 * D;
+}
+
+void EncodeFeatureBoxes(std::span<const float> curve, uint32_t segment, std::vector<uint8_t>* out) {
+  const uint32_t samples = uint32_t(curve.size() / D);
+  float lo[D], step[D];
+  for (int k = 0; k < D; ++k) {
+    float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+    bool finite = true;
+    for (uint32_t i = 0; i < samples; ++i) {
+      const float v = curve[size_t(i) * D + k];
+      finite = finite && std::isfinite(v);
+      mn = std::min(mn, v), mx = std::max(mx, v);
+    }
+    lo[k] = finite && samples > 0 ? mn : 0.0f;
+    step[k] = (mx - mn) / 255.0f;
+    if (!finite || !std::isfinite(step[k])) {
+      step[k] = kUnbounded;  // non-finite values, or a range wider than float: no bound
+      continue;
+    }
+    // Rounded up until code 255 reaches the maximum (a few ulps at most).
+    while (Dequantize(lo[k], step[k], 255) < mx) {
+      step[k] = std::nextafter(step[k], std::numeric_limits<float>::infinity());
+    }
+  }
+  const size_t at = out->size();
+  out->resize(at + FeatureBoxesBytes(samples, segment));
+  uint8_t* p = out->data() + at;
+  std::memcpy(p, lo, sizeof lo);
+  std::memcpy(p + sizeof lo, step, sizeof step);
+  p += sizeof lo + sizeof step;
+  for (uint32_t b = 0; b < BoxCount(samples, segment); ++b, p += 2 * D) {
+    const uint32_t first = b * segment, last = std::min(samples, first + segment);
+    for (int k = 0; k < D; ++k) {
+      if (!(step[k] > 0)) {
+        p[k] = 0, p[D + k] = step[k] == 0 ? 0 : 255;
+        continue;
+      }
+      float mn = std::numeric_limits<float>::infinity(), mx = -mn;
+      for (uint32_t i = first; i < last; ++i) {
+        mn = std::min(mn, curve[size_t(i) * D + k]), mx = std::max(mx, curve[size_t(i) * D + k]);
+      }
+      // Nearest codes, then outward until the decoded box holds the run.
+      int low = std::clamp(int(std::floor((mn - lo[k]) / step[k])), 0, 255);
+      int high = std::clamp(int(std::ceil((mx - lo[k]) / step[k])), 0, 255);
+      while (low > 0 && Dequantize(lo[k], step[k], low) > mn) --low;
+      while (high < 255 && Dequantize(lo[k], step[k], high) < mx) ++high;
+      p[k] = uint8_t(low), p[D + k] = uint8_t(high);
+    }
+  }
+}
+
+bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32_t segment,
+                        FeatureBoxes* out) {
+  if (segment == 0 || bytes.size() != FeatureBoxesBytes(samples, segment)) return false;
+  float lo[D], step[D];
+  std::memcpy(lo, bytes.data(), sizeof lo);
+  std::memcpy(step, bytes.data() + sizeof lo, sizeof step);
+  const uint8_t* p = bytes.data() + sizeof lo + sizeof step;
+  const uint32_t boxes = BoxCount(samples, segment);
+  out->samples = samples;
+  out->segment = segment;
+  out->upper.resize(size_t(boxes) * D);
+  out->lower.resize(size_t(boxes) * D);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  std::fill(std::begin(out->all_upper), std::end(out->all_upper), -kInf);
+  std::fill(std::begin(out->all_lower), std::end(out->all_lower), kInf);
+  for (uint32_t b = 0; b < boxes; ++b, p += 2 * D) {
+    for (int k = 0; k < D; ++k) {
+      if (p[k] > p[D + k]) return false;
+      float& lower = out->lower[size_t(b) * D + k];
+      float& upper = out->upper[size_t(b) * D + k];
+      if (!(step[k] >= 0) || !std::isfinite(lo[k]) || !std::isfinite(step[k])) {
+        lower = -kInf, upper = kInf;  // no bound on this dimension
+        continue;
+      }
+      lower = Dequantize(lo[k], step[k], p[k]);
+      upper = Dequantize(lo[k], step[k], p[D + k]);
+      // Features from another build may differ in the last bits: 1e-5 relative is far above that.
+      lower -= 1e-5f * (std::fabs(lower) + 1.0f);
+      upper += 1e-5f * (std::fabs(upper) + 1.0f);
+    }
+    for (int k = 0; k < D; ++k) {
+      out->all_upper[k] = std::max(out->all_upper[k], out->upper[size_t(b) * D + k]);
+      out->all_lower[k] = std::min(out->all_lower[k], out->lower[size_t(b) * D + k]);
+    }
+  }
+  return true;
+}
+
+double BoxBoundJob::Coarse() const {
+  if (boxes == nullptr || boxes->segment == 0) return 0;
+  const uint32_t st = std::max<uint32_t>(1, stride), L = boxes->segment;
+  const uint32_t mq = uint32_t(query.size() / D), mc = boxes->samples;
+  if (mq == 0 || mc == 0) return 0;
+  double sum = 0;
+  if (mc >= mq) {  // each compared query sample meets clip samples, inside the clip's box
+    const uint32_t n = (mq + st - 1) / st;
+    for (uint32_t i = 0; i < n; ++i) {
+      sum += BoxDistance(&query[size_t(i) * st * D], boxes->all_upper, boxes->all_lower, D);
+    }
+    return sum / double(n);
+  }
+  // Each compared clip sample, in its box, meets query samples, inside the query's box: at
+  // least the gap between the two boxes.
+  float q_upper[D], q_lower[D];
+  CurveBox(query, D, q_upper, q_lower);
+  const uint32_t n = (mc + st - 1) / st;
+  for (uint32_t b = 0; b < boxes->count(); ++b) {
+    const uint32_t k0 = (b * L + st - 1) / st, k1 = std::min(n - 1, (b * L + L - 1) / st);
+    if (k0 > k1) continue;
+    double gap = 0;
+    for (int k = 0; k < D; ++k) {
+      const double e = std::max({0.0, double(boxes->lower[size_t(b) * D + k]) - q_upper[k],
+                                 double(q_lower[k]) - boxes->upper[size_t(b) * D + k]});
+      gap += e * e;
+    }
+    sum += gap * double(k1 - k0 + 1);
+  }
+  return sum / double(n);
+}
+
+double BoxBoundJob::Run() const {
+  if (boxes == nullptr || scratch == nullptr || boxes->segment == 0) return 0;
+  const uint32_t st = std::max<uint32_t>(1, stride), L = boxes->segment;
+  const uint32_t mq = uint32_t(query.size() / D), mc = boxes->samples, S = boxes->count();
+  if (mq == 0 || mc == 0) return 0;
+  // As the search: the shorter curve at every st-th sample, whole, against windows of the
+  // longer one starting at any sample W <= max_start, its j-th compared sample being W + st * j.
+  const bool clip_longer = mc >= mq;
+  const uint32_t n = ((clip_longer ? mq : mc) + st - 1) / st;
+  const double stop = limit * double(n);  // in sums
+  // Every group's partial sum only grows: once all reach the limit, so does the bound.
+  const auto reached = [&](uint32_t step) {
+    return step % 8 == 7 && *std::min_element(scratch->sums.begin(), scratch->sums.end()) >= stop;
+  };
+  const uint32_t m_long = clip_longer ? mc : mq;
+  const uint32_t r = uint32_t(BandRadius(band, n));
+  const uint32_t max_start = m_long - 1 - st * (n - 1);
+  const uint32_t groups = max_start / L + 1;  // window starts [g L, g L + L - 1]
+  const auto starts = [&](uint32_t g) {
+    return std::pair<uint32_t, uint32_t>{g * L, std::min(max_start, g * L + L - 1)};
+  };
+  BoxBoundScratch& s = *scratch;
+  s.sums.assign(groups, 0.0);
+  const float* up = boxes->upper.data();
+  const float* lo = boxes->lower.data();
+  if (clip_longer) {
+    // Compared query sample i meets clip samples W + st * j, |i - j| <= r: the boxes over them.
+    s.distance.resize(S);
+    for (uint32_t i = 0; i < n; ++i) {
+      const float* q = &query[size_t(i) * st * D];
+      for (uint32_t b = 0; b < S; ++b) s.distance[b] = BoxDistance(q, up + b * D, lo + b * D, D);
+      const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
+      AddSlidingMinima(
+          s.distance.data(), groups,
+          [&](uint32_t g) {
+            const auto [w0, w1] = starts(g);
+            return std::pair<uint32_t, uint32_t>{(w0 + before) / L, (w1 + after) / L};
+          },
+          1.0, s.sums.data(), s.queue, S);
+      if (reached(i)) return limit;
+    }
+  } else {
+    // Compared clip samples st * k of box b meet query samples W + st * j, |k - j| <= r.
+    s.distance.resize(mq);
+    for (uint32_t b = 0; b < S; ++b) {
+      const uint32_t k0 = (b * L + st - 1) / st, k1 = std::min(n - 1, (b * L + L - 1) / st);
+      if (k0 > k1) continue;  // no compared sample in this box
+      for (uint32_t i = 0; i < mq; ++i) {
+        s.distance[i] = BoxDistance(&query[size_t(i) * D], up + b * D, lo + b * D, D);
+      }
+      const uint32_t before = st * (k0 > r ? k0 - r : 0), after = st * std::min(n - 1, k1 + r);
+      AddSlidingMinima(
+          s.distance.data(), groups,
+          [&](uint32_t g) {
+            const auto [w0, w1] = starts(g);
+            return std::pair<uint32_t, uint32_t>{w0 + before, w1 + after};
+          },
+          double(k1 - k0 + 1), s.sums.data(), s.queue, mq);
+      if (reached(b)) return limit;
+    }
+  }
+  return *std::min_element(s.sums.begin(), s.sums.end()) / double(n);
+}
+
+}  // namespace mocapdb::runtime

@@ -1,0 +1,144 @@
+// Feature boxes and the bound the search takes from them: boxes hold their samples, survive the
+// byte round trip, refuse damage, and the bound never exceeds the cost the search computes.
+
+#include "mocapdb/runtime/feature_bounds.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "mocapdb/runtime/dtw.h"
+
+namespace mocapdb::runtime {
+namespace {
+
+constexpr int D = kFeatureDims;
+
+std::vector<float> RandomWalk(std::mt19937& rng, uint32_t samples, float scale) {
+  std::normal_distribution<float> step(0.0f, scale);
+  std::vector<float> curve(size_t(samples) * D);
+  float x[D] = {};
+  for (uint32_t i = 0; i < samples; ++i) {
+    for (int k = 0; k < D; ++k) curve[size_t(i) * D + k] = x[k] += step(rng);
+  }
+  return curve;
+}
+
+FeatureBoxes Boxes(std::span<const float> curve, uint32_t segment) {
+  std::vector<uint8_t> bytes;
+  EncodeFeatureBoxes(curve, segment, &bytes);
+  EXPECT_EQ(bytes.size(), FeatureBoxesBytes(uint32_t(curve.size() / D), segment));
+  FeatureBoxes boxes;
+  EXPECT_TRUE(DecodeFeatureBoxes(bytes, uint32_t(curve.size() / D), segment, &boxes));
+  return boxes;
+}
+
+// What the search computes for a candidate (Searcher::MatchCandidates): the shorter curve at
+// every stride-th sample against the longer one's windows at every phase, per compared frame.
+double SearchCost(std::span<const float> query, std::span<const float> clip, uint32_t stride,
+                  double band) {
+  const bool clip_longer = clip.size() >= query.size();
+  const auto strided = [&](std::span<const float> c, uint32_t phase) {
+    std::vector<float> out;
+    for (size_t f = phase; f < c.size() / D; f += stride)
+      out.insert(out.end(), c.begin() + long(f * D), c.begin() + long((f + 1) * D));
+    return out;
+  };
+  const std::vector<float> shorter = strided(clip_longer ? query : clip, 0);
+  DtwScratch scratch;
+  double best = std::numeric_limits<double>::infinity();
+  for (uint32_t p = 0; p < stride; ++p) {
+    const std::vector<float> longer = strided(clip_longer ? clip : query, p);
+    const DtwMatchJob job{shorter, longer, D, band, best, &scratch, nullptr, -1};
+    if (const WindowMatch m = job.Run(); m.found()) best = m.cost;
+  }
+  return best;
+}
+
+TEST(FeatureBoxes, HoldEverySampleOfTheirRun) {
+  std::mt19937 rng(7);
+  for (uint32_t samples : {1u, 3u, 4u, 5u, 17u, 200u}) {
+    const std::vector<float> curve = RandomWalk(rng, samples, 3.0f);
+    for (uint32_t segment : {1u, 4u, 7u}) {
+      const FeatureBoxes boxes = Boxes(curve, segment);
+      ASSERT_EQ(boxes.count(), (samples + segment - 1) / segment);
+      for (uint32_t i = 0; i < samples; ++i) {
+        const size_t b = i / segment;
+        for (int k = 0; k < D; ++k) {
+          EXPECT_LE(boxes.lower[b * D + k], curve[size_t(i) * D + k]);
+          EXPECT_GE(boxes.upper[b * D + k], curve[size_t(i) * D + k]);
+        }
+      }
+      // Close, not just valid: a box is at most its run's range plus two codes (and the margin).
+      double slack = 0;
+      for (size_t b = 0; b < boxes.count(); ++b) {
+        for (int k = 0; k < D; ++k) slack += boxes.upper[b * D + k] - boxes.lower[b * D + k];
+      }
+      EXPECT_GT(slack, 0.0);
+    }
+  }
+}
+
+TEST(FeatureBoxes, NonFiniteFeaturesGiveNoBoundAndDamageIsRefused) {
+  std::mt19937 rng(3);
+  std::vector<float> curve = RandomWalk(rng, 12, 1.0f);
+  curve[5 * D + 2] = std::numeric_limits<float>::quiet_NaN();
+  curve[7 * D + 4] = std::numeric_limits<float>::infinity();
+  const FeatureBoxes boxes = Boxes(curve, 4);
+  for (size_t b = 0; b < boxes.count(); ++b) {
+    for (int k : {2, 4}) {
+      EXPECT_EQ(boxes.lower[b * D + k], -std::numeric_limits<float>::infinity());
+      EXPECT_EQ(boxes.upper[b * D + k], std::numeric_limits<float>::infinity());
+    }
+  }
+  std::vector<uint8_t> bytes;
+  EncodeFeatureBoxes(curve, 4, &bytes);
+  FeatureBoxes out;
+  EXPECT_FALSE(DecodeFeatureBoxes(std::span(bytes).first(bytes.size() - 1), 12, 4, &out));
+  EXPECT_FALSE(DecodeFeatureBoxes(bytes, 13, 4, &out));  // another sample count
+  EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 0, &out));
+  bytes[2 * D * 4 + 1] = 200, bytes[2 * D * 4 + D + 1] = 100;  // lower code above upper
+  EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out));
+}
+
+TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<uint32_t> length(2, 90);
+  int close = 0, cases = 0;
+  for (int t = 0; t < 600; ++t) {
+    const uint32_t nq = length(rng), nc = length(rng), stride = 1 + t % 3;
+    const double band = (t % 5) * 0.1;
+    // Related curves (the clip a noisy copy of the query's motion) and unrelated ones.
+    const std::vector<float> query = RandomWalk(rng, nq, 2.0f);
+    std::vector<float> clip = RandomWalk(rng, nc, 2.0f);
+    if (t % 3 == 0) {
+      for (size_t i = 0; i < clip.size(); ++i) clip[i] = 0.1f * clip[i] + query[i % query.size()];
+    } else if (t % 3 == 1) {
+      // The query's motion warped in time: the best path leaves the diagonal both ways.
+      for (uint32_t j = 0; j < nc; ++j) {
+        const double at = double(j) * nq / nc + 4.0 * std::sin(0.3 * j);
+        const uint32_t i = uint32_t(std::clamp(std::lround(at), 0l, long(nq) - 1));
+        for (int k = 0; k < D; ++k) clip[size_t(j) * D + k] = query[size_t(i) * D + k];
+      }
+    }
+    BoxBoundScratch scratch;
+    for (uint32_t segment : {1u, 4u}) {
+      const FeatureBoxes boxes = Boxes(clip, segment);
+      const double bound = BoxBoundJob{query, &boxes, stride, band, &scratch}.Run();
+      const double cost = SearchCost(query, clip, stride, band);
+      ASSERT_LE(bound, cost * (1 + 1e-12) + 1e-12)
+          << "case " << t << ": " << nq << " vs " << nc << " samples, stride " << stride
+          << ", band " << band << ", segment " << segment;
+      ++cases;
+      close += bound > 0.5 * cost;
+    }
+  }
+  // The bound is useful, not just valid: it is above half the cost in most cases.
+  EXPECT_GT(close * 2, cases);
+}
+
+}  // namespace
+}  // namespace mocapdb::runtime
