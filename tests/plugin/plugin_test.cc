@@ -231,7 +231,8 @@ TEST_F(Plugin, SearchByClipFileAndPoses) {
   EXPECT_EQ(hits[0].start_frame, 20u);
   EXPECT_EQ(hits[0].end_frame, 50u);
   EXPECT_GE(st.total_ms, 0.0);
-  EXPECT_EQ(st.clips_matched, st.clips_passed);
+  EXPECT_GE(st.clips_matched, 1u);  // the others were skipped by their stored bounds
+  EXPECT_LE(st.clips_matched, st.clips_passed);
   // A file (BVH).
   ASSERT_EQ(mocapdb_search_file(db_, mocapdb::testing::Assets("bvh/kick_002.bvh").c_str(), nullptr,
                                 hits, 8, &count, nullptr),

@@ -111,6 +111,8 @@ typedef struct mocapdb_search_hit {
   uint32_t start_frame, end_frame;
 } mocapdb_search_hit;
 
+/* clips_matched: candidates decoded and matched by DTW; the other clips_passed - clips_matched
+ * were skipped by the feature bounds stored in the database, never decoded. */
 typedef struct mocapdb_search_stats {
   double group_filter_ms, clip_filter_ms, decode_ms, dtw_ms, total_ms;
   uint32_t groups, groups_passed, clips_passed, clips_matched;
