@@ -53,9 +53,9 @@ int main(int argc, char** argv) {
   std::vector<std::vector<std::string>> sets;
   for (const std::string& f : folders) sets.push_back({f});
   if (folders.size() > 1) sets.push_back(folders);
-  std::printf("%-40s %6s %10s %9s %9s %10s %10s %8s %8s %8s %8s %9s %9s\n", "database", "files",
-              "orig MB", "index MB", "alpha MB", "comp MB", "total MB", "index s", "clust s",
-              "comp s", "total s", "xz-9 MB", "xz-9 s");
+  std::printf("%-40s %6s %10s %9s %9s %9s %10s %10s %8s %8s %8s %8s %9s %9s\n", "database", "files",
+              "orig MB", "index MB", "bounds MB", "alpha MB", "comp MB", "total MB", "index s",
+              "clust s", "comp s", "total s", "xz-9 MB", "xz-9 s");
   nlohmann::json rows = nlohmann::json::array();
   for (const std::vector<std::string>& inputs : sets) {
     baker::BakeOptions options;
@@ -87,21 +87,23 @@ int main(int argc, char** argv) {
       name += (name.empty() ? "" : " + ") + in.substr(in.find_last_of('/') + 1);
     const double mb = 1e6;
     const double alpha = 32.0 * double(st.clips);  // each compressed clip's 8-entry alpha table
-    std::printf("%-40s %6zu %10.2f %9.3f %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f %9.2f %9.2f\n",
-                name.c_str(), st.files, double(st.original_bytes) / mb, double(st.index_bytes) / mb,
-                alpha / mb, double(st.compressed_bytes) / mb, double(st.file_bytes) / mb,
-                st.index_seconds, st.cluster_seconds, st.compress_seconds, st.total_seconds,
-                double(xz_bytes) / mb, xz_s);
+    std::printf(
+        "%-40s %6zu %10.2f %9.3f %9.3f %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f %9.2f %9.2f\n",
+        name.c_str(), st.files, double(st.original_bytes) / mb, double(st.index_bytes) / mb,
+        double(st.bound_bytes) / mb, alpha / mb, double(st.compressed_bytes) / mb,
+        double(st.file_bytes) / mb, st.index_seconds, st.cluster_seconds, st.compress_seconds,
+        st.total_seconds, double(xz_bytes) / mb, xz_s);
     const PaperRow& p = Nearest(double(st.original_bytes) / mb);
-    std::printf("%-40s %6.0f %10.2f %9.3f %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f\n", p.name,
-                p.files, p.mb, p.index, p.alpha, p.comp, p.total, p.t_index, p.t_cluster, p.t_comp,
-                p.t_total);
+    std::printf("%-40s %6.0f %10.2f %9.3f %9s %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f\n",
+                p.name, p.files, p.mb, p.index, "", p.alpha, p.comp, p.total, p.t_index,
+                p.t_cluster, p.t_comp, p.t_total);
     rows.push_back({{"database", name},
                     {"files", st.files},
                     {"clips", st.clips},
                     {"groups", st.groups},
                     {"original_bytes", st.original_bytes},
                     {"index_bytes", st.index_bytes},
+                    {"bound_bytes", st.bound_bytes},
                     {"alpha_bytes", alpha},
                     {"compressed_bytes", st.compressed_bytes},
                     {"file_bytes", st.file_bytes},

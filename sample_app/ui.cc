@@ -227,6 +227,7 @@ void StatsSection(const App& app) {
                 s.groups);
     ImGui::Text("  clip filter  %.3f ms: %u of %u clips pass", s.clip_filter_ms, s.clips_passed,
                 s.clips_scored);
+    ImGui::Text("  bounds %.3f ms: %u clips skipped undecoded", s.bounds_ms, s.clips_bounded);
     ImGui::Text("  decode %.3f ms, features %.3f ms", s.decode_ms, s.features_ms);
     ImGui::Text("  DTW %.3f ms: %u clips matched", s.dtw_ms, s.clips_matched);
   }

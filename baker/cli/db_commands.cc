@@ -50,6 +50,7 @@ int RunInfo(const std::string& path, bool json) {
       {"file_bytes", db->file_size()},
       {"index_bytes", index_bytes},
       {"alpha_bytes", alpha_bytes},
+      {"bound_bytes", SectionBytes(*db, f::kFeatureBounds)},
       {"compressed_bytes", SectionBytes(*db, f::kData)},
       {"parameters",
        {{"acc_threshold", p.acc_threshold},
@@ -72,10 +73,13 @@ int RunInfo(const std::string& path, bool json) {
               static_cast<unsigned long long>(original),
               static_cast<unsigned long long>(db->file_size()),
               original ? 100.0 * double(db->file_size()) / double(original) : 0.0);
-  std::printf("index %llu bytes, alpha tables %llu bytes, compressed data %llu bytes\n",
-              static_cast<unsigned long long>(index_bytes),
-              static_cast<unsigned long long>(alpha_bytes),
-              static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
+  std::printf(
+      "index %llu bytes, feature bounds %llu bytes, alpha tables %llu bytes, compressed data %llu "
+      "bytes\n",
+      static_cast<unsigned long long>(index_bytes),
+      static_cast<unsigned long long>(SectionBytes(*db, f::kFeatureBounds)),
+      static_cast<unsigned long long>(alpha_bytes),
+      static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
   for (const runtime::DatabaseSection& s : db->sections()) {
     std::printf("  section %s %12llu bytes\n", TagName(s.tag).c_str(),
                 static_cast<unsigned long long>(s.size));

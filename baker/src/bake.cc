@@ -325,7 +325,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   stats->groups = clustering.groups.size();
   stats->file_bytes = file.bytes().size();
   stats->bound_bytes = bounds.bytes().size();
-  stats->index_bytes = low.bytes().size() + high.bytes().size() + stats->bound_bytes;
+  stats->index_bytes = low.bytes().size() + high.bytes().size();
   stats->compressed_bytes = data.bytes().size();
   stats->format_bytes = tpl.bytes().size() + records.bytes().size();
   stats->total_seconds = Seconds(t_start);

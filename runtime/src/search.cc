@@ -267,8 +267,7 @@ double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t cli
   return bound;
 }
 
-bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchOptions& options,
-                               SearchStats* stats) {
+bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchOptions& options) {
   bounds_ms_ = 0;
   if (!options.use_bounds || feature_store_ != nullptr ||
       options.method == SearchMethod::kNoFilter || db_.bound_period() != reference_frame_time_) {
@@ -291,7 +290,6 @@ bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchO
   std::stable_sort(begin, candidates_.end(),
                    [](const Candidate& a, const Candidate& b) { return a.bound < b.bound; });
   bounds_ms_ = Ms(t0, Clock::now());
-  (void)stats;
   return true;
 }
 
@@ -312,14 +310,18 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   }
   const std::span<const float> query_curve = query_features_;
   CurveBox(query_curve, kFeatureDims, query_box_, query_box_ + kFeatureDims);
-  const bool bounded = BoundCandidates(query_curve, options, stats);
+  const bool bounded = BoundCandidates(query_curve, options);
   bool refined = false;
   for (size_t next = 0; next < candidates_.size(); ++next) {
     if (bounded && !refined && threshold < std::numeric_limits<double>::infinity()) {
-      // The first K hits are in: the banded bound of every candidate left (abandoned at the
-      // threshold, which only falls), then the rest in the order of those bounds.
+      // The first K hits are in: the banded bound of every candidate left that its coarse bound
+      // does not already rule out (abandoned at the threshold, which only falls), then the rest
+      // in the order of those bounds.
       for (size_t i = next; i < candidates_.size(); ++i) {
-        candidates_[i].bound = CandidateBound(query_curve, candidates_[i].clip, options, threshold);
+        Candidate& c = candidates_[i];
+        if (c.bound < threshold) {
+          c.bound = std::max(c.bound, CandidateBound(query_curve, c.clip, options, threshold));
+        }
       }
       std::stable_sort(candidates_.begin() + long(next), candidates_.end(),
                        [](const Candidate& a, const Candidate& b) { return a.bound < b.bound; });

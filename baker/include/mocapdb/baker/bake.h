@@ -29,7 +29,7 @@ struct BakeStats {
   size_t files = 0, clips = 0, groups = 0;
   uint64_t frames = 0, original_bytes = 0, file_bytes = 0;
   uint64_t index_bytes = 0, compressed_bytes = 0, format_bytes = 0;
-  uint64_t bound_bytes = 0;  // the feature bounds (FBND), also counted in index_bytes
+  uint64_t bound_bytes = 0;  // the feature bounds (FBND), beside the two-level index
   double index_seconds = 0, cluster_seconds = 0, compress_seconds = 0,
          total_seconds = 0;  // index and compress are summed over threads
 };

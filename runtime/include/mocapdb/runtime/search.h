@@ -177,8 +177,7 @@ class Searcher {
   };
   // Fills each candidate's coarse bound from its stored feature boxes and sorts by it; false
   // when the bounds are not used (option, method, database without them).
-  bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options,
-                       SearchStats* stats);
+  bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options);
   // The candidate's boxes into boxes_ (false: none, or the clip playing).
   bool DecodeBoxes(uint32_t clip, const SearchOptions& options);
   // Its banded bound (BoxBoundJob::Run), abandoned at `limit`.
