@@ -244,6 +244,13 @@ std::span<const float> Strided(std::span<const float> curve, uint32_t stride, ui
 }
 }  // namespace
 
+namespace {
+// A total order (std::sort, unlike std::stable_sort, allocates nothing).
+bool ByBound(const Searcher::Candidate& a, const Searcher::Candidate& b) {
+  return a.bound != b.bound ? a.bound < b.bound : a.clip < b.clip;
+}
+}  // namespace
+
 bool Searcher::DecodeBoxes(uint32_t clip, const SearchOptions& options) {
   std::span<const uint8_t> bytes;
   uint32_t samples = 0;
@@ -287,8 +294,7 @@ bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchO
   const auto begin =
       candidates_.begin() +
       (!candidates_.empty() && int64_t(candidates_.front().clip) == options.first_clip);
-  std::stable_sort(begin, candidates_.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.bound < b.bound; });
+  std::sort(begin, candidates_.end(), ByBound);
   bounds_ms_ = Ms(t0, Clock::now());
   return true;
 }
@@ -323,8 +329,7 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
           c.bound = std::max(c.bound, CandidateBound(query_curve, c.clip, options, threshold));
         }
       }
-      std::stable_sort(candidates_.begin() + long(next), candidates_.end(),
-                       [](const Candidate& a, const Candidate& b) { return a.bound < b.bound; });
+      std::sort(candidates_.begin() + long(next), candidates_.end(), ByBound);
       refined = true;
     }
     const Candidate& cand = candidates_[next];

@@ -169,12 +169,14 @@ class Searcher {
   Status Search(const Query& query, const SearchOptions& options, std::vector<SearchHit>* hits,
                 SearchStats* stats);
 
- private:
+  // A clip reaching step 3 (working data of Search).
   struct Candidate {
     uint32_t clip;
     double score;
     double bound = 0;  // coarse lower bound on its DTW cost (0: none)
   };
+
+ private:
   // Fills each candidate's coarse bound from its stored feature boxes and sorts by it; false
   // when the bounds are not used (option, method, database without them).
   bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options);
