@@ -10,6 +10,7 @@
 
 #include "mocapdb/runtime/database_format.h"
 #include "mocapdb/runtime/feature_bounds.h"
+#include "mocapdb/runtime/search.h"  // SampleFrame: the samples the bounds cover
 
 namespace mocapdb::runtime {
 
@@ -181,7 +182,10 @@ Status Database::Parse(const std::string& path) {
     ByteReader bounds(bounds_);
     bound_segment_ = bounds.Get<uint32_t>();
     bound_period_ = bounds.Get<double>();
-    if (bounds.Get<uint32_t>() != clip_count || bound_segment_ == 0 || !(bound_period_ > 0)) {
+    // At most 64 samples a box: a box of 30 bytes then stands for few samples, so the checks
+    // below are bounded by the section's size.
+    if (bounds.Get<uint32_t>() != clip_count || bound_segment_ == 0 || bound_segment_ > 64 ||
+        !(bound_period_ > 0)) {
       return bad("bad feature bounds section");
     }
     bound_at_.resize(clip_count);
@@ -191,6 +195,15 @@ Status Database::Parse(const std::string& path) {
       if (!bounds.Skip(FeatureBoxesBytes(samples, bound_segment_))) {
         return bad("bad feature bounds of clip " + std::to_string(i));
       }
+      // As many samples as the search compares (the frames nearest every period): bounded by
+      // the section's size, since every sample took bytes.
+      uint32_t k = 0;
+      while (k <= samples &&
+             SampleFrame(k, bound_period_, clips_[i].frame_time) < clips_[i].frame_count) {
+        ++k;
+      }
+      if (k != samples)
+        return bad("feature bounds of clip " + std::to_string(i) + " off its frames");
     }
     if (!bounds.done()) return bad("bad feature bounds section");
   }

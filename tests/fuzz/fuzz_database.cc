@@ -74,7 +74,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         Searcher searcher(*db);
         std::vector<SearchHit> hits;
         SearchStats stats;
-        (void)searcher.Search(query, {}, &hits, &stats);
+        SearchOptions options;
+        options.top_k = 1;  // a threshold after one hit: the stored bounds of the others are used
+        (void)searcher.Search(query, options, &hits, &stats);
       }
     }
   }
