@@ -11,6 +11,8 @@
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/runtime/database.h"
 #include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/feature_bounds.h"
+#include "mocapdb/runtime/search.h"
 #include "test_data.h"
 
 namespace mocapdb::baker {
@@ -344,6 +346,91 @@ TEST(DatabaseLimits, ParametersAreFractions) {
         Bake({testing::Assets("bvh/kick_001.bvh")}, Temp("p.mocapdb"), options, &stats);
     EXPECT_NE(s.message().find("must be in [0, 1]"), std::string::npos) << s.message();
   }
+}
+
+// Rewrites the hash of the section at table entry `entry`, then the header's hash.
+void FixHashes(std::string* db, uint32_t entry) {
+  namespace fmt = runtime::dbformat;
+  const size_t e = fmt::kHeaderBytes + size_t(entry) * fmt::kSectionEntryBytes;
+  uint64_t offset, size;
+  std::memcpy(&offset, &(*db)[e + 8], 8);
+  std::memcpy(&size, &(*db)[e + 16], 8);
+  const uint64_t h = fmt::Hash64({reinterpret_cast<const uint8_t*>(db->data()) + offset, size});
+  std::memcpy(&(*db)[e + 24], &h, 8);
+  uint32_t count;
+  std::memcpy(&count, db->data() + 8, 4);
+  const std::string covered =
+      db->substr(0, 24) + db->substr(fmt::kHeaderBytes, count * fmt::kSectionEntryBytes);
+  const uint64_t header =
+      fmt::Hash64({reinterpret_cast<const uint8_t*>(covered.data()), covered.size()});
+  std::memcpy(&(*db)[24], &header, 8);
+}
+
+TEST(Database, FeatureBoundsAreOptionalAndCheckedAgainstTheClips) {
+  namespace fmt = runtime::dbformat;
+  BakeOptions without;
+  without.feature_bounds = false;
+  BakeStats stats;
+  const std::string plain = Temp("no_bounds.mocapdb"), bounded = Temp("bounds.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh")}, plain, without, &stats).ok());
+  EXPECT_EQ(stats.bound_bytes, 0u);
+  ASSERT_TRUE(Bake({testing::Assets("bvh")}, bounded, {}, &stats).ok());
+  EXPECT_GT(stats.bound_bytes, 0u);
+  std::unique_ptr<Database> a, b;
+  ASSERT_TRUE(Database::Open(plain, {}, &a).ok());
+  ASSERT_TRUE(Database::Open(bounded, {}, &b).ok());
+  EXPECT_EQ(a->FindSection(fmt::kFeatureBounds), nullptr);
+  std::span<const uint8_t> bytes;
+  uint32_t samples = 0;
+  EXPECT_FALSE(a->FeatureBoundsOf(0, &bytes, &samples));
+  ASSERT_TRUE(b->FeatureBoundsOf(0, &bytes, &samples));
+  // The same search on both: the same hits; only the database with bounds skips candidates.
+  runtime::Query q;
+  ASSERT_TRUE(runtime::PrepareQuery(*a, 0, {}, &q).ok());
+  runtime::SearchOptions o;
+  o.top_k = 2;
+  o.group_threshold = 0, o.clip_threshold = 0;  // every clip a candidate
+  std::vector<runtime::SearchHit> hits_a, hits_b;
+  runtime::SearchStats st_a, st_b;
+  runtime::Searcher sa(*a), sb(*b);
+  ASSERT_TRUE(sa.Search(q, o, &hits_a, &st_a).ok());
+  ASSERT_TRUE(sb.Search(q, o, &hits_b, &st_b).ok());
+  EXPECT_EQ(st_a.clips_bounded, 0u);
+  EXPECT_GT(st_b.clips_bounded, 0u);
+  ASSERT_EQ(hits_a.size(), hits_b.size());
+  for (size_t i = 0; i < hits_a.size(); ++i) {
+    EXPECT_EQ(hits_a[i].clip, hits_b[i].clip);
+    EXPECT_EQ(hits_a[i].dtw, hits_b[i].dtw);
+  }
+
+  // A bound section whose sample count disagrees with its clip's frames (checksums fixed up, as
+  // a buggy writer would leave it) is refused, saying which clip.
+  std::string file = Bytes(bounded);
+  uint32_t count;
+  std::memcpy(&count, file.data() + 8, 4);
+  for (uint32_t i = 0; i < count; ++i) {
+    const size_t e = fmt::kHeaderBytes + size_t(i) * fmt::kSectionEntryBytes;
+    uint32_t tag;
+    std::memcpy(&tag, &file[e], 4);
+    if (tag != fmt::kFeatureBounds) continue;
+    uint64_t offset;
+    std::memcpy(&offset, &file[e + 8], 8);
+    // Clip 0's sample count (after segment, period and clip count), one less: while the box
+    // count stays, the section still parses and only the frame check can catch it.
+    const size_t at = offset + 4 + 8 + 4;
+    uint32_t n;
+    std::memcpy(&n, &file[at], 4);
+    ASSERT_EQ(n, samples);
+    const uint32_t fewer = n % runtime::kBoundSegment == 1 ? n + 1 : n - 1;
+    std::memcpy(&file[at], &fewer, 4);
+    FixHashes(&file, i);
+  }
+  const std::string broken = Temp("bounds_broken.mocapdb");
+  Overwrite(broken, file);
+  std::unique_ptr<Database> c;
+  const runtime::Status s = Database::Open(broken, {}, &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("feature bounds of clip 0"), std::string::npos) << s.message();
 }
 
 }  // namespace
