@@ -265,14 +265,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     std::vector<float> curve;
     std::vector<uint8_t> boxes;
     for (const BakedClip& c : clips) {
-      curve.clear();
-      for (uint32_t k = 0;; ++k) {
-        const uint32_t f = runtime::SampleFrame(k, period, c.info.frame_time);
-        if (f >= c.info.frame_count) break;
-        const auto frame =
-            std::span(c.features).subspan(size_t(f) * runtime::kFeatureDims, runtime::kFeatureDims);
-        curve.insert(curve.end(), frame.begin(), frame.end());
-      }
+      runtime::ResampleCurve(c.features, c.info.frame_time, period, &curve);
       boxes.clear();
       runtime::EncodeFeatureBoxes(curve, runtime::kBoundSegment, &boxes);
       bounds.Put<uint32_t>(static_cast<uint32_t>(curve.size() / runtime::kFeatureDims));

@@ -306,14 +306,7 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
   // The query at the reference rate, as the candidates' curves are.
   const double query_frame_time = query.frame_time > 0 ? query.frame_time : reference_frame_time_;
-  query_features_.clear();
-  for (uint32_t sample = 0;; ++sample) {
-    const uint32_t f = SampleFrame(sample, reference_frame_time_, query_frame_time);
-    if (f >= query.frame_count()) break;
-    const auto frame =
-        std::span<const float>(query.features).subspan(size_t(f) * kFeatureDims, kFeatureDims);
-    query_features_.insert(query_features_.end(), frame.begin(), frame.end());
-  }
+  ResampleCurve(query.features, query_frame_time, reference_frame_time_, &query_features_);
   const std::span<const float> query_curve = query_features_;
   CurveBox(query_curve, kFeatureDims, query_box_, query_box_ + kFeatureDims);
   const bool bounded = BoundCandidates(query_curve, options);
@@ -427,6 +420,18 @@ double ReferenceFrameTime(std::span<const double> frame_times) {
     if (t > 0 && (n > best_count || (n == best_count && t < best))) best = t, best_count = n;
   }
   return best;
+}
+
+void ResampleCurve(std::span<const float> curve, double frame_time, double period,
+                   std::vector<float>* out) {
+  out->clear();
+  const size_t frames = curve.size() / kFeatureDims;
+  for (uint32_t k = 0;; ++k) {
+    const size_t f = SampleFrame(k, period, frame_time);
+    if (f >= frames) break;
+    const auto frame = curve.subspan(f * kFeatureDims, kFeatureDims);
+    out->insert(out->end(), frame.begin(), frame.end());
+  }
 }
 
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,

@@ -58,6 +58,10 @@ double ReferenceFrameTime(std::span<const double> frame_times);  // the baker's,
 inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
   return frame_time > 0 ? uint32_t(std::lround(double(k) * period / frame_time)) : k;
 }
+// The frames of a feature curve (frames x kFeatureDims, `frame_time` apart) nearest every
+// `period` seconds, into *out: how a query's curve, or the baker's, meets the reference rate.
+void ResampleCurve(std::span<const float> curve, double frame_time, double period,
+                   std::vector<float>* out);
 // The features of the frames nearest every `period` seconds of frame-major values.
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
