@@ -348,14 +348,21 @@ TEST_F(AssetsSearch, ManyThreadsSearchOneDatabaseWithTheSingleThreadAnswers) {
   EXPECT_LE(db->cache_bytes_in_use(), 200000u);
 }
 
-TEST(SearchSharedData, PrunedSearchMatchesBruteForceOnBandai) {
-  MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
-  const std::string path = Temp("search_bandai1.mocapdb");
+// bandai1 with its labels, baked into `name` in the test folder.
+baker::BakeStats BakeBandai1(const std::string& name) {
   baker::BakeOptions options;
   options.labels_csv = testing::SharedData("labels.csv");
   baker::BakeStats stats;
-  ASSERT_TRUE(baker::Bake({testing::SharedData("bandai1")}, path, options, &stats).ok());
-  const auto db = OpenDb(path, size_t{256} << 20);
+  const Status s = baker::Bake({testing::SharedData("bandai1")}, Temp(name), options, &stats);
+  EXPECT_TRUE(s.ok()) << s.message();
+  return stats;
+}
+
+TEST(SearchSharedData, PrunedSearchMatchesBruteForceOnBandai) {
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
+  BakeBandai1("search_bandai1.mocapdb");
+  const auto db = OpenDb(Temp("search_bandai1.mocapdb"), size_t{256} << 20);
+  ASSERT_NE(db, nullptr);
   Searcher searcher(*db);
   // 1-second windows of three clips: the subsequence case, against all 174 clips.
   for (uint32_t c : {0u, 60u, 150u}) {
@@ -378,13 +385,9 @@ TEST(SearchSharedData, PrunedSearchMatchesBruteForceOnBandai) {
 
 TEST(SearchSharedData, StoredBoundsAreBelowEveryClipsCostAndSkipDecoding) {
   MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
-  const std::string path = Temp("search_bandai1_bounds.mocapdb");
-  baker::BakeOptions options;
-  options.labels_csv = testing::SharedData("labels.csv");
-  baker::BakeStats stats;
-  ASSERT_TRUE(baker::Bake({testing::SharedData("bandai1")}, path, options, &stats).ok());
-  EXPECT_GT(stats.bound_bytes, 0u);
-  const auto db = OpenDb(path, size_t{256} << 20);
+  EXPECT_GT(BakeBandai1("search_bandai1_bounds.mocapdb").bound_bytes, 0u);
+  const auto db = OpenDb(Temp("search_bandai1_bounds.mocapdb"), size_t{256} << 20);
+  ASSERT_NE(db, nullptr);
   ASSERT_EQ(db->bound_period(), ReferenceFrameTime(*db));
   Searcher searcher(*db);
   FeatureBoxes boxes;

@@ -177,7 +177,7 @@ class Searcher {
   struct Candidate {
     uint32_t clip;
     double score;
-    double bound = 0;  // coarse lower bound on its DTW cost (0: none)
+    double bound = 0;  // lower bound on its DTW cost: coarse, then banded (0: none)
   };
 
  private:
