@@ -327,7 +327,7 @@ int main(int argc, char** argv) {
                         {"format_record_bytes", d.format_bytes},
                         {"methods", Report(d, results, "Compression")}};
     j["best_mode_stats"] = {{"mantissa_bits", stats.mantissa_bits},
-                            {"range_coded_bytes", stats.range_coded_bytes},
+                            {"entropy_coded_bytes", stats.entropy_coded_bytes},
                             {"restart_bits", stats.restart_bits},
                             {"choice_bits", stats.choice_bits},
                             {"table_bytes", stats.header_bytes},
@@ -341,7 +341,7 @@ int main(int argc, char** argv) {
     std::printf(
         "best mode, bits per varying value: residual low bits %.2f, range-coded lengths and "
         "flags %.2f, restart frames %.2f, raw predictor ids %.2f, tables %.2f\n",
-        double(stats.mantissa_bits) / varying, 8.0 * double(stats.range_coded_bytes) / varying,
+        double(stats.mantissa_bits) / varying, 8.0 * double(stats.entropy_coded_bytes) / varying,
         double(stats.restart_bits) / varying, double(stats.choice_bits) / varying,
         8.0 * double(stats.header_bytes) / varying);
     std::printf(

@@ -159,13 +159,13 @@ TEST(Codec, RefusesOtherFormatVersions) {
   for (size_t i = 0; i < values.size(); ++i) values[i] = float(i) * 0.5f;
   std::vector<uint8_t> blob;
   ASSERT_TRUE(EncodeClipValues(values, 10, ChainLinks(3), {}, &blob).ok());
-  blob[4] = 1, blob[5] = 0;  // version 1: frame-major blocks, an older build's
+  blob[4] = 2, blob[5] = 0;  // version 2: binary range-coded lengths, an older build's
   const uint64_t h = dbformat::Hash64(std::span(blob).first(blob.size() - 8));
   std::memcpy(blob.data() + blob.size() - 8, &h, 8);
   CodecInfo info;
   const Status s = ReadCodecInfo(blob, &info);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("format version 1, this build reads version 2"), std::string::npos)
+  EXPECT_NE(s.message().find("format version 2, this build reads version 3"), std::string::npos)
       << s.message();
 }
 

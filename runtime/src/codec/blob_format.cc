@@ -31,11 +31,21 @@ void WriteChannelHeader(const ChannelHeader& h, int channel, std::vector<uint8_t
   PutVarint(out, h.parent < 0 ? 0 : static_cast<uint64_t>(channel - h.parent));
   PutVarint(out, h.sibling < 0 ? 0 : static_cast<uint64_t>(channel - h.sibling));
   PutVarint(out, ZigZag(h.ref));
-  out->push_back(h.default_choice);
-  out->push_back(h.start_length);
-  for (int k = 0; k < kContexts; k += 2) {
-    const uint8_t hi = k + 1 < kContexts ? h.nibbles[k + 1] : 0;
-    out->push_back(static_cast<uint8_t>(h.nibbles[k] | (hi << 4)));
+  // Predictor id (5 bits), start length (7 bits) and the flag's nibble in two bytes; then the
+  // range [lo, hi] of length symbols with a weight, and the escape's nibble and theirs.
+  const uint32_t packed = h.default_choice | (h.start_length << 5) | (h.nibbles[0] << 12);
+  PutLE<uint16_t>(out, static_cast<uint16_t>(packed));
+  const uint8_t* length = h.nibbles + 1;
+  int lo = 0, hi = kLengthEscape - 1;
+  while (lo <= hi && length[lo] == 0) ++lo;
+  while (hi >= lo && length[hi] == 0) --hi;
+  if (lo > hi) lo = 15, hi = 0;  // no weights
+  out->push_back(static_cast<uint8_t>(lo | (hi << 4)));
+  std::vector<uint8_t> nibbles = {length[kLengthEscape]};
+  for (int i = lo; i <= hi; ++i) nibbles.push_back(length[i]);
+  for (size_t k = 0; k < nibbles.size(); k += 2) {
+    const uint8_t second = k + 1 < nibbles.size() ? nibbles[k + 1] : 0;
+    out->push_back(static_cast<uint8_t>(nibbles[k] | (second << 4)));
   }
 }
 
@@ -70,16 +80,30 @@ bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, Chann
   h->parent = parent == 0 ? -1 : channel - static_cast<int32_t>(parent);
   h->sibling = sibling == 0 ? -1 : channel - static_cast<int32_t>(sibling);
   h->ref = UnZigZag(ref);
-  const size_t nibble_bytes = (kContexts + 1) / 2;
-  if (static_cast<size_t>(end - *p) < 2 + nibble_bytes) return false;
-  h->default_choice = *(*p)++;
-  h->start_length = *(*p)++;
+  if (end - *p < 3) return false;
+  const uint32_t packed = GetLE<uint16_t>(*p);
+  *p += 2;
+  h->default_choice = static_cast<uint8_t>(packed & 31);
+  h->start_length = static_cast<uint8_t>((packed >> 5) & 127);
   if (h->default_choice >= kPredCount || h->start_length > 64) return false;
-  for (int k = 0; k < kContexts; k += 2) {
-    const uint8_t b = *(*p)++;
-    h->nibbles[k] = b & 15;
-    if (k + 1 < kContexts) h->nibbles[k + 1] = b >> 4;
+  const uint8_t range = *(*p)++;
+  int lo = range & 15, hi = range >> 4;
+  if (lo == 15 && hi == 0) {
+    lo = 0, hi = -1;
+  } else if (lo > hi || hi >= kLengthEscape) {
+    return false;
   }
+  const size_t count = static_cast<size_t>(hi - lo + 2);  // the escape and [lo, hi]
+  if (static_cast<size_t>(end - *p) < (count + 1) / 2) return false;
+  std::fill(std::begin(h->nibbles), std::end(h->nibbles), uint8_t{0});
+  h->nibbles[0] = static_cast<uint8_t>(packed >> 12);
+  for (size_t k = 0; k < count; ++k) {
+    const uint8_t b = (*p)[k / 2];
+    const uint8_t q = k % 2 ? b >> 4 : b & 15;
+    h->nibbles[1 + (k == 0 ? kLengthEscape : lo + static_cast<int>(k) - 1)] = q;
+  }
+  *p += (count + 1) / 2;
+  BuildModels(h->nibbles, &h->models);
   return true;
 }
 

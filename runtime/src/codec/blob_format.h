@@ -6,14 +6,14 @@
 #include <span>
 #include <vector>
 
+#include "entropy_coder.h"
 #include "mocapdb/runtime/clip_codec.h"
 #include "number_system.h"
-#include "range_coder.h"
 
 namespace mocapdb::runtime::codec {
 
 constexpr uint32_t kTag = 0x4344434Du;    // "MCDC"
-constexpr uint16_t kVersion = 2;          // 2: channel-major blocks, time predictions on indices
+constexpr uint16_t kVersion = 3;          // 3: static rANS for lengths and predictor flags
 constexpr size_t kFixedHeaderBytes = 28;  // then alphas, channel table, block index, data, hash
 constexpr size_t kHashBytes = 8;
 constexpr uint32_t kMaxChannels = CodecLimits::kMaxChannels;
@@ -31,19 +31,43 @@ constexpr int kChoiceBits = 5;
 constexpr float kPaperAlphas[kAlphaCount] = {-1.0f, -0.5f, -0.25f, 0.0f, 0.25f, 0.5f, 1.0f, 2.0f};
 
 // Residual model: the bit length n of the zigzagged residual is coded relative to a running
-// average of recent lengths: "same", then sign and unary distance, escaping to 7 raw bits.
-constexpr int kUnary = 6;
-constexpr int kContexts = 3 + kUnary;  // [0] same choice, [1] n == ref, [2] n > ref, [3..] unary
-struct Models {
-  uint16_t p[kContexts];
-};
+// average of recent lengths, as one symbol: d = n - ref for |d| <= kLengthReach, or an escape
+// followed by n in 7 raw bits. Each channel has a static distribution of d and one of its
+// "predictor changed" flag, trained by the encoder on the whole clip and stored as one nibble of
+// log-scale weight per symbol.
+constexpr int kLengthReach = 6;
+constexpr int kLengthEscape = 2 * kLengthReach + 1;
+constexpr int kLengthSymbols = kLengthEscape + 1;
+constexpr int kModelNibbles = 1 + kLengthSymbols;  // [0] P(same predictor), then d's weights
 
-// Initial probabilities are trained per channel by the encoder and stored in 4 bits each, so a
-// restart block does not have to learn them again.
-inline uint16_t ProbFromNibble(uint8_t q) { return static_cast<uint16_t>((q * 2 + 1) << 6); }
-inline uint8_t NibbleFromProb(double p_zero) {
-  const int q = static_cast<int>(p_zero * 16.0);
+// Weight of a nibble: 0 (never), else 2^((q - 1) / 2) in steps of sqrt(2), scaled to integers.
+constexpr uint32_t kNibbleWeights[16] = {0,   16,  23,  32,  45,  64,   91,   128,
+                                         181, 256, 362, 512, 724, 1024, 1448, 2048};
+// The nibble nearest (in log scale) to a symbol's count as a share of the most frequent one's.
+inline uint8_t NibbleFromShare(double share_of_max) {
+  if (!(share_of_max > 0)) return 0;
+  const double s = share_of_max * kNibbleWeights[15];
+  for (int q = 15; q > 1; --q) {
+    if (s * s >= double(kNibbleWeights[q]) * kNibbleWeights[q - 1]) return static_cast<uint8_t>(q);
+  }
+  return 1;
+}
+// P(same) of the flag in sixteenths, as the nibble stores it.
+inline uint8_t NibbleFromProb(double p_same) {
+  const int q = static_cast<int>(p_same * 16.0);
   return static_cast<uint8_t>(q < 0 ? 0 : q > 15 ? 15 : q);
+}
+struct ChannelModels {
+  StaticModel flag;    // symbol 0: same predictor as the previous cluster, 1: changed
+  StaticModel length;  // symbols 0 .. kLengthSymbols - 1
+};
+inline void BuildModels(const uint8_t* nibbles, ChannelModels* m) {
+  const uint32_t same = (nibbles[0] * 2u + 1u) << 7;  // (q + 1/2) / 16 of 4096
+  const uint32_t flag[2] = {same, kScale - same};
+  BuildModel(flag, 2, &m->flag);
+  uint32_t w[kLengthSymbols];
+  for (int i = 0; i < kLengthSymbols; ++i) w[i] = kNibbleWeights[nibbles[1 + i]];
+  BuildModel(w, kLengthSymbols, &m->length);
 }
 
 inline uint64_t ZigZag(int64_t v) {
@@ -88,7 +112,8 @@ struct ChannelHeader {
   int64_t ref = 0;  // index of frame 0 (constant channels: their only value)
   uint8_t default_choice = 0;
   uint8_t start_length = 0;  // median residual length: the running average at a restart
-  uint8_t nibbles[kContexts] = {};
+  uint8_t nibbles[kModelNibbles] = {};
+  ChannelModels models;  // built from the nibbles
 };
 
 // The time predictors on indices: the previous index, or the linear extrapolation of the two

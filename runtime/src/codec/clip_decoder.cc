@@ -19,24 +19,22 @@ Status Corrupt(const char* what, uint32_t frame) {
                        std::to_string(frame));
 }
 
-uint64_t ReadMantissa(BitReader& bits, int n) {
-  if (n < 2) return static_cast<uint64_t>(n);
-  const int count = n - 1;
-  uint64_t low = count > 32 ? bits.Read(32) | (bits.Read(count - 32) << 32) : bits.Read(count);
-  return (uint64_t{1} << count) | low;
+// The zigzag value of bit length n: its leading one and the n - 1 raw bits below it. Without a
+// branch on n, which is data (0 and 1 are common).
+inline uint64_t ReadMantissa(BitReader& bits, int n) {
+  const int count = n > 0 ? n - 1 : 0;
+  const uint64_t lead = uint64_t{n > 0} << count;
+  if (count > 32) [[unlikely]] {
+    return lead | bits.Read(32) | (bits.Read(count - 32) << 32);
+  }
+  return lead | bits.Read(count);
 }
 
 // Returns the residual length n, or -1 for a length outside 0..64 (damaged data).
-int DecodeLength(RangeDecoder& rc, BitReader& bits, Models& m, int32_t& avg) {
-  const int ref = RefLength(avg);
-  int n = ref;
-  if (rc.DecodeBit(&m.p[1])) {
-    const int positive = rc.DecodeBit(&m.p[2]);
-    int a = 1;
-    while (a <= kUnary && rc.DecodeBit(&m.p[2 + a])) ++a;
-    if (a > kUnary) a = kUnary + 1 + static_cast<int>(bits.Read(7));
-    n = positive ? ref + a : ref - a;
-  }
+int DecodeLength(RansDecoder& rc, BitReader& bits, const StaticModel& model, int32_t& avg) {
+  const int d = rc.Decode(model);
+  const int n =
+      d == kLengthEscape ? static_cast<int>(bits.Read(7)) : RefLength(avg) + d - kLengthReach;
   if (n < 0 || n > 64) return -1;
   avg = UpdateAverage(avg, n);
   return n;
@@ -53,36 +51,41 @@ struct BlockFrames {
 // One varying channel through one block: its stream is contiguous (channel-major), its parent
 // and sibling, lower channels, are already decoded.
 Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
-                     const BlockFrames& out, RangeDecoder& rc, BitReader& bits) {
-  Models m;
-  for (int k = 0; k < kContexts; ++k) m.p[k] = ProbFromNibble(h.nibbles[k]);
+                     const BlockFrames& out, RansDecoder& rc_io, BitReader& bits_io) {
+  // Local copies keep the coder states in registers (the stores into `out` would otherwise make
+  // the compiler reload them); written back at the end, errors end the decode anyway.
+  RansDecoder rc = rc_io;
+  BitReader bits = bits_io;
   int32_t avg = h.start_length << 4;
   int choice = h.default_choice;
   const bool paper = L.info.mode == CodecMode::kPaper;
   const uint32_t t = L.cluster_frames;
   int64_t i1 = 0, i2 = 0, k1 = 0, k2 = 0;  // the two previous indices and their classes
-  for (uint32_t f = out.first; f < out.first + out.count; ++f) {
-    if (f % t == 0) {
-      if (paper) {
-        choice = h.parent >= 0 ? kPredParent + static_cast<int>(bits.Read(3)) : kPredPrevious;
-      } else if (rc.DecodeBit(&m.p[0])) {
-        choice = static_cast<int>(bits.Read(kChoiceBits));
-      }
-      if (choice >= kPredCount || (NeedsParent(choice) && h.parent < 0) ||
-          (NeedsSibling(choice) && h.sibling < 0)) {
-        return Corrupt("predictor choice", f);
-      }
+  // Blocks start at a multiple of t, so each pass of the outer loop is one cluster.
+  const uint32_t end = out.first + out.count;
+  for (uint32_t f = out.first; f < end;) {
+    if (paper) {
+      choice = h.parent >= 0 ? kPredParent + static_cast<int>(bits.Read(3)) : kPredPrevious;
+    } else if (rc.Decode(h.models.flag)) {
+      choice = static_cast<int>(bits.Read(kChoiceBits));
     }
-    int64_t index;
-    if (f == out.first) {
+    if (choice >= kPredCount || (NeedsParent(choice) && h.parent < 0) ||
+        (NeedsSibling(choice) && h.sibling < 0)) {
+      return Corrupt("predictor choice", f);
+    }
+    const uint32_t cluster_end = std::min(end, f + t);
+    if (f == out.first) {  // the block's first frame: from the channel's frame-0 index
       const int n = static_cast<int>(bits.Read(7));
       if (n > 64) return Corrupt("restart value", f);
-      index = static_cast<int64_t>(static_cast<uint64_t>(h.ref) +
-                                   static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
-    } else {
+      i1 = static_cast<int64_t>(static_cast<uint64_t>(h.ref) +
+                                static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
+      if (!IndexToFloat(h.ns, i1, &out.at(f, c), &k1)) return Corrupt("value out of range", f);
+      i2 = i1, k2 = k1;  // the second frame sees the first as both previous frames
+      ++f;
+    }
+    for (; f < cluster_end; ++f) {
       int64_t predicted;
       if (!IndexPrediction(h.ns, choice, i1, i2, k1, k2, &predicted)) {
-        // The second frame of a block sees its first frame as both previous frames.
         const uint32_t f2 = f - out.first >= 2 ? f - 2 : f - 1;
         Neighbourhood nb{out.at(f - 1, c), out.at(f2, c), 0, 0, 0, 0, 0};
         if (h.parent >= 0) {
@@ -94,18 +97,18 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
         }
         predicted = PredictionIndex(h.ns, Predict(choice, nb, L.alphas), i1);
       }
-      const int n = DecodeLength(rc, bits, m, avg);
+      const int n = DecodeLength(rc, bits, h.models.length, avg);
       if (n < 0) return Corrupt("residual length", f);
-      index = static_cast<int64_t>(static_cast<uint64_t>(predicted) +
-                                   static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
+      const int64_t index =
+          static_cast<int64_t>(static_cast<uint64_t>(predicted) +
+                               static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
+      int64_t k;
+      if (!IndexToFloat(h.ns, index, &out.at(f, c), &k)) return Corrupt("value out of range", f);
+      i2 = i1, k2 = k1, i1 = index, k1 = k;
     }
-    int64_t k;
-    if (!IndexToFloat(h.ns, index, &out.at(f, c), &k)) return Corrupt("value out of range", f);
-    if (f == out.first) {
-      i1 = index, k1 = k;
-    }
-    i2 = i1, k2 = k1, i1 = index, k1 = k;
   }
+  rc_io = rc;
+  bits_io = bits;
   return Status::Ok();
 }
 
@@ -153,7 +156,7 @@ Status DecodeFramesJob::Run() const {
     const uint32_t r1 = GetLE<uint32_t>(L.block_index + 4 * (b + 1));
     const uint32_t raw = GetLE<uint32_t>(L.block_index + 4 * (L.info.block_count + 1 + b));
     if (!(r0 <= raw && raw <= r1 && r1 <= L.data_size)) return Corrupt("block index", b * B);
-    RangeDecoder rc(L.data + r0, raw - r0);
+    RansDecoder rc(L.data + r0, raw - r0);
     BitReader bits(L.data + raw, r1 - raw);
     // A block inside the window is decoded in place; one that sticks out goes through scratch.
     const uint32_t f0 = b * B, f1 = std::min(F, f0 + B);

@@ -60,6 +60,7 @@ struct Encoder {
   std::vector<float> inv_step;    // frames x channels: 1 / precision step (cost estimates)
   std::vector<uint8_t> choice;    // clusters x channels
   std::vector<int64_t> residual;  // frames x channels
+  RansEncoder rc;                 // reused by every block
   CodecStats stats;
 
   float v(uint32_t f, uint32_t c) const { return values[size_t{f} * channels + c]; }
@@ -238,10 +239,9 @@ struct Encoder {
     }
   }
 
-  // Counts the decisions each context will see, to set its initial probability, and the most
-  // common predictor and residual length of each channel.
+  // Counts the symbols each channel's models will code, to store their distributions, and the
+  // most common predictor and residual length of each channel.
   void TrainModels() {
-    std::vector<uint32_t> zeros(size_t{channels} * kContexts, 0), total(zeros.size(), 0);
     std::vector<uint32_t> choice_counts(size_t{channels} * kPredCount, 0);
     std::vector<uint32_t> length_counts(size_t{channels} * 65, 0);
     const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
@@ -268,11 +268,10 @@ struct Encoder {
                                                 &choice_counts[c * kPredCount] + kPredCount) -
                                &choice_counts[c * kPredCount]);
     }
-    // Replay the block coding decisions (without output) to count them.
+    // Replay the block coding decisions (without output) to count the symbols of each model.
     for (uint32_t c = 0; c < channels; ++c) {
       if (!varying(c)) continue;
-      uint32_t* z = &zeros[size_t{c} * kContexts];
-      uint32_t* n = &total[size_t{c} * kContexts];
+      uint32_t same = 0, flags = 0, counts[kLengthSymbols] = {};
       int32_t avg = 0;
       int last = 0;
       for (uint32_t f = 0; f < frames; ++f) {
@@ -280,48 +279,36 @@ struct Encoder {
         if (tb == 0) avg = headers[c].start_length << 4, last = headers[c].default_choice;
         if (f % t == 0) {
           const int ch = choice[size_t{f / t} * channels + c];
-          ++n[0];
-          z[0] += ch == last;
+          ++flags;
+          same += ch == last;
           last = ch;
         }
         if (tb == 0) continue;
         const int len = BitLength(ZigZag(residual[size_t{f} * channels + c]));
-        const int d = len - RefLength(avg);
-        ++n[1];
-        z[1] += d == 0;
-        if (d != 0) {
-          ++n[2];
-          z[2] += d < 0;
-          for (int k = 1; k <= kUnary; ++k) {
-            ++n[2 + k];
-            z[2 + k] += std::abs(d) <= k;
-            if (std::abs(d) <= k) break;
-          }
-        }
+        ++counts[LengthSymbol(len, avg)];
         avg = UpdateAverage(avg, len);
       }
-      for (int k = 0; k < kContexts; ++k) {
-        headers[c].nibbles[k] = NibbleFromProb(n[k] ? (z[k] + 0.5) / (n[k] + 1.0) : 0.5);
+      ChannelHeader& h = headers[c];
+      h.nibbles[0] = NibbleFromProb(flags ? (same + 0.5) / (flags + 1.0) : 0.5);
+      const uint32_t most = *std::max_element(counts, counts + kLengthSymbols);
+      for (int i = 0; i < kLengthSymbols; ++i) {
+        h.nibbles[1 + i] = most ? NibbleFromShare(double(counts[i]) / most) : 0;
       }
+      BuildModels(h.nibbles, &h.models);
     }
   }
 
-  void EncodeResidual(RangeEncoder& rc, BitWriter& bits, Models& m, int32_t& avg, int64_t r) {
+  static int LengthSymbol(int n, int32_t avg) {
+    const int d = n - RefLength(avg);
+    return d >= -kLengthReach && d <= kLengthReach ? d + kLengthReach : kLengthEscape;
+  }
+
+  void EncodeResidual(BitWriter& bits, const ChannelHeader& h, int32_t& avg, int64_t r) {
     const uint64_t z = ZigZag(r);
     const int n = BitLength(z);
-    const int d = n - RefLength(avg);
-    rc.EncodeBit(&m.p[1], d != 0);
-    if (d != 0) {
-      rc.EncodeBit(&m.p[2], d > 0);
-      const int a = std::abs(d);
-      int k = 1;
-      for (; k <= kUnary; ++k) {
-        rc.EncodeBit(&m.p[2 + k], a > k);
-        if (a <= k) break;
-      }
-      if (a > kUnary)
-        bits.Write(static_cast<uint64_t>(a - kUnary - 1), 7), stats.mantissa_bits += 7;
-    }
+    const int symbol = LengthSymbol(n, avg);
+    rc.Put(h.models.length, symbol);
+    if (symbol == kLengthEscape) bits.Write(static_cast<uint64_t>(n), 7), stats.mantissa_bits += 7;
     WriteMantissa(bits, z, n);
     stats.mantissa_bits += n > 1 ? n - 1 : 0;
     avg = UpdateAverage(avg, n);
@@ -339,14 +326,11 @@ struct Encoder {
   }
 
   void EncodeBlock(uint32_t b, std::vector<uint8_t>* range_bytes, std::vector<uint8_t>* raw_bytes) {
-    RangeEncoder rc(range_bytes);
     BitWriter bits(raw_bytes);
-    std::vector<Models> models(channels);
     std::vector<int32_t> avg(channels, 0);
     std::vector<int> last(channels, 0);
     for (uint32_t c = 0; c < channels; ++c) {
       avg[c] = headers[c].start_length << 4;
-      for (int k = 0; k < kContexts; ++k) models[c].p[k] = ProbFromNibble(headers[c].nibbles[k]);
       last[c] = headers[c].default_choice;
     }
     const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
@@ -364,7 +348,7 @@ struct Encoder {
               stats.choice_bits += 3;
             }
           } else {
-            rc.EncodeBit(&models[c].p[0], ch != last[c]);
+            rc.Put(headers[c].models.flag, ch != last[c]);
             if (ch != last[c]) {
               bits.Write(static_cast<uint64_t>(ch), kChoiceBits);
               stats.choice_bits += kChoiceBits;
@@ -380,11 +364,11 @@ struct Encoder {
           WriteMantissa(bits, z, n);
           stats.restart_bits += 7 + (n > 1 ? n - 1 : 0);
         } else {
-          EncodeResidual(rc, bits, models[c], avg[c], r);
+          EncodeResidual(bits, headers[c], avg[c], r);
         }
       }
     }
-    rc.Flush();
+    rc.Finish(range_bytes);
     bits.Flush();
   }
 };
@@ -444,7 +428,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
     range_offsets.push_back(static_cast<uint32_t>(data.size()));
     raw.clear();
     e.EncodeBlock(b, &data, &raw);
-    e.stats.range_coded_bytes += data.size() - range_offsets.back();
+    e.stats.entropy_coded_bytes += data.size() - range_offsets.back();
     raw_offsets.push_back(static_cast<uint32_t>(data.size()));
     data.insert(data.end(), raw.begin(), raw.end());
   }
@@ -483,7 +467,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
 
 void CodecStats::Add(const CodecStats& o) {
   header_bytes += o.header_bytes;
-  range_coded_bytes += o.range_coded_bytes;
+  entropy_coded_bytes += o.entropy_coded_bytes;
   mantissa_bits += o.mantissa_bits;
   restart_bits += o.restart_bits;
   choice_bits += o.choice_bits;

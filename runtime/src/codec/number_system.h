@@ -160,8 +160,9 @@ inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value, int64_t* 
     *cls = index >> 23;
     return true;
   }
-  const bool negative = index < 0;
-  const int64_t magnitude = negative ? -(index + 1) : index;
+  // The sign as a mask, not a branch: values near zero change sign at random.
+  const int64_t sign = index >> 63;        // 0 or -1
+  const int64_t magnitude = index ^ sign;  // -(index + 1) for a negative index
   float v = 0;
   int64_t k = 0;
   if (ns.system == System::kGeneral) {
@@ -178,8 +179,11 @@ inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value, int64_t* 
   } else {
     return false;
   }
-  *value = negative ? -v : v;
-  *cls = negative ? -k - 1 : k;
+  uint32_t u;
+  std::memcpy(&u, &v, 4);
+  u ^= static_cast<uint32_t>(sign) & 0x80000000u;
+  std::memcpy(value, &u, 4);
+  *cls = k ^ sign;  // -k - 1 for a negative index
   return true;
 }
 inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value) {
@@ -200,16 +204,17 @@ inline void ClassBounds(NumberSystem ns, int64_t cls, int64_t* lo, int64_t* hi) 
     *lo = cls * (int64_t{1} << 23), *hi = *lo + (int64_t{1} << 23) - 1;
     return;
   }
-  const bool negative = cls < 0;
-  const int64_t k = negative ? -cls - 1 : cls;  // class of the magnitude
-  int64_t m_lo = 0, m_hi = 0;                   // its magnitudes
+  const int64_t sign = cls >> 63;  // masks, not branches: see IndexToFloat
+  const int64_t k = cls ^ sign;    // class of the magnitude
+  int64_t m_lo = 0, m_hi = 0;      // its magnitudes
   if (ns.system == System::kGeneral) {
     if (k > 0) m_lo = (k - 1) * ClassSize(ns.digits) + 1, m_hi = k * ClassSize(ns.digits);
   } else {
     m_hi = (int64_t{1} << 52) - 1;
   }
-  *lo = negative ? -m_hi - 1 : m_lo;
-  *hi = negative ? -m_lo - 1 : m_hi;
+  const int64_t swap = (m_lo ^ m_hi) & sign;  // a negative class mirrors its magnitudes
+  *lo = (m_lo ^ swap) ^ sign;                 // ~m_hi = -m_hi - 1 when negative
+  *hi = (m_hi ^ swap) ^ sign;
 }
 
 // Index of the representable value nearest a prediction (any double; non-finite -> fallback).
