@@ -339,7 +339,7 @@ int main(int argc, char** argv) {
     // Where the best mode's bytes go.
     const double varying = double(d.varying_values);
     std::printf(
-        "best mode, bits per varying value: residual low bits %.2f, range-coded lengths and "
+        "best mode, bits per varying value: residual low bits %.2f, rANS-coded lengths and "
         "flags %.2f, restart frames %.2f, raw predictor ids %.2f, tables %.2f\n",
         double(stats.mantissa_bits) / varying, 8.0 * double(stats.entropy_coded_bytes) / varying,
         double(stats.restart_bits) / varying, double(stats.choice_bits) / varying,

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#if defined(__SSE2__)
+#include <xmmintrin.h>
+#endif
 
 #include "mocapdb/runtime/dtw.h"
 
@@ -38,6 +41,59 @@ void AddSlidingMinima(const double* v, uint32_t groups, Range range, double weig
     while (queue[head] < lo) ++head;
     sums[g] += weight * v[queue[head]];
   }
+}
+
+// Relative margin that keeps a bound built on float distances below DTW's cost in double: a sum
+// of 15 float squares is off by less than 1e-6 relative.
+constexpr double kFloatMargin = 1e-5;
+
+// d[i] += (distance of value p_i from [lo_i, up_i])^2 for i < n, where either the values or the
+// intervals vary with i (kPointsVary) and the other is one scalar. Float arithmetic, four at a
+// time in SIMD: the bound's inner loop, hence kFloatMargin.
+template <bool kPointsVary>
+void AddSquaredGaps(const float* p, const float* up, const float* lo, uint32_t n, float* d) {
+  uint32_t i = 0;
+#if defined(__SSE2__)
+  // GCC does not turn the max below into SIMD by itself (it honours NaNs); _mm_max_ps(v, 0) is
+  // 0 for a NaN v, as the scalar loop.
+  const __m128 zero = _mm_setzero_ps();
+  for (; i + 4 <= n; i += 4) {
+    const __m128 x = kPointsVary ? _mm_loadu_ps(p + i) : _mm_set1_ps(*p);
+    const __m128 u = kPointsVary ? _mm_set1_ps(*up) : _mm_loadu_ps(up + i);
+    const __m128 l = kPointsVary ? _mm_set1_ps(*lo) : _mm_loadu_ps(lo + i);
+    const __m128 e = _mm_max_ps(_mm_max_ps(_mm_sub_ps(x, u), _mm_sub_ps(l, x)), zero);
+    _mm_storeu_ps(d + i, _mm_add_ps(_mm_loadu_ps(d + i), _mm_mul_ps(e, e)));
+  }
+#endif
+  for (; i < n; ++i) {
+    const float x = kPointsVary ? p[i] : *p;
+    // Inside the interval, or a NaN feature: no distance (NaN compares false).
+    const float above = x - (kPointsVary ? *up : up[i]), below = (kPointsVary ? *lo : lo[i]) - x;
+    const float e = above > 0.0f ? above : below > 0.0f ? below : 0.0f;
+    d[i] += e * e;
+  }
+}
+
+// The squared distances of point q to every box, or of every point (dimension-major, n of
+// them) to the box b, into s->distance.
+void DistancesToBoxes(const float* q, const FeatureBoxes& boxes, BoxBoundScratch* s) {
+  const uint32_t S = boxes.count();
+  s->box_distance.assign(S, 0.0f);
+  for (int k = 0; k < D; ++k) {
+    AddSquaredGaps<false>(q + k, &boxes.upper[size_t(k) * S], &boxes.lower[size_t(k) * S], S,
+                          s->box_distance.data());
+  }
+  s->distance.assign(s->box_distance.begin(), s->box_distance.end());
+}
+void DistancesToBox(const float* points, uint32_t n, const FeatureBoxes& boxes, uint32_t b,
+                    BoxBoundScratch* s) {
+  const uint32_t S = boxes.count();
+  s->box_distance.assign(n, 0.0f);
+  for (int k = 0; k < D; ++k) {
+    AddSquaredGaps<true>(points + size_t(k) * n, &boxes.upper[size_t(k) * S + b],
+                         &boxes.lower[size_t(k) * S + b], n, s->box_distance.data());
+  }
+  s->distance.assign(s->box_distance.begin(), s->box_distance.end());
 }
 
 }  // namespace
@@ -113,8 +169,8 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
   for (uint32_t b = 0; b < boxes; ++b, p += 2 * D) {
     for (int k = 0; k < D; ++k) {
       if (p[k] > p[D + k]) return false;
-      float& lower = out->lower[size_t(b) * D + k];
-      float& upper = out->upper[size_t(b) * D + k];
+      float& lower = out->lower[size_t(k) * boxes + b];
+      float& upper = out->upper[size_t(k) * boxes + b];
       if (!(step[k] >= 0) || !std::isfinite(lo[k]) || !std::isfinite(step[k])) {
         lower = -kInf, upper = kInf;  // no bound on this dimension
         continue;
@@ -126,8 +182,8 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
       upper += 1e-5f * (std::fabs(upper) + 1.0f);
     }
     for (int k = 0; k < D; ++k) {
-      out->all_upper[k] = std::max(out->all_upper[k], out->upper[size_t(b) * D + k]);
-      out->all_lower[k] = std::min(out->all_lower[k], out->lower[size_t(b) * D + k]);
+      out->all_upper[k] = std::max(out->all_upper[k], out->upper_of(b, k));
+      out->all_lower[k] = std::min(out->all_lower[k], out->lower_of(b, k));
     }
   }
   return true;
@@ -156,8 +212,8 @@ double BoxBoundJob::Coarse() const {
     if (k0 > k1) continue;
     double gap = 0;
     for (int k = 0; k < D; ++k) {
-      const double e = std::max({0.0, double(boxes->lower[size_t(b) * D + k]) - q_upper[k],
-                                 double(q_lower[k]) - boxes->upper[size_t(b) * D + k]});
+      const double e = std::max({0.0, double(boxes->lower_of(b, k)) - q_upper[k],
+                                 double(q_lower[k]) - boxes->upper_of(b, k)});
       gap += e * e;
     }
     sum += gap * double(k1 - k0 + 1);
@@ -174,7 +230,7 @@ double BoxBoundJob::Run() const {
   // longer one starting at any sample W <= max_start, its j-th compared sample being W + st * j.
   const bool clip_longer = mc >= mq;
   const uint32_t n = ((clip_longer ? mq : mc) + st - 1) / st;
-  const double stop = limit * double(n);  // in sums
+  const double stop = limit * double(n) / (1.0 - kFloatMargin);  // in sums
   // Every group's partial sum only grows: once all reach the limit, so does the bound.
   const auto reached = [&](uint32_t step) {
     return step % 8 == 7 && *std::min_element(scratch->sums.begin(), scratch->sums.end()) >= stop;
@@ -188,14 +244,10 @@ double BoxBoundJob::Run() const {
   };
   BoxBoundScratch& s = *scratch;
   s.sums.assign(groups, 0.0);
-  const float* up = boxes->upper.data();
-  const float* lo = boxes->lower.data();
   if (clip_longer) {
     // Compared query sample i meets clip samples W + st * j, |i - j| <= r: the boxes over them.
-    s.distance.resize(S);
     for (uint32_t i = 0; i < n; ++i) {
-      const float* q = &query[size_t(i) * st * D];
-      for (uint32_t b = 0; b < S; ++b) s.distance[b] = BoxDistance(q, up + b * D, lo + b * D, D);
+      DistancesToBoxes(&query[size_t(i) * st * D], *boxes, &s);
       const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
       AddSlidingMinima(
           s.distance.data(), groups,
@@ -208,13 +260,14 @@ double BoxBoundJob::Run() const {
     }
   } else {
     // Compared clip samples st * k of box b meet query samples W + st * j, |k - j| <= r.
-    s.distance.resize(mq);
+    s.points.resize(size_t(mq) * D);  // the query, dimension by dimension
+    for (uint32_t i = 0; i < mq; ++i) {
+      for (int k = 0; k < D; ++k) s.points[size_t(k) * mq + i] = query[size_t(i) * D + k];
+    }
     for (uint32_t b = 0; b < S; ++b) {
       const uint32_t k0 = (b * L + st - 1) / st, k1 = std::min(n - 1, (b * L + L - 1) / st);
       if (k0 > k1) continue;  // no compared sample in this box
-      for (uint32_t i = 0; i < mq; ++i) {
-        s.distance[i] = BoxDistance(&query[size_t(i) * D], up + b * D, lo + b * D, D);
-      }
+      DistancesToBox(s.points.data(), mq, *boxes, b, &s);
       const uint32_t before = st * (k0 > r ? k0 - r : 0), after = st * std::min(n - 1, k1 + r);
       AddSlidingMinima(
           s.distance.data(), groups,
@@ -226,7 +279,7 @@ double BoxBoundJob::Run() const {
       if (reached(b)) return limit;
     }
   }
-  return *std::min_element(s.sums.begin(), s.sums.end()) / double(n);
+  return *std::min_element(s.sums.begin(), s.sums.end()) / double(n) * (1.0 - kFloatMargin);
 }
 
 }  // namespace mocapdb::runtime

@@ -68,14 +68,15 @@ TEST(FeatureBoxes, HoldEverySampleOfTheirRun) {
       for (uint32_t i = 0; i < samples; ++i) {
         const size_t b = i / segment;
         for (int k = 0; k < D; ++k) {
-          EXPECT_LE(boxes.lower[b * D + k], curve[size_t(i) * D + k]);
-          EXPECT_GE(boxes.upper[b * D + k], curve[size_t(i) * D + k]);
+          EXPECT_LE(boxes.lower_of(uint32_t(b), k), curve[size_t(i) * D + k]);
+          EXPECT_GE(boxes.upper_of(uint32_t(b), k), curve[size_t(i) * D + k]);
         }
       }
       // Close, not just valid: a box is at most its run's range plus two codes (and the margin).
       double slack = 0;
       for (size_t b = 0; b < boxes.count(); ++b) {
-        for (int k = 0; k < D; ++k) slack += boxes.upper[b * D + k] - boxes.lower[b * D + k];
+        for (int k = 0; k < D; ++k)
+          slack += boxes.upper_of(uint32_t(b), k) - boxes.lower_of(uint32_t(b), k);
       }
       EXPECT_GT(slack, 0.0);
     }
@@ -90,8 +91,8 @@ TEST(FeatureBoxes, NonFiniteFeaturesGiveNoBoundAndDamageIsRefused) {
   const FeatureBoxes boxes = Boxes(curve, 4);
   for (size_t b = 0; b < boxes.count(); ++b) {
     for (int k : {2, 4}) {
-      EXPECT_EQ(boxes.lower[b * D + k], -std::numeric_limits<float>::infinity());
-      EXPECT_EQ(boxes.upper[b * D + k], std::numeric_limits<float>::infinity());
+      EXPECT_EQ(boxes.lower_of(uint32_t(b), k), -std::numeric_limits<float>::infinity());
+      EXPECT_EQ(boxes.upper_of(uint32_t(b), k), std::numeric_limits<float>::infinity());
     }
   }
   std::vector<uint8_t> bytes;

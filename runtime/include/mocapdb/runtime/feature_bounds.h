@@ -24,13 +24,16 @@ void EncodeFeatureBoxes(std::span<const float> curve, uint32_t segment, std::vec
 // Bytes EncodeFeatureBoxes writes for a curve of `samples` samples.
 size_t FeatureBoxesBytes(uint32_t samples, uint32_t segment);
 
-// One clip's boxes, decoded: box b covers samples [b * segment, (b + 1) * segment).
+// One clip's boxes, decoded: box b covers samples [b * segment, (b + 1) * segment). Dimension
+// by dimension (upper[k * count() + b]), so that the bound's inner loop runs over boxes in SIMD.
 struct FeatureBoxes {
   uint32_t samples = 0;
   uint32_t segment = 0;
-  std::vector<float> upper, lower;                         // boxes x kFeatureDims
+  std::vector<float> upper, lower;                         // kFeatureDims x boxes
   float all_upper[kFeatureDims], all_lower[kFeatureDims];  // the box of all samples
   uint32_t count() const { return uint32_t(upper.size() / kFeatureDims); }
+  float upper_of(uint32_t box, int k) const { return upper[size_t(k) * count() + box]; }
+  float lower_of(uint32_t box, int k) const { return lower[size_t(k) * count() + box]; }
 };
 // False if the bytes are not the boxes of `samples` samples (damage). Widens every box by a
 // margin far above float rounding, so that features computed by another build of the library
@@ -39,6 +42,7 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
                         FeatureBoxes* out);
 
 struct BoxBoundScratch {
+  std::vector<float> box_distance, points;
   std::vector<double> distance, sums;
   std::vector<uint32_t> queue;
 };
