@@ -172,6 +172,7 @@ TEST(Codec, RefusesOtherFormatVersions) {
 TEST(Codec, OneFrameZeroFramesAndTinyBlocks) {
   ExpectBitExact({1.5f, -2.25f, 3.0f}, 1, 3);
   ExpectBitExact({}, 0, 3);
+  ExpectBitExact({}, 3, 0);  // frames without channels: nothing to write into (found by fuzzing)
   std::vector<float> values;
   for (int i = 0; i < 7 * 6; ++i) values.push_back(std::sin(float(i)) * 100);
   CodecOptions tiny;

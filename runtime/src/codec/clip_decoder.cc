@@ -125,7 +125,7 @@ Status DecodeFramesJob::Run() const {
   }
   if (output.size() < size_t{frame_count} * C) return Status::Error("decode: output too small");
   if (scratch.size() < L.info.scratch_bytes) return Status::Error("decode: scratch too small");
-  if (frame_count == 0) return Status::Ok();
+  if (frame_count == 0 || C == 0) return Status::Ok();  // nothing to write (output may be empty)
 
   // Carve the scratch memory: headers, channel order (varying first, then constant), one block.
   uint8_t* base = scratch.data();
@@ -161,7 +161,7 @@ Status DecodeFramesJob::Run() const {
     // A block inside the window is decoded in place; one that sticks out goes through scratch.
     const uint32_t f0 = b * B, f1 = std::min(F, f0 + B);
     const bool inside = f0 >= first_frame && f1 <= last;
-    const BlockFrames frames{inside ? &output[size_t{f0 - first_frame} * C] : block, C, f0,
+    const BlockFrames frames{inside ? output.data() + size_t{f0 - first_frame} * C : block, C, f0,
                              f1 - f0};
     for (uint32_t i = 0; i < constant_count; ++i) {
       const uint32_t c = order[C - 1 - i];
@@ -174,7 +174,7 @@ Status DecodeFramesJob::Run() const {
     }
     if (!inside) {
       const uint32_t from = std::max(f0, first_frame), to = std::min(f1, last);
-      std::memcpy(&output[size_t{from - first_frame} * C], &frames.at(from, 0),
+      std::memcpy(output.data() + size_t{from - first_frame} * C, &frames.at(from, 0),
                   size_t{to - from} * C * sizeof(float));
     }
   }
