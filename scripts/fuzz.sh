@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets (clang, AddressSanitizer + UndefinedBehaviorSanitizer) into
 # build-fuzz/, replays every saved regression input, then fuzzes each target for FUZZ_SECONDS
-# (default 60) from its seed corpus. Fails on any crash, hang (10 s per input), leak, sanitizer
+# (default 60) from its seed corpus. Fails on any crash, hang (30 s per input), leak, sanitizer
 # report or memory over 2 GB; the failing input is saved in build-fuzz/artifacts/TARGET/ (copy it
 # into tests/fuzz/regressions/TARGET/ with the fix).
 # Usage: scripts/fuzz.sh [target...]   (targets: bvh gltf codec database)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH="${FUZZ_SECONDS:-60}"
+# An input at the documented limits is legitimate work, not a hang: a glTF animation resampled to
+# just under 10 million frames takes 1.1 s in a release build and 11 s under the sanitizers here.
+TIMEOUT=30
 TARGETS=("$@")
 if ((${#TARGETS[@]} == 0)); then TARGETS=(bvh gltf codec database); fi
 
@@ -27,14 +30,14 @@ for t in "${TARGETS[@]}"; do
   regressions=(tests/fuzz/regressions/"$t"/*)
   if [ -e "${regressions[0]}" ]; then
     echo "fuzz $t: replaying ${#regressions[@]} regression inputs"
-    "$bin" -timeout=10 -rss_limit_mb=2048 "${regressions[@]}" >/dev/null 2>"$artifacts/replay.log" || {
+    "$bin" -timeout="$TIMEOUT" -rss_limit_mb=2048 "${regressions[@]}" >/dev/null 2>"$artifacts/replay.log" || {
       cat "$artifacts/replay.log"
       echo "fuzz $t: a regression input fails again" >&2
       exit 1
     }
   fi
   echo "fuzz $t: ${SECONDS_EACH} s"
-  "$bin" "$work" "tests/fuzz/corpus/$t" -max_total_time="$SECONDS_EACH" -timeout=10 \
+  "$bin" "$work" "tests/fuzz/corpus/$t" -max_total_time="$SECONDS_EACH" -timeout="$TIMEOUT" \
     -rss_limit_mb=2048 -max_len=8192 -artifact_prefix="$artifacts" -print_final_stats=1 \
     >"$artifacts/fuzz.log" 2>&1 || {
     tail -60 "$artifacts/fuzz.log"
