@@ -244,13 +244,33 @@ nlohmann::json Report(const Dataset& d, const std::vector<Result>& results, cons
   return rows;
 }
 
-// Decode time of a 1-second window at random places, through the allocation-free job.
+struct Percentiles {
+  double mean = 0, p50 = 0, p99 = 0, max = 0;
+};
+Percentiles Summarize(std::vector<double> us) {
+  Percentiles r;
+  if (us.empty()) return r;
+  std::sort(us.begin(), us.end());
+  for (double u : us) r.mean += u;
+  r.mean /= double(us.size());
+  r.p50 = us[us.size() / 2], r.p99 = us[us.size() * 99 / 100], r.max = us.back();
+  return r;
+}
+
+// Decode time of a 1-second window at random places, through the allocation-free job, two ways
+// taking turns: one scratch for all clips (each window parses its clip's channel table again),
+// and one scratch per clip (the table is parsed by the clip's first window only, as when a
+// player streams or seeks in the clip it plays). Each way has its own random windows, so
+// neither finds the other's data in the caches.
 nlohmann::json WindowLatency(const Dataset& d, const std::vector<std::vector<uint8_t>>& blobs) {
-  std::mt19937 rng(1);
-  std::vector<double> us;
+  std::mt19937 rng_shared(1), rng_kept(2);
+  std::vector<double> us_shared, us_kept;
   std::vector<float> out;
-  std::vector<uint8_t> scratch;
-  for (int rep = 0; rep < 4000; ++rep) {
+  std::vector<uint8_t> shared;
+  std::vector<std::vector<uint8_t>> kept(blobs.size());
+  for (int rep = 0; rep < 8000; ++rep) {
+    const bool per_clip = rep % 2 == 1;
+    std::mt19937& rng = per_clip ? rng_kept : rng_shared;
     const size_t i = rng() % blobs.size();
     runtime::CodecInfo info;
     if (!runtime::ReadCodecInfo(blobs[i], &info).ok()) continue;
@@ -258,26 +278,34 @@ nlohmann::json WindowLatency(const Dataset& d, const std::vector<std::vector<uin
     if (info.frame_count < window) continue;
     const uint32_t first = static_cast<uint32_t>(rng() % (info.frame_count - window + 1));
     out.resize(size_t{window} * info.channel_count);
-    scratch.resize(info.scratch_bytes);
+    std::vector<uint8_t>& scratch = per_clip ? kept[i] : shared;
+    scratch.resize(std::max(scratch.size(), info.scratch_bytes));
     const auto t0 = Clock::now();
     const runtime::DecodeFramesJob job{blobs[i], first, window, out, scratch};
     if (!job.Run().ok()) continue;
-    us.push_back(Seconds(t0) * 1e6);
+    (per_clip ? us_kept : us_shared).push_back(Seconds(t0) * 1e6);
   }
-  std::sort(us.begin(), us.end());
-  double mean = 0;
-  for (double u : us) mean += u;
-  mean /= double(us.size());
-  const double p50 = us[us.size() / 2], p99 = us[us.size() * 99 / 100], worst = us.back();
-  std::printf(
-      "1-second window decode (%zu random windows): mean %.1f us, median %.1f us, p99 %.1f us, max "
-      "%.1f us\n",
-      us.size(), mean, p50, p99, worst);
-  return {{"windows", us.size()},
-          {"mean_us", mean},
-          {"p50_us", p50},
-          {"p99_us", p99},
-          {"max_us", worst}};
+  nlohmann::json j;
+  for (const bool per_clip : {false, true}) {
+    const Percentiles r = Summarize(per_clip ? us_kept : us_shared);
+    const size_t n = (per_clip ? us_kept : us_shared).size();
+    std::printf(
+        "1-second window decode, %s (%zu random windows): mean %.1f us, median %.1f us, p99 %.1f "
+        "us, max %.1f us\n",
+        per_clip ? "scratch kept per clip" : "one scratch for all clips", n, r.mean, r.p50, r.p99,
+        r.max);
+    const nlohmann::json row = {{"windows", n},
+                                {"mean_us", r.mean},
+                                {"p50_us", r.p50},
+                                {"p99_us", r.p99},
+                                {"max_us", r.max}};
+    if (per_clip) {
+      j["scratch_per_clip"] = row;
+    } else {
+      j = row;  // the plain figures, as earlier runs wrote them
+    }
+  }
+  return j;
 }
 
 }  // namespace

@@ -463,6 +463,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
                             {"max_candidates", ours.max_candidates},
                             {"band", ours.band},
                             {"dtw_step", ours.dtw_step},
+                            {"lb_keogh", ours.lb_keogh},
                             {"top_k", ours.top_k}}}};
     const std::filesystem::path dir(a->out_dir);
     for (const auto& [file, text] : {std::pair{"query_results.json", doc.dump(2) + "\n"},

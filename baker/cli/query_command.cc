@@ -116,6 +116,7 @@ void AddSearchOptions(CLI::App* cmd, runtime::SearchOptions* o, std::string* met
   cmd->add_option("--band", o->band, "Sakoe-Chiba radius, fraction of the matched length")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--dtw-step", o->dtw_step, "DTW on every N-th frame")->check(CLI::Range(1, 64));
+  cmd->add_flag("--lb-keogh", o->lb_keogh, "LB_Keogh before each DTW window (same results)");
 }
 
 void AddQueryCommand(CLI::App& app, int* exit_code) {

@@ -39,12 +39,13 @@ void Envelope(const float* x, uint32_t n, int dims, int r, float* upper, float* 
 
 // LB_Keogh terms of `x` (n frames) against an envelope, with their sum; stops early (returning
 // the partial sum, which is then already >= limit) when the sum reaches `limit`.
+template <int kDims>
 double KeoghTerms(const float* x, uint32_t n, const float* upper, const float* lower, int dims,
                   double limit, double* terms) {
   double sum = 0;
   for (uint32_t i = 0; i < n; ++i) {
     const size_t o = size_t(i) * dims;
-    terms[i] = BoxDistance(x + o, upper + o, lower + o, dims);
+    terms[i] = detail::BoxDistanceT<kDims>(x + o, upper + o, lower + o, dims);
     sum += terms[i];
     if (sum >= limit) return sum;
   }
@@ -56,25 +57,52 @@ void Cumulate(const double* terms, uint32_t n, double* cumulative) {
   for (uint32_t i = n; i-- > 0;) cumulative[i] = cumulative[i + 1] + terms[i];
 }
 
-// Banded DTW of a and b (n frames each), abandoned (kInf) as soon as a row's minimum plus the
-// bound on the rows still to come (per row: `rows_left`, per column: `columns_left`) reaches
-// `limit`. Rows are a's frames; row0/row1 have n + 1 entries.
-double AbandoningDtw(const float* a, const float* b, uint32_t n, int dims, int r, double limit,
-                     const double* rows_left, const double* columns_left, double* prev,
-                     double* cur) {
+// Frame distances between the short curve's frames (rows) and the long curve's (columns), kept
+// across the windows of one match: window `start` compares row i with columns start + [i - r,
+// i + r], so the next window needs one new column per row, not 2r + 1. Each row keeps the last
+// `mask + 1` columns it computed (a ring, at least 2r + 1 wide) and `next[i]`, the column after
+// them. Windows must come in non-decreasing order of start between Reset calls.
+struct DistanceRings {
+  double* ring;
+  uint32_t* next;
+  uint32_t mask;
+  void Reset(uint32_t n) const { std::fill(next, next + n, 0u); }
+  // Row i's distances to columns [from, to); returns the ring of row i (index column & mask).
+  template <int kDims>
+  const double* Row(const float* a, const float* longer, int dims, uint32_t i, uint32_t from,
+                    uint32_t to) const {
+    double* row = ring + size_t(i) * (mask + 1);
+    uint32_t c = std::max(next[i], from);  // columns before `from` are never asked for again
+    const float* ai = a + size_t(i) * dims;
+    for (; c < to; ++c) {
+      row[c & mask] = detail::FrameDistanceT<kDims>(ai, longer + size_t(c) * dims, dims);
+    }
+    next[i] = std::max(next[i], to);
+    return row;
+  }
+};
+
+// Banded DTW of a (n frames) and the window of `longer` at `start` (n frames), abandoned (kInf)
+// as soon as a row's minimum plus the bound on the rows still to come (per row: `rows_left`, per
+// column: `columns_left`) reaches `limit`. Rows are a's frames; row0/row1 have n + 1 entries.
+template <int kDims>
+double AbandoningDtw(const float* a, const float* longer, uint32_t start, uint32_t n, int dims,
+                     int r, double limit, const double* rows_left, const double* columns_left,
+                     const DistanceRings& rings, double* prev, double* cur) {
   std::fill(prev, prev + n + 1, kInf);
   std::fill(cur, cur + n + 1, kInf);
   prev[0] = 0;  // the path starts at (0, 0)
   for (uint32_t i = 0; i < n; ++i) {
     const uint32_t lo = i > uint32_t(r) ? i - uint32_t(r) : 0;
     const uint32_t hi = std::min<uint32_t>(n - 1, i + uint32_t(r));
+    const double* d = rings.Row<kDims>(a, longer, dims, i, start + lo, start + hi + 1);
     cur[lo] = kInf;  // column lo - 1 is outside the band
     double row_min = kInf;
-    const float* ai = a + size_t(i) * dims;
+    double left = kInf;  // cur[j], kept in a register: it is the loop's dependency chain
     for (uint32_t j = lo; j <= hi; ++j) {
-      const double best = std::min({prev[j + 1], cur[j], prev[j]});
-      cur[j + 1] = FrameDistance(ai, b + size_t(j) * dims, dims) + best;
-      row_min = std::min(row_min, cur[j + 1]);
+      left = d[(start + j) & rings.mask] + std::min(std::min(prev[j + 1], prev[j]), left);
+      cur[j + 1] = left;
+      row_min = std::min(row_min, left);
     }
     if (i == 0) prev[0] = kInf;
     const uint32_t next_column = std::min<uint32_t>(n, i + uint32_t(r) + 1);
@@ -93,9 +121,12 @@ int BandRadius(double fraction, uint32_t length) {
   return int(std::min<double>(r, double(length - 1)));
 }
 
-WindowMatch DtwMatchJob::Run() const {
+namespace {
+
+template <int kDims>
+WindowMatch MatchWindows(const DtwMatchJob& job) {
+  const auto& [shorter, longer, dims, band, threshold, scratch, counters, hint, lb_keogh] = job;
   WindowMatch best;
-  if (dims <= 0 || scratch == nullptr) return best;
   const uint32_t n = static_cast<uint32_t>(shorter.size() / size_t(dims));
   const uint32_t m = static_cast<uint32_t>(longer.size() / size_t(dims));
   if (n == 0 || m < n) return best;
@@ -109,6 +140,12 @@ WindowMatch DtwMatchJob::Run() const {
   s.terms.resize(n);
   s.cumulative_short.resize(n + 1);
   s.cumulative_long.resize(n + 1);
+  uint32_t ring_width = 1;
+  while (ring_width < 2 * uint32_t(r) + 1) ring_width *= 2;
+  s.ring.resize(size_t(n) * ring_width);
+  s.ring_next.resize(n);
+  const DistanceRings rings{s.ring.data(), s.ring_next.data(), ring_width - 1};
+  rings.Reset(n);
   std::vector<uint32_t>& queue = s.queue;
   const float* a = shorter.data();
   float* upper_long = s.upper.data();
@@ -123,13 +160,14 @@ WindowMatch DtwMatchJob::Run() const {
   // The hinted window first, whole: where the caller expects the match (the frame playing), its
   // cost bounds all the others from the start.
   const bool hinted = hint >= 0 && uint32_t(hint) + n <= m;
+  std::fill(s.cumulative_short.begin(), s.cumulative_short.end(), 0.0);
+  std::fill(s.cumulative_long.begin(), s.cumulative_long.end(), 0.0);
   if (hinted) {
     ++c.windows;
-    std::fill(s.cumulative_short.begin(), s.cumulative_short.end(), 0.0);
-    std::fill(s.cumulative_long.begin(), s.cumulative_long.end(), 0.0);
-    const double cost = AbandoningDtw(a, longer.data() + size_t(hint) * dims, n, dims, r, limit,
-                                      s.cumulative_short.data(), s.cumulative_long.data(),
-                                      s.row0.data(), s.row1.data());
+    const double cost = AbandoningDtw<kDims>(a, longer.data(), uint32_t(hint), n, dims, r, limit,
+                                             s.cumulative_short.data(), s.cumulative_long.data(),
+                                             rings, s.row0.data(), s.row1.data());
+    rings.Reset(n);  // the windows below start from 0 again
     if (cost < limit) {
       ++c.completed;
       limit = cost;
@@ -145,32 +183,36 @@ WindowMatch DtwMatchJob::Run() const {
     const size_t last = size_t(n - 1) * dims;
     // LB_Kim: every path holds the first and the last cell (one cell if n == 1); the first
     // alone often decides.
-    double kim = FrameDistance(a, w, dims);
-    if (kim < limit && n > 1) kim += FrameDistance(a + last, w + last, dims);
+    double kim = detail::FrameDistanceT<kDims>(a, w, dims);
+    if (kim < limit && n > 1) kim += detail::FrameDistanceT<kDims>(a + last, w + last, dims);
     if (kim >= limit) {
       ++c.pruned_kim;
       continue;
     }
-    if (!envelopes) {
-      Envelope(longer.data(), m, dims, r, upper_long, lower_long, queue);
-      Envelope(a, n, dims, r, upper_short, lower_short, queue);
-      envelopes = true;
-    }
-    // LB_Keogh, window against the short curve's envelope: one term per column.
-    if (KeoghTerms(w, n, upper_short, lower_short, dims, limit, s.terms.data()) >= limit) {
-      ++c.pruned_keogh;
-      continue;
-    }
-    Cumulate(s.terms.data(), n, s.cumulative_long.data());
-    // LB_Keogh, short curve against the long curve's envelope: one term per row.
-    const size_t o = size_t(start) * dims;
-    if (KeoghTerms(a, n, upper_long + o, lower_long + o, dims, limit, s.terms.data()) >= limit) {
-      ++c.pruned_keogh;
-      continue;
-    }
-    Cumulate(s.terms.data(), n, s.cumulative_short.data());
-    const double cost = AbandoningDtw(a, w, n, dims, r, limit, s.cumulative_short.data(),
-                                      s.cumulative_long.data(), s.row0.data(), s.row1.data());
+    if (lb_keogh) {
+      if (!envelopes) {
+        Envelope(longer.data(), m, dims, r, upper_long, lower_long, queue);
+        Envelope(a, n, dims, r, upper_short, lower_short, queue);
+        envelopes = true;
+      }
+      // LB_Keogh, window against the short curve's envelope: one term per column.
+      if (KeoghTerms<kDims>(w, n, upper_short, lower_short, dims, limit, s.terms.data()) >= limit) {
+        ++c.pruned_keogh;
+        continue;
+      }
+      Cumulate(s.terms.data(), n, s.cumulative_long.data());
+      // LB_Keogh, short curve against the long curve's envelope: one term per row.
+      const size_t o = size_t(start) * dims;
+      if (KeoghTerms<kDims>(a, n, upper_long + o, lower_long + o, dims, limit, s.terms.data()) >=
+          limit) {
+        ++c.pruned_keogh;
+        continue;
+      }
+      Cumulate(s.terms.data(), n, s.cumulative_short.data());
+    }  // else the bounds of the rows and columns left stay 0: the DTW abandons on its rows alone
+    const double cost =
+        AbandoningDtw<kDims>(a, longer.data(), start, n, dims, r, limit, s.cumulative_short.data(),
+                             s.cumulative_long.data(), rings, s.row0.data(), s.row1.data());
     if (cost >= limit) {
       ++c.abandoned;
       continue;
@@ -182,6 +224,14 @@ WindowMatch DtwMatchJob::Run() const {
     best.length = n;
   }
   return best;
+}
+
+}  // namespace
+
+WindowMatch DtwMatchJob::Run() const {
+  if (dims <= 0 || scratch == nullptr) return {};
+  // The search's feature curves have 15 dimensions (motion_index.h): that count compiled in.
+  return dims == 15 ? MatchWindows<15>(*this) : MatchWindows<0>(*this);
 }
 
 void CurveBox(std::span<const float> curve, int dims, float* upper, float* lower) {

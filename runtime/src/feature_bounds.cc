@@ -164,6 +164,17 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
   out->upper.resize(size_t(boxes) * D);
   out->lower.resize(size_t(boxes) * D);
   constexpr float kInf = std::numeric_limits<float>::infinity();
+  // Features computed by another build (compiler, FMA contraction, a change of the kinematics'
+  // arithmetic) may differ by float rounding, which grows with the size of the skeleton, not of
+  // one feature: boxes are widened by 1e-5 of the clip's largest feature magnitude, far above
+  // that and far below a quantization step (a 255th of a dimension's range).
+  float scale = 0;
+  for (int k = 0; k < D; ++k) {
+    if (step[k] >= 0 && std::isfinite(lo[k]) && std::isfinite(step[k])) {
+      scale = std::max({scale, std::fabs(lo[k]), std::fabs(Dequantize(lo[k], step[k], 255))});
+    }
+  }
+  const float margin = 1e-5f * (scale + 1.0f);
   std::fill(std::begin(out->all_upper), std::end(out->all_upper), -kInf);
   std::fill(std::begin(out->all_lower), std::end(out->all_lower), kInf);
   for (uint32_t b = 0; b < boxes; ++b, p += 2 * D) {
@@ -177,9 +188,8 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
       }
       lower = Dequantize(lo[k], step[k], p[k]);
       upper = Dequantize(lo[k], step[k], p[D + k]);
-      // Features from another build may differ in the last bits: 1e-5 relative is far above that.
-      lower -= 1e-5f * (std::fabs(lower) + 1.0f);
-      upper += 1e-5f * (std::fabs(upper) + 1.0f);
+      lower -= margin;
+      upper += margin;
     }
     for (int k = 0; k < D; ++k) {
       out->all_upper[k] = std::max(out->all_upper[k], out->upper_of(b, k));

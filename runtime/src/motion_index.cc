@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <numbers>
 
 #include "mocapdb/runtime/kinematics.h"
 
@@ -140,6 +141,72 @@ void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints
   }
 }
 
+namespace {
+
+// What a frame's features need of each joint: nothing, its position (the eight joints the
+// features read), or its whole transform (their ancestors).
+enum : uint8_t { kUnused = 0, kPosition = 1, kTransform = 2 };
+constexpr int kMaxPlannedJoints = 512;  // larger skeletons take the plain path: every joint
+
+void PlanJoints(const Skeleton& sk, const FeatureJoints& f, uint8_t* need) {
+  std::fill(need, need + sk.joint_count(), kUnused);
+  const auto mark = [&](int j) {
+    need[j] = std::max<uint8_t>(need[j], kPosition);
+    for (int p = sk.parents[j]; p >= 0 && need[p] != kTransform; p = sk.parents[p]) {
+      need[p] = kTransform;
+    }
+  };
+  for (int e : f.effectors) mark(e);
+  mark(f.root), mark(f.left_hip), mark(f.right_hip);
+}
+
+// The translation part of LocalTransform: the rest offset with the joint's position channels.
+Eigen::Vector3f LocalTranslation(const Skeleton& sk, int joint, std::span<const float> frame) {
+  Eigen::Vector3f t = sk.rest_translations[joint];
+  for (uint32_t c = sk.channel_begin[joint]; c < sk.channel_begin[joint + 1]; ++c) {
+    if (IsTranslation(sk.channels[c])) t[ChannelComponent(sk.channels[c])] = frame[c];
+  }
+  return t;
+}
+
+// The local matrix of a joint whose rotation channels are Euler angles, built from elementary
+// rotations in channel order (the rotation LocalTransform composes as quaternions, without the
+// quaternion products and the conversion to a matrix). False for other joints: quaternion
+// channels, or no rotation channel (the rest rotation applies).
+bool EulerLocalMatrix(const Skeleton& sk, int joint, std::span<const float> frame,
+                      Eigen::Affine3f* m) {
+  Eigen::Vector3f t = sk.rest_translations[joint], scale = sk.rest_scales[joint];
+  Eigen::Matrix3f r = Eigen::Matrix3f::Identity();
+  bool euler = false;
+  for (uint32_t c = sk.channel_begin[joint]; c < sk.channel_begin[joint + 1]; ++c) {
+    const ChannelType type = sk.channels[c];
+    const int k = ChannelComponent(type);
+    if (IsTranslation(type)) {
+      t[k] = frame[c];
+    } else if (IsEulerRotation(type)) {
+      const float a = frame[c] * (std::numbers::pi_v<float> / 180.0f);
+      const float cs = std::cos(a), sn = std::sin(a);
+      // r * R_k(a): only the two columns other than k change.
+      const int u = (k + 1) % 3, v = (k + 2) % 3;
+      const Eigen::Vector3f cu = r.col(u), cv = r.col(v);
+      r.col(u) = cu * cs + cv * sn;
+      r.col(v) = cv * cs - cu * sn;
+      euler = true;
+    } else if (IsQuaternion(type)) {
+      return false;
+    } else {
+      scale[k] = frame[c];
+    }
+  }
+  if (!euler) return false;
+  m->linear() = r * scale.asDiagonal();
+  m->translation() = t;
+  m->makeAffine();
+  return true;
+}
+
+}  // namespace
+
 Status FeatureJob::Run() const {
   if (skeleton == nullptr || joints == nullptr) return Status::Error("FeatureJob: missing input");
   const size_t channels = skeleton->channel_count();
@@ -148,13 +215,41 @@ Status FeatureJob::Run() const {
     return Status::Error("FeatureJob: values are not whole frames");
   }
   if (output.size() < frames * kFeatureDims) return Status::Error("FeatureJob: output too small");
-  if (scratch.size() < size_t(skeleton->joint_count())) {
+  const int joint_count = skeleton->joint_count();
+  if (scratch.size() < size_t(joint_count)) {
     return Status::Error("FeatureJob: scratch too small");
   }
-  const auto globals = scratch.first(skeleton->joint_count());
+  const auto globals = scratch.first(size_t(joint_count));
+  if (joint_count > kMaxPlannedJoints) {
+    for (size_t f = 0; f < frames; ++f) {
+      const GlobalTransformsJob fk{skeleton, values.subspan(f * channels, channels), globals};
+      if (Status s = fk.Run(); !s.ok()) return s;
+      FrameFeatures(globals, *joints, &output[f * kFeatureDims]);
+    }
+    return Status::Ok();
+  }
+  // The forward kinematics of GlobalTransformsJob on the joints the features need (most of a
+  // search's feature time went to hands, feet and head rotations and to fingers and toes, which
+  // no feature reads), Euler rotations as matrices: the same positions to float rounding.
+  uint8_t need[kMaxPlannedJoints];
+  PlanJoints(*skeleton, *joints, need);
+  const Skeleton& sk = *skeleton;
   for (size_t f = 0; f < frames; ++f) {
-    const GlobalTransformsJob fk{skeleton, values.subspan(f * channels, channels), globals};
-    if (Status s = fk.Run(); !s.ok()) return s;
+    const auto frame = values.subspan(f * channels, channels);
+    for (int j = 0; j < joint_count; ++j) {
+      const int parent = sk.parents[j];
+      if (need[j] == kTransform) {
+        Eigen::Affine3f m;
+        if (!EulerLocalMatrix(sk, j, frame, &m)) m = ToMatrix(LocalTransform(sk, j, frame));
+        globals[j] = parent < 0 ? m : globals[parent] * m;
+      } else if (need[j] == kPosition) {
+        // Only the translation is read (FrameFeatures): the product's translation column,
+        // which depends on the local translation alone.
+        Eigen::Affine3f m = Eigen::Affine3f::Identity();
+        m.translation() = LocalTranslation(sk, j, frame);
+        globals[j] = parent < 0 ? m : globals[parent] * m;
+      }
+    }
     FrameFeatures(globals, *joints, &output[f * kFeatureDims]);
   }
   return Status::Ok();

@@ -370,6 +370,7 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
       match.longer = Strided(clip_is_longer ? curve : query_curve, stride, phase, &longer_);
       match.dims = kFeatureDims;
       match.band = options.band;
+      match.lb_keogh = options.lb_keogh;
       match.threshold = std::min(threshold, best.cost);
       match.scratch = &dtw_;
       match.counters = &stats->dtw;

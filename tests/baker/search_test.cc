@@ -198,6 +198,11 @@ TEST_F(AssetsSearch, EveryMethodAgreesWithTheBruteForceReference) {
     EXPECT_EQ(st.clips_matched, st.clips_passed);
     ExpectSameHits(again, hits);
     o.use_bounds = true;
+    // LB_Keogh before each window's DTW only prunes: the same hits.
+    o.lb_keogh = true;
+    ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
+    ExpectSameHits(again, hits);
+    o.lb_keogh = false;
     // No compression: the same answer from clips held in memory.
     o.method = SearchMethod::kNoCompress;
     ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
@@ -420,6 +425,9 @@ TEST(SearchSharedData, StoredBoundsAreBelowEveryClipsCostAndSkipDecoding) {
     bounded += st.clips_bounded;
     passed += st.clips_passed;
     o.use_bounds = false;
+    ASSERT_TRUE(searcher.Search(q, o, &without, &st).ok());
+    ExpectSameHits(with, without);
+    o.lb_keogh = true;  // and with LB_Keogh before each window
     ASSERT_TRUE(searcher.Search(q, o, &without, &st).ok());
     ExpectSameHits(with, without);
   }

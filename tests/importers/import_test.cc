@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
+
 #include <filesystem>
 
 #include "mocapdb/importers/file_io.h"
@@ -110,6 +113,7 @@ TEST(FileIo, AtomicWriteReplacesAndLeavesNoTemporary) {
 }  // namespace
 }  // namespace mocapdb::importers
 
+#include "mocapdb/runtime/kinematics.h"
 #include "mocapdb/runtime/motion_index.h"
 
 namespace mocapdb::importers {
@@ -128,6 +132,25 @@ void ExpectFeatureJoints(const std::string& file, const std::array<const char*, 
   std::vector<float> features(size_t(clips[0].clip.frame_count) * runtime::kFeatureDims);
   std::vector<Eigen::Affine3f> scratch(sk.joint_count());
   ASSERT_TRUE((runtime::FeatureJob{&sk, &f, clips[0].clip.values, features, scratch}).Run().ok());
+  // FeatureJob computes only the joints the features need, Euler rotations as matrices: the
+  // positions of GlobalTransformsJob (quaternions) to float rounding, well inside the margin the
+  // stored feature bounds allow for it (1e-5 of the clip's largest feature, feature_bounds.cc).
+  float scale = 0;
+  for (float v : features) scale = std::max(scale, std::abs(v));
+  const float tolerance = 1e-6f * (scale + 1.0f);
+  const size_t channels = sk.channel_count();
+  std::vector<Eigen::Affine3f> globals(sk.joint_count());
+  for (size_t frame = 0; frame < size_t(clips[0].clip.frame_count); ++frame) {
+    const auto values =
+        std::span<const float>(clips[0].clip.values).subspan(frame * channels, channels);
+    ASSERT_TRUE((runtime::GlobalTransformsJob{&sk, values, globals}).Run().ok());
+    float want[runtime::kFeatureDims];
+    runtime::FrameFeatures(globals, f, want);
+    for (int k = 0; k < runtime::kFeatureDims; ++k) {
+      const float got = features[frame * runtime::kFeatureDims + size_t(k)];
+      ASSERT_NEAR(got, want[k], tolerance) << file << ", frame " << frame << ", dimension " << k;
+    }
+  }
   const runtime::MotionIndex index = runtime::ComputeMotionIndex(features);
   EXPECT_GE(index.length(), 1);
   EXPECT_LE(index.length(), runtime::kFeatureDims);

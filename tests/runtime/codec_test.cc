@@ -159,13 +159,13 @@ TEST(Codec, RefusesOtherFormatVersions) {
   for (size_t i = 0; i < values.size(); ++i) values[i] = float(i) * 0.5f;
   std::vector<uint8_t> blob;
   ASSERT_TRUE(EncodeClipValues(values, 10, ChainLinks(3), {}, &blob).ok());
-  blob[4] = 2, blob[5] = 0;  // version 2: binary range-coded lengths, an older build's
+  blob[4] = 3, blob[5] = 0;  // version 3: one rANS state, an older build's
   const uint64_t h = dbformat::Hash64(std::span(blob).first(blob.size() - 8));
   std::memcpy(blob.data() + blob.size() - 8, &h, 8);
   CodecInfo info;
   const Status s = ReadCodecInfo(blob, &info);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("format version 2, this build reads version 3"), std::string::npos)
+  EXPECT_NE(s.message().find("format version 3, this build reads version 4"), std::string::npos)
       << s.message();
 }
 
@@ -258,6 +258,38 @@ TEST_F(CodecRandomAccess, EveryRangeMatchesTheSource) {
           << first << "+" << count;
     }
   }
+}
+
+// The scratch keeps the channel table it parsed last; it must be parsed again for any other
+// table: another clip, or the same buffer rewritten in place.
+TEST_F(CodecRandomAccess, ScratchParsesAgainForAnotherTable) {
+  std::vector<float> other = values_;
+  for (float& v : other) v = -2.0f * v + 1.0f;
+  std::vector<uint8_t> blob_b;
+  ASSERT_TRUE(EncodeClipValues(other, frames_, ChainLinks(channels_), {}, &blob_b).ok());
+  CodecInfo info_b;
+  ASSERT_TRUE(ReadCodecInfo(blob_b, &info_b).ok());
+  std::vector<uint8_t> scratch(std::max(info_.scratch_bytes, info_b.scratch_bytes));
+  std::vector<float> out(size_t{30} * channels_);
+  const auto expect_window = [&](const std::vector<uint8_t>& blob, const std::vector<float>& src) {
+    ASSERT_TRUE((DecodeFramesJob{blob, 50, 30, out, scratch}).Run().ok());
+    ASSERT_EQ(std::memcmp(out.data(), &src[50 * channels_], out.size() * 4), 0);
+  };
+  expect_window(blob_, values_);
+  expect_window(blob_b, other);
+  expect_window(blob_, values_);
+
+  // Channel 0 (no links): its tag, two zero link varints, then its frame-0 index. Change that
+  // index in place: the same buffer, size and channel count, another table.
+  std::vector<uint8_t> edited = blob_;
+  expect_window(edited, values_);
+  edited[60 + 3] ^= 0x02;
+  std::vector<float> cached(out.size()), fresh(out.size());
+  ASSERT_TRUE((DecodeFramesJob{edited, 50, 30, cached, scratch}).Run().ok());
+  std::vector<uint8_t> new_scratch(scratch.size());
+  ASSERT_TRUE((DecodeFramesJob{edited, 50, 30, fresh, new_scratch}).Run().ok());
+  EXPECT_EQ(std::memcmp(cached.data(), fresh.data(), fresh.size() * 4), 0);
+  EXPECT_NE(std::memcmp(fresh.data(), &values_[50 * channels_], fresh.size() * 4), 0);
 }
 
 TEST_F(CodecRandomAccess, RejectsBadRangesAndSmallBuffers) {

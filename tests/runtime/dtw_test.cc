@@ -46,38 +46,42 @@ std::vector<float> RandomCurve(std::mt19937& rng, size_t frames, int dims) {
 }
 
 TEST(Dtw, PrunedSearchFindsThePlainBestWindowOnRandomCurves) {
-  std::mt19937 rng(7);
-  DtwScratch scratch;
-  DtwCounters counters;
-  for (int trial = 0; trial < 300; ++trial) {
-    const int dims = 1 + int(rng() % 15);
-    const size_t n = 1 + rng() % 40, m = n + rng() % 60;
-    const double band = std::vector<double>{0.0, 0.05, 0.1, 0.3, 1.0}[rng() % 5];
-    const std::vector<float> a = RandomCurve(rng, n, dims);
-    std::vector<float> b = RandomCurve(rng, m, dims);
-    if (trial % 3 == 0) {  // plant a noisy copy of the query so that some window matches well
-      const size_t at = rng() % (m - n + 1);
-      std::normal_distribution<float> noise(0.0f, 0.2f);
-      for (size_t i = 0; i < a.size(); ++i) b[at * dims + i] = a[i] + noise(rng);
+  for (const bool lb_keogh : {false, true}) {
+    std::mt19937 rng(7);
+    DtwScratch scratch;
+    DtwCounters counters;
+    for (int trial = 0; trial < 300; ++trial) {
+      const int dims = 1 + int(rng() % 15);
+      const size_t n = 1 + rng() % 40, m = n + rng() % 60;
+      const double band = std::vector<double>{0.0, 0.05, 0.1, 0.3, 1.0}[rng() % 5];
+      const std::vector<float> a = RandomCurve(rng, n, dims);
+      std::vector<float> b = RandomCurve(rng, m, dims);
+      if (trial % 3 == 0) {  // plant a noisy copy of the query so that some window matches well
+        const size_t at = rng() % (m - n + 1);
+        std::normal_distribution<float> noise(0.0f, 0.2f);
+        for (size_t i = 0; i < a.size(); ++i) b[at * dims + i] = a[i] + noise(rng);
+      }
+      const int radius = BandRadius(band, uint32_t(n));
+      const WindowMatch want = Reference(a, b, dims, radius);
+      DtwMatchJob job{a, b, dims, band, INFINITY, &scratch, &counters};
+      job.lb_keogh = lb_keogh;
+      const WindowMatch got = job.Run();
+      ASSERT_TRUE(got.found());
+      EXPECT_EQ(got.start, want.start) << "trial " << trial << (lb_keogh ? ", LB_Keogh" : "");
+      EXPECT_EQ(got.length, n);
+      EXPECT_NEAR(got.cost, want.cost, 1e-9 * std::max(1.0, want.cost)) << "trial " << trial;
+      // The library's one-window cost agrees with the reference too.
+      const std::span<const float> window(b.data() + size_t(want.start) * dims, n * dims);
+      EXPECT_NEAR(DtwCost(a, window, dims, radius) / double(n), want.cost,
+                  1e-9 * std::max(1.0, want.cost));
     }
-    const int radius = BandRadius(band, uint32_t(n));
-    const WindowMatch want = Reference(a, b, dims, radius);
-    const WindowMatch got = DtwMatchJob{a, b, dims, band, INFINITY, &scratch, &counters}.Run();
-    ASSERT_TRUE(got.found());
-    EXPECT_EQ(got.start, want.start) << "trial " << trial;
-    EXPECT_EQ(got.length, n);
-    EXPECT_NEAR(got.cost, want.cost, 1e-9 * std::max(1.0, want.cost)) << "trial " << trial;
-    // The library's one-window cost agrees with the reference too.
-    const std::span<const float> window(b.data() + size_t(want.start) * dims, n * dims);
-    EXPECT_NEAR(DtwCost(a, window, dims, radius) / double(n), want.cost,
-                1e-9 * std::max(1.0, want.cost));
+    // The bounds did prune: otherwise this test would not exercise them.
+    EXPECT_GT(counters.pruned_kim, 0u);
+    EXPECT_EQ(counters.pruned_keogh > 0, lb_keogh);
+    EXPECT_GT(counters.abandoned, 0u);
+    EXPECT_EQ(counters.windows, counters.pruned_kim + counters.pruned_keogh + counters.abandoned +
+                                    counters.completed);
   }
-  // The bounds did prune: otherwise this test would not exercise them.
-  EXPECT_GT(counters.pruned_kim, 0u);
-  EXPECT_GT(counters.pruned_keogh, 0u);
-  EXPECT_GT(counters.abandoned, 0u);
-  EXPECT_EQ(counters.windows,
-            counters.pruned_kim + counters.pruned_keogh + counters.abandoned + counters.completed);
 }
 
 TEST(Dtw, AHintSpeedsUpButDoesNotChangeTheAnswer) {

@@ -69,6 +69,9 @@ TEST(EntropyCoder, RoundTripsSymbolsAndRawBits) {
     }
     enc.Finish(&coded);
     bits.Flush();
+    // Both states are stored (4 bytes each), and nothing at all without symbols.
+    EXPECT_EQ(coded.empty(), count == 0);
+    EXPECT_TRUE(count == 0 || coded.size() >= 4 * kRansStates);
     RansDecoder dec(coded.data(), coded.size());
     BitReader reader(raw_bytes.data(), raw_bytes.size());
     for (size_t i = 0; i < count; ++i) {

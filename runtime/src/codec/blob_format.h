@@ -12,8 +12,8 @@
 
 namespace mocapdb::runtime::codec {
 
-constexpr uint32_t kTag = 0x4344434Du;    // "MCDC"
-constexpr uint16_t kVersion = 3;          // 3: static rANS for lengths and predictor flags
+constexpr uint32_t kTag = 0x4344434Du;  // "MCDC"
+constexpr uint16_t kVersion = 4;        // 3: static rANS for lengths and flags; 4: two rANS states
 constexpr size_t kFixedHeaderBytes = 28;  // then alphas, channel table, block index, data, hash
 constexpr size_t kHashBytes = 8;
 constexpr uint32_t kMaxChannels = CodecLimits::kMaxChannels;
@@ -175,6 +175,8 @@ struct BlobLayout {
   uint16_t cluster_frames = 0;
   float alphas[kAlphaCount] = {};
   const uint8_t* channel_table = nullptr;
+  uint32_t table_bytes = 0;
+  size_t table_bytes_padded() const { return (size_t{table_bytes} + 7) & ~size_t{7}; }
   const uint8_t* block_index = nullptr;  // block_count + 1 range offsets, block_count raw offsets
   const uint8_t* data = nullptr;
   size_t data_size = 0;

@@ -21,7 +21,7 @@ Status Corrupt(const char* what, uint32_t frame) {
 
 // The zigzag value of bit length n: its leading one and the n - 1 raw bits below it. Without a
 // branch on n, which is data (0 and 1 are common).
-inline uint64_t ReadMantissa(BitReader& bits, int n) {
+[[gnu::always_inline]] inline uint64_t ReadMantissa(BitReader& bits, int n) {
   const int count = n > 0 ? n - 1 : 0;
   const uint64_t lead = uint64_t{n > 0} << count;
   if (count > 32) [[unlikely]] {
@@ -31,7 +31,8 @@ inline uint64_t ReadMantissa(BitReader& bits, int n) {
 }
 
 // Returns the residual length n, or -1 for a length outside 0..64 (damaged data).
-int DecodeLength(RansDecoder& rc, BitReader& bits, const StaticModel& model, int32_t& avg) {
+[[gnu::always_inline]] inline int DecodeLength(RansDecoder& rc, BitReader& bits,
+                                               const StaticModel& model, int32_t& avg) {
   const int d = rc.Decode(model);
   const int n =
       d == kLengthEscape ? static_cast<int>(bits.Read(7)) : RefLength(avg) + d - kLengthReach;
@@ -41,10 +42,12 @@ int DecodeLength(RansDecoder& rc, BitReader& bits, const StaticModel& model, int
 }
 
 // Where one block is decoded: frames [first, first + count) at `base`, `stride` floats apart.
+// Frames from `value_end` on are past the window: their symbols are read (the next channel's
+// follow them in the streams), their values are not computed.
 struct BlockFrames {
   float* base;
   size_t stride;
-  uint32_t first, count;
+  uint32_t first, count, value_end;
   float& at(uint32_t f, uint32_t c) const { return base[size_t{f - first} * stride + c]; }
 };
 
@@ -74,6 +77,7 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
       return Corrupt("predictor choice", f);
     }
     const uint32_t cluster_end = std::min(end, f + t);
+    const uint32_t value_end = std::min(cluster_end, out.value_end);
     if (f == out.first) {  // the block's first frame: from the channel's frame-0 index
       const int n = static_cast<int>(bits.Read(7));
       if (n > 64) return Corrupt("restart value", f);
@@ -83,7 +87,7 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
       i2 = i1, k2 = k1;  // the second frame sees the first as both previous frames
       ++f;
     }
-    for (; f < cluster_end; ++f) {
+    for (; f < value_end; ++f) {
       int64_t predicted;
       if (!IndexPrediction(h.ns, choice, i1, i2, k1, k2, &predicted)) {
         const uint32_t f2 = f - out.first >= 2 ? f - 2 : f - 1;
@@ -106,9 +110,56 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
       if (!IndexToFloat(h.ns, index, &out.at(f, c), &k)) return Corrupt("value out of range", f);
       i2 = i1, k2 = k1, i1 = index, k1 = k;
     }
+    for (; f < cluster_end; ++f) {
+      const int n = DecodeLength(rc, bits, h.models.length, avg);
+      if (n < 0) return Corrupt("residual length", f);
+      (void)ReadMantissa(bits, n);
+    }
   }
   rc_io = rc;
   bits_io = bits;
+  return Status::Ok();
+}
+
+// The scratch remembers the channel table it last parsed (its bytes), so that the windows of one
+// clip, decoded one after another through the same scratch (playback, streaming), parse it once.
+struct ParsedTable {
+  uint64_t magic;  // kParsedMagic once the headers after it are complete
+  uint32_t channel_count, table_bytes, varying_count, pad;
+  bool Holds(const BlobLayout& L) const {
+    return magic == kParsedMagic && channel_count == L.info.channel_count &&
+           table_bytes == L.table_bytes &&
+           std::memcmp(reinterpret_cast<const uint8_t*>(this) + sizeof(ParsedTable),
+                       L.channel_table, L.table_bytes) == 0;
+  }
+  static constexpr uint64_t kParsedMagic = 0x4C4241545344434Dull;  // "MCDCSTBL"
+};
+static_assert(sizeof(ParsedTable) == 24, "the scratch size (ParseLayout) counts 24 bytes");
+
+Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* table_copy,
+                         ChannelHeader* headers, uint32_t* order) {
+  parsed->magic = 0;  // stays 0 if the table is damaged
+  const uint32_t C = L.info.channel_count;
+  const uint8_t* p = L.channel_table;
+  const uint8_t* table_end = L.channel_table + L.table_bytes;
+  uint32_t varying_count = 0, constant_count = 0;
+  for (uint32_t c = 0; c < C; ++c) {
+    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), &headers[c])) {
+      return Status::Error("compressed clip is damaged: channel table entry " + std::to_string(c));
+    }
+    if (headers[c].ns.system == System::kConstant) {
+      order[C - 1 - constant_count++] = c;
+    } else {
+      order[varying_count++] = c;
+    }
+  }
+  if (p != table_end) return Status::Error("compressed clip is damaged: channel table size");
+  std::memcpy(table_copy, L.channel_table, L.table_bytes);
+  parsed->channel_count = C;
+  parsed->table_bytes = L.table_bytes;
+  parsed->varying_count = varying_count;
+  parsed->pad = 0;
+  parsed->magic = ParsedTable::kParsedMagic;
   return Status::Ok();
 }
 
@@ -127,28 +178,21 @@ Status DecodeFramesJob::Run() const {
   if (scratch.size() < L.info.scratch_bytes) return Status::Error("decode: scratch too small");
   if (frame_count == 0 || C == 0) return Status::Ok();  // nothing to write (output may be empty)
 
-  // Carve the scratch memory: headers, channel order (varying first, then constant), one block.
+  // Carve the scratch memory: what it was last parsed from, headers, channel order (varying
+  // first, then constant), one block.
   uint8_t* base = scratch.data();
   base += (alignof(ChannelHeader) - reinterpret_cast<uintptr_t>(base) % alignof(ChannelHeader)) %
           alignof(ChannelHeader);
-  ChannelHeader* headers = reinterpret_cast<ChannelHeader*>(base);
+  ParsedTable* parsed = reinterpret_cast<ParsedTable*>(base);
+  uint8_t* table_copy = base + sizeof(ParsedTable);
+  ChannelHeader* headers = reinterpret_cast<ChannelHeader*>(table_copy + L.table_bytes_padded());
   uint32_t* order = reinterpret_cast<uint32_t*>(headers + C);
   float* block = reinterpret_cast<float*>(order + C);
-
-  const uint8_t* p = L.channel_table;
-  const uint8_t* table_end = L.block_index;
-  uint32_t varying_count = 0, constant_count = 0;
-  for (uint32_t c = 0; c < C; ++c) {
-    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), &headers[c])) {
-      return Status::Error("compressed clip is damaged: channel table entry " + std::to_string(c));
-    }
-    if (headers[c].ns.system == System::kConstant) {
-      order[C - 1 - constant_count++] = c;
-    } else {
-      order[varying_count++] = c;
-    }
+  if (!parsed->Holds(L)) {
+    if (Status s = ParseChannelTable(L, parsed, table_copy, headers, order); !s.ok()) return s;
   }
-  if (p != table_end) return Status::Error("compressed clip is damaged: channel table size");
+  const uint32_t varying_count = parsed->varying_count;
+  const uint32_t constant_count = C - varying_count;
 
   const uint32_t last = first_frame + frame_count;
   for (uint32_t b = first_frame / B; b * B < last; ++b) {
@@ -162,7 +206,7 @@ Status DecodeFramesJob::Run() const {
     const uint32_t f0 = b * B, f1 = std::min(F, f0 + B);
     const bool inside = f0 >= first_frame && f1 <= last;
     const BlockFrames frames{inside ? output.data() + size_t{f0 - first_frame} * C : block, C, f0,
-                             f1 - f0};
+                             f1 - f0, std::min(f1, last)};
     for (uint32_t i = 0; i < constant_count; ++i) {
       const uint32_t c = order[C - 1 - i];
       const uint32_t bits_of_value = static_cast<uint32_t>(headers[c].ref);

@@ -1,8 +1,8 @@
 // Entropy coding primitives of the clip codec: a static rANS coder (Duda's range variant of
-// asymmetric numeral systems, in the 32-bit, 16-bit-renormalization form) for the residual
-// lengths and predictor flags, and a raw bit stream beside it for the bits that are close to
-// uniform. rANS decodes a symbol with a table-free search and one multiply, without the
-// data-dependent branches of binary range decoding.
+// asymmetric numeral systems, in the 32-bit, 16-bit-renormalization form, two states interleaved)
+// for the residual lengths and predictor flags, and a raw bit stream beside it for the bits that
+// are close to uniform. rANS decodes a symbol with a table-free search and one multiply, without
+// the data-dependent branches of binary range decoding.
 #pragma once
 
 #include <cstdint>
@@ -58,25 +58,35 @@ inline void BuildModel(const uint32_t* weights, int count, StaticModel* m) {
   }
 }
 
+// Two rANS states take turns, symbol by symbol, over one word stream (Giesen's interleaving):
+// each state's update waits for the one two symbols back, not the previous one, so the
+// decoder's chain of dependent multiplies and lookups runs at twice the rate.
+constexpr int kRansStates = 2;
+
 // Collects symbols in decoding order; Finish codes them backwards (rANS is last in, first out)
-// and appends the stream: the final state, then 16-bit words in the order the decoder reads them.
+// and appends the stream: the final states (4 bytes each; nothing at all for a block without
+// symbols), then 16-bit words in the order the decoder reads them.
 class RansEncoder {
  public:
   void Put(const StaticModel& m, int symbol) {
     symbols_.push_back({m.cum[symbol], m.freq[symbol]});
   }
   void Finish(std::vector<uint8_t>* out) {
-    uint32_t x = kRansLow;
+    if (symbols_.empty()) return;
+    uint32_t x[kRansStates] = {kRansLow, kRansLow};
     words_.clear();
     for (size_t i = symbols_.size(); i-- > 0;) {
+      uint32_t& state = x[i % kRansStates];
       const uint32_t freq = symbols_[i].freq, cum = symbols_[i].cum;
-      if (uint64_t{x} >= uint64_t{freq} << (32 - kScaleBits)) {
-        words_.push_back(static_cast<uint16_t>(x));
-        x >>= 16;
+      if (uint64_t{state} >= uint64_t{freq} << (32 - kScaleBits)) {
+        words_.push_back(static_cast<uint16_t>(state));
+        state >>= 16;
       }
-      x = ((x / freq) << kScaleBits) + (x % freq) + cum;
+      state = ((state / freq) << kScaleBits) + (state % freq) + cum;
     }
-    for (int b = 0; b < 4; ++b) out->push_back(static_cast<uint8_t>(x >> (8 * b)));
+    for (uint32_t state : x) {
+      for (int b = 0; b < 4; ++b) out->push_back(static_cast<uint8_t>(state >> (8 * b)));
+    }
     for (size_t i = words_.size(); i-- > 0;) {
       out->push_back(static_cast<uint8_t>(words_[i]));
       out->push_back(static_cast<uint8_t>(words_[i] >> 8));
@@ -97,22 +107,26 @@ class RansEncoder {
 class RansDecoder {
  public:
   RansDecoder(const uint8_t* data, size_t size) : p_(data), end_(data + size) {
-    if (size >= 4) {
-      std::memcpy(&x_, p_, 4);  // the format is little-endian, as are the supported hosts
-      p_ += 4;
+    if (size >= 4 * kRansStates) {
+      // The format is little-endian, as are the supported hosts.
+      std::memcpy(&x_, p_, 4);
+      std::memcpy(&next_, p_ + 4, 4);
+      p_ += 4 * kRansStates;
     }
   }
 
   int Decode(const StaticModel& m) {
     const uint32_t slot = x_ & (kScale - 1);
     const int s = FindSymbol(m, slot);
-    x_ = m.freq[s] * (x_ >> kScaleBits) + slot - m.cum[s];
+    uint32_t x = m.freq[s] * (x_ >> kScaleBits) + slot - m.cum[s];
     // Renormalize without a branch on the data (the test is true for a few symbols in ten).
     uint16_t w = 0;
     if (end_ - p_ >= 2) std::memcpy(&w, p_, 2);
-    const uint32_t refill = x_ < kRansLow;
-    x_ = (x_ << (refill * 16)) | (w & (0u - refill));
+    const uint32_t refill = x < kRansLow;
+    x = (x << (refill * 16)) | (w & (0u - refill));
     p_ += refill * 2;
+    x_ = next_;  // the other state decodes the next symbol
+    next_ = x;
     return s;
   }
 
@@ -136,7 +150,7 @@ class RansDecoder {
   }
   const uint8_t* p_;
   const uint8_t* end_;
-  uint32_t x_ = kRansLow;
+  uint32_t x_ = kRansLow, next_ = kRansLow;
 };
 
 class BitWriter {

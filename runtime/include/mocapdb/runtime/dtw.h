@@ -22,27 +22,56 @@ namespace mocapdb::runtime {
 // at most length - 1 (1.0 or more: no band).
 int BandRadius(double fraction, uint32_t length);
 
-// Squared Euclidean distance between two frames of `dims` floats, accumulated in double.
-inline double FrameDistance(const float* a, const float* b, int dims) {
-  double d = 0;
-  for (int k = 0; k < dims; ++k) {
-    const double e = double(a[k]) - double(b[k]);
-    d += e * e;
+namespace detail {
+// The two distances below for a dimension count known at compile time (kDims > 0: the loops
+// unroll and vectorize) or not (kDims = 0: `dims`); the same sums in the same order either way.
+template <int kDims>
+inline double FrameDistanceT(const float* a, const float* b, int dims) {
+  const int n = kDims > 0 ? kDims : dims;
+  double s[4] = {0, 0, 0, 0};
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    for (int l = 0; l < 4; ++l) {
+      const double e = double(a[k + l]) - double(b[k + l]);
+      s[l] += e * e;
+    }
   }
-  return d;
+  for (int l = 0; k < n; ++k, ++l) {
+    const double e = double(a[k]) - double(b[k]);
+    s[l] += e * e;
+  }
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+template <int kDims>
+inline double BoxDistanceT(const float* x, const float* upper, const float* lower, int dims) {
+  const int n = kDims > 0 ? kDims : dims;
+  const auto term = [&](int k) {
+    const double above = double(x[k]) - double(upper[k]);
+    const double below = double(lower[k]) - double(x[k]);
+    const double e = above > 0 ? above : below > 0 ? below : 0.0;
+    return e * e;
+  };
+  double s[4] = {0, 0, 0, 0};
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    for (int l = 0; l < 4; ++l) s[l] += term(k + l);
+  }
+  for (int l = 0; k < n; ++k, ++l) s[l] += term(k);
+  return (s[0] + s[1]) + (s[2] + s[3]);
+}
+}  // namespace detail
+
+// Squared Euclidean distance between two frames of `dims` floats, accumulated in double in four
+// interleaved sums (dimension k into sum k % 4), added pairwise at the end: one chain of 15
+// dependent additions was most of a DTW cell's time; four chains vectorize.
+inline double FrameDistance(const float* a, const float* b, int dims) {
+  return detail::FrameDistanceT<0>(a, b, dims);
 }
 
-// Squared distance from a frame to the box [lower, upper], accumulated in double: never above
-// FrameDistance to a frame inside the box.
+// Squared distance from a frame to the box [lower, upper], summed in FrameDistance's order, so
+// that it stays below FrameDistance to any frame inside the box term by term, hence in total.
 inline double BoxDistance(const float* x, const float* upper, const float* lower, int dims) {
-  double d = 0;
-  for (int k = 0; k < dims; ++k) {
-    double e = 0;
-    if (x[k] > upper[k]) e = double(x[k]) - double(upper[k]);
-    if (x[k] < lower[k]) e = double(lower[k]) - double(x[k]);
-    d += e * e;
-  }
-  return d;
+  return detail::BoxDistanceT<0>(x, upper, lower, dims);
 }
 
 struct WindowMatch {
@@ -68,6 +97,8 @@ struct DtwScratch {
   std::vector<double> row0, row1;   // DTW rows
   std::vector<double> terms, cumulative_short, cumulative_long;  // per-frame bound terms
   std::vector<uint32_t> queue;                                   // envelope computation
+  std::vector<double> ring;         // frame distances kept across windows (dtw.cc)
+  std::vector<uint32_t> ring_next;  // per row: the column after those in the ring
 };
 
 // Best window of `longer` for `shorter` (both frames x dims, frame-major; longer has at least as
@@ -84,6 +115,11 @@ struct DtwMatchJob {
   // A window start of `longer` to evaluate first (-1: none): a likely match makes the bounds
   // prune the rest. The result is the same, except that an equal-cost tie goes to the hint.
   int64_t hint = -1;
+  // LB_Keogh against both envelopes before each window's DTW, and its terms as the bound of what
+  // is left when abandoning. Off by default: since frame distances are kept across windows
+  // (dtw.cc), a window's DTW costs about as much as its two LB_Keogh sums, and on the Bandai
+  // sets the search without them ran about 2x faster in DTW (docs/search.md). Same results.
+  bool lb_keogh = false;
   WindowMatch Run() const;
 };
 

@@ -88,6 +88,9 @@ struct SearchOptions {
   // that start at any frame (1: every frame). The cost of one DTW is quadratic in the frames,
   // so 2 at 30 Hz makes step 3 about twice as cheap.
   int dtw_step = 2;
+  // LB_Keogh before each window's DTW (DtwMatchJob::lb_keogh): the same hits; off by default,
+  // where it measured slower (docs/search.md).
+  bool lb_keogh = false;
   int exclude_clip = -1;  // leave one clip out (evaluation, or "find others like it")
   // Matched first (even when the filters drop it), its DTW cost multiplied by
   // first_clip_factor: the clip playing, with a bias toward it (< 1), whose cost then bounds
