@@ -27,7 +27,7 @@ uint32_t BoxCount(uint32_t samples, uint32_t segment) {
 // For g = 0..groups-1: sums[g] += weight * min(v[lo(g)..hi(g)]), where lo and hi never decrease
 // with g (a monotone queue: O(n + groups)).
 template <typename Range>
-void AddSlidingMinima(const double* v, uint32_t groups, Range range, double weight, double* sums,
+void AddSlidingMinima(const float* v, uint32_t groups, Range range, double weight, double* sums,
                       std::vector<uint32_t>& queue, uint32_t n) {
   queue.resize(n);
   size_t head = 0, tail = 0;
@@ -74,26 +74,17 @@ void AddSquaredGaps(const float* p, const float* up, const float* lo, uint32_t n
   }
 }
 
-// The squared distances of point q to every box, or of every point (dimension-major, n of
-// them) to the box b, into s->distance.
-void DistancesToBoxes(const float* q, const FeatureBoxes& boxes, BoxBoundScratch* s) {
-  const uint32_t S = boxes.count();
-  s->box_distance.assign(S, 0.0f);
+// s->distance[i] = squared distance of point i from box i, i < n, dimension by dimension
+// (dimension k of points and boxes at k * point_step and k * box_step), where either the points
+// vary with i (kPointsVary: one box) or the boxes do (one point).
+template <bool kPointsVary>
+void SquaredDistances(const float* points, size_t point_step, const float* upper,
+                      const float* lower, size_t box_step, uint32_t n, BoxBoundScratch* s) {
+  s->distance.assign(n, 0.0f);
   for (int k = 0; k < D; ++k) {
-    AddSquaredGaps<false>(q + k, &boxes.upper[size_t(k) * S], &boxes.lower[size_t(k) * S], S,
-                          s->box_distance.data());
+    AddSquaredGaps<kPointsVary>(points + size_t(k) * point_step, upper + size_t(k) * box_step,
+                                lower + size_t(k) * box_step, n, s->distance.data());
   }
-  s->distance.assign(s->box_distance.begin(), s->box_distance.end());
-}
-void DistancesToBox(const float* points, uint32_t n, const FeatureBoxes& boxes, uint32_t b,
-                    BoxBoundScratch* s) {
-  const uint32_t S = boxes.count();
-  s->box_distance.assign(n, 0.0f);
-  for (int k = 0; k < D; ++k) {
-    AddSquaredGaps<true>(points + size_t(k) * n, &boxes.upper[size_t(k) * S + b],
-                         &boxes.lower[size_t(k) * S + b], n, s->box_distance.data());
-  }
-  s->distance.assign(s->box_distance.begin(), s->box_distance.end());
 }
 
 }  // namespace
@@ -257,7 +248,8 @@ double BoxBoundJob::Run() const {
   if (clip_longer) {
     // Compared query sample i meets clip samples W + st * j, |i - j| <= r: the boxes over them.
     for (uint32_t i = 0; i < n; ++i) {
-      DistancesToBoxes(&query[size_t(i) * st * D], *boxes, &s);
+      SquaredDistances<false>(&query[size_t(i) * st * D], 1, boxes->upper.data(),
+                              boxes->lower.data(), S, S, &s);  // query sample i to every box
       const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
       AddSlidingMinima(
           s.distance.data(), groups,
@@ -277,7 +269,8 @@ double BoxBoundJob::Run() const {
     for (uint32_t b = 0; b < S; ++b) {
       const uint32_t k0 = (b * L + st - 1) / st, k1 = std::min(n - 1, (b * L + L - 1) / st);
       if (k0 > k1) continue;  // no compared sample in this box
-      DistancesToBox(s.points.data(), mq, *boxes, b, &s);
+      SquaredDistances<true>(s.points.data(), mq, &boxes->upper[b], &boxes->lower[b], S, mq,
+                             &s);  // every query sample to box b
       const uint32_t before = st * (k0 > r ? k0 - r : 0), after = st * std::min(n - 1, k1 + r);
       AddSlidingMinima(
           s.distance.data(), groups,

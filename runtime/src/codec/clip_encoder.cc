@@ -325,7 +325,7 @@ struct Encoder {
     }
   }
 
-  void EncodeBlock(uint32_t b, std::vector<uint8_t>* range_bytes, std::vector<uint8_t>* raw_bytes) {
+  void EncodeBlock(uint32_t b, std::vector<uint8_t>* rans_bytes, std::vector<uint8_t>* raw_bytes) {
     BitWriter bits(raw_bytes);
     std::vector<int32_t> avg(channels, 0);
     std::vector<int> last(channels, 0);
@@ -368,7 +368,7 @@ struct Encoder {
         }
       }
     }
-    rc.Finish(range_bytes);
+    rc.Finish(rans_bytes);
     bits.Flush();
   }
 };
@@ -422,17 +422,17 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
   std::vector<uint8_t> table, data;
   for (uint32_t c = 0; c < e.channels; ++c)
     WriteChannelHeader(e.headers[c], static_cast<int>(c), &table);
-  std::vector<uint32_t> range_offsets, raw_offsets;
+  std::vector<uint32_t> rans_offsets, raw_offsets;
   std::vector<uint8_t> raw;
   for (uint32_t b = 0; b < blocks; ++b) {
-    range_offsets.push_back(static_cast<uint32_t>(data.size()));
+    rans_offsets.push_back(static_cast<uint32_t>(data.size()));
     raw.clear();
     e.EncodeBlock(b, &data, &raw);
-    e.stats.entropy_coded_bytes += data.size() - range_offsets.back();
+    e.stats.entropy_coded_bytes += data.size() - rans_offsets.back();
     raw_offsets.push_back(static_cast<uint32_t>(data.size()));
     data.insert(data.end(), raw.begin(), raw.end());
   }
-  range_offsets.push_back(static_cast<uint32_t>(data.size()));
+  rans_offsets.push_back(static_cast<uint32_t>(data.size()));
   if (data.size() > 0xFFFFFFF0u) return Status::Error("codec: clip too large for one blob");
 
   blob->clear();
@@ -448,7 +448,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
   PutLE<uint32_t>(blob, static_cast<uint32_t>(table.size()));
   for (float a : e.alphas) PutLE<float>(blob, a);
   blob->insert(blob->end(), table.begin(), table.end());
-  for (uint32_t o : range_offsets) PutLE<uint32_t>(blob, o);
+  for (uint32_t o : rans_offsets) PutLE<uint32_t>(blob, o);
   for (uint32_t o : raw_offsets) PutLE<uint32_t>(blob, o);
   blob->insert(blob->end(), data.begin(), data.end());
   PutLE<uint64_t>(blob, BlobHash(*blob));

@@ -42,8 +42,8 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
                         FeatureBoxes* out);
 
 struct BoxBoundScratch {
-  std::vector<float> box_distance, points;
-  std::vector<double> distance, sums;
+  std::vector<float> distance, points;
+  std::vector<double> sums;
   std::vector<uint32_t> queue;
 };
 
