@@ -261,44 +261,53 @@ Percentiles Summarize(std::vector<double> us) {
 // taking turns: one scratch for all clips (each window parses its clip's channel table again),
 // and one scratch per clip (the table is parsed by the clip's first window only, as when a
 // player streams or seeks in the clip it plays). Each way has its own random windows, so
-// neither finds the other's data in the caches.
+// neither finds the other's data in the caches. The same windows are timed in g_repeats passes
+// and the pass with the lowest mean is reported, as for the throughputs: on this machine one
+// pass's mean varies by 50% from run to run.
 nlohmann::json WindowLatency(const Dataset& d, const std::vector<std::vector<uint8_t>>& blobs) {
-  std::mt19937 rng_shared(1), rng_kept(2);
-  std::vector<double> us_shared, us_kept;
-  std::vector<float> out;
-  std::vector<uint8_t> shared;
-  std::vector<std::vector<uint8_t>> kept(blobs.size());
-  for (int rep = 0; rep < 8000; ++rep) {
-    const bool per_clip = rep % 2 == 1;
-    std::mt19937& rng = per_clip ? rng_kept : rng_shared;
-    const size_t i = rng() % blobs.size();
-    runtime::CodecInfo info;
-    if (!runtime::ReadCodecInfo(blobs[i], &info).ok()) continue;
-    const uint32_t window = static_cast<uint32_t>(std::lround(1.0 / d.files[i].clip.frame_time));
-    if (info.frame_count < window) continue;
-    const uint32_t first = static_cast<uint32_t>(rng() % (info.frame_count - window + 1));
-    out.resize(size_t{window} * info.channel_count);
-    std::vector<uint8_t>& scratch = per_clip ? kept[i] : shared;
-    scratch.resize(std::max(scratch.size(), info.scratch_bytes));
-    const auto t0 = Clock::now();
-    const runtime::DecodeFramesJob job{blobs[i], first, window, out, scratch};
-    if (!job.Run().ok()) continue;
-    (per_clip ? us_kept : us_shared).push_back(Seconds(t0) * 1e6);
+  std::vector<double> best_shared, best_kept;
+  const auto mean = [](const std::vector<double>& v) {
+    double m = 0;
+    for (double u : v) m += u;
+    return v.empty() ? 0.0 : m / double(v.size());
+  };
+  for (int pass = 0; pass < g_repeats; ++pass) {
+    std::mt19937 rng_shared(1), rng_kept(2);
+    std::vector<double> us_shared, us_kept;
+    std::vector<float> out;
+    std::vector<uint8_t> shared;
+    std::vector<std::vector<uint8_t>> kept(blobs.size());
+    for (int rep = 0; rep < 8000; ++rep) {
+      const bool per_clip = rep % 2 == 1;
+      std::mt19937& rng = per_clip ? rng_kept : rng_shared;
+      const size_t i = rng() % blobs.size();
+      runtime::CodecInfo info;
+      if (!runtime::ReadCodecInfo(blobs[i], &info).ok()) continue;
+      const uint32_t window = static_cast<uint32_t>(std::lround(1.0 / d.files[i].clip.frame_time));
+      if (info.frame_count < window) continue;
+      const uint32_t first = static_cast<uint32_t>(rng() % (info.frame_count - window + 1));
+      out.resize(size_t{window} * info.channel_count);
+      std::vector<uint8_t>& scratch = per_clip ? kept[i] : shared;
+      scratch.resize(std::max(scratch.size(), info.scratch_bytes));
+      const auto t0 = Clock::now();
+      const runtime::DecodeFramesJob job{blobs[i], first, window, out, scratch};
+      if (!job.Run().ok()) continue;
+      (per_clip ? us_kept : us_shared).push_back(Seconds(t0) * 1e6);
+    }
+    if (pass == 0 || mean(us_shared) < mean(best_shared)) best_shared = us_shared;
+    if (pass == 0 || mean(us_kept) < mean(best_kept)) best_kept = us_kept;
   }
   nlohmann::json j;
   for (const bool per_clip : {false, true}) {
-    const Percentiles r = Summarize(per_clip ? us_kept : us_shared);
-    const size_t n = (per_clip ? us_kept : us_shared).size();
+    const std::vector<double>& us = per_clip ? best_kept : best_shared;
+    const Percentiles r = Summarize(us);
     std::printf(
-        "1-second window decode, %s (%zu random windows): mean %.1f us, median %.1f us, p99 %.1f "
-        "us, max %.1f us\n",
-        per_clip ? "scratch kept per clip" : "one scratch for all clips", n, r.mean, r.p50, r.p99,
-        r.max);
-    const nlohmann::json row = {{"windows", n},
-                                {"mean_us", r.mean},
-                                {"p50_us", r.p50},
-                                {"p99_us", r.p99},
-                                {"max_us", r.max}};
+        "1-second window decode, %s (%zu random windows, best of %d passes): mean %.1f us, "
+        "median %.1f us, p99 %.1f us, max %.1f us\n",
+        per_clip ? "scratch kept per clip" : "one scratch for all clips", us.size(), g_repeats,
+        r.mean, r.p50, r.p99, r.max);
+    const nlohmann::json row = {{"windows", us.size()}, {"passes", g_repeats}, {"mean_us", r.mean},
+                                {"p50_us", r.p50},      {"p99_us", r.p99},     {"max_us", r.max}};
     if (per_clip) {
       j["scratch_per_clip"] = row;
     } else {

@@ -78,8 +78,11 @@ Status ReadCodecInfo(std::span<const uint8_t> blob, CodecInfo* info);
 // Decodes frames [first_frame, first_frame + frame_count) into output (frame-major,
 // frame_count * channel_count floats), starting from the restart point before first_frame.
 // Allocates nothing: scratch must hold CodecInfo::scratch_bytes. Any number of jobs may run on
-// one blob at once. The blob must have passed ReadCodecInfo; a damaged blob gives an error or
-// wrong values, never an out-of-bounds access.
+// one blob at once, each with its own scratch. The scratch keeps the channel table the last job
+// parsed: the next job on a blob with the same table (compared byte for byte) skips parsing it,
+// so a player keeps one scratch per clip it streams; leave the scratch to the decoder between
+// jobs. The blob must have passed ReadCodecInfo; a damaged blob gives an error or wrong values,
+// never an out-of-bounds access.
 struct DecodeFramesJob {
   std::span<const uint8_t> blob;
   uint32_t first_frame = 0;

@@ -6,8 +6,9 @@
 // path, divided by the window length, so that matches of different lengths compare.
 //
 // The search over windows prunes with lower bounds that never exceed the DTW cost (LB_Kim on the
-// first and last frames, LB_Keogh against both curves' envelopes) and abandons a window's DTW as
-// soon as its partial cost plus a bound on what is left passes the threshold. Pruning only skips
+// first and last frames; optionally LB_Keogh against both curves' envelopes) and abandons a
+// window's DTW as soon as its partial cost plus a bound on what is left passes the threshold.
+// Frame distances are kept across windows, which share all but one per row. Pruning only skips
 // windows that cannot beat the threshold, so the best window and its cost are those of plain DTW.
 #pragma once
 
