@@ -61,18 +61,22 @@ void Cumulate(const double* terms, uint32_t n, double* cumulative) {
 // across the windows of one match: window `start` compares row i with columns start + [i - r,
 // i + r], so the next window needs one new column per row, not 2r + 1. Each row keeps the last
 // `mask + 1` columns it computed (a ring, at least 2r + 1 wide) and `next[i]`, the column after
-// them. Windows must come in non-decreasing order of start between Reset calls.
+// them. Windows must come in non-decreasing order of start between Reset calls. Without `keep`
+// (rings of every row would exceed kRingBudget) one ring serves every row, filled afresh.
+constexpr size_t kRingBudget = size_t{1} << 20;  // doubles: 8 MB of scratch at most
 struct DistanceRings {
   double* ring;
   uint32_t* next;
   uint32_t mask;
+  bool keep;
   void Reset(uint32_t n) const { std::fill(next, next + n, 0u); }
   // Row i's distances to columns [from, to); returns the ring of row i (index column & mask).
   template <int kDims>
   const double* Row(const float* a, const float* longer, int dims, uint32_t i, uint32_t from,
                     uint32_t to) const {
-    double* row = ring + size_t(i) * (mask + 1);
-    uint32_t c = std::max(next[i], from);  // columns before `from` are never asked for again
+    double* row = keep ? ring + size_t(i) * (mask + 1) : ring;
+    // Columns before `from` are never asked for again; those from next[i] on are new.
+    uint32_t c = keep ? std::max(next[i], from) : from;
     const float* ai = a + size_t(i) * dims;
     for (; c < to; ++c) {
       row[c & mask] = detail::FrameDistanceT<kDims>(ai, longer + size_t(c) * dims, dims);
@@ -142,9 +146,10 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
   s.cumulative_long.resize(n + 1);
   uint32_t ring_width = 1;
   while (ring_width < 2 * uint32_t(r) + 1) ring_width *= 2;
-  s.ring.resize(size_t(n) * ring_width);
+  const bool keep = size_t(n) * ring_width <= kRingBudget;
+  s.ring.resize(keep ? size_t(n) * ring_width : ring_width);
   s.ring_next.resize(n);
-  const DistanceRings rings{s.ring.data(), s.ring_next.data(), ring_width - 1};
+  const DistanceRings rings{s.ring.data(), s.ring_next.data(), ring_width - 1, keep};
   rings.Reset(n);
   std::vector<uint32_t>& queue = s.queue;
   const float* a = shorter.data();

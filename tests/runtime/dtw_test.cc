@@ -84,6 +84,23 @@ TEST(Dtw, PrunedSearchFindsThePlainBestWindowOnRandomCurves) {
   }
 }
 
+// A long query without a band: the distances of every row would not fit the scratch budget
+// (dtw.cc), so they are computed afresh for each window; the same answer.
+TEST(Dtw, LongUnbandedQueryBeyondTheDistanceBudget) {
+  std::mt19937 rng(13);
+  const size_t n = 600, m = 612;
+  const std::vector<float> a = RandomCurve(rng, n, 3);
+  std::vector<float> b = RandomCurve(rng, m, 3);
+  for (size_t i = 0; i < a.size(); ++i) b[5 * 3 + i] = a[i] + 0.01f * float(i % 7);
+  const WindowMatch want = Reference(a, b, 3, BandRadius(1.0, uint32_t(n)));
+  DtwScratch scratch;
+  const WindowMatch got = DtwMatchJob{a, b, 3, 1.0, INFINITY, &scratch}.Run();
+  ASSERT_TRUE(got.found());
+  EXPECT_EQ(got.start, want.start);
+  EXPECT_NEAR(got.cost, want.cost, 1e-9 * std::max(1.0, want.cost));
+  EXPECT_LT(scratch.ring.size(), n * 64);  // one ring, not one per row
+}
+
 TEST(Dtw, AHintSpeedsUpButDoesNotChangeTheAnswer) {
   std::mt19937 rng(5);
   DtwScratch scratch;
