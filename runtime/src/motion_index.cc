@@ -146,7 +146,7 @@ namespace {
 // What a frame's features need of each joint: nothing, its position (the eight joints the
 // features read), or its whole transform (their ancestors).
 enum : uint8_t { kUnused = 0, kPosition = 1, kTransform = 2 };
-constexpr int kMaxPlannedJoints = 512;  // larger skeletons take the plain path: every joint
+constexpr int kMaxPlannedJoints = 512;  // the plan lives on the stack
 
 void PlanJoints(const Skeleton& sk, const FeatureJoints& f, uint8_t* need) {
   std::fill(need, need + sk.joint_count(), kUnused);
@@ -220,29 +220,24 @@ Status FeatureJob::Run() const {
     return Status::Error("FeatureJob: scratch too small");
   }
   const auto globals = scratch.first(size_t(joint_count));
-  if (joint_count > kMaxPlannedJoints) {
-    for (size_t f = 0; f < frames; ++f) {
-      const GlobalTransformsJob fk{skeleton, values.subspan(f * channels, channels), globals};
-      if (Status s = fk.Run(); !s.ok()) return s;
-      FrameFeatures(globals, *joints, &output[f * kFeatureDims]);
-    }
-    return Status::Ok();
-  }
   // The forward kinematics of GlobalTransformsJob on the joints the features need (most of a
   // search's feature time went to hands, feet and head rotations and to fingers and toes, which
   // no feature reads), Euler rotations as matrices: the same positions to float rounding.
+  // Skeletons too large for the plan on the stack compute every joint, the same way.
   uint8_t need[kMaxPlannedJoints];
-  PlanJoints(*skeleton, *joints, need);
+  const bool planned = joint_count <= kMaxPlannedJoints;
+  if (planned) PlanJoints(*skeleton, *joints, need);
   const Skeleton& sk = *skeleton;
   for (size_t f = 0; f < frames; ++f) {
     const auto frame = values.subspan(f * channels, channels);
     for (int j = 0; j < joint_count; ++j) {
       const int parent = sk.parents[j];
-      if (need[j] == kTransform) {
+      const uint8_t what = planned ? need[j] : uint8_t{kTransform};
+      if (what == kTransform) {
         Eigen::Affine3f m;
         if (!EulerLocalMatrix(sk, j, frame, &m)) m = ToMatrix(LocalTransform(sk, j, frame));
         globals[j] = parent < 0 ? m : globals[parent] * m;
-      } else if (need[j] == kPosition) {
+      } else if (what == kPosition) {
         // Only the translation is read (FrameFeatures): the product's translation column,
         // which depends on the local translation alone.
         Eigen::Affine3f m = Eigen::Affine3f::Identity();

@@ -110,6 +110,30 @@ TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
   EXPECT_NEAR(fa[3 * kLeftFoot + 1], -85, 1e-4);
 }
 
+// Skeletons with more joints than FeatureJob plans for on the stack compute every joint: the
+// same features as the same body with fewer joints.
+TEST(Features, LargeSkeletonsGiveTheSameFeatures) {
+  const std::array<const char*, 11> names = {"Hips",      "LeftUpLeg", "LeftFoot", "RightUpLeg",
+                                             "RightFoot", "Spine",     "Head",     "LeftArm",
+                                             "LeftHand",  "RightArm",  "RightHand"};
+  const Skeleton small = Humanoid(names);
+  Skeleton large = Humanoid(names);
+  for (int i = 0; i < 600; ++i) large.AddJoint("Prop" + std::to_string(i), 0, {1, 2, 3}, kYXZ);
+  FeatureJoints fs, fl;
+  ASSERT_TRUE(FindFeatureJoints(small, kNoOverride, &fs).ok());
+  ASSERT_TRUE(FindFeatureJoints(large, kNoOverride, &fl).ok());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> angle(-60, 60);
+  std::vector<float> a(small.channel_count()), b(large.channel_count());
+  for (float& v : a) v = angle(rng);
+  for (size_t c = 0; c < b.size(); ++c) b[c] = c < a.size() ? a[c] : angle(rng);
+  std::vector<float> out_small(kFeatureDims), out_large(kFeatureDims);
+  std::vector<Eigen::Affine3f> scratch(large.joint_count());
+  ASSERT_TRUE((FeatureJob{&small, &fs, a, out_small, scratch}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&large, &fl, b, out_large, scratch}).Run().ok());
+  EXPECT_EQ(out_small, out_large);
+}
+
 TEST(MotionIndex, EigenvaluesOfAKnownCovariance) {
   Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(kFeatureDims, kFeatureDims);
   cov(3, 3) = 9, cov(7, 7) = 4, cov(11, 11) = 1;
