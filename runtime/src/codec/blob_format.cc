@@ -151,11 +151,11 @@ Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout) {
   pos += index_bytes;
   layout->data = b + pos;
   layout->data_size = body - pos;
-  // A copy of the channel table with a 24-byte stamp (the decoder's cache of it), channel
+  // A copy of the channel table behind a ParsedTable stamp (the decoder's cache of it), channel
   // headers, the channel order (varying, then constant) and one block of frames (the partial
   // blocks at a window's ends), plus alignment slack.
   const size_t block_frames = std::min(info.block_frames, info.frame_count);
-  info.scratch_bytes = 24 + layout->table_bytes_padded() +
+  info.scratch_bytes = sizeof(ParsedTable) + layout->table_bytes_padded() +
                        size_t{info.channel_count} * (sizeof(ChannelHeader) + sizeof(uint32_t) +
                                                      block_frames * sizeof(float)) +
                        alignof(ChannelHeader);

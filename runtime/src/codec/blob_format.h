@@ -181,6 +181,21 @@ struct BlobLayout {
   const uint8_t* data = nullptr;
   size_t data_size = 0;
 };
+// The scratch remembers the channel table it last parsed (its bytes), so that the windows of one
+// clip, decoded one after another through the same scratch (playback, streaming), parse it once.
+struct ParsedTable {
+  uint64_t magic;  // kParsedMagic once the headers after it are complete
+  uint32_t channel_count, table_bytes, varying_count, pad;
+  bool Holds(const BlobLayout& L) const {
+    return magic == kParsedMagic && channel_count == L.info.channel_count &&
+           table_bytes == L.table_bytes &&
+           std::memcmp(reinterpret_cast<const uint8_t*>(this) + sizeof(ParsedTable),
+                       L.channel_table, L.table_bytes) == 0;
+  }
+  static constexpr uint64_t kParsedMagic = 0x4C4241545344434Dull;  // "MCDCSTBL"
+};
+static_assert(sizeof(ParsedTable) % 8 == 0, "the table copy and headers after it stay aligned");
+
 // Parses and bounds-checks the header (not the hash).
 Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout);
 uint64_t BlobHash(std::span<const uint8_t> bytes);

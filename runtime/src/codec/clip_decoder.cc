@@ -121,21 +121,6 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
   return Status::Ok();
 }
 
-// The scratch remembers the channel table it last parsed (its bytes), so that the windows of one
-// clip, decoded one after another through the same scratch (playback, streaming), parse it once.
-struct ParsedTable {
-  uint64_t magic;  // kParsedMagic once the headers after it are complete
-  uint32_t channel_count, table_bytes, varying_count, pad;
-  bool Holds(const BlobLayout& L) const {
-    return magic == kParsedMagic && channel_count == L.info.channel_count &&
-           table_bytes == L.table_bytes &&
-           std::memcmp(reinterpret_cast<const uint8_t*>(this) + sizeof(ParsedTable),
-                       L.channel_table, L.table_bytes) == 0;
-  }
-  static constexpr uint64_t kParsedMagic = 0x4C4241545344434Dull;  // "MCDCSTBL"
-};
-static_assert(sizeof(ParsedTable) == 24, "the scratch size (ParseLayout) counts 24 bytes");
-
 Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* table_copy,
                          ChannelHeader* headers, uint32_t* order) {
   parsed->magic = 0;  // stays 0 if the table is damaged

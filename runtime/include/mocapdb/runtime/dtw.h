@@ -24,34 +24,11 @@ namespace mocapdb::runtime {
 int BandRadius(double fraction, uint32_t length);
 
 namespace detail {
-// The two distances below for a dimension count known at compile time (kDims > 0: the loops
-// unroll and vectorize) or not (kDims = 0: `dims`); the same sums in the same order either way.
-template <int kDims>
-inline double FrameDistanceT(const float* a, const float* b, int dims) {
-  const int n = kDims > 0 ? kDims : dims;
-  double s[4] = {0, 0, 0, 0};
-  int k = 0;
-  for (; k + 4 <= n; k += 4) {
-    for (int l = 0; l < 4; ++l) {
-      const double e = double(a[k + l]) - double(b[k + l]);
-      s[l] += e * e;
-    }
-  }
-  for (int l = 0; k < n; ++k, ++l) {
-    const double e = double(a[k]) - double(b[k]);
-    s[l] += e * e;
-  }
-  return (s[0] + s[1]) + (s[2] + s[3]);
-}
-template <int kDims>
-inline double BoxDistanceT(const float* x, const float* upper, const float* lower, int dims) {
-  const int n = kDims > 0 ? kDims : dims;
-  const auto term = [&](int k) {
-    const double above = double(x[k]) - double(upper[k]);
-    const double below = double(lower[k]) - double(x[k]);
-    const double e = above > 0 ? above : below > 0 ? below : 0.0;
-    return e * e;
-  };
+// term(0) + ... + term(n - 1) in four interleaved sums (term k into sum k % 4), added pairwise at
+// the end: the one summation order of both distances below, so that a box distance stays below
+// a frame distance term by term, hence in total.
+template <typename Term>
+inline double FourWaySum(int n, Term term) {
   double s[4] = {0, 0, 0, 0};
   int k = 0;
   for (; k + 4 <= n; k += 4) {
@@ -59,6 +36,24 @@ inline double BoxDistanceT(const float* x, const float* upper, const float* lowe
   }
   for (int l = 0; k < n; ++k, ++l) s[l] += term(k);
   return (s[0] + s[1]) + (s[2] + s[3]);
+}
+// The two distances below for a dimension count known at compile time (kDims > 0: the loops
+// unroll and vectorize) or not (kDims = 0: `dims`); the same sums in the same order either way.
+template <int kDims>
+inline double FrameDistanceT(const float* a, const float* b, int dims) {
+  return FourWaySum(kDims > 0 ? kDims : dims, [&](int k) {
+    const double e = double(a[k]) - double(b[k]);
+    return e * e;
+  });
+}
+template <int kDims>
+inline double BoxDistanceT(const float* x, const float* upper, const float* lower, int dims) {
+  return FourWaySum(kDims > 0 ? kDims : dims, [&](int k) {
+    const double above = double(x[k]) - double(upper[k]);
+    const double below = double(lower[k]) - double(x[k]);
+    const double e = above > 0 ? above : below > 0 ? below : 0.0;
+    return e * e;
+  });
 }
 }  // namespace detail
 
