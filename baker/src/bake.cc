@@ -265,7 +265,9 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     std::vector<float> curve;
     std::vector<uint8_t> boxes;
     for (const BakedClip& c : clips) {
-      runtime::ResampleCurve(c.features, c.info.frame_time, period, &curve);
+      // A clip too far from the reference rate gets no boxes: searches decode it.
+      if (!runtime::ResampleCurve(c.features, c.info.frame_time, period, &curve).ok())
+        curve.clear();
       boxes.clear();
       runtime::EncodeFeatureBoxes(curve, runtime::kBoundSegment, &boxes);
       bounds.Put<uint32_t>(static_cast<uint32_t>(curve.size() / runtime::kFeatureDims));

@@ -306,7 +306,11 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
   // The query at the reference rate, as the candidates' curves are.
   const double query_frame_time = query.frame_time > 0 ? query.frame_time : reference_frame_time_;
-  ResampleCurve(query.features, query_frame_time, reference_frame_time_, &query_features_);
+  if (Status s =
+          ResampleCurve(query.features, query_frame_time, reference_frame_time_, &query_features_);
+      !s.ok()) {
+    return s;
+  }
   const std::span<const float> query_curve = query_features_;
   CurveBox(query_curve, kFeatureDims, query_box_, query_box_ + kFeatureDims);
   const bool bounded = BoundCandidates(query_curve, options);
@@ -423,16 +427,34 @@ double ReferenceFrameTime(std::span<const double> frame_times) {
   return best;
 }
 
-void ResampleCurve(std::span<const float> curve, double frame_time, double period,
-                   std::vector<float>* out) {
+namespace {
+// Sampling `frames` frames `frame_time` apart every `period` seconds: refused past the codec's
+// frame limit (a damaged database, or clips whose frame times differ by orders of magnitude,
+// would otherwise ask for billions of samples).
+Status CheckSampling(size_t frames, double frame_time, double period) {
+  const double samples = double(frames) * frame_time / period;
+  if (!(period > 0) || !(samples <= double(CodecLimits::kMaxFrames))) {
+    return Status::Error("features: " + std::to_string(frames) + " frames " +
+                         std::to_string(frame_time) + " s apart sampled every " +
+                         std::to_string(period) + " s exceed the limit of " +
+                         std::to_string(CodecLimits::kMaxFrames) + " samples");
+  }
+  return Status::Ok();
+}
+}  // namespace
+
+Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
+                     std::vector<float>* out) {
   out->clear();
   const size_t frames = curve.size() / kFeatureDims;
+  if (Status s = CheckSampling(frames, frame_time, period); !s.ok()) return s;
   for (uint32_t k = 0;; ++k) {
     const size_t f = SampleFrame(k, period, frame_time);
     if (f >= frames) break;
     const auto frame = curve.subspan(f * kFeatureDims, kFeatureDims);
     out->insert(out->end(), frame.begin(), frame.end());
   }
+  return Status::Ok();
 }
 
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
@@ -444,6 +466,7 @@ Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
   }
   const size_t frames = values.size() / channels;
   out->clear();
+  if (Status s = CheckSampling(frames, frame_time, period); !s.ok()) return s;
   for (uint32_t k = 0;; ++k) {
     const size_t f = SampleFrame(k, period, frame_time);
     if (f >= frames) break;

@@ -60,8 +60,9 @@ inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
 }
 // The frames of a feature curve (frames x kFeatureDims, `frame_time` apart) nearest every
 // `period` seconds, into *out: how a query's curve, or the baker's, meets the reference rate.
-void ResampleCurve(std::span<const float> curve, double frame_time, double period,
-                   std::vector<float>* out);
+// More samples than CodecLimits::kMaxFrames (a frame time far above the period) are an error.
+Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
+                     std::vector<float>* out);
 // The features of the frames nearest every `period` seconds of frame-major values.
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
