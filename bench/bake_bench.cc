@@ -86,7 +86,9 @@ int main(int argc, char** argv) {
     for (const std::string& in : inputs)
       name += (name.empty() ? "" : " + ") + in.substr(in.find_last_of('/') + 1);
     const double mb = 1e6;
-    const double alpha = 32.0 * double(st.clips);  // each compressed clip's 8-entry alpha table
+    // The paper stores alpha values beside the data; a clip of codec version 5 stores no alpha
+    // table (it is the paper's, fixed), and its per-cluster choices are in the compressed data.
+    const double alpha = 0.0;
     std::printf(
         "%-40s %6zu %10.2f %9.3f %9.3f %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f %9.2f %9.2f\n",
         name.c_str(), st.files, double(st.original_bytes) / mb, double(st.index_bytes) / mb,

@@ -371,20 +371,22 @@ int main(int argc, char** argv) {
                             {"constant_channels", stats.constant_channels},
                             {"general_channels", stats.general_channels},
                             {"fixed_channels", stats.fixed_channels},
-                            {"float_channels", stats.float_channels}};
+                            {"float_channels", stats.float_channels},
+                            {"shared_length_channels", stats.shared_length_channels}};
     std::printf("(reference: the paper's Table 1 reports 10.24 MB for a 39 MB database, 26%%)\n");
     // Where the best mode's bytes go.
     const double varying = double(d.varying_values);
     std::printf(
         "best mode, bits per varying value: residual low bits %.2f, rANS-coded lengths and "
-        "flags %.2f, restart frames %.2f, raw predictor ids %.2f, tables %.2f\n",
+        "flags %.2f, restart frames (raw bits) %.2f, raw predictor ids %.2f, tables %.2f\n",
         double(stats.mantissa_bits) / varying, 8.0 * double(stats.entropy_coded_bytes) / varying,
         double(stats.restart_bits) / varying, double(stats.choice_bits) / varying,
         8.0 * double(stats.header_bytes) / varying);
     std::printf(
-        "best mode, channels: %u constant, %u general decimal, %u fixed decimal, %u float bits\n",
-        stats.constant_channels, stats.general_channels, stats.fixed_channels,
-        stats.float_channels);
+        "best mode, channels: %u constant, %u general decimal, %u fixed decimal, %u float bits; "
+        "%u of the varying ones code lengths with their clip's shared model\n",
+        stats.constant_channels, stats.general_channels, stats.fixed_channels, stats.float_channels,
+        stats.shared_length_channels);
     j["window_1s"] = WindowLatency(d, blobs);
     if (ablation) {
       auto with = [](auto change) {

@@ -38,8 +38,6 @@ int RunInfo(const std::string& path, bool json) {
     frames += c.frame_count, original += c.original_bytes;
   namespace f = runtime::dbformat;
   const uint64_t index_bytes = SectionBytes(*db, f::kLowIndex) + SectionBytes(*db, f::kHighIndex);
-  // Each compressed clip carries its 8-entry alpha table (32 bytes).
-  const uint64_t alpha_bytes = 32 * db->clips().size();
   const auto& p = db->parameters();
   nlohmann::json j = {
       {"clips", db->clips().size()},
@@ -49,7 +47,6 @@ int RunInfo(const std::string& path, bool json) {
       {"original_bytes", original},
       {"file_bytes", db->file_size()},
       {"index_bytes", index_bytes},
-      {"alpha_bytes", alpha_bytes},
       {"bound_bytes", SectionBytes(*db, f::kFeatureBounds)},
       {"compressed_bytes", SectionBytes(*db, f::kData)},
       {"parameters",
@@ -73,13 +70,10 @@ int RunInfo(const std::string& path, bool json) {
               static_cast<unsigned long long>(original),
               static_cast<unsigned long long>(db->file_size()),
               original ? 100.0 * double(db->file_size()) / double(original) : 0.0);
-  std::printf(
-      "index %llu bytes, feature bounds %llu bytes, alpha tables %llu bytes, compressed data %llu "
-      "bytes\n",
-      static_cast<unsigned long long>(index_bytes),
-      static_cast<unsigned long long>(SectionBytes(*db, f::kFeatureBounds)),
-      static_cast<unsigned long long>(alpha_bytes),
-      static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
+  std::printf("index %llu bytes, feature bounds %llu bytes, compressed data %llu bytes\n",
+              static_cast<unsigned long long>(index_bytes),
+              static_cast<unsigned long long>(SectionBytes(*db, f::kFeatureBounds)),
+              static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
   for (const runtime::DatabaseSection& s : db->sections()) {
     std::printf("  section %s %12llu bytes\n", TagName(s.tag).c_str(),
                 static_cast<unsigned long long>(s.size));

@@ -286,6 +286,12 @@ TEST_F(AssetsSearch, BadQueriesAndOptionsAreClearErrors) {
       message(PrepareQuery(sk, db->feature_joints()[0], odd, 1.0 / 30, {}, db->parameters(), &q))
           .find("whole frames"),
       std::string::npos);
+  // Frames far apart against the database's reference rate: an error, not billions of samples
+  // (found by fuzzing a database whose reference period was far below a clip's frame time).
+  std::vector<float> still(sk.channel_count() * 3, 0.0f);
+  Status s = PrepareQuery(sk, db->feature_joints()[0], still, 1e6, {}, db->parameters(), &q);
+  if (s.ok()) s = searcher.Search(q, o, &hits, &st);
+  EXPECT_NE(message(s).find("exceed the limit"), std::string::npos) << message(s);
 }
 
 TEST(Search, ADamagedClipFailsTheSearchWithAClearError) {

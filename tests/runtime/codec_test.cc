@@ -159,13 +159,13 @@ TEST(Codec, RefusesOtherFormatVersions) {
   for (size_t i = 0; i < values.size(); ++i) values[i] = float(i) * 0.5f;
   std::vector<uint8_t> blob;
   ASSERT_TRUE(EncodeClipValues(values, 10, ChainLinks(3), {}, &blob).ok());
-  blob[4] = 3, blob[5] = 0;  // version 3: one rANS state, an older build's
+  blob[4] = 4, blob[5] = 0;  // version 4: per-channel models only, an older build's
   const uint64_t h = dbformat::Hash64(std::span(blob).first(blob.size() - 8));
   std::memcpy(blob.data() + blob.size() - 8, &h, 8);
   CodecInfo info;
   const Status s = ReadCodecInfo(blob, &info);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("format version 3, this build reads version 4"), std::string::npos)
+  EXPECT_NE(s.message().find("format version 4, this build reads version 5"), std::string::npos)
       << s.message();
 }
 
@@ -215,6 +215,89 @@ TEST(Codec, ConstantChannelsCostNextToNothing) {
   ASSERT_TRUE(EncodeClipValues(constant, frames, ChainLinks(20), {}, &blob, &stats).ok());
   EXPECT_EQ(stats.constant_channels, 20u);
   EXPECT_LT(blob.size(), 20u * 6 + 1000);  // a few bytes per channel plus the block index
+}
+
+TEST(Codec, ConstantsFromDecimalTextTakeFewerBytes) {
+  // The same number of constant channels: short decimals (as BVH offsets are written) cost less
+  // than values that need their float bits; odd values keep their exact bits either way.
+  const std::vector<float> decimal = {0.0f,     15.7357f, -0.406207f, 1.87007e-05f,
+                                      93.3139f, -2.5f,    1e-30f,     123456.0f};
+  const std::vector<float> odd = {-0.0f, Bits(0x7FC01234u), -INFINITY,         Bits(0x00000003u),
+                                  3e38f, 0.1f + 1e-8f,      Bits(0x3F812345u), 1.0f / 3.0f};
+  const uint32_t frames = 12;
+  std::vector<uint8_t> blobs[2];
+  for (int k = 0; k < 2; ++k) {
+    const std::vector<float>& row = k == 0 ? decimal : odd;
+    const int channels = static_cast<int>(row.size());
+    std::vector<float> values;
+    for (uint32_t f = 0; f < frames; ++f) values.insert(values.end(), row.begin(), row.end());
+    ExpectBitExact(values, frames, channels);
+    CodecStats stats;
+    ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), {}, &blobs[k], &stats).ok());
+    EXPECT_EQ(stats.constant_channels, row.size());
+  }
+  EXPECT_LE(blobs[0].size() + decimal.size(), blobs[1].size())
+      << blobs[0].size() << " vs " << blobs[1].size();
+}
+
+TEST(Codec, ChannelsOfOneScaleShareTheClipsLengthModel) {
+  // Noise of one scale on every channel: one stored distribution serves them all.
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const uint32_t frames = 200;
+  const int channels = 24;
+  std::vector<float> values(frames * channels);
+  for (uint32_t f = 0; f < frames; ++f) {
+    for (int c = 0; c < channels; ++c) {
+      char text[32];
+      std::snprintf(text, sizeof(text), "%.4f", 10.0 * std::sin(0.01 * f + c) + noise(rng));
+      values[f * channels + c] = std::strtof(text, nullptr);
+    }
+  }
+  std::vector<uint8_t> blob;
+  CodecStats stats;
+  ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), {}, &blob, &stats).ok());
+  EXPECT_GE(stats.shared_length_channels, 20u);
+  EXPECT_LE(stats.shared_length_channels, uint32_t(channels));
+  ExpectBitExact(values, frames, channels);
+}
+
+TEST(Codec, RestartValuesFarFromTheTypicalResidual) {
+  // Restart residuals far above the channel's median length (jumps at every block start) and far
+  // below it (a channel back at its frame-0 value at each restart): both need the escape.
+  const uint32_t frames = 200;
+  std::vector<float> values;
+  for (uint32_t f = 0; f < frames; ++f) {
+    const float noise = float((f * 7919u) % 13u) * 0.125f;
+    values.push_back(float(f / 10) * 1e5f + noise);                     // jumps between clusters
+    values.push_back(f % 10 == 0 ? 1000.0f : 1000.0f + noise * 64.0f);  // back to frame 0
+  }
+  for (int clusters : {1, 2, 3}) {
+    CodecOptions options;
+    options.restart_clusters = clusters;
+    ExpectBitExact(values, frames, 2, options);
+    ExpectBitExact(values, frames, 2, {CodecMode::kPaper, 10, clusters});
+  }
+}
+
+TEST(Codec, BlockIndexWidthFollowsTheDataSize) {
+  // Offsets in 2 bytes while the coded data fits 64 KB, in 4 beyond; byte 7 of the header.
+  std::mt19937 rng(5);
+  for (uint32_t frames : {40u, 4000u}) {
+    const int channels = 8;
+    std::vector<float> values(frames * channels);
+    for (float& v : values) v = Bits(static_cast<uint32_t>(rng()));
+    std::vector<uint8_t> blob;
+    ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), {}, &blob).ok());
+    EXPECT_EQ(blob[7], frames == 40u ? 2 : 4) << blob.size();
+    CodecInfo info;
+    ASSERT_TRUE(ReadCodecInfo(blob, &info).ok());
+    std::vector<uint8_t> scratch(info.scratch_bytes);
+    const uint32_t first = frames - 31;
+    std::vector<float> window(size_t{25} * channels);
+    ASSERT_TRUE((DecodeFramesJob{blob, first, 25, window, scratch}.Run().ok()));
+    EXPECT_EQ(std::memcmp(window.data(), &values[size_t{first} * channels], window.size() * 4), 0);
+  }
 }
 
 TEST(Codec, EncodingIsDeterministic) {
@@ -279,11 +362,19 @@ TEST_F(CodecRandomAccess, ScratchParsesAgainForAnotherTable) {
   expect_window(blob_b, other);
   expect_window(blob_, values_);
 
-  // Channel 0 (no links): its tag, two zero link varints, then its frame-0 index. Change that
-  // index in place: the same buffer, size and channel count, another table.
+  // The channel table (docs/codec.md) starts after the 28-byte header with the clip-wide models:
+  // a byte, then two weight lists. Then channel 0 (varying, no links, so its tag says "the same
+  // links as before": none) and its frame-0 index. Change that index in place: the same buffer,
+  // size and channel count, another table.
+  size_t at = 28 + 1;
+  for (int list = 0; list < 2; ++list) {
+    const int range = blob_[at], lo = range & 15, hi = range >> 4;
+    at += 1 + (range == 15 ? 1 : size_t(hi - lo + 3) / 2);
+  }
+  ASSERT_EQ(blob_[at] & 0x43, 0x40 | 2) << "channel 0: general decimal, links as before";
   std::vector<uint8_t> edited = blob_;
   expect_window(edited, values_);
-  edited[60 + 3] ^= 0x02;
+  edited[at + 1] ^= 0x02;
   std::vector<float> cached(out.size()), fresh(out.size());
   ASSERT_TRUE((DecodeFramesJob{edited, 50, 30, cached, scratch}).Run().ok());
   std::vector<uint8_t> new_scratch(scratch.size());

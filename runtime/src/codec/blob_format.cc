@@ -22,45 +22,162 @@ uint64_t Hash64(std::span<const uint8_t> bytes) { return XXH3_64bits(bytes.data(
 
 namespace mocapdb::runtime::codec {
 
-void WriteChannelHeader(const ChannelHeader& h, int channel, std::vector<uint8_t>* out) {
-  out->push_back(static_cast<uint8_t>(static_cast<uint8_t>(h.ns.system) | (h.ns.digits << 2)));
-  if (h.ns.system == System::kConstant) {
-    PutLE<uint32_t>(out, static_cast<uint32_t>(h.ref));
-    return;
-  }
-  PutVarint(out, h.parent < 0 ? 0 : static_cast<uint64_t>(channel - h.parent));
-  PutVarint(out, h.sibling < 0 ? 0 : static_cast<uint64_t>(channel - h.sibling));
-  PutVarint(out, ZigZag(h.ref));
-  // Predictor id (5 bits), start length (7 bits) and the flag's nibble in two bytes; then the
-  // range [lo, hi] of length symbols with a weight, and the escape's nibble and theirs.
-  const uint32_t packed = h.default_choice | (h.start_length << 5) | (h.nibbles[0] << 12);
-  PutLE<uint16_t>(out, static_cast<uint16_t>(packed));
-  const uint8_t* length = h.nibbles + 1;
-  int lo = 0, hi = kLengthEscape - 1;
-  while (lo <= hi && length[lo] == 0) ++lo;
-  while (hi >= lo && length[hi] == 0) --hi;
-  if (lo > hi) lo = 15, hi = 0;  // no weights
+size_t WeightBytes(const uint8_t* w, int count) {
+  int lo = 0, hi = count - 2;
+  while (lo <= hi && w[lo] == 0) ++lo;
+  while (hi >= lo && w[hi] == 0) --hi;
+  return 1 + (lo > hi ? 1 : static_cast<size_t>(hi - lo + 3) / 2);
+}
+
+void WriteWeights(const uint8_t* w, int count, std::vector<uint8_t>* out) {
+  int lo = 0, hi = count - 2;
+  while (lo <= hi && w[lo] == 0) ++lo;
+  while (hi >= lo && w[hi] == 0) --hi;
+  if (lo > hi) lo = kNoWeights, hi = 0;
   out->push_back(static_cast<uint8_t>(lo | (hi << 4)));
-  std::vector<uint8_t> nibbles = {length[kLengthEscape]};
-  for (int i = lo; i <= hi; ++i) nibbles.push_back(length[i]);
+  std::vector<uint8_t> nibbles = {w[count - 1]};
+  for (int i = lo; i <= hi; ++i) nibbles.push_back(w[i]);
   for (size_t k = 0; k < nibbles.size(); k += 2) {
     const uint8_t second = k + 1 < nibbles.size() ? nibbles[k + 1] : 0;
     out->push_back(static_cast<uint8_t>(nibbles[k] | (second << 4)));
   }
 }
 
-bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, ChannelHeader* h) {
+bool ReadWeights(const uint8_t** p, const uint8_t* end, int count, uint8_t* w,
+                 uint8_t* range_byte) {
+  if (*p >= end) return false;
+  const uint8_t range = *(*p)++;
+  *range_byte = range;
+  if (range == kSharedWeights) return true;
+  int lo = range & 15, hi = range >> 4;
+  if (range == kNoWeights) {
+    lo = 0, hi = -1;
+  } else if (lo > hi || hi >= count - 1) {
+    return false;
+  }
+  const size_t stored = static_cast<size_t>(hi - lo + 2);  // the escape and [lo, hi]
+  if (static_cast<size_t>(end - *p) < (stored + 1) / 2) return false;
+  std::fill(w, w + count, uint8_t{0});
+  for (size_t k = 0; k < stored; ++k) {
+    const uint8_t b = (*p)[k / 2];
+    const uint8_t q = k % 2 ? b >> 4 : b & 15;
+    w[k == 0 ? count - 1 : lo + static_cast<int>(k) - 1] = q;
+  }
+  *p += (stored + 1) / 2;
+  return true;
+}
+
+void WriteClipModels(const ClipModels& m, std::vector<uint8_t>* out) {
+  out->push_back(static_cast<uint8_t>(m.swap | m.same << 4));
+  WriteWeights(m.restart, kRestartSymbols, out);
+  WriteWeights(m.shared_length, kLengthSymbols, out);
+}
+
+bool ReadClipModels(const uint8_t** p, const uint8_t* end, ClipModels* m) {
+  if (*p >= end) return false;
+  m->swap = **p & 15;
+  m->same = *(*p)++ >> 4;
+  uint8_t range = 0;
+  return ReadWeights(p, end, kRestartSymbols, m->restart, &range) && range != kSharedWeights &&
+         ReadWeights(p, end, kLengthSymbols, m->shared_length, &range) && range != kSharedWeights;
+}
+
+namespace {
+
+// A constant's tag holds, above the system, its form: 0 for its float bits (4 bytes follow), or
+// q + kConstantExpBias for the decimal m * 10^q (the zigzag varint of the signed m follows),
+// used where that is shorter and rebuilds the float bit for bit (most constants came from
+// decimal text).
+constexpr int kConstantExpBias = 32;
+constexpr int kConstantMaxForm = 63;
+constexpr int64_t kConstantMaxDigits = int64_t{1} << 20;  // the varint of m: 3 bytes at most
+
+float ConstantFromDecimal(int64_t m, int q) {
+  const float magnitude = detail::DecimalToFloat(m < 0 ? -m : m, q);
+  return m < 0 ? -magnitude : magnitude;
+}
+
+void WriteConstant(uint32_t bits, std::vector<uint8_t>* out) {
+  float value;
+  std::memcpy(&value, &bits, 4);
+  const Decimal d = ShortestDecimal(value);
+  const int form = d.exp + kConstantExpBias;
+  if (d.finite && form >= 1 && form <= kConstantMaxForm && d.digits < kConstantMaxDigits) {
+    const int64_t m = d.negative ? -d.digits : d.digits;
+    const float back = ConstantFromDecimal(m, d.exp);
+    if (std::memcmp(&back, &bits, 4) == 0) {
+      out->push_back(static_cast<uint8_t>(static_cast<uint8_t>(System::kConstant) | form << 2));
+      PutVarint(out, ZigZag(m));
+      return;
+    }
+  }
+  out->push_back(static_cast<uint8_t>(System::kConstant));
+  PutLE<uint32_t>(out, bits);
+}
+
+bool ReadConstant(const uint8_t** p, const uint8_t* end, int form, int64_t* bits) {
+  if (form == 0) {
+    if (end - *p < 4) return false;
+    *bits = GetLE<uint32_t>(*p);
+    *p += 4;
+    return true;
+  }
+  uint64_t z = 0;
+  if (!GetVarint(p, end, &z)) return false;
+  const int64_t m = UnZigZag(z);
+  if (m <= -kConstantMaxDigits || m >= kConstantMaxDigits) return false;
+  const float value = ConstantFromDecimal(m, form - kConstantExpBias);
+  uint32_t b;
+  std::memcpy(&b, &value, 4);
+  *bits = b;
+  return true;
+}
+
+// Varying tags: the system, its digits above it (at most 12: 4 bits), and two flags: the links
+// repeat the previous varying channel's; the predictor at a restart is linear (else previous).
+constexpr uint8_t kSameLinks = 0x40;
+constexpr uint8_t kDefaultLinear = 0x80;
+
+}  // namespace
+
+void WriteChannelHeader(const ChannelHeader& h, bool uses_shared, int channel, TableCursor* cursor,
+                        std::vector<uint8_t>* out) {
+  if (h.ns.system == System::kConstant) {
+    WriteConstant(static_cast<uint32_t>(h.ref), out);
+    return;
+  }
+  const uint64_t parent = h.parent < 0 ? 0 : static_cast<uint64_t>(channel - h.parent);
+  const uint64_t sibling = h.sibling < 0 ? 0 : static_cast<uint64_t>(channel - h.sibling);
+  const bool same = parent == cursor->parent_delta && sibling == cursor->sibling_delta;
+  out->push_back(static_cast<uint8_t>(static_cast<uint8_t>(h.ns.system) | (h.ns.digits << 2) |
+                                      (same ? kSameLinks : 0) |
+                                      (h.default_choice == kPredLinear ? kDefaultLinear : 0)));
+  if (!same) {
+    PutVarint(out, parent);
+    PutVarint(out, sibling);
+    cursor->parent_delta = parent, cursor->sibling_delta = sibling;
+  }
+  PutVarint(out, ZigZag(h.ref));
+  // The start length, then the length symbols' weights, or a byte saying they are the clip's.
+  out->push_back(h.start_length);
+  if (uses_shared) {
+    out->push_back(kSharedWeights);
+  } else {
+    WriteWeights(h.nibbles + 1, kLengthSymbols, out);
+  }
+}
+
+bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const ClipModels& clip,
+                       TableCursor* cursor, ChannelHeader* h) {
   if (*p >= end) return false;
   const uint8_t tag = *(*p)++;
   h->ns.system = static_cast<System>(tag & 3);
-  h->ns.digits = static_cast<uint8_t>(tag >> 2);
+  h->ns.digits = static_cast<uint8_t>((tag >> 2) & 15);
   switch (h->ns.system) {
     case System::kConstant:
-      if (end - *p < 4) return false;
-      h->ref = GetLE<uint32_t>(*p);
-      *p += 4;
+      h->ns.digits = 0;
       h->parent = h->sibling = -1;
-      return true;
+      return ReadConstant(p, end, tag >> 2, &h->ref);
     case System::kGeneral:
       if (h->ns.digits < 1 || h->ns.digits > kMaxGeneralDigits) return false;
       break;
@@ -70,45 +187,33 @@ bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, Chann
     case System::kFloatBits:
       break;
   }
-  uint64_t parent = 0, sibling = 0, ref = 0;
-  if (!GetVarint(p, end, &parent) || !GetVarint(p, end, &sibling) || !GetVarint(p, end, &ref)) {
-    return false;
+  uint64_t parent = cursor->parent_delta, sibling = cursor->sibling_delta, ref = 0;
+  if (!(tag & kSameLinks)) {
+    if (!GetVarint(p, end, &parent) || !GetVarint(p, end, &sibling)) return false;
+    cursor->parent_delta = parent, cursor->sibling_delta = sibling;
   }
+  if (!GetVarint(p, end, &ref)) return false;
   if (parent > static_cast<uint64_t>(channel) || sibling > static_cast<uint64_t>(channel)) {
     return false;  // links point to earlier channels only
   }
   h->parent = parent == 0 ? -1 : channel - static_cast<int32_t>(parent);
   h->sibling = sibling == 0 ? -1 : channel - static_cast<int32_t>(sibling);
   h->ref = UnZigZag(ref);
-  if (end - *p < 3) return false;
-  const uint32_t packed = GetLE<uint16_t>(*p);
-  *p += 2;
-  h->default_choice = static_cast<uint8_t>(packed & 31);
-  h->start_length = static_cast<uint8_t>((packed >> 5) & 127);
-  if (h->default_choice >= kPredCount || h->start_length > 64) return false;
-  const uint8_t range = *(*p)++;
-  int lo = range & 15, hi = range >> 4;
-  if (lo == 15 && hi == 0) {
-    lo = 0, hi = -1;
-  } else if (lo > hi || hi >= kLengthEscape) {
-    return false;
+  if (*p >= end || **p > 64) return false;
+  h->start_length = *(*p)++;
+  h->default_choice = tag & kDefaultLinear ? kPredLinear : kPredPrevious;
+  h->nibbles[0] = clip.same;
+  uint8_t range = 0;
+  if (!ReadWeights(p, end, kLengthSymbols, h->nibbles + 1, &range)) return false;
+  if (range == kSharedWeights) {
+    std::copy(std::begin(clip.shared_length), std::end(clip.shared_length), h->nibbles + 1);
   }
-  const size_t count = static_cast<size_t>(hi - lo + 2);  // the escape and [lo, hi]
-  if (static_cast<size_t>(end - *p) < (count + 1) / 2) return false;
-  std::fill(std::begin(h->nibbles), std::end(h->nibbles), uint8_t{0});
-  h->nibbles[0] = static_cast<uint8_t>(packed >> 12);
-  for (size_t k = 0; k < count; ++k) {
-    const uint8_t b = (*p)[k / 2];
-    const uint8_t q = k % 2 ? b >> 4 : b & 15;
-    h->nibbles[1 + (k == 0 ? kLengthEscape : lo + static_cast<int>(k) - 1)] = q;
-  }
-  *p += (count + 1) / 2;
-  BuildModels(h->nibbles, &h->models);
+  BuildModels(h->nibbles, clip.swap, &h->models);
   return true;
 }
 
 Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout) {
-  if (blob.size() < kFixedHeaderBytes + kAlphaCount * 4 + kHashBytes) {
+  if (blob.size() < kFixedHeaderBytes + kHashBytes) {
     return Status::Error("compressed clip: " + std::to_string(blob.size()) +
                          " bytes is shorter than a header");
   }
@@ -121,6 +226,8 @@ Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout) {
   }
   CodecInfo& info = layout->info;
   if (b[6] > 1) return Status::Error("compressed clip: unknown mode");
+  if (b[7] != 2 && b[7] != 4) return Status::Error("compressed clip: bad block index width");
+  layout->index_width = b[7];
   info.mode = static_cast<CodecMode>(b[6]);
   info.frame_count = GetLE<uint32_t>(b + 8);
   info.channel_count = GetLE<uint32_t>(b + 12);
@@ -134,13 +241,9 @@ Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout) {
       info.block_count != (info.frame_count + info.block_frames - 1) / info.block_frames) {
     return Status::Error("compressed clip: inconsistent header");
   }
-  for (int a = 0; a < kAlphaCount; ++a) {
-    layout->alphas[a] = GetLE<float>(b + kFixedHeaderBytes + 4 * a);
-    if (!(std::abs(layout->alphas[a]) <= 16.0f)) return Status::Error("compressed clip: bad alpha");
-  }
   const size_t body = blob.size() - kHashBytes;
-  size_t pos = kFixedHeaderBytes + kAlphaCount * 4;
-  const size_t index_bytes = (2 * size_t{info.block_count} + 1) * 4;
+  size_t pos = kFixedHeaderBytes;
+  const size_t index_bytes = (2 * size_t{info.block_count} + 1) * layout->index_width;
   if (table_bytes > body - pos || index_bytes > body - pos - table_bytes) {
     return Status::Error("compressed clip: tables run past the end");
   }

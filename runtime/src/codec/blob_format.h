@@ -13,8 +13,9 @@
 namespace mocapdb::runtime::codec {
 
 constexpr uint32_t kTag = 0x4344434Du;  // "MCDC"
-constexpr uint16_t kVersion = 4;        // 3: static rANS for lengths and flags; 4: two rANS states
-constexpr size_t kFixedHeaderBytes = 28;  // then alphas, channel table, block index, data, hash
+// 3: static rANS for lengths and flags; 4: two rANS states; 5: clip-wide models, coded restarts
+constexpr uint16_t kVersion = 5;
+constexpr size_t kFixedHeaderBytes = 28;  // then channel table, block index, data, hash
 constexpr size_t kHashBytes = 8;
 constexpr uint32_t kMaxChannels = CodecLimits::kMaxChannels;
 constexpr uint32_t kMaxFrames = CodecLimits::kMaxFrames;
@@ -40,6 +41,19 @@ constexpr int kLengthEscape = 2 * kLengthReach + 1;
 constexpr int kLengthSymbols = kLengthEscape + 1;
 constexpr int kModelNibbles = 1 + kLengthSymbols;  // [0] P(same predictor), then d's weights
 
+// A block's first frame is coded against the channel's frame-0 index (block 0's is that index,
+// and costs nothing): its bit length n as one symbol d = n - start_length for d in
+// [kRestartLow, kRestartLow + 14], or an escape followed by n in 7 raw bits, under one static
+// model per clip (the clip's restarts share a distribution: d is spread over the channels'
+// ranges of motion, not their noise).
+constexpr int kRestartLow = -3;
+constexpr int kRestartSymbols = 16;
+constexpr int kRestartEscape = kRestartSymbols - 1;
+inline int RestartSymbol(int n, int start_length) {
+  const int d = n - start_length;
+  return d >= kRestartLow && d < kRestartLow + kRestartEscape ? d - kRestartLow : kRestartEscape;
+}
+
 // Weight of a nibble: 0 (never), else 2^((q - 1) / 2) in steps of sqrt(2), scaled to integers.
 constexpr uint32_t kNibbleWeights[16] = {0,   16,  23,  32,  45,  64,   91,   128,
                                          181, 256, 362, 512, 724, 1024, 1448, 2048};
@@ -57,17 +71,28 @@ inline uint8_t NibbleFromProb(double p_same) {
   const int q = static_cast<int>(p_same * 16.0);
   return static_cast<uint8_t>(q < 0 ? 0 : q > 15 ? 15 : q);
 }
+// A cluster's predictor: the previous cluster's (kFlagSame), the other time predictor
+// (kFlagSwap: previous value <-> linear; most changes on motion data are these), or any other,
+// whose id follows in kChoiceBits raw bits.
+constexpr int kFlagSame = 0, kFlagSwap = 1, kFlagOther = 2;
+inline int SwapTarget(int last) { return last == kPredPrevious ? kPredLinear : kPredPrevious; }
 struct ChannelModels {
-  StaticModel flag;    // symbol 0: same predictor as the previous cluster, 1: changed
+  StaticModel flag;    // kFlagSame, kFlagSwap or kFlagOther
   StaticModel length;  // symbols 0 .. kLengthSymbols - 1
 };
-inline void BuildModels(const uint8_t* nibbles, ChannelModels* m) {
+inline void BuildModelFromNibbles(const uint8_t* nibbles, int count, StaticModel* m) {
+  uint32_t w[kMaxSymbols];
+  for (int i = 0; i < count; ++i) w[i] = kNibbleWeights[nibbles[i]];
+  BuildModel(w, count, m);
+}
+// nibbles[0]: P(same) in sixteenths; swap: P(swap | changed) (both the clip's).
+inline void BuildModels(const uint8_t* nibbles, uint8_t swap, ChannelModels* m) {
   const uint32_t same = (nibbles[0] * 2u + 1u) << 7;  // (q + 1/2) / 16 of 4096
-  const uint32_t flag[2] = {same, kScale - same};
-  BuildModel(flag, 2, &m->flag);
-  uint32_t w[kLengthSymbols];
-  for (int i = 0; i < kLengthSymbols; ++i) w[i] = kNibbleWeights[nibbles[1 + i]];
-  BuildModel(w, kLengthSymbols, &m->length);
+  const uint32_t changed = kScale - same;             // at least 128
+  const uint32_t swapped = changed * (swap * 2u + 1u) / 32u;
+  const uint32_t flag[3] = {same, swapped, changed - swapped};
+  BuildModel(flag, 3, &m->flag);
+  BuildModelFromNibbles(nibbles + 1, kLengthSymbols, &m->length);
 }
 
 inline uint64_t ZigZag(int64_t v) {
@@ -166,18 +191,53 @@ inline T GetLE(const uint8_t* p) {
   return v;
 }
 
-void WriteChannelHeader(const ChannelHeader& h, int channel, std::vector<uint8_t>* out);
-bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, ChannelHeader* h);
+// A distribution's weight nibbles w[0 .. count - 1], the last one the escape's: a byte
+// `lo | hi << 4` giving the range of other symbols with a weight (15, 0 for none), then the
+// escape's nibble and theirs, two per byte. The pair (15, 1) is free for the caller's use.
+constexpr uint8_t kNoWeights = 15;
+constexpr uint8_t kSharedWeights = 15 | 1 << 4;
+size_t WeightBytes(const uint8_t* w, int count);
+void WriteWeights(const uint8_t* w, int count, std::vector<uint8_t>* out);
+// Returns false for damaged bytes; *range_byte receives the range byte (w untouched for the
+// pair (15, 1)).
+bool ReadWeights(const uint8_t** p, const uint8_t* end, int count, uint8_t* w, uint8_t* range_byte);
+
+// The channel table starts with the clip-wide models: a byte holding the swap and same nibbles, the
+// restart model's weights, then the length weights shared by the channels whose entry says so
+// (kSharedWeights).
+struct ClipModels {
+  uint8_t restart[kRestartSymbols] = {};
+  uint8_t shared_length[kLengthSymbols] = {};
+  uint8_t swap = 0;  // P(kFlagSwap | changed) in sixteenths
+  uint8_t same = 0;  // P(kFlagSame) in sixteenths
+};
+void WriteClipModels(const ClipModels& m, std::vector<uint8_t>* out);
+bool ReadClipModels(const uint8_t** p, const uint8_t* end, ClipModels* m);
+// `uses_shared`: the channel's length model is the clip's shared one (nibbles copied into h).
+// Channel table entries are written and read in channel order; each varying channel's links
+// may repeat the previous varying channel's (the channels of one joint link alike).
+struct TableCursor {
+  uint64_t parent_delta = 0, sibling_delta = 0;  // the last varying channel's (0: no link)
+};
+void WriteChannelHeader(const ChannelHeader& h, bool uses_shared, int channel, TableCursor* cursor,
+                        std::vector<uint8_t>* out);
+bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const ClipModels& clip,
+                       TableCursor* cursor, ChannelHeader* h);
 
 // The parsed fixed part of a blob.
 struct BlobLayout {
   CodecInfo info;
   uint16_t cluster_frames = 0;
-  float alphas[kAlphaCount] = {};
   const uint8_t* channel_table = nullptr;
   uint32_t table_bytes = 0;
   size_t table_bytes_padded() const { return (size_t{table_bytes} + 7) & ~size_t{7}; }
-  const uint8_t* block_index = nullptr;  // block_count + 1 range offsets, block_count raw offsets
+  // block_count + 1 rANS-stream offsets, block_count raw-bit offsets, index_width bytes each
+  const uint8_t* block_index = nullptr;
+  uint8_t index_width = 4;
+  uint32_t IndexEntry(size_t i) const {
+    return index_width == 2 ? GetLE<uint16_t>(block_index + 2 * i)
+                            : GetLE<uint32_t>(block_index + 4 * i);
+  }
   const uint8_t* data = nullptr;
   size_t data_size = 0;
 };
@@ -186,6 +246,7 @@ struct BlobLayout {
 struct ParsedTable {
   uint64_t magic;  // kParsedMagic once the headers after it are complete
   uint32_t channel_count, table_bytes, varying_count, pad;
+  StaticModel restart;  // the clip's restart-length model
   bool Holds(const BlobLayout& L) const {
     return magic == kParsedMagic && channel_count == L.info.channel_count &&
            table_bytes == L.table_bytes &&

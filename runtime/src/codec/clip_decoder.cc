@@ -53,8 +53,8 @@ struct BlockFrames {
 
 // One varying channel through one block: its stream is contiguous (channel-major), its parent
 // and sibling, lower channels, are already decoded.
-Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
-                     const BlockFrames& out, RansDecoder& rc_io, BitReader& bits_io) {
+Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, const StaticModel& restart,
+                     uint32_t c, const BlockFrames& out, RansDecoder& rc_io, BitReader& bits_io) {
   // Local copies keep the coder states in registers (the stores into `out` would otherwise make
   // the compiler reload them); written back at the end, errors end the decode anyway.
   RansDecoder rc = rc_io;
@@ -69,7 +69,9 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
   for (uint32_t f = out.first; f < end;) {
     if (paper) {
       choice = h.parent >= 0 ? kPredParent + static_cast<int>(bits.Read(3)) : kPredPrevious;
-    } else if (rc.Decode(h.models.flag)) {
+    } else if (const int flag = rc.Decode(h.models.flag); flag == kFlagSwap) {
+      choice = SwapTarget(choice);
+    } else if (flag == kFlagOther) {
       choice = static_cast<int>(bits.Read(kChoiceBits));
     }
     if (choice >= kPredCount || (NeedsParent(choice) && h.parent < 0) ||
@@ -79,10 +81,15 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
     const uint32_t cluster_end = std::min(end, f + t);
     const uint32_t value_end = std::min(cluster_end, out.value_end);
     if (f == out.first) {  // the block's first frame: from the channel's frame-0 index
-      const int n = static_cast<int>(bits.Read(7));
-      if (n > 64) return Corrupt("restart value", f);
-      i1 = static_cast<int64_t>(static_cast<uint64_t>(h.ref) +
-                                static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
+      i1 = h.ref;
+      if (f > 0) {
+        const int d = rc.Decode(restart);
+        const int n =
+            d == kRestartEscape ? static_cast<int>(bits.Read(7)) : h.start_length + d + kRestartLow;
+        if (n < 0 || n > 64) return Corrupt("restart value", f);
+        i1 = static_cast<int64_t>(static_cast<uint64_t>(i1) +
+                                  static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
+      }
       if (!IndexToFloat(h.ns, i1, &out.at(f, c), &k1)) return Corrupt("value out of range", f);
       i2 = i1, k2 = k1;  // the second frame sees the first as both previous frames
       ++f;
@@ -99,7 +106,7 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, uint32_t c,
         if (h.sibling >= 0) {
           nb.s0 = out.at(f, uint32_t(h.sibling)), nb.s1 = out.at(f - 1, uint32_t(h.sibling));
         }
-        predicted = PredictionIndex(h.ns, Predict(choice, nb, L.alphas), i1);
+        predicted = PredictionIndex(h.ns, Predict(choice, nb, kPaperAlphas), i1);
       }
       const int n = DecodeLength(rc, bits, h.models.length, avg);
       if (n < 0) return Corrupt("residual length", f);
@@ -127,9 +134,15 @@ Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* tabl
   const uint32_t C = L.info.channel_count;
   const uint8_t* p = L.channel_table;
   const uint8_t* table_end = L.channel_table + L.table_bytes;
+  ClipModels clip;
+  if (!ReadClipModels(&p, table_end, &clip)) {
+    return Status::Error("compressed clip is damaged: clip models of the channel table");
+  }
+  BuildModelFromNibbles(clip.restart, kRestartSymbols, &parsed->restart);
   uint32_t varying_count = 0, constant_count = 0;
+  TableCursor cursor;
   for (uint32_t c = 0; c < C; ++c) {
-    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), &headers[c])) {
+    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), clip, &cursor, &headers[c])) {
       return Status::Error("compressed clip is damaged: channel table entry " + std::to_string(c));
     }
     if (headers[c].ns.system == System::kConstant) {
@@ -181,9 +194,8 @@ Status DecodeFramesJob::Run() const {
 
   const uint32_t last = first_frame + frame_count;
   for (uint32_t b = first_frame / B; b * B < last; ++b) {
-    const uint32_t r0 = GetLE<uint32_t>(L.block_index + 4 * b);
-    const uint32_t r1 = GetLE<uint32_t>(L.block_index + 4 * (b + 1));
-    const uint32_t raw = GetLE<uint32_t>(L.block_index + 4 * (L.info.block_count + 1 + b));
+    const uint32_t r0 = L.IndexEntry(b), r1 = L.IndexEntry(b + 1);
+    const uint32_t raw = L.IndexEntry(L.info.block_count + 1 + b);
     if (!(r0 <= raw && raw <= r1 && r1 <= L.data_size)) return Corrupt("block index", b * B);
     RansDecoder rc(L.data + r0, raw - r0);
     BitReader bits(L.data + raw, r1 - raw);
@@ -199,7 +211,8 @@ Status DecodeFramesJob::Run() const {
     }
     for (uint32_t i = 0; i < varying_count; ++i) {
       const uint32_t c = order[i];
-      if (Status s = DecodeChannel(L, headers[c], c, frames, rc, bits); !s.ok()) return s;
+      if (Status s = DecodeChannel(L, headers[c], parsed->restart, c, frames, rc, bits); !s.ok())
+        return s;
     }
     if (!inside) {
       const uint32_t from = std::max(f0, first_frame), to = std::min(f1, last);

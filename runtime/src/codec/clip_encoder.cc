@@ -60,6 +60,9 @@ struct Encoder {
   std::vector<float> inv_step;    // frames x channels: 1 / precision step (cost estimates)
   std::vector<uint8_t> choice;    // clusters x channels
   std::vector<int64_t> residual;  // frames x channels
+  ClipModels clip_models;         // the restart model and the shared length model
+  StaticModel restart_model;
+  std::vector<bool> uses_shared;  // per channel: codes its lengths with the shared model
   RansEncoder rc;                 // reused by every block
   CodecStats stats;
 
@@ -195,8 +198,9 @@ struct Encoder {
           }
           int best_cost = 1 << 30;
           for (int cand : candidates) {
-            const int cost = costs[cand] - (cand == last ? 3 : 0) +
-                             (cand > kPredLinear ? kLinkedPredictorPenalty : 0);
+            const int cost =
+                costs[cand] - (cand == last || cand == SwapTarget(last) ? 3 : 0) +
+                (NeedsParent(cand) || NeedsSibling(cand) ? kLinkedPredictorPenalty : 0);
             if (cost < best_cost) best_cost = cost, best = cand;
           }
         }
@@ -263,15 +267,20 @@ struct Encoder {
           break;
         }
       }
-      h.default_choice =
-          static_cast<uint8_t>(std::max_element(&choice_counts[c * kPredCount],
-                                                &choice_counts[c * kPredCount] + kPredCount) -
-                               &choice_counts[c * kPredCount]);
+      // The time predictor more clusters use (the stored default is one of the two).
+      h.default_choice = choice_counts[c * kPredCount + kPredLinear] >
+                                 choice_counts[c * kPredCount + kPredPrevious]
+                             ? kPredLinear
+                             : kPredPrevious;
     }
     // Replay the block coding decisions (without output) to count the symbols of each model.
+    std::vector<uint32_t> length_symbols(size_t{channels} * kLengthSymbols, 0);
+    // Clip-wide counts in 64 bits: clusters or blocks times channels may pass 2^32.
+    uint64_t restart_counts[kRestartSymbols] = {};
+    uint64_t swaps = 0, changes = 0, same = 0, flags = 0;
     for (uint32_t c = 0; c < channels; ++c) {
       if (!varying(c)) continue;
-      uint32_t same = 0, flags = 0, counts[kLengthSymbols] = {};
+      uint32_t* counts = &length_symbols[size_t{c} * kLengthSymbols];
       int32_t avg = 0;
       int last = 0;
       for (uint32_t f = 0; f < frames; ++f) {
@@ -281,20 +290,83 @@ struct Encoder {
           const int ch = choice[size_t{f / t} * channels + c];
           ++flags;
           same += ch == last;
+          changes += ch != last;
+          swaps += ch != last && ch == SwapTarget(last);
           last = ch;
         }
-        if (tb == 0) continue;
         const int len = BitLength(ZigZag(residual[size_t{f} * channels + c]));
+        if (tb == 0) {
+          if (f > 0) ++restart_counts[RestartSymbol(len, headers[c].start_length)];
+          continue;
+        }
         ++counts[LengthSymbol(len, avg)];
         avg = UpdateAverage(avg, len);
       }
-      ChannelHeader& h = headers[c];
-      h.nibbles[0] = NibbleFromProb(flags ? (same + 0.5) / (flags + 1.0) : 0.5);
-      const uint32_t most = *std::max_element(counts, counts + kLengthSymbols);
-      for (int i = 0; i < kLengthSymbols; ++i) {
-        h.nibbles[1 + i] = most ? NibbleFromShare(double(counts[i]) / most) : 0;
+      NibblesFromCounts(counts, kLengthSymbols, headers[c].nibbles + 1);
+    }
+    clip_models.swap =
+        NibbleFromProb(changes ? (double(swaps) + 0.5) / (double(changes) + 1.0) : 0.5);
+    clip_models.same = NibbleFromProb(flags ? (double(same) + 0.5) / (double(flags) + 1.0) : 0.5);
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (!varying(c)) continue;
+      headers[c].nibbles[0] = clip_models.same;
+      BuildModels(headers[c].nibbles, clip_models.swap, &headers[c].models);
+    }
+    NibblesFromCounts(restart_counts, kRestartSymbols, clip_models.restart);
+    BuildModelFromNibbles(clip_models.restart, kRestartSymbols, &restart_model);
+    ShareLengthModels(length_symbols);
+  }
+
+  template <typename Count>
+  static void NibblesFromCounts(const Count* counts, int count, uint8_t* nibbles) {
+    const Count most = *std::max_element(counts, counts + count);
+    for (int i = 0; i < count; ++i) {
+      nibbles[i] = most ? NibbleFromShare(double(counts[i]) / double(most)) : 0;
+    }
+  }
+
+  // Bits of coding `counts` with model m (infinite if m cannot code one of the symbols).
+  static double CodedBits(const uint32_t* counts, const StaticModel& m) {
+    double bits = 0;
+    for (int i = 0; i < kLengthSymbols; ++i) {
+      if (counts[i] == 0) continue;
+      if (m.freq[i] == 0) return 1e300;
+      bits += counts[i] * std::log2(double(kScale) / m.freq[i]);
+    }
+    return bits;
+  }
+
+  // Residual lengths are distributed much alike on every channel of a clip (d is the length
+  // relative to the channel's own running average), so a channel whose own distribution would
+  // save less than its bytes in the table takes the clip's shared one. The shared distribution
+  // is fitted to the channels that take it (twice: first to all of them).
+  void ShareLengthModels(const std::vector<uint32_t>& counts) {
+    uses_shared.assign(channels, false);
+    std::vector<bool> fit(channels, true);
+    for (int pass = 0; pass < 2; ++pass) {
+      uint64_t sum[kLengthSymbols] = {};
+      for (uint32_t c = 0; c < channels; ++c) {
+        if (!varying(c) || !fit[c]) continue;
+        for (int i = 0; i < kLengthSymbols; ++i) sum[i] += counts[size_t{c} * kLengthSymbols + i];
       }
-      BuildModels(h.nibbles, &h.models);
+      NibblesFromCounts(sum, kLengthSymbols, clip_models.shared_length);
+      StaticModel shared;
+      BuildModelFromNibbles(clip_models.shared_length, kLengthSymbols, &shared);
+      for (uint32_t c = 0; c < channels; ++c) {
+        if (!varying(c)) continue;
+        const uint32_t* n = &counts[size_t{c} * kLengthSymbols];
+        const ChannelHeader& h = headers[c];
+        const double own = CodedBits(n, h.models.length) +
+                           8.0 * double(WeightBytes(h.nibbles + 1, kLengthSymbols));
+        fit[c] = CodedBits(n, shared) + 8.0 < own;
+      }
+    }
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (!varying(c) || !fit[c]) continue;
+      uses_shared[c] = true;
+      std::copy(std::begin(clip_models.shared_length), std::end(clip_models.shared_length),
+                headers[c].nibbles + 1);
+      BuildModels(headers[c].nibbles, clip_models.swap, &headers[c].models);
     }
   }
 
@@ -348,8 +420,11 @@ struct Encoder {
               stats.choice_bits += 3;
             }
           } else {
-            rc.Put(headers[c].models.flag, ch != last[c]);
-            if (ch != last[c]) {
+            const int flag = ch == last[c]               ? kFlagSame
+                             : ch == SwapTarget(last[c]) ? kFlagSwap
+                                                         : kFlagOther;
+            rc.Put(headers[c].models.flag, flag);
+            if (flag == kFlagOther) {
               bits.Write(static_cast<uint64_t>(ch), kChoiceBits);
               stats.choice_bits += kChoiceBits;
             }
@@ -357,12 +432,16 @@ struct Encoder {
           last[c] = ch;
         }
         const int64_t r = residual[size_t{f} * channels + c];
-        if (f % block_frames == 0) {  // restart frame: from the channel's reference, 7-bit length
+        if (f == 0) {
+          // The clip's first frame is the channel's reference index: nothing to code.
+        } else if (f % block_frames == 0) {  // restart frame: from the channel's reference
           const uint64_t z = ZigZag(r);
           const int n = BitLength(z);
-          bits.Write(static_cast<uint64_t>(n), 7);
+          const int symbol = RestartSymbol(n, headers[c].start_length);
+          rc.Put(restart_model, symbol);
+          if (symbol == kRestartEscape) bits.Write(static_cast<uint64_t>(n), 7);
           WriteMantissa(bits, z, n);
-          stats.restart_bits += 7 + (n > 1 ? n - 1 : 0);
+          stats.restart_bits += (symbol == kRestartEscape ? 7 : 0) + (n > 1 ? n - 1 : 0);
         } else {
           EncodeResidual(bits, headers[c], avg[c], r);
         }
@@ -420,8 +499,10 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
 
   const uint32_t blocks = (frame_count + e.block_frames - 1) / e.block_frames;
   std::vector<uint8_t> table, data;
+  WriteClipModels(e.clip_models, &table);
+  TableCursor cursor;
   for (uint32_t c = 0; c < e.channels; ++c)
-    WriteChannelHeader(e.headers[c], static_cast<int>(c), &table);
+    WriteChannelHeader(e.headers[c], e.uses_shared[c], static_cast<int>(c), &cursor, &table);
   std::vector<uint32_t> rans_offsets, raw_offsets;
   std::vector<uint8_t> raw;
   for (uint32_t b = 0; b < blocks; ++b) {
@@ -438,18 +519,26 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
   blob->clear();
   PutLE<uint32_t>(blob, kTag);
   PutLE<uint16_t>(blob, kVersion);
+  // Block index entries in 2 bytes where every offset fits (most clips), else 4.
+  const uint8_t index_width = data.size() <= 0xFFFF ? 2 : 4;
   blob->push_back(static_cast<uint8_t>(options.mode));
-  blob->push_back(0);
+  blob->push_back(index_width);
   PutLE<uint32_t>(blob, frame_count);
   PutLE<uint32_t>(blob, e.channels);
   PutLE<uint16_t>(blob, static_cast<uint16_t>(options.cluster_frames));
   PutLE<uint16_t>(blob, static_cast<uint16_t>(e.block_frames));
   PutLE<uint32_t>(blob, blocks);
   PutLE<uint32_t>(blob, static_cast<uint32_t>(table.size()));
-  for (float a : e.alphas) PutLE<float>(blob, a);
   blob->insert(blob->end(), table.begin(), table.end());
-  for (uint32_t o : rans_offsets) PutLE<uint32_t>(blob, o);
-  for (uint32_t o : raw_offsets) PutLE<uint32_t>(blob, o);
+  for (const std::vector<uint32_t>* offsets : {&rans_offsets, &raw_offsets}) {
+    for (uint32_t o : *offsets) {
+      if (index_width == 2) {
+        PutLE<uint16_t>(blob, static_cast<uint16_t>(o));
+      } else {
+        PutLE<uint32_t>(blob, o);
+      }
+    }
+  }
   blob->insert(blob->end(), data.begin(), data.end());
   PutLE<uint64_t>(blob, BlobHash(*blob));
   if (stats != nullptr) {
@@ -460,6 +549,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
       e.stats.general_channels += h.ns.system == System::kGeneral;
       e.stats.fixed_channels += h.ns.system == System::kFixed;
     }
+    for (bool shared : e.uses_shared) e.stats.shared_length_channels += shared;
     *stats = e.stats;
   }
   return Status::Ok();
@@ -475,6 +565,7 @@ void CodecStats::Add(const CodecStats& o) {
   float_channels += o.float_channels;
   general_channels += o.general_channels;
   fixed_channels += o.fixed_channels;
+  shared_length_channels += o.shared_length_channels;
 }
 
 Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,

@@ -55,12 +55,13 @@ struct ChannelLinks {
 
 // Where the bytes of a blob went (bits are summed over the clip), for tools and benchmarks.
 struct CodecStats {
-  size_t header_bytes = 0;         // fixed header, alpha table, channel table, block index, hash
-  size_t entropy_coded_bytes = 0;  // residual lengths and predictor-change flags
+  size_t header_bytes = 0;         // fixed header, channel table, block index, hash
+  size_t entropy_coded_bytes = 0;  // residual and restart lengths, predictor-change flags
   uint64_t mantissa_bits = 0;      // raw residual bits below the leading one
-  uint64_t restart_bits = 0;       // values of the first frame of each block
+  uint64_t restart_bits = 0;       // raw bits of the first frame of each block
   uint64_t choice_bits = 0;        // raw predictor ids (and the paper's alpha indices)
   uint32_t constant_channels = 0, float_channels = 0, general_channels = 0, fixed_channels = 0;
+  uint32_t shared_length_channels = 0;  // varying channels coding lengths with the clip's model
   void Add(const CodecStats& o);
 };
 
