@@ -78,8 +78,14 @@ bool ReadClipModels(const uint8_t** p, const uint8_t* end, ClipModels* m) {
   m->swap = **p & 15;
   m->same = *(*p)++ >> 4;
   uint8_t range = 0;
-  return ReadWeights(p, end, kRestartSymbols, m->restart, &range) && range != kSharedWeights &&
-         ReadWeights(p, end, kLengthSymbols, m->shared_length, &range) && range != kSharedWeights;
+  if (!ReadWeights(p, end, kRestartSymbols, m->restart, &range) || range == kSharedWeights ||
+      !ReadWeights(p, end, kLengthSymbols, m->shared_length, &range) || range == kSharedWeights) {
+    return false;
+  }
+  uint8_t nibbles[kModelNibbles] = {m->same};
+  std::copy(std::begin(m->shared_length), std::end(m->shared_length), nibbles + 1);
+  BuildModels(nibbles, m->swap, &m->shared);
+  return true;
 }
 
 namespace {
@@ -207,8 +213,11 @@ bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const
   if (!ReadWeights(p, end, kLengthSymbols, h->nibbles + 1, &range)) return false;
   if (range == kSharedWeights) {
     std::copy(std::begin(clip.shared_length), std::end(clip.shared_length), h->nibbles + 1);
+    h->models = clip.shared;
+  } else {
+    h->models.flag = clip.shared.flag;
+    BuildModelFromNibbles(h->nibbles + 1, kLengthSymbols, &h->models.length);
   }
-  BuildModels(h->nibbles, clip.swap, &h->models);
   return true;
 }
 

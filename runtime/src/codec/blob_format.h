@@ -145,18 +145,21 @@ struct ChannelHeader {
 // previous ones when it stays in their class (the classes of i1 and i2 are k1 and k2): values of
 // one class are evenly spaced, so this is the value-domain prediction in exact integer
 // arithmetic. Elsewhere (false) the prediction is made on values and mapped to the nearest index
-// (PredictionIndex).
+// (PredictionIndex). `bounds` remembers the last class's index range: a channel stays in one
+// class for many frames.
+struct ClassRange {
+  int64_t cls = INT64_MIN, lo = 0, hi = -1;
+};
 inline bool IndexPrediction(NumberSystem ns, int choice, int64_t i1, int64_t i2, int64_t k1,
-                            int64_t k2, int64_t* out) {
+                            int64_t k2, ClassRange* bounds, int64_t* out) {
   if (choice == kPredPrevious) {
     *out = i1;
     return true;
   }
   if (choice != kPredLinear || k1 != k2) return false;
-  int64_t lo, hi;
-  ClassBounds(ns, k1, &lo, &hi);
+  if (bounds->cls != k1) bounds->cls = k1, ClassBounds(ns, k1, &bounds->lo, &bounds->hi);
   const int64_t p = 2 * i1 - i2;
-  if (p < lo || p > hi) return false;
+  if (p < bounds->lo || p > bounds->hi) return false;
   *out = p;
   return true;
 }
@@ -210,6 +213,9 @@ struct ClipModels {
   uint8_t shared_length[kLengthSymbols] = {};
   uint8_t swap = 0;  // P(kFlagSwap | changed) in sixteenths
   uint8_t same = 0;  // P(kFlagSame) in sixteenths
+  // Built by ReadClipModels: the predictor model every channel uses and the shared length model,
+  // so that a table parse builds only the lengths of channels with their own.
+  ChannelModels shared;
 };
 void WriteClipModels(const ClipModels& m, std::vector<uint8_t>* out);
 bool ReadClipModels(const uint8_t** p, const uint8_t* end, ClipModels* m);

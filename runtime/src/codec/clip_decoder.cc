@@ -64,6 +64,8 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, const StaticMo
   const bool paper = L.info.mode == CodecMode::kPaper;
   const uint32_t t = L.cluster_frames;
   int64_t i1 = 0, i2 = 0, k1 = 0, k2 = 0;  // the two previous indices and their classes
+  ClassRange bounds;
+  GeneralClassCache floats;
   // Blocks start at a multiple of t, so each pass of the outer loop is one cluster.
   const uint32_t end = out.first + out.count;
   for (uint32_t f = out.first; f < end;) {
@@ -90,13 +92,15 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, const StaticMo
         i1 = static_cast<int64_t>(static_cast<uint64_t>(i1) +
                                   static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
       }
-      if (!IndexToFloat(h.ns, i1, &out.at(f, c), &k1)) return Corrupt("value out of range", f);
+      if (!IndexToFloat(h.ns, i1, &floats, &out.at(f, c), &k1)) {
+        return Corrupt("value out of range", f);
+      }
       i2 = i1, k2 = k1;  // the second frame sees the first as both previous frames
       ++f;
     }
     for (; f < value_end; ++f) {
       int64_t predicted;
-      if (!IndexPrediction(h.ns, choice, i1, i2, k1, k2, &predicted)) {
+      if (!IndexPrediction(h.ns, choice, i1, i2, k1, k2, &bounds, &predicted)) {
         const uint32_t f2 = f - out.first >= 2 ? f - 2 : f - 1;
         Neighbourhood nb{out.at(f - 1, c), out.at(f2, c), 0, 0, 0, 0, 0};
         if (h.parent >= 0) {
@@ -114,7 +118,9 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, const StaticMo
           static_cast<int64_t>(static_cast<uint64_t>(predicted) +
                                static_cast<uint64_t>(UnZigZag(ReadMantissa(bits, n))));
       int64_t k;
-      if (!IndexToFloat(h.ns, index, &out.at(f, c), &k)) return Corrupt("value out of range", f);
+      if (!IndexToFloat(h.ns, index, &floats, &out.at(f, c), &k)) {
+        return Corrupt("value out of range", f);
+      }
       i2 = i1, k2 = k1, i1 = index, k1 = k;
     }
     for (; f < cluster_end; ++f) {

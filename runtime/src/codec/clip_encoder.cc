@@ -221,6 +221,7 @@ struct Encoder {
       }
     }
     const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
+    std::vector<ClassRange> bounds(channels);
     for (uint32_t f = 0; f < frames; ++f) {
       for (uint32_t c = 0; c < channels; ++c) {
         if (!varying(c)) continue;
@@ -235,7 +236,7 @@ struct Encoder {
         const size_t i2 = f % block_frames >= 2 ? i - 2 * channels : i - channels;
         int64_t predicted;
         if (!IndexPrediction(ns, ch, index[i - channels], index[i2], cls[i - channels], cls[i2],
-                             &predicted)) {
+                             &bounds[c], &predicted)) {
           predicted = PredictionIndex(ns, Predict(ch, Around(f, c), alphas), index[i - channels]);
         }
         residual[i] = index[i] - predicted;

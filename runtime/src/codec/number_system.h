@@ -190,6 +190,47 @@ inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value) {
   int64_t cls;
   return IndexToFloat(ns, index, value, &cls);
 }
+// IndexToFloat through the last general class it met: a channel stays in one decimal exponent
+// for many frames, and inside it the float is the fast path of DecimalToFloat without the class
+// split (the same bits). Classes whose decimals are not all below 2^24 with |q| <= 10 are not
+// kept, and fall to IndexToFloat every time.
+struct GeneralClassCache {
+  int64_t lo = 1, hi = 0;  // magnitudes of the class kept (none yet)
+  int64_t cls = 0, m_lo = 0;
+  float scale = 1;
+  bool divide = false;
+};
+inline bool IndexToFloat(NumberSystem ns, int64_t index, GeneralClassCache* c, float* value,
+                         int64_t* cls) {
+  using namespace detail;  // NOLINT
+  const int64_t sign = index >> 63;
+  const int64_t magnitude = index ^ sign;
+  if (magnitude >= c->lo && magnitude <= c->hi) {
+    const float fm = static_cast<float>(magnitude - c->lo + c->m_lo);
+    const float v = c->divide ? fm / c->scale : fm * c->scale;
+    uint32_t u;
+    std::memcpy(&u, &v, 4);
+    u ^= static_cast<uint32_t>(sign) & 0x80000000u;
+    std::memcpy(value, &u, 4);
+    *cls = c->cls ^ sign;
+    return true;
+  }
+  if (!IndexToFloat(ns, index, value, cls)) return false;
+  if (ns.system == System::kGeneral && magnitude > 0 && ns.digits <= 7) {
+    const int64_t k = (*cls ^ sign) - 1;  // the class split of magnitude - 1
+    const int64_t q = k + kMinExp10;
+    if (q >= -10 && q <= 10) {
+      c->lo = k * ClassSize(ns.digits) + 1;
+      c->hi = (k + 1) * ClassSize(ns.digits);
+      c->cls = k + 1;
+      c->m_lo = kPow10i[ns.digits - 1];
+      c->scale = kPow10f[q < 0 ? -q : q];
+      c->divide = q < 0;
+    }
+  }
+  return true;
+}
+
 // The class alone (IndexToFloat); an index out of range has none that matters (-1).
 inline int64_t IndexClass(NumberSystem ns, int64_t index) {
   float value;
