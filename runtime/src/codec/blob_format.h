@@ -219,12 +219,12 @@ struct ClipModels {
 };
 void WriteClipModels(const ClipModels& m, std::vector<uint8_t>* out);
 bool ReadClipModels(const uint8_t** p, const uint8_t* end, ClipModels* m);
-// `uses_shared`: the channel's length model is the clip's shared one (nibbles copied into h).
 // Channel table entries are written and read in channel order; each varying channel's links
 // may repeat the previous varying channel's (the channels of one joint link alike).
 struct TableCursor {
   uint64_t parent_delta = 0, sibling_delta = 0;  // the last varying channel's (0: no link)
 };
+// `uses_shared`: the channel's length model is the clip's shared one (nibbles copied into h).
 void WriteChannelHeader(const ChannelHeader& h, bool uses_shared, int channel, TableCursor* cursor,
                         std::vector<uint8_t>* out);
 bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const ClipModels& clip,
