@@ -22,17 +22,24 @@ uint64_t Hash64(std::span<const uint8_t> bytes) { return XXH3_64bits(bytes.data(
 
 namespace mocapdb::runtime::codec {
 
+namespace {
+// The range [lo, hi] of non-escape symbols with a weight (lo > hi: none).
+void WeightRange(const uint8_t* w, int count, int* lo, int* hi) {
+  *lo = 0, *hi = count - 2;
+  while (*lo <= *hi && w[*lo] == 0) ++*lo;
+  while (*hi >= *lo && w[*hi] == 0) --*hi;
+}
+}  // namespace
+
 size_t WeightBytes(const uint8_t* w, int count) {
-  int lo = 0, hi = count - 2;
-  while (lo <= hi && w[lo] == 0) ++lo;
-  while (hi >= lo && w[hi] == 0) --hi;
+  int lo, hi;
+  WeightRange(w, count, &lo, &hi);
   return 1 + (lo > hi ? 1 : static_cast<size_t>(hi - lo + 3) / 2);
 }
 
 void WriteWeights(const uint8_t* w, int count, std::vector<uint8_t>* out) {
-  int lo = 0, hi = count - 2;
-  while (lo <= hi && w[lo] == 0) ++lo;
-  while (hi >= lo && w[hi] == 0) --hi;
+  int lo, hi;
+  WeightRange(w, count, &lo, &hi);
   if (lo > hi) lo = kNoWeights, hi = 0;
   out->push_back(static_cast<uint8_t>(lo | (hi << 4)));
   std::vector<uint8_t> nibbles = {w[count - 1]};

@@ -76,6 +76,9 @@ inline uint8_t NibbleFromProb(double p_same) {
 // whose id follows in kChoiceBits raw bits.
 constexpr int kFlagSame = 0, kFlagSwap = 1, kFlagOther = 2;
 inline int SwapTarget(int last) { return last == kPredPrevious ? kPredLinear : kPredPrevious; }
+inline int PredictorFlag(int choice, int last) {
+  return choice == last ? kFlagSame : choice == SwapTarget(last) ? kFlagSwap : kFlagOther;
+}
 struct ChannelModels {
   StaticModel flag;    // kFlagSame, kFlagSwap or kFlagOther
   StaticModel length;  // symbols 0 .. kLengthSymbols - 1

@@ -278,7 +278,7 @@ struct Encoder {
     std::vector<uint32_t> length_symbols(size_t{channels} * kLengthSymbols, 0);
     // Clip-wide counts in 64 bits: clusters or blocks times channels may pass 2^32.
     uint64_t restart_counts[kRestartSymbols] = {};
-    uint64_t swaps = 0, changes = 0, same = 0, flags = 0;
+    uint64_t flag_counts[3] = {};  // kFlagSame, kFlagSwap, kFlagOther
     for (uint32_t c = 0; c < channels; ++c) {
       if (!varying(c)) continue;
       uint32_t* counts = &length_symbols[size_t{c} * kLengthSymbols];
@@ -289,10 +289,7 @@ struct Encoder {
         if (tb == 0) avg = headers[c].start_length << 4, last = headers[c].default_choice;
         if (f % t == 0) {
           const int ch = choice[size_t{f / t} * channels + c];
-          ++flags;
-          same += ch == last;
-          changes += ch != last;
-          swaps += ch != last && ch == SwapTarget(last);
+          ++flag_counts[PredictorFlag(ch, last)];
           last = ch;
         }
         const int len = BitLength(ZigZag(residual[size_t{f} * channels + c]));
@@ -305,6 +302,8 @@ struct Encoder {
       }
       NibblesFromCounts(counts, kLengthSymbols, headers[c].nibbles + 1);
     }
+    const uint64_t same = flag_counts[kFlagSame], swaps = flag_counts[kFlagSwap];
+    const uint64_t changes = swaps + flag_counts[kFlagOther], flags = same + changes;
     clip_models.swap =
         NibbleFromProb(changes ? (double(swaps) + 0.5) / (double(changes) + 1.0) : 0.5);
     clip_models.same = NibbleFromProb(flags ? (double(same) + 0.5) / (double(flags) + 1.0) : 0.5);
@@ -421,9 +420,7 @@ struct Encoder {
               stats.choice_bits += 3;
             }
           } else {
-            const int flag = ch == last[c]               ? kFlagSame
-                             : ch == SwapTarget(last[c]) ? kFlagSwap
-                                                         : kFlagOther;
+            const int flag = PredictorFlag(ch, last[c]);
             rc.Put(headers[c].models.flag, flag);
             if (flag == kFlagOther) {
               bits.Write(static_cast<uint64_t>(ch), kChoiceBits);

@@ -138,6 +138,14 @@ inline int64_t SignedIndex(bool negative, int64_t magnitude_index) {
   return negative ? -magnitude_index - 1 : magnitude_index;  // -0 -> -1, just below +0
 }
 
+// Stores v with its sign bit flipped where sign (0 or -1) is -1.
+inline void StoreSigned(float v, int64_t sign, float* value) {
+  uint32_t u;
+  std::memcpy(&u, &v, 4);
+  u ^= static_cast<uint32_t>(sign) & 0x80000000u;
+  std::memcpy(value, &u, 4);
+}
+
 inline int64_t FloatBitsIndex(float value) {
   uint32_t u;
   std::memcpy(&u, &value, 4);
@@ -179,10 +187,7 @@ inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value, int64_t* 
   } else {
     return false;
   }
-  uint32_t u;
-  std::memcpy(&u, &v, 4);
-  u ^= static_cast<uint32_t>(sign) & 0x80000000u;
-  std::memcpy(value, &u, 4);
+  StoreSigned(v, sign, value);
   *cls = k ^ sign;  // -k - 1 for a negative index
   return true;
 }
@@ -207,11 +212,7 @@ inline bool IndexToFloat(NumberSystem ns, int64_t index, GeneralClassCache* c, f
   const int64_t magnitude = index ^ sign;
   if (magnitude >= c->lo && magnitude <= c->hi) {
     const float fm = static_cast<float>(magnitude - c->lo + c->m_lo);
-    const float v = c->divide ? fm / c->scale : fm * c->scale;
-    uint32_t u;
-    std::memcpy(&u, &v, 4);
-    u ^= static_cast<uint32_t>(sign) & 0x80000000u;
-    std::memcpy(value, &u, 4);
+    StoreSigned(c->divide ? fm / c->scale : fm * c->scale, sign, value);
     *cls = c->cls ^ sign;
     return true;
   }
