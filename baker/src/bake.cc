@@ -83,7 +83,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     std::vector<float> features(size_t(clip.frame_count) * runtime::kFeatureDims);
     std::vector<Eigen::Affine3f> scratch(clip.skeleton.joint_count());
     if (Status s =
-            runtime::FeatureJob{&clip.skeleton, &joints, clip.values, features, scratch}.Run();
+            runtime::FeatureJob{&clip.skeleton, &joints, clip.values, features, scratch, {}}.Run();
         !s.ok()) {
       out.status = Status::Error(path + ": " + s.message());
       return out;

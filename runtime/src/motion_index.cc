@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "mocapdb/runtime/kinematics.h"
 
@@ -160,49 +161,72 @@ void PlanJoints(const Skeleton& sk, const FeatureJoints& f, uint8_t* need) {
   mark(f.root), mark(f.left_hip), mark(f.right_hip);
 }
 
-// The translation part of LocalTransform: the rest offset with the joint's position channels.
-Eigen::Vector3f LocalTranslation(const Skeleton& sk, int joint, std::span<const float> frame) {
-  Eigen::Vector3f t = sk.rest_translations[joint];
-  for (uint32_t c = sk.channel_begin[joint]; c < sk.channel_begin[joint + 1]; ++c) {
-    if (IsTranslation(sk.channels[c])) t[ChannelComponent(sk.channels[c])] = frame[c];
-  }
-  return t;
-}
+// How one joint's local transform is read from a frame, worked out once per job rather than per
+// frame (scanning the channels was most of the features' time beside the sines).
+struct JointRecipe {
+  int32_t joint;
+  uint8_t what;
+  uint8_t rotations;      // Euler channels in order, or kGeneral
+  uint8_t columns[3][2];  // of each Euler channel: the two columns its rotation changes
+  uint32_t rotation_channel[3];
+  int32_t translation_channel[3];           // -1: the rest offset
+  static constexpr uint8_t kGeneral = 255;  // quaternions, scales, no or more Euler channels
+};
 
-// The local matrix of a joint whose rotation channels are Euler angles, built from elementary
-// rotations in channel order (the rotation LocalTransform composes as quaternions, without the
-// quaternion products and the conversion to a matrix). False for other joints: quaternion
-// channels, or no rotation channel (the rest rotation applies).
-bool EulerLocalMatrix(const Skeleton& sk, int joint, std::span<const float> frame,
-                      Eigen::Affine3f* m) {
-  Eigen::Vector3f t = sk.rest_translations[joint], scale = sk.rest_scales[joint];
-  Eigen::Matrix3f r = Eigen::Matrix3f::Identity();
-  bool euler = false;
+JointRecipe MakeRecipe(const Skeleton& sk, int joint, uint8_t what) {
+  JointRecipe r{joint, what, 0, {}, {0, 0, 0}, {-1, -1, -1}};
+  bool general = sk.rest_scales[joint] != Eigen::Vector3f::Ones();
   for (uint32_t c = sk.channel_begin[joint]; c < sk.channel_begin[joint + 1]; ++c) {
     const ChannelType type = sk.channels[c];
     const int k = ChannelComponent(type);
     if (IsTranslation(type)) {
-      t[k] = frame[c];
-    } else if (IsEulerRotation(type)) {
-      const float a = frame[c] * (std::numbers::pi_v<float> / 180.0f);
-      const float cs = std::cos(a), sn = std::sin(a);
-      // r * R_k(a): only the two columns other than k change.
-      const int u = (k + 1) % 3, v = (k + 2) % 3;
-      const Eigen::Vector3f cu = r.col(u), cv = r.col(v);
-      r.col(u) = cu * cs + cv * sn;
-      r.col(v) = cv * cs - cu * sn;
-      euler = true;
-    } else if (IsQuaternion(type)) {
-      return false;
+      r.translation_channel[k] = int32_t(c);
+    } else if (IsEulerRotation(type) && r.rotations < 3) {
+      r.columns[r.rotations][0] = uint8_t((k + 1) % 3);
+      r.columns[r.rotations][1] = uint8_t((k + 2) % 3);
+      r.rotation_channel[r.rotations++] = c;
     } else {
-      scale[k] = frame[c];
+      general = true;
     }
   }
-  if (!euler) return false;
-  m->linear() = r * scale.asDiagonal();
-  m->translation() = t;
-  m->makeAffine();
-  return true;
+  // Without rotation channels the rest rotation applies: LocalTransform's path.
+  if (general || r.rotations == 0) r.rotations = JointRecipe::kGeneral;
+  return r;
+}
+
+// One joint's model-space transform from its parent's. Only the translation of a kPosition joint
+// is written (FrameFeatures reads nothing else of it); Euler rotations are built as products of
+// elementary rotation matrices in channel order, the rotation LocalTransform composes as
+// quaternions, without the quaternion products and the conversion to a matrix.
+void ApplyRecipe(const Skeleton& sk, const JointRecipe& r, std::span<const float> frame,
+                 std::span<Eigen::Affine3f> globals) {
+  const int parent = sk.parents[r.joint];
+  Eigen::Affine3f& g = globals[r.joint];
+  if (r.what == kTransform && r.rotations == JointRecipe::kGeneral) {
+    const Eigen::Affine3f m = ToMatrix(LocalTransform(sk, r.joint, frame));
+    g = parent < 0 ? m : globals[parent] * m;
+    return;
+  }
+  Eigen::Vector3f t = sk.rest_translations[r.joint];
+  for (int k = 0; k < 3; ++k) {
+    if (r.translation_channel[k] >= 0) t[k] = frame[size_t(r.translation_channel[k])];
+  }
+  if (r.what == kTransform) {
+    Eigen::Matrix3f m = Eigen::Matrix3f::Identity();
+    for (int i = 0; i < r.rotations; ++i) {
+      const float a = frame[r.rotation_channel[i]] * (std::numbers::pi_v<float> / 180.0f);
+      const float cs = std::cos(a), sn = std::sin(a);
+      // m * R_k(a): only the two columns other than k change.
+      const int u = r.columns[i][0], v = r.columns[i][1];
+      const Eigen::Vector3f cu = m.col(u), cv = m.col(v);
+      m.col(u) = cu * cs + cv * sn;
+      m.col(v) = cv * cs - cu * sn;
+    }
+    g.linear() = parent < 0 ? m : Eigen::Matrix3f(globals[parent].linear() * m);
+  }
+  g.translation() =
+      parent < 0 ? t
+                 : Eigen::Vector3f(globals[parent].linear() * t + globals[parent].translation());
 }
 
 }  // namespace
@@ -210,42 +234,51 @@ bool EulerLocalMatrix(const Skeleton& sk, int joint, std::span<const float> fram
 Status FeatureJob::Run() const {
   if (skeleton == nullptr || joints == nullptr) return Status::Error("FeatureJob: missing input");
   const size_t channels = skeleton->channel_count();
-  const size_t frames = channels == 0 ? 0 : values.size() / channels;
+  const size_t value_frames = channels == 0 ? 0 : values.size() / channels;
   if (channels == 0 || values.size() % channels != 0) {
     return Status::Error("FeatureJob: values are not whole frames");
   }
-  if (output.size() < frames * kFeatureDims) return Status::Error("FeatureJob: output too small");
+  const size_t count = frames.empty() ? value_frames : frames.size();
+  if (output.size() < count * kFeatureDims) return Status::Error("FeatureJob: output too small");
+  for (const uint32_t f : frames) {
+    if (f >= value_frames) {
+      return Status::Error("FeatureJob: frame " + std::to_string(f) + " past the values' " +
+                           std::to_string(value_frames));
+    }
+  }
   const int joint_count = skeleton->joint_count();
   if (scratch.size() < size_t(joint_count)) {
     return Status::Error("FeatureJob: scratch too small");
   }
   const auto globals = scratch.first(size_t(joint_count));
+  const auto frame_values = [&](size_t i) {
+    return values.subspan((frames.empty() ? i : frames[i]) * channels, channels);
+  };
   // The forward kinematics of GlobalTransformsJob on the joints the features need (most of a
   // search's feature time went to hands, feet and head rotations and to fingers and toes, which
-  // no feature reads), Euler rotations as matrices: the same positions to float rounding.
-  // Skeletons too large for the plan on the stack compute every joint, the same way.
-  uint8_t need[kMaxPlannedJoints];
-  const bool planned = joint_count <= kMaxPlannedJoints;
-  if (planned) PlanJoints(*skeleton, *joints, need);
+  // no feature reads): the same positions to float rounding. Skeletons too large for the plan on
+  // the stack compute every joint, each the same way.
   const Skeleton& sk = *skeleton;
-  for (size_t f = 0; f < frames; ++f) {
-    const auto frame = values.subspan(f * channels, channels);
-    for (int j = 0; j < joint_count; ++j) {
-      const int parent = sk.parents[j];
-      const uint8_t what = planned ? need[j] : uint8_t{kTransform};
-      if (what == kTransform) {
-        Eigen::Affine3f m;
-        if (!EulerLocalMatrix(sk, j, frame, &m)) m = ToMatrix(LocalTransform(sk, j, frame));
-        globals[j] = parent < 0 ? m : globals[parent] * m;
-      } else if (what == kPosition) {
-        // Only the translation is read (FrameFeatures): the product's translation column,
-        // which depends on the local translation alone.
-        Eigen::Affine3f m = Eigen::Affine3f::Identity();
-        m.translation() = LocalTranslation(sk, j, frame);
-        globals[j] = parent < 0 ? m : globals[parent] * m;
+  if (joint_count > kMaxPlannedJoints) {
+    for (size_t i = 0; i < count; ++i) {
+      for (int j = 0; j < joint_count; ++j) {
+        ApplyRecipe(sk, MakeRecipe(sk, j, kTransform), frame_values(i), globals);
       }
+      FrameFeatures(globals, *joints, &output[i * kFeatureDims]);
     }
-    FrameFeatures(globals, *joints, &output[f * kFeatureDims]);
+    return Status::Ok();
+  }
+  uint8_t need[kMaxPlannedJoints];
+  PlanJoints(sk, *joints, need);
+  JointRecipe recipes[kMaxPlannedJoints];  // trivial: only the planned ones are written
+  int recipe_count = 0;
+  for (int j = 0; j < joint_count; ++j) {
+    if (need[j] != kUnused) recipes[recipe_count++] = MakeRecipe(sk, j, need[j]);
+  }
+  for (size_t i = 0; i < count; ++i) {
+    const auto frame = frame_values(i);
+    for (int r = 0; r < recipe_count; ++r) ApplyRecipe(sk, recipes[r], frame, globals);
+    FrameFeatures(globals, *joints, &output[i * kFeatureDims]);
   }
   return Status::Ok();
 }

@@ -65,7 +65,7 @@ Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
       values.subspan(size_t(range.begin) * channels, size_t(end - range.begin) * channels);
   out->features.resize(size_t(end - range.begin) * kFeatureDims);
   std::vector<Eigen::Affine3f> scratch(skeleton.joint_count());
-  if (Status s = FeatureJob{&skeleton, &joints, slice, out->features, scratch}.Run(); !s.ok()) {
+  if (Status s = FeatureJob{&skeleton, &joints, slice, out->features, scratch, {}}.Run(); !s.ok()) {
     return s;
   }
   out->frame_time = frame_time;
@@ -467,13 +467,26 @@ Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
   const size_t frames = values.size() / channels;
   out->clear();
   if (Status s = CheckSampling(frames, frame_time, period); !s.ok()) return s;
-  for (uint32_t k = 0;; ++k) {
-    const size_t f = SampleFrame(k, period, frame_time);
-    if (f >= frames) break;
-    out->resize(out->size() + kFeatureDims);
-    const FeatureJob job{&skeleton, &joints, values.subspan(f * channels, channels),
-                         std::span<float>(*out).last(kFeatureDims), scratch};
-    if (Status s = job.Run(); !s.ok()) return s;
+  // The sampled frames in chunks on the stack: one FeatureJob (one joint plan) per chunk.
+  constexpr uint32_t kChunk = 256;
+  uint32_t picked[kChunk];
+  for (uint32_t k = 0, done = 0; !done;) {
+    uint32_t n = 0;
+    for (; n < kChunk; ++n, ++k) {
+      const size_t f = SampleFrame(k, period, frame_time);
+      if (f >= frames) {
+        done = 1;
+        break;
+      }
+      picked[n] = uint32_t(f);
+    }
+    out->resize(out->size() + size_t{n} * kFeatureDims);
+    const FeatureJob job{&skeleton, &joints,
+                         values,    std::span<float>(*out).last(size_t{n} * kFeatureDims),
+                         scratch,   std::span<const uint32_t>(picked, n)};
+    if (n > 0) {
+      if (Status s = job.Run(); !s.ok()) return s;
+    }
   }
   return Status::Ok();
 }

@@ -66,7 +66,7 @@ std::vector<SearchHit> Reference(const Database& db, const Query& q, const Searc
     const Skeleton& sk = db.skeletons()[clip.skeleton];
     std::vector<float> full(size_t(clip.frame_count) * kFeatureDims);
     std::vector<Eigen::Affine3f> scratch(sk.joint_count());
-    const FeatureJob job{&sk, &db.feature_joints()[clip.skeleton], *values, full, scratch};
+    const FeatureJob job{&sk, &db.feature_joints()[clip.skeleton], *values, full, scratch, {}};
     EXPECT_TRUE(job.Run().ok());
     const std::vector<float> curve = sample(full, clip.frame_time);
     const bool clip_longer = curve.size() >= query.size();

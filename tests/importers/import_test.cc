@@ -131,7 +131,8 @@ void ExpectFeatureJoints(const std::string& file, const std::array<const char*, 
   }
   std::vector<float> features(size_t(clips[0].clip.frame_count) * runtime::kFeatureDims);
   std::vector<Eigen::Affine3f> scratch(sk.joint_count());
-  ASSERT_TRUE((runtime::FeatureJob{&sk, &f, clips[0].clip.values, features, scratch}).Run().ok());
+  ASSERT_TRUE(
+      (runtime::FeatureJob{&sk, &f, clips[0].clip.values, features, scratch, {}}).Run().ok());
   // FeatureJob computes only the joints the features need, Euler rotations as matrices: the
   // positions of GlobalTransformsJob (quaternions) to float rounding, well inside the margin the
   // stored feature bounds allow for it (1e-5 of the clip's largest feature, feature_bounds.cc).

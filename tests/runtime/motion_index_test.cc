@@ -98,12 +98,12 @@ TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
   b[0] += 250, b[2] -= 120, b[3] += 73;
   std::vector<float> fa(kFeatureDims), fb(kFeatureDims);
   std::vector<Eigen::Affine3f> scratch(sk.joint_count());
-  ASSERT_TRUE((FeatureJob{&sk, &joints, a, fa, scratch}).Run().ok());
-  ASSERT_TRUE((FeatureJob{&sk, &joints, b, fb, scratch}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, a, fa, scratch, {}}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, b, fb, scratch, {}}).Run().ok());
   for (int k = 0; k < kFeatureDims; ++k) EXPECT_NEAR(fa[k], fb[k], 1e-3) << k;
   // In the rest pose the left hand is to the left (+x), the head up, the feet down.
   std::vector<float> rest(sk.channel_count(), 0.0f);
-  ASSERT_TRUE((FeatureJob{&sk, &joints, rest, fa, scratch}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, rest, fa, scratch, {}}).Run().ok());
   EXPECT_NEAR(fa[3 * kLeftHand + 0], 45, 1e-4);
   EXPECT_NEAR(fa[3 * kRightHand + 0], -45, 1e-4);
   EXPECT_NEAR(fa[3 * kHead + 1], 60, 1e-4);
@@ -129,9 +129,41 @@ TEST(Features, LargeSkeletonsGiveTheSameFeatures) {
   for (size_t c = 0; c < b.size(); ++c) b[c] = c < a.size() ? a[c] : angle(rng);
   std::vector<float> out_small(kFeatureDims), out_large(kFeatureDims);
   std::vector<Eigen::Affine3f> scratch(large.joint_count());
-  ASSERT_TRUE((FeatureJob{&small, &fs, a, out_small, scratch}).Run().ok());
-  ASSERT_TRUE((FeatureJob{&large, &fl, b, out_large, scratch}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&small, &fs, a, out_small, scratch, {}}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&large, &fl, b, out_large, scratch, {}}).Run().ok());
   EXPECT_EQ(out_small, out_large);
+}
+
+// A frame list picks frames of the values in its order (repeats allowed), as if each were run on
+// its own; a frame past the values is an error.
+TEST(Features, FrameListPicksFrames) {
+  const Skeleton sk = Humanoid({"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
+                                "Head", "LeftArm", "LeftHand", "RightArm", "RightHand"});
+  FeatureJoints joints;
+  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> angle(-90, 90);
+  const size_t frames = 5;
+  std::vector<float> values(frames * sk.channel_count());
+  for (float& v : values) v = angle(rng);
+  std::vector<float> all(frames * kFeatureDims);
+  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, values, all, scratch, {}}).Run().ok());
+  const std::vector<uint32_t> pick = {4, 0, 4, 2};
+  std::vector<float> picked(pick.size() * kFeatureDims);
+  ASSERT_TRUE((FeatureJob{&sk, &joints, values, picked, scratch, pick}).Run().ok());
+  for (size_t i = 0; i < pick.size(); ++i) {
+    for (int k = 0; k < kFeatureDims; ++k) {
+      EXPECT_EQ(picked[i * kFeatureDims + k], all[pick[i] * kFeatureDims + k]) << i << " " << k;
+    }
+  }
+  // Frames differ, so a list that ignored the picks would fail above.
+  EXPECT_NE(all[0], all[4 * kFeatureDims]);
+  const std::vector<uint32_t> past = {1, 5};
+  const Status s = FeatureJob{&sk, &joints, values, picked, scratch, past}.Run();
+  EXPECT_NE(s.message().find("frame 5 past the values' 5"), std::string::npos) << s.message();
+  std::vector<float> small(kFeatureDims);
+  EXPECT_FALSE((FeatureJob{&sk, &joints, values, small, scratch, pick}).Run().ok());
 }
 
 TEST(MotionIndex, EigenvaluesOfAKnownCovariance) {

@@ -37,13 +37,15 @@ Status FindFeatureJoints(const Skeleton& skeleton,
 // Features of a range of frames: for each frame, the five positions relative to the root joint,
 // in a frame whose y is up (the skeleton's +Y) and whose x points to the body's left (from
 // right hip to left hip, projected on the ground), so a motion has the same features wherever it
-// happens and whichever way it faces. Output: frames x 15 floats. Scratch: joint_count affines.
+// happens and whichever way it faces. Output: 15 floats per frame computed. Scratch: joint_count
+// affines.
 struct FeatureJob {
   const Skeleton* skeleton = nullptr;
   const FeatureJoints* joints = nullptr;
   std::span<const float> values;  // frame-major channel values
   std::span<float> output;
   std::span<Eigen::Affine3f> scratch;
+  std::span<const uint32_t> frames;  // the frames of `values` to compute, in order; empty: all
   Status Run() const;
 };
 
