@@ -116,6 +116,41 @@ double AbandoningDtw(const float* a, const float* longer, uint32_t start, uint32
   return prev[n];
 }
 
+// The windows at `start` and `start + 1` at once, without row or column bounds (LB_Keogh off):
+// their cells are independent, so the two dependency chains (each cell waits on its left
+// neighbour's add and min) interleave. Each window is abandoned on its own rows, exactly as
+// AbandoningDtw would abandon it; the pair stops when both are. Rows need n + 1 entries each.
+template <int kDims>
+void AbandoningDtwPair(const float* a, const float* longer, uint32_t start, uint32_t n, int dims,
+                       int r, double limit, const DistanceRings& rings, double* prev_a,
+                       double* cur_a, double* prev_b, double* cur_b, double cost[2]) {
+  for (double* row : {prev_a, cur_a, prev_b, cur_b}) std::fill(row, row + n + 1, kInf);
+  prev_a[0] = prev_b[0] = 0;
+  bool alive_a = true, alive_b = true;
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t lo = i > uint32_t(r) ? i - uint32_t(r) : 0;
+    const uint32_t hi = std::min<uint32_t>(n - 1, i + uint32_t(r));
+    const double* d = rings.Row<kDims>(a, longer, dims, i, start + lo, start + hi + 2);
+    cur_a[lo] = cur_b[lo] = kInf;
+    double min_a = kInf, min_b = kInf, left_a = kInf, left_b = kInf;
+    for (uint32_t j = lo; j <= hi; ++j) {
+      left_a = d[(start + j) & rings.mask] + std::min(std::min(prev_a[j + 1], prev_a[j]), left_a);
+      left_b =
+          d[(start + 1 + j) & rings.mask] + std::min(std::min(prev_b[j + 1], prev_b[j]), left_b);
+      cur_a[j + 1] = left_a, cur_b[j + 1] = left_b;
+      min_a = std::min(min_a, left_a), min_b = std::min(min_b, left_b);
+    }
+    if (i == 0) prev_a[0] = prev_b[0] = kInf;
+    alive_a = alive_a && min_a < limit;
+    alive_b = alive_b && min_b < limit;
+    if (!alive_a && !alive_b) break;
+    std::swap(prev_a, cur_a);
+    std::swap(prev_b, cur_b);
+  }
+  cost[0] = alive_a ? prev_a[n] : kInf;
+  cost[1] = alive_b ? prev_b[n] : kInf;
+}
+
 }  // namespace
 
 int BandRadius(double fraction, uint32_t length) {
@@ -139,8 +174,7 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
   const size_t long_values = size_t(m) * dims, short_values = size_t(n) * dims;
   s.upper.resize(long_values + short_values);
   s.lower.resize(long_values + short_values);
-  s.row0.resize(n + 1);
-  s.row1.resize(n + 1);
+  for (auto* row : {&s.row0, &s.row1, &s.row2, &s.row3}) row->resize(n + 1);
   s.terms.resize(n);
   s.cumulative_short.resize(n + 1);
   s.cumulative_long.resize(n + 1);
@@ -181,16 +215,20 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
       ++c.abandoned;
     }
   }
+  // LB_Kim: every path holds the first and the last cell (one cell if n == 1); the first alone
+  // often decides.
+  const auto kim_of = [&](uint32_t start) {
+    const float* w = longer.data() + size_t(start) * dims;
+    const size_t last = size_t(n - 1) * dims;
+    double kim = detail::FrameDistanceT<kDims>(a, w, dims);
+    if (kim < limit && n > 1) kim += detail::FrameDistanceT<kDims>(a + last, w + last, dims);
+    return kim;
+  };
   for (uint32_t start = 0; start + n <= m; ++start) {
     if (hinted && start == uint32_t(hint)) continue;
     ++c.windows;
     const float* w = longer.data() + size_t(start) * dims;
-    const size_t last = size_t(n - 1) * dims;
-    // LB_Kim: every path holds the first and the last cell (one cell if n == 1); the first
-    // alone often decides.
-    double kim = detail::FrameDistanceT<kDims>(a, w, dims);
-    if (kim < limit && n > 1) kim += detail::FrameDistanceT<kDims>(a + last, w + last, dims);
-    if (kim >= limit) {
+    if (kim_of(start) >= limit) {
       ++c.pruned_kim;
       continue;
     }
@@ -215,18 +253,33 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
       }
       Cumulate(s.terms.data(), n, s.cumulative_short.data());
     }  // else the bounds of the rows and columns left stay 0: the DTW abandons on its rows alone
-    const double cost =
-        AbandoningDtw<kDims>(a, longer.data(), start, n, dims, r, limit, s.cumulative_short.data(),
-                             s.cumulative_long.data(), rings, s.row0.data(), s.row1.data());
-    if (cost >= limit) {
-      ++c.abandoned;
+    const auto record = [&](uint32_t window, double cost) {
+      if (cost >= limit) {
+        ++c.abandoned;
+        return;
+      }
+      ++c.completed;
+      limit = cost;
+      best = {cost / double(n), window, n};
+    };
+    // The next window too, when it passes LB_Kim (against the limit before this one's cost,
+    // which can only be higher: more work at worst, the same best window). The ring must hold
+    // both windows' columns of a row.
+    const uint32_t next = start + 1;
+    if (!lb_keogh && rings.mask >= 2 * uint32_t(r) + 1 && next + n <= m &&
+        !(hinted && next == uint32_t(hint)) && kim_of(next) < limit) {
+      ++c.windows;
+      double cost[2];
+      AbandoningDtwPair<kDims>(a, longer.data(), start, n, dims, r, limit, rings, s.row0.data(),
+                               s.row1.data(), s.row2.data(), s.row3.data(), cost);
+      record(start, cost[0]);
+      record(next, cost[1]);
+      ++start;
       continue;
     }
-    ++c.completed;
-    limit = cost;
-    best.cost = cost / double(n);
-    best.start = start;
-    best.length = n;
+    record(start, AbandoningDtw<kDims>(a, longer.data(), start, n, dims, r, limit,
+                                       s.cumulative_short.data(), s.cumulative_long.data(), rings,
+                                       s.row0.data(), s.row1.data()));
   }
   return best;
 }

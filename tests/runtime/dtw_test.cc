@@ -144,8 +144,9 @@ TEST(Dtw, FindsAnExactSubsequenceAtItsPlaceWithZeroCost) {
   EXPECT_EQ(m.start, 120u);
   EXPECT_EQ(m.length, 30u);
   EXPECT_EQ(m.cost, 0.0);
-  // After the exact match every later window (150 of them) is rejected by a bound.
-  EXPECT_GE(counters.pruned_kim + counters.pruned_keogh, 150u);
+  // After the exact match every later window (150 of them) is rejected by a bound, but the one
+  // matched beside it (consecutive windows that pass LB_Kim run as pairs).
+  EXPECT_GE(counters.pruned_kim + counters.pruned_keogh, 149u);
   EXPECT_EQ(counters.windows, 271u);
 }
 
