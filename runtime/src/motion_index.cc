@@ -165,12 +165,12 @@ void PlanJoints(const Skeleton& sk, const FeatureJoints& f, uint8_t* need) {
 // frame (scanning the channels was most of the features' time beside the sines).
 struct JointRecipe {
   int32_t joint;
-  uint8_t what;
+  uint8_t what;           // kPosition or kTransform (PlanJoints)
   uint8_t rotations;      // Euler channels in order, or kGeneral
   uint8_t columns[3][2];  // of each Euler channel: the two columns its rotation changes
   uint32_t rotation_channel[3];
   int32_t translation_channel[3];           // -1: the rest offset
-  static constexpr uint8_t kGeneral = 255;  // quaternions, scales, no or more Euler channels
+  static constexpr uint8_t kGeneral = 255;  // quaternions, scales, none or over 3 Euler channels
 };
 
 JointRecipe MakeRecipe(const Skeleton& sk, int joint, uint8_t what) {
