@@ -200,7 +200,14 @@ int main(int argc, char** argv) {
   CHECK(g_allocs > 0 && g_allocs == g_frees, "allocations %ld, frees %ld", g_allocs, g_frees);
   CHECK(g_direct == 0, "%ld allocations bypassed the allocator", g_direct);
   HostFree(pose);
+#ifndef __SANITIZE_ADDRESS__
   dlclose(library);
+#else
+  // LeakSanitizer checks at exit: a library still mapped keeps its static data visible (the
+  // plugin links libstdc++ statically, whose exception pool is allocated once and never freed
+  // by design) and its frames named in any report.
+  (void)library;
+#endif
   if (g_failures == 0) printf("c host: all checks passed\n");
   return g_failures == 0 ? 0 : 1;
 }
