@@ -405,6 +405,11 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     runtime::SearchOptions fast = ours;
     fast.clip_threshold = std::max(ours.clip_threshold, 0.75), fast.max_candidates = 20;
     configs.push_back({"proposed, fast (0.75, max 20)", fast});
+    // Thresholds 0 pass every clip with a finite score: the stored bounds alone, so the hits of
+    // non-filtering (a bound never changes one) and what the bounds buy by themselves.
+    runtime::SearchOptions exact = ours;
+    exact.group_threshold = 0, exact.clip_threshold = 0, exact.max_candidates = 0;
+    configs.push_back({"proposed, bounds only", exact});
     for (runtime::SearchMethod m : {runtime::SearchMethod::kNoFilter, runtime::SearchMethod::kNoDtw,
                                     runtime::SearchMethod::kNoCompress}) {
       runtime::SearchOptions o = ours;

@@ -217,11 +217,11 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
   }
   // LB_Kim: every path holds the first and the last cell (one cell if n == 1); the first alone
   // often decides.
-  const auto kim_of = [&](uint32_t start) {
-    const float* w = longer.data() + size_t(start) * dims;
-    const size_t last = size_t(n - 1) * dims;
-    double kim = detail::FrameDistanceT<kDims>(a, w, dims);
-    if (kim < limit && n > 1) kim += detail::FrameDistanceT<kDims>(a + last, w + last, dims);
+  const auto kim_of = [&, b = longer.data(), d = dims](uint32_t start) {
+    const float* w = b + size_t(start) * d;
+    const size_t last = size_t(n - 1) * d;
+    double kim = detail::FrameDistanceT<kDims>(a, w, d);
+    if (kim < limit && n > 1) kim += detail::FrameDistanceT<kDims>(a + last, w + last, d);
     return kim;
   };
   for (uint32_t start = 0; start + n <= m; ++start) {
