@@ -4,6 +4,7 @@
 // all of them repeated into a synthetic larger one (latency only: its clips repeat). Every clip of
 // a database is a query against the others; the relevant clips are those with its content label.
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -378,6 +379,13 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
   q->add_option("--top", a->options.top_k, "Results per query")->check(CLI::Range(1, 1000));
   AddSearchOptions(q, &a->options, nullptr);
   q->callback([a, exit_code] {
+    // glibc moves its mmap and trim thresholds as large blocks come and go, so whether a decoded
+    // clip's buffer is fresh pages (faults, zeroing) depended on the configurations measured
+    // before: non-filtering's decoding took twice as long on the larger sets after one more
+    // configuration ran ahead of it. Fixed thresholds give every configuration the same
+    // allocator (an engine hands the library its own allocator anyway).
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
     const auto tmp =
         std::filesystem::temp_directory_path() / ("mocapdb-bench-" + std::to_string(::getpid()));
     std::filesystem::create_directories(tmp);
