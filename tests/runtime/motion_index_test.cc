@@ -34,10 +34,14 @@ Skeleton Humanoid(const std::array<const char*, 11>& n) {
 
 const std::array<std::string, kEndEffectorCount> kNoOverride{};
 
+// Humanoid's joint names in the Mixamo style.
+constexpr std::array<const char*, 11> kMixamoNames = {
+    "Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
+    "Head", "LeftArm",   "LeftHand", "RightArm",   "RightHand"};
+
 TEST(FeatureJoints, FindsJointsAcrossNamingConventions) {
   const std::array<std::array<const char*, 11>, 4> conventions = {{
-      {"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine", "Head", "LeftArm",
-       "LeftHand", "RightArm", "RightHand"},
+      kMixamoNames,
       {"Hips", "UpperLeg_L", "Foot_L", "UpperLeg_R", "Foot_R", "Chest", "Head", "UpperArm_L",
        "Hand_L", "UpperArm_R", "Hand_R"},  // Bandai
       {"pelvis", "l_hip", "l_ankle", "r_hip", "r_ankle", "spine", "head", "l_shoulder", "l_wrist",
@@ -62,8 +66,7 @@ TEST(FeatureJoints, FindsJointsAcrossNamingConventions) {
 }
 
 TEST(FeatureJoints, PrefersTheJointClosestToTheRoot) {
-  Skeleton sk = Humanoid({"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
-                          "Head", "LeftArm", "LeftHand", "RightArm", "RightHand"});
+  Skeleton sk = Humanoid(kMixamoNames);
   sk.AddJoint("LeftHandIndex1", 8, {3, 0, 0}, kYXZ);
   sk.AddJoint("LeftToeBase", 2, {0, 0, 10}, kYXZ);
   FeatureJoints f;
@@ -85,8 +88,7 @@ TEST(FeatureJoints, OverridesAndClearErrors) {
 }
 
 TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
-  const Skeleton sk = Humanoid({"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
-                                "Head", "LeftArm", "LeftHand", "RightArm", "RightHand"});
+  const Skeleton sk = Humanoid(kMixamoNames);
   FeatureJoints joints;
   ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
   std::mt19937 rng(5);
@@ -113,11 +115,8 @@ TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
 // Skeletons with more joints than FeatureJob plans for on the stack compute every joint: the
 // same features as the same body with fewer joints.
 TEST(Features, LargeSkeletonsGiveTheSameFeatures) {
-  const std::array<const char*, 11> names = {"Hips",      "LeftUpLeg", "LeftFoot", "RightUpLeg",
-                                             "RightFoot", "Spine",     "Head",     "LeftArm",
-                                             "LeftHand",  "RightArm",  "RightHand"};
-  const Skeleton small = Humanoid(names);
-  Skeleton large = Humanoid(names);
+  const Skeleton small = Humanoid(kMixamoNames);
+  Skeleton large = Humanoid(kMixamoNames);
   for (int i = 0; i < 600; ++i) large.AddJoint("Prop" + std::to_string(i), 0, {1, 2, 3}, kYXZ);
   FeatureJoints fs, fl;
   ASSERT_TRUE(FindFeatureJoints(small, kNoOverride, &fs).ok());
@@ -137,8 +136,7 @@ TEST(Features, LargeSkeletonsGiveTheSameFeatures) {
 // A frame list picks frames of the values in its order (repeats allowed), as if each were run on
 // its own; a frame past the values is an error.
 TEST(Features, FrameListPicksFrames) {
-  const Skeleton sk = Humanoid({"Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
-                                "Head", "LeftArm", "LeftHand", "RightArm", "RightHand"});
+  const Skeleton sk = Humanoid(kMixamoNames);
   FeatureJoints joints;
   ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
   std::mt19937 rng(9);
