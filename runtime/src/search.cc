@@ -264,11 +264,13 @@ double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t cli
   const auto t0 = Clock::now();
   double bound = 0;
   if (DecodeBoxes(clip, options)) {
-    // A hair below: the bound's sums run in another order than DTW's.
     bound = BoxBoundJob{query_curve,  &boxes_,         uint32_t(std::max(1, options.dtw_step)),
                         options.band, &bound_scratch_, limit}
-                .Run() *
-            (1.0 - 1e-9);
+                .Run();
+    // A hair below (the bound's sums run in another order than DTW's), unless it stopped at the
+    // limit: Run stops there only with its float margin, and lowering it could put it under the
+    // threshold it reached, so that its candidate would be decoded for nothing.
+    if (bound < limit) bound *= 1.0 - 1e-9;
   }
   bounds_ms_ += Ms(t0, Clock::now());
   return bound;
@@ -299,11 +301,78 @@ bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchO
   return true;
 }
 
+Status Searcher::MatchCandidate(const Query& query, std::span<const float> query_curve,
+                                const Candidate& cand, const SearchOptions& options,
+                                std::vector<SearchHit>* hits, SearchStats* stats,
+                                double* threshold) {
+  const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
+  const DatabaseClip& clip = db_.clips()[cand.clip];
+  std::span<const float> curve;
+  const float* box = nullptr;
+  if (Status s = CandidateCurve(cand.clip, options, &curve, &box, stats); !s.ok()) return s;
+  const auto t0 = Clock::now();
+  // The shorter curve, at every stride-th frame, is matched whole against windows of the
+  // longer one at every phase: a window may start at any frame (a stride of 2 halves the
+  // frames compared, not the places a match can be).
+  const bool clip_is_longer = curve.size() >= query_curve.size();
+  const std::span<const float> shorter =
+      Strided(clip_is_longer ? query_curve : curve, stride, 0, &shorter_);
+  const uint64_t pruned_before = stats->dtw.pruned_clips;
+  WindowMatch best;
+  uint32_t best_phase = 0;
+  const uint32_t samples = uint32_t(shorter.size() / kFeatureDims);
+  const float* longer_box = clip_is_longer ? box : query_box_;
+  if (*threshold < std::numeric_limits<double>::infinity() &&
+      BoxBound(shorter, longer_box, longer_box + kFeatureDims, kFeatureDims) >=
+          *threshold * double(samples)) {
+    ++stats->dtw.pruned_clips;  // no window of it can enter the results
+  }
+  // The expected window of the clip playing: its phase goes first, with it as the hint.
+  int64_t hint = -1;
+  uint32_t first_phase = 0;
+  if (int64_t(cand.clip) == options.first_clip && options.first_clip_frame >= 0 && clip_is_longer) {
+    const int64_t end =
+        std::llround(double(options.first_clip_frame) * clip.frame_time / reference_frame_time_);
+    const int64_t start = end + 1 - int64_t(query_curve.size() / kFeatureDims);
+    if (start >= 0) first_phase = uint32_t(start % stride), hint = start / stride;
+  }
+  for (uint32_t p = 0; p < stride && stats->dtw.pruned_clips == pruned_before; ++p) {
+    const uint32_t phase = (first_phase + p) % stride;
+    DtwMatchJob match;
+    match.hint = p == 0 ? hint : -1;
+    match.shorter = shorter;
+    match.longer = Strided(clip_is_longer ? curve : query_curve, stride, phase, &longer_);
+    match.dims = kFeatureDims;
+    match.band = options.band;
+    match.lb_keogh = options.lb_keogh;
+    match.threshold = std::min(*threshold, best.cost);
+    match.scratch = &dtw_;
+    match.counters = &stats->dtw;
+    if (const WindowMatch m = match.Run(); m.found()) best = m, best_phase = phase;
+  }
+  ++stats->clips_matched;
+  if (best.found()) {
+    SearchHit hit{cand.clip, cand.score, best.cost, 0, clip.frame_count};
+    if (clip_is_longer) {
+      // The window covers as many reference frames as the query.
+      const uint32_t first = best_phase + best.start * stride;
+      const uint32_t end = first + uint32_t(query_curve.size() / kFeatureDims);
+      hit.start_frame =
+          std::min(clip.frame_count, SampleFrame(first, reference_frame_time_, clip.frame_time));
+      hit.end_frame =
+          std::min(clip.frame_count, SampleFrame(end, reference_frame_time_, clip.frame_time));
+    }
+    if (std::isnan(hit.score)) hit.score = EigenDis(query.index, db_.clip_indexes()[cand.clip]);
+    if (int64_t(cand.clip) == options.first_clip) hit.dtw *= options.first_clip_factor;
+    *threshold = Admit(hits, hit, size_t(options.top_k));
+  }
+  stats->dtw_ms += Ms(t0, Clock::now());
+  return Status::Ok();
+}
+
 Status Searcher::MatchCandidates(const Query& query, const SearchOptions& options,
                                  std::vector<SearchHit>* hits, SearchStats* stats) {
-  const size_t k = size_t(options.top_k);
   double threshold = std::numeric_limits<double>::infinity();
-  const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
   // The query at the reference rate, as the candidates' curves are.
   const double query_frame_time = query.frame_time > 0 ? query.frame_time : reference_frame_time_;
   if (Status s =
@@ -314,89 +383,45 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   const std::span<const float> query_curve = query_features_;
   CurveBox(query_curve, kFeatureDims, query_box_, query_box_ + kFeatureDims);
   const bool bounded = BoundCandidates(query_curve, options);
-  bool refined = false;
-  for (size_t next = 0; next < candidates_.size(); ++next) {
-    if (bounded && !refined && threshold < std::numeric_limits<double>::infinity()) {
-      // The first K hits are in: the banded bound of every candidate left that its coarse bound
-      // does not already rule out (abandoned at the threshold, which only falls), then the rest
-      // in the order of those bounds.
-      for (size_t i = next; i < candidates_.size(); ++i) {
-        Candidate& c = candidates_[i];
-        if (c.bound < threshold) {
-          c.bound = std::max(c.bound, CandidateBound(query_curve, c.clip, options, threshold));
-        }
-      }
-      std::sort(candidates_.begin() + long(next), candidates_.end(), ByBound);
-      refined = true;
+  // In coarse-bound order (or score order without bounds) until K hits are in.
+  size_t next = 0;
+  for (; next < candidates_.size() &&
+         (!bounded || threshold == std::numeric_limits<double>::infinity());
+       ++next) {
+    if (Status s =
+            MatchCandidate(query, query_curve, candidates_[next], options, hits, stats, &threshold);
+        !s.ok()) {
+      return s;
     }
-    const Candidate& cand = candidates_[next];
-    if (bounded && cand.bound >= threshold) {
-      // Sorted by bound: neither this candidate nor any after it can enter the results.
-      stats->clips_bounded += uint32_t(candidates_.size() - next);
+  }
+  // Then lowest bound first, from a heap of the rest: a candidate's banded bound is computed
+  // when its coarse bound comes up (abandoned at the threshold of that moment, which only falls),
+  // and it is matched when its banded bound comes up again. The candidates are matched in the
+  // order of their banded bounds, as if all were computed first; the ones whose coarse bound
+  // already reaches the final threshold never need theirs.
+  const auto after = [](const Candidate& a, const Candidate& b) { return ByBound(b, a); };
+  const auto heap = candidates_.begin() + long(next);
+  std::make_heap(heap, candidates_.end(), after);
+  while (heap != candidates_.end()) {
+    std::pop_heap(heap, candidates_.end(), after);
+    Candidate& top = candidates_.back();
+    if (top.bound >= threshold) {
+      // Neither this candidate nor any left can enter the results.
+      stats->clips_bounded += uint32_t(candidates_.end() - heap);
       break;
     }
-    const DatabaseClip& clip = db_.clips()[cand.clip];
-    std::span<const float> curve;
-    const float* box = nullptr;
-    if (Status s = CandidateCurve(cand.clip, options, &curve, &box, stats); !s.ok()) return s;
-    const auto t0 = Clock::now();
-    // The shorter curve, at every stride-th frame, is matched whole against windows of the
-    // longer one at every phase: a window may start at any frame (a stride of 2 halves the
-    // frames compared, not the places a match can be).
-    const bool clip_is_longer = curve.size() >= query_curve.size();
-    const std::span<const float> shorter =
-        Strided(clip_is_longer ? query_curve : curve, stride, 0, &shorter_);
-    const uint64_t pruned_before = stats->dtw.pruned_clips;
-    WindowMatch best;
-    uint32_t best_phase = 0;
-    const uint32_t samples = uint32_t(shorter.size() / kFeatureDims);
-    const float* longer_box = clip_is_longer ? box : query_box_;
-    if (threshold < std::numeric_limits<double>::infinity() &&
-        BoxBound(shorter, longer_box, longer_box + kFeatureDims, kFeatureDims) >=
-            threshold * double(samples)) {
-      ++stats->dtw.pruned_clips;  // no window of it can enter the results
+    if (!top.refined) {
+      top.bound = std::max(top.bound, CandidateBound(query_curve, top.clip, options, threshold));
+      top.refined = true;
+      std::push_heap(heap, candidates_.end(), after);
+      continue;
     }
-    // The expected window of the clip playing: its phase goes first, with it as the hint.
-    int64_t hint = -1;
-    uint32_t first_phase = 0;
-    if (int64_t(cand.clip) == options.first_clip && options.first_clip_frame >= 0 &&
-        clip_is_longer) {
-      const int64_t end =
-          std::llround(double(options.first_clip_frame) * clip.frame_time / reference_frame_time_);
-      const int64_t start = end + 1 - int64_t(query_curve.size() / kFeatureDims);
-      if (start >= 0) first_phase = uint32_t(start % stride), hint = start / stride;
+    const Candidate cand = top;
+    candidates_.pop_back();
+    if (Status s = MatchCandidate(query, query_curve, cand, options, hits, stats, &threshold);
+        !s.ok()) {
+      return s;
     }
-    for (uint32_t p = 0; p < stride && stats->dtw.pruned_clips == pruned_before; ++p) {
-      const uint32_t phase = (first_phase + p) % stride;
-      DtwMatchJob match;
-      match.hint = p == 0 ? hint : -1;
-      match.shorter = shorter;
-      match.longer = Strided(clip_is_longer ? curve : query_curve, stride, phase, &longer_);
-      match.dims = kFeatureDims;
-      match.band = options.band;
-      match.lb_keogh = options.lb_keogh;
-      match.threshold = std::min(threshold, best.cost);
-      match.scratch = &dtw_;
-      match.counters = &stats->dtw;
-      if (const WindowMatch m = match.Run(); m.found()) best = m, best_phase = phase;
-    }
-    ++stats->clips_matched;
-    if (best.found()) {
-      SearchHit hit{cand.clip, cand.score, best.cost, 0, clip.frame_count};
-      if (clip_is_longer) {
-        // The window covers as many reference frames as the query.
-        const uint32_t first = best_phase + best.start * stride;
-        const uint32_t end = first + uint32_t(query_curve.size() / kFeatureDims);
-        hit.start_frame =
-            std::min(clip.frame_count, SampleFrame(first, reference_frame_time_, clip.frame_time));
-        hit.end_frame =
-            std::min(clip.frame_count, SampleFrame(end, reference_frame_time_, clip.frame_time));
-      }
-      if (std::isnan(hit.score)) hit.score = EigenDis(query.index, db_.clip_indexes()[cand.clip]);
-      if (int64_t(cand.clip) == options.first_clip) hit.dtw *= options.first_clip_factor;
-      threshold = Admit(hits, hit, k);
-    }
-    stats->dtw_ms += Ms(t0, Clock::now());
   }
   decoded_.reset();  // the cache decides what stays decoded
   stats->bounds_ms = bounds_ms_;

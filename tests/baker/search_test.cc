@@ -5,8 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <thread>
 
 #include "mocapdb/baker/bake.h"
@@ -438,6 +440,78 @@ TEST(SearchSharedData, StoredBoundsAreBelowEveryClipsCostAndSkipDecoding) {
     ExpectSameHits(with, without);
   }
   EXPECT_GT(bounded * 5, passed);  // more than a fifth of the candidates never decoded
+}
+
+// The bounds-only search (thresholds 0: every other clip a candidate) decodes the first K
+// candidates in the order of their coarse bounds, then the rest in the order of their banded
+// bounds until one reaches the K-th cost: exactly as many as a reference that computes every
+// bound first. A candidate decoded when its bound already reached the threshold shows up here.
+TEST(SearchSharedData, BoundsDecodeOnlyTheCandidatesBestFirstOrderNeeds) {
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
+  BakeBandai1("search_bandai1_order.mocapdb");
+  const auto db = OpenDb(Temp("search_bandai1_order.mocapdb"), size_t{256} << 20);
+  ASSERT_NE(db, nullptr);
+  Searcher searcher(*db);
+  FeatureBoxes boxes;
+  BoxBoundScratch scratch;
+  const uint32_t clips = uint32_t(db->clips().size());
+  const size_t k = 10;
+  uint64_t bounded = 0;
+  for (uint32_t c = 5; c < clips; c += 17) {
+    Query q;
+    ASSERT_TRUE(PrepareQuery(*db, c, {}, &q).ok());
+    SearchOptions all;
+    all.method = SearchMethod::kNoFilter;
+    all.top_k = int(clips);
+    std::vector<SearchHit> hits;
+    SearchStats st;
+    ASSERT_TRUE(searcher.Search(q, all, &hits, &st).ok());
+    std::vector<double> cost(clips, std::numeric_limits<double>::infinity());
+    for (const SearchHit& h : hits) cost[h.clip] = h.dtw;
+    // The reference, with the search's bounds (a hair below, as it takes them).
+    struct Bounded {
+      uint32_t clip;
+      double coarse, banded;
+    };
+    std::vector<Bounded> order;
+    for (uint32_t clip = 0; clip < clips; ++clip) {
+      if (clip == c) continue;
+      std::span<const uint8_t> bytes;
+      uint32_t samples = 0;
+      ASSERT_TRUE(db->FeatureBoundsOf(clip, &bytes, &samples));
+      ASSERT_TRUE(DecodeFeatureBoxes(bytes, samples, db->bound_segment(), &boxes));
+      const BoxBoundJob job{q.features, &boxes, 2, 0.1, &scratch};
+      const double coarse = job.Coarse() * (1 - 1e-9);
+      order.push_back({clip, coarse, std::max(coarse, job.Run() * (1 - 1e-9))});
+    }
+    const auto by = [](auto key) {
+      return [key](const Bounded& a, const Bounded& b) {
+        return key(a) != key(b) ? key(a) < key(b) : a.clip < b.clip;
+      };
+    };
+    std::sort(order.begin(), order.end(), by([](const Bounded& b) { return b.coarse; }));
+    std::vector<double> best;  // the K lowest costs matched so far
+    const auto match = [&](uint32_t clip) {
+      best.insert(std::upper_bound(best.begin(), best.end(), cost[clip]), cost[clip]);
+      if (best.size() > k) best.pop_back();
+    };
+    for (size_t i = 0; i < k; ++i) match(order[i].clip);
+    std::sort(order.begin() + k, order.end(), by([](const Bounded& b) { return b.banded; }));
+    uint32_t expected = uint32_t(k);
+    for (size_t i = k; i < order.size() && order[i].banded < best.back(); ++i, ++expected) {
+      match(order[i].clip);
+    }
+    SearchOptions o;
+    o.group_threshold = o.clip_threshold = 0;
+    o.top_k = int(k);
+    o.exclude_clip = int(c);
+    ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+    ASSERT_EQ(st.clips_passed, clips - 1) << "query " << c;
+    EXPECT_EQ(st.clips_matched, expected) << "query " << c;
+    EXPECT_EQ(st.clips_matched + st.clips_bounded, st.clips_passed) << "query " << c;
+    bounded += st.clips_bounded;
+  }
+  EXPECT_GT(bounded, 0u);
 }
 
 }  // namespace

@@ -181,7 +181,8 @@ class Searcher {
   struct Candidate {
     uint32_t clip;
     double score;
-    double bound = 0;  // lower bound on its DTW cost: coarse, then banded (0: none)
+    double bound = 0;      // lower bound on its DTW cost: coarse, then banded (0: none)
+    bool refined = false;  // `bound` is the banded one
   };
 
  private:
@@ -193,6 +194,11 @@ class Searcher {
   // Its banded bound (BoxBoundJob::Run), abandoned at `limit`.
   double CandidateBound(std::span<const float> query_curve, uint32_t clip,
                         const SearchOptions& options, double limit);
+  // Decodes one candidate, matches it by DTW and admits its hit; *threshold is the cost a hit
+  // must beat, lowered as hits come in.
+  Status MatchCandidate(const Query& query, std::span<const float> query_curve,
+                        const Candidate& cand, const SearchOptions& options,
+                        std::vector<SearchHit>* hits, SearchStats* stats, double* threshold);
   Status MatchCandidates(const Query& query, const SearchOptions& options,
                          std::vector<SearchHit>* hits, SearchStats* stats);
   // The candidate's curve at every step-th frame: from the feature store, or decoded and computed.
