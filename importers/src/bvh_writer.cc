@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cstring>
 #include <vector>
 
@@ -323,17 +324,34 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
     sample.insert(sample.end(), more.begin(), more.end());
     line_start = line_stop + 1;
   }
+  // The format is the first candidate with the fewest misses on the sample. Counted in order,
+  // each candidate ran until it passed the best count so far, and most of a file's matching went
+  // to candidates that miss half the tokens; the one with the fewest misses on the first line is
+  // counted first instead, so that the others stop after a few misses (the same choice).
   char buffer[kNumberBuffer];
-  size_t best_misses = sample.size() + 1;
-  for (const BvhNumberFormat& candidate : CandidateFormats(sample)) {
+  const std::vector<BvhNumberFormat> candidates = CandidateFormats(sample);
+  // Misses of a candidate on the first `count` sample tokens, counted until they pass `stop`.
+  const auto misses_of = [&](size_t candidate, size_t count, size_t stop) {
     size_t misses = 0;
-    for (size_t i = 0; i < sample.size() && misses < best_misses; ++i) {
-      const float v = clip.values[i];
-      misses += !TokenMatches(sample[i], v, candidate, buffer);
+    for (size_t i = 0; i < count && misses <= stop; ++i) {
+      misses += !TokenMatches(sample[i], clip.values[i], candidates[candidate], buffer);
     }
-    if (misses < best_misses) best_misses = misses, format->number = candidate;
-    if (best_misses == 0) break;  // nothing beats a format that reproduces every token
+    return misses;
+  };
+  size_t best = 0, best_misses = SIZE_MAX;
+  for (size_t c = 0; c < candidates.size() && best_misses > 0; ++c) {
+    const size_t misses = misses_of(c, tokens.size(), best_misses - 1);
+    if (misses < best_misses) best = c, best_misses = misses;
   }
+  best_misses = misses_of(best, sample.size(), SIZE_MAX);
+  for (size_t c = 0; c < candidates.size(); ++c) {
+    // An earlier candidate wins a tie, a later one must do better.
+    if (c == best || (c > best && best_misses == 0)) continue;
+    const size_t stop = c < best ? best_misses : best_misses - 1;
+    const size_t misses = misses_of(c, sample.size(), stop);
+    if (misses <= stop) best = c, best_misses = misses;
+  }
+  format->number = candidates[best];
 
   // Every line must follow the layout; tokens the format misses become exceptions.
   const size_t max_exceptions = clip.values.size() / 4;

@@ -128,6 +128,26 @@ TEST(Bvh, IrregularMotionTextStaysVerbatim) {
   ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n3\v 4\n", true);
 }
 
+// The number format is the first candidate with the fewest misses over the sampled lines, even
+// where the first line alone favours another (the reader counts that one first).
+TEST(Bvh, TheNumberFormatIsChosenOnAllSampledLines) {
+  // The first line fits %.1f, the whole only %.3g.
+  std::string text = Header("2 Xposition Yposition", 3) + "1.5 2.5\n1.25 2.75\n3.125 0.5\n";
+  ExpectByteExactRoundTrip(text, false);
+  Clip clip;
+  BvhFormat format;
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+  EXPECT_EQ(format.number, (BvhNumberFormat{BvhNumberFormat::Kind::kGeneral, 4}));
+  EXPECT_TRUE(format.exceptions.empty());
+  // The first line fits %.3g, not %.2f; over both lines each misses one token: the earlier
+  // candidate (fixed formats come first) wins the tie.
+  text = Header("2 Xposition Yposition", 2) + "1.5 2.25\n1.00 2.25\n";
+  ExpectByteExactRoundTrip(text, false);
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+  EXPECT_EQ(format.number, (BvhNumberFormat{BvhNumberFormat::Kind::kFixed, 2}));
+  EXPECT_EQ(format.exceptions, (std::vector<BvhTokenException>{{0, "1.5"}}));
+}
+
 TEST(Bvh, OddTokensInAFixedFileAreExceptions) {
   const std::string text =
       Header("2 Xposition Yposition", 4) + "1.00 2.00\n3.00 4.00\n5.50 6.25\n1.5 2.50\n";
