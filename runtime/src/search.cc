@@ -198,11 +198,25 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
   return Status::Ok();
 }
 
-Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options,
+namespace {
+// Every stride-th frame of a curve from `phase` on, into `out`.
+std::span<const float> Strided(std::span<const float> curve, uint32_t stride, uint32_t phase,
+                               std::vector<float>* out) {
+  out->clear();
+  for (size_t f = phase; f < curve.size() / kFeatureDims; f += stride) {
+    const auto frame = curve.subspan(f * kFeatureDims, kFeatureDims);
+    out->insert(out->end(), frame.begin(), frame.end());
+  }
+  return *out;
+}
+}  // namespace
+
+Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options, uint32_t step,
                                 std::span<const float>* curve, const float** box,
                                 SearchStats* stats) {
   if (feature_store_ != nullptr && options.method != SearchMethod::kNoCompress) {
     *curve = feature_store_->curve(clip_id);
+    if (step > 1) *curve = Strided(*curve, step, 0, &features_);
     *box = feature_store_->box(clip_id);
     return Status::Ok();
   }
@@ -218,8 +232,9 @@ Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options,
   const auto t1 = Clock::now();
   const Skeleton& skeleton = db_.skeletons()[clip.skeleton];
   transforms_.resize(size_t(skeleton.joint_count()));
-  if (Status s = SampledFeatures(skeleton, db_.feature_joints()[clip.skeleton], values,
-                                 clip.frame_time, reference_frame_time_, transforms_, &features_);
+  if (Status s =
+          SampledFeatures(skeleton, db_.feature_joints()[clip.skeleton], values, clip.frame_time,
+                          reference_frame_time_, transforms_, &features_, step);
       !s.ok()) {
     return Status::Error(clip.name + ": " + s.message());
   }
@@ -230,19 +245,6 @@ Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options,
   stats->features_ms += Ms(t1, Clock::now());
   return Status::Ok();
 }
-
-namespace {
-// Every stride-th frame of a curve from `phase` on, into `out`.
-std::span<const float> Strided(std::span<const float> curve, uint32_t stride, uint32_t phase,
-                               std::vector<float>* out) {
-  out->clear();
-  for (size_t f = phase; f < curve.size() / kFeatureDims; f += stride) {
-    const auto frame = curve.subspan(f * kFeatureDims, kFeatureDims);
-    out->insert(out->end(), frame.begin(), frame.end());
-  }
-  return *out;
-}
-}  // namespace
 
 namespace {
 // A total order (std::sort, unlike std::stable_sort, allocates nothing).
@@ -307,16 +309,25 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
                                 double* threshold) {
   const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
   const DatabaseClip& clip = db_.clips()[cand.clip];
-  std::span<const float> curve;
-  const float* box = nullptr;
-  if (Status s = CandidateCurve(cand.clip, options, &curve, &box, stats); !s.ok()) return s;
-  const auto t0 = Clock::now();
   // The shorter curve, at every stride-th frame, is matched whole against windows of the
   // longer one at every phase: a window may start at any frame (a stride of 2 halves the
-  // frames compared, not the places a match can be).
-  const bool clip_is_longer = curve.size() >= query_curve.size();
+  // frames compared, not the places a match can be). The clip has at least as many samples as
+  // the query when its sample there is still one of its frames (samples never go back).
+  const size_t query_samples = query_curve.size() / kFeatureDims;
+  const bool clip_is_longer =
+      query_samples == 0 || SampleFrame(uint32_t(query_samples - 1), reference_frame_time_,
+                                        clip.frame_time) < clip.frame_count;
+  // A shorter clip is compared at every stride-th sample only: only those get features.
+  std::span<const float> curve;
+  const float* box = nullptr;
+  if (Status s =
+          CandidateCurve(cand.clip, options, clip_is_longer ? 1 : stride, &curve, &box, stats);
+      !s.ok()) {
+    return s;
+  }
+  const auto t0 = Clock::now();
   const std::span<const float> shorter =
-      Strided(clip_is_longer ? query_curve : curve, stride, 0, &shorter_);
+      clip_is_longer ? Strided(query_curve, stride, 0, &shorter_) : curve;
   const uint64_t pruned_before = stats->dtw.pruned_clips;
   WindowMatch best;
   uint32_t best_phase = 0;
@@ -484,7 +495,7 @@ Status ResampleCurve(std::span<const float> curve, double frame_time, double per
 
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
-                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out) {
+                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out, uint32_t step) {
   const size_t channels = skeleton.channel_count();
   if (channels == 0 || values.size() % channels != 0 || !(period > 0)) {
     return Status::Error("features: values are not whole frames");
@@ -495,9 +506,10 @@ Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
   // The sampled frames in chunks on the stack: one FeatureJob (one joint plan) per chunk.
   constexpr uint32_t kChunk = 256;
   uint32_t picked[kChunk];
+  step = std::max<uint32_t>(1, step);
   for (uint32_t k = 0, done = 0; !done;) {
     uint32_t n = 0;
-    for (; n < kChunk; ++n, ++k) {
+    for (; n < kChunk; ++n, k += step) {
       const size_t f = SampleFrame(k, period, frame_time);
       if (f >= frames) {
         done = 1;

@@ -63,10 +63,12 @@ inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
 // More samples than CodecLimits::kMaxFrames (a frame time far above the period) are an error.
 Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
                      std::vector<float>* out);
-// The features of the frames nearest every `period` seconds of frame-major values.
+// The features of the frames nearest every `period` seconds of frame-major values, of every
+// step-th of those samples (0, step, 2 step, ...).
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
-                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out);
+                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out,
+                       uint32_t step = 1);
 
 enum class SearchMethod : uint8_t {
   kProposed,    // group filter, clip filter, decode the candidates, DTW
@@ -201,9 +203,10 @@ class Searcher {
                         std::vector<SearchHit>* hits, SearchStats* stats, double* threshold);
   Status MatchCandidates(const Query& query, const SearchOptions& options,
                          std::vector<SearchHit>* hits, SearchStats* stats);
-  // The candidate's curve at every step-th frame: from the feature store, or decoded and computed.
-  Status CandidateCurve(uint32_t clip, const SearchOptions& options, std::span<const float>* curve,
-                        const float** box, SearchStats* stats);
+  // The candidate's curve at every step-th sample, from the feature store or decoded and
+  // computed, and its box (of every sample when step is 1: the only case that reads it).
+  Status CandidateCurve(uint32_t clip, const SearchOptions& options, uint32_t step,
+                        std::span<const float>* curve, const float** box, SearchStats* stats);
 
   const Database& db_;
   const DecodedStore* store_;
