@@ -344,7 +344,7 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
   if (int64_t(cand.clip) == options.first_clip && options.first_clip_frame >= 0 && clip_is_longer) {
     const int64_t end =
         std::llround(double(options.first_clip_frame) * clip.frame_time / reference_frame_time_);
-    const int64_t start = end + 1 - int64_t(query_curve.size() / kFeatureDims);
+    const int64_t start = end + 1 - int64_t(query_samples);
     if (start >= 0) first_phase = uint32_t(start % stride), hint = start / stride;
   }
   for (uint32_t p = 0; p < stride && stats->dtw.pruned_clips == pruned_before; ++p) {
@@ -367,7 +367,7 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
     if (clip_is_longer) {
       // The window covers as many reference frames as the query.
       const uint32_t first = best_phase + best.start * stride;
-      const uint32_t end = first + uint32_t(query_curve.size() / kFeatureDims);
+      const uint32_t end = first + uint32_t(query_samples);
       hit.start_frame =
           std::min(clip.frame_count, SampleFrame(first, reference_frame_time_, clip.frame_time));
       hit.end_frame =
