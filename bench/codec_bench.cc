@@ -22,6 +22,7 @@
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/clip_codec.h"
+#include "mocapdb/runtime/motion_index.h"
 #include "peers.h"
 
 namespace mocapdb::bench {
@@ -50,6 +51,7 @@ struct Result {
   std::string method;
   size_t bytes = 0;
   double encode_s = 0, decode_s = 0;
+  double feature_decode_s = 0;  // mocapdb: only the channels the features read (lead_only)
   bool exact = true;
 };
 
@@ -101,11 +103,12 @@ double BestTime(Fn&& fn) {
   return best;
 }
 
-// mocapdb: parse + format record + encode (the input is BVH text); decode the way an engine does
-// (hash check, then the allocation-free job into a reused buffer); re-export and compare.
+// mocapdb: parse + format record + encode as the baker does (the input is BVH text; the
+// channels the features read first, unless split is false); decode the way an engine does (hash
+// check, then the allocation-free job into a reused buffer); re-export and compare.
 Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::CodecOptions& options,
                   std::vector<std::vector<uint8_t>>* blobs_out = nullptr,
-                  runtime::CodecStats* stats = nullptr) {
+                  runtime::CodecStats* stats = nullptr, bool split = true) {
   Result r{name};
   std::vector<std::vector<uint8_t>> blobs(d.files.size());
   std::vector<runtime::CodecStats> clip_stats(d.files.size());
@@ -113,10 +116,17 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
     for (size_t i = 0; i < d.files.size(); ++i) {
       runtime::Clip clip;
       importers::BvhFormat format;
-      if (!importers::ReadBvh(d.files[i].text, d.files[i].path, &clip, &format).ok() ||
-          !runtime::EncodeClip(clip, options, &blobs[i], &clip_stats[i]).ok()) {
+      runtime::FeatureJoints joints;
+      std::vector<uint8_t> lead;  // no split for a skeleton without the five end effectors
+      if (!importers::ReadBvh(d.files[i].text, d.files[i].path, &clip, &format).ok()) {
         r.exact = false;
+        continue;
       }
+      if (split && runtime::FindFeatureJoints(clip.skeleton, {}, &joints).ok()) {
+        lead = runtime::FeatureChannels(clip.skeleton, joints);
+      }
+      if (!runtime::EncodeClip(clip, options, &blobs[i], &clip_stats[i], lead).ok())
+        r.exact = false;
       (void)importers::SerializeBvhFormat(format);
     }
   });
@@ -127,7 +137,7 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
   std::vector<std::vector<float>> decoded(d.files.size());
   for (size_t i = 0; i < d.files.size(); ++i) decoded[i].resize(d.files[i].clip.values.size());
   std::vector<uint8_t> scratch;
-  r.decode_s = BestTime([&] {
+  const auto decode_all = [&](bool lead_only) {
     for (size_t i = 0; i < d.files.size(); ++i) {
       runtime::CodecInfo info;
       if (!runtime::ReadCodecInfo(blobs[i], &info).ok() ||
@@ -136,10 +146,15 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
         continue;
       }
       if (scratch.size() < info.scratch_bytes) scratch.resize(info.scratch_bytes);
-      const runtime::DecodeFramesJob job{blobs[i], 0, info.frame_count, decoded[i], scratch};
+      const runtime::DecodeFramesJob job{blobs[i],   0,       info.frame_count,
+                                         decoded[i], scratch, lead_only};
       if (!job.Run().ok()) r.exact = false;
     }
-  });
+  };
+  // The lead-only pass first: the whole decode after it overwrites every value, and those are
+  // the ones checked below.
+  r.feature_decode_s = BestTime([&] { decode_all(true); });
+  r.decode_s = BestTime([&] { decode_all(false); });
   r.bytes = d.format_bytes;
   for (size_t i = 0; i < d.files.size(); ++i) {
     const File& f = d.files[i];
@@ -387,6 +402,14 @@ int main(int argc, char** argv) {
         "%u of the varying ones code lengths with their clip's shared model\n",
         stats.constant_channels, stats.general_channels, stats.fixed_channels, stats.float_channels,
         stats.shared_length_channels);
+    const Result& best = results[0];
+    std::printf(
+        "best mode, decoding only the channels the features read (what a search does): %.3f s "
+        "for all clips against %.3f s whole (%.0f%%)\n",
+        best.feature_decode_s, best.decode_s, 100.0 * best.feature_decode_s / best.decode_s);
+    j["feature_channel_decode"] = {{"seconds", best.feature_decode_s},
+                                   {"whole_seconds", best.decode_s},
+                                   {"share", best.feature_decode_s / best.decode_s}};
     j["window_1s"] = WindowLatency(d, blobs);
     if (ablation) {
       auto with = [](auto change) {
@@ -407,6 +430,7 @@ int main(int argc, char** argv) {
                      with([](auto& o) { o.restart_clusters = 1; })),
           RunMocapdb(d, "best, restart every 4 clusters",
                      with([](auto& o) { o.restart_clusters = 4; })),
+          RunMocapdb(d, "best, feature channels not first", {}, nullptr, nullptr, false),
       };
       j["ablation"] = Report(d, steps, "Ablation");
     }

@@ -96,7 +96,10 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     out.index_seconds += Seconds(t0);
 
     t0 = Clock::now();
-    if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob); !s.ok()) {
+    // The channels the features read go first in each block: a search decodes only them.
+    if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob, nullptr,
+                                       runtime::FeatureChannels(clip.skeleton, joints));
+        !s.ok()) {
       out.status = Status::Error(path + ": " + s.message());
       return out;
     }

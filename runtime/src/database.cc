@@ -278,17 +278,34 @@ Status Database::CheckDecoded(uint32_t clip, const CodecInfo& info) const {
 
 Status Database::DecodedClip(uint32_t clip,
                              std::shared_ptr<const std::vector<float>>* values) const {
+  return DecodeWhole(clip, false, values);
+}
+
+Status Database::DecodedFeatureChannels(uint32_t clip,
+                                        std::shared_ptr<const std::vector<float>>* values) const {
+  return DecodeWhole(clip, true, values);
+}
+
+Status Database::DecodeWhole(uint32_t clip, bool lead_only,
+                             std::shared_ptr<const std::vector<float>>* values) const {
   if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
-  const uint64_t key = clip;  // block field 0: the whole clip
-  if (CacheLookup(key, values)) return Status::Ok();
+  const uint64_t whole = clip;  // block field 0: the whole clip
+  const uint64_t key = lead_only ? whole | kFeatureChannelsKey : whole;
+  if (CacheLookup(whole, values) || (lead_only && CacheLookup(key, values))) return Status::Ok();
   std::vector<uint8_t> blob;
   if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
-  auto decoded = std::make_shared<std::vector<float>>();
   CodecInfo info;
-  if (Status s = DecodeClipValues(blob, decoded.get(), &info); !s.ok()) {
+  Status s = ReadCodecInfo(blob, &info);
+  if (!s.ok()) return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
+  if (s = CheckDecoded(clip, info); !s.ok()) return s;
+  // Zeroed: a lead-only decode leaves the other channels as they are.
+  auto decoded =
+      std::make_shared<std::vector<float>>(size_t{info.frame_count} * info.channel_count);
+  std::vector<uint8_t> scratch(info.scratch_bytes);
+  const DecodeFramesJob job{blob, 0, info.frame_count, *decoded, scratch, lead_only};
+  if (s = job.Run(); !s.ok()) {
     return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
   }
-  if (Status s = CheckDecoded(clip, info); !s.ok()) return s;
   CacheInsert(key, std::move(decoded), values);
   return Status::Ok();
 }

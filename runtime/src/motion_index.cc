@@ -283,6 +283,24 @@ Status FeatureJob::Run() const {
   return Status::Ok();
 }
 
+std::vector<uint8_t> FeatureChannels(const Skeleton& skeleton, const FeatureJoints& joints) {
+  const int joint_count = skeleton.joint_count();
+  std::vector<uint8_t> read(skeleton.channel_count(), 0);
+  uint8_t need[kMaxPlannedJoints];
+  if (joint_count > kMaxPlannedJoints) {  // FeatureJob computes every joint in full
+    std::fill(read.begin(), read.end(), uint8_t{1});
+    return read;
+  }
+  PlanJoints(skeleton, joints, need);
+  for (int j = 0; j < joint_count; ++j) {
+    for (uint32_t c = skeleton.channel_begin[j]; c < skeleton.channel_begin[j + 1]; ++c) {
+      read[c] =
+          need[j] == kTransform || (need[j] == kPosition && IsTranslation(skeleton.channels[c]));
+    }
+  }
+  return read;
+}
+
 std::vector<uint32_t> SimplifyCurve(std::span<const float> curve, int dims, double ratio) {
   std::vector<uint32_t> kept;
   std::vector<SimplifySegment> heap;

@@ -87,7 +87,7 @@ Status PrepareQuery(const Clip& clip,
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out) {
   if (clip >= db.clips().size()) return Status::Error("query: no clip " + std::to_string(clip));
   std::shared_ptr<const std::vector<float>> values;
-  if (Status s = db.DecodedClip(clip, &values); !s.ok()) return s;
+  if (Status s = db.DecodedFeatureChannels(clip, &values); !s.ok()) return s;
   const uint32_t skeleton = db.clips()[clip].skeleton;
   return PrepareQuery(db.skeletons()[skeleton], db.feature_joints()[skeleton], *values,
                       db.clips()[clip].frame_time, range, db.parameters(), out);
@@ -226,7 +226,7 @@ Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options, 
   if (options.method == SearchMethod::kNoCompress) {
     values = store_->values(clip_id);
   } else {
-    if (Status s = db_.DecodedClip(clip_id, &decoded_); !s.ok()) return s;
+    if (Status s = db_.DecodedFeatureChannels(clip_id, &decoded_); !s.ok()) return s;
     values = *decoded_;
   }
   const auto t1 = Clock::now();

@@ -100,6 +100,40 @@ TEST_F(AssetsDatabase, DecodesToTheImportedValuesAndReExportsBvhByteExact) {
   }
 }
 
+// A search decodes only the channels the features read (the baker codes them first in each
+// block): the same features as from the whole clip, the channels left out 0, and a whole decode
+// already in the cache serves instead.
+TEST_F(AssetsDatabase, FeatureChannelsGiveTheFeaturesOfTheWholeClip) {
+  const auto db = Open();
+  size_t left_out = 0;
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    const runtime::DatabaseClip& clip = db->clips()[i];
+    const runtime::Skeleton& sk = db->skeletons()[clip.skeleton];
+    const runtime::FeatureJoints& joints = db->feature_joints()[clip.skeleton];
+    std::shared_ptr<const std::vector<float>> part, whole, again;
+    ASSERT_TRUE(db->DecodedFeatureChannels(i, &part).ok());
+    ASSERT_TRUE(db->DecodedClip(i, &whole).ok());
+    ASSERT_NE(part.get(), whole.get());
+    ASSERT_EQ(part->size(), whole->size());
+    const std::vector<uint8_t> read = runtime::FeatureChannels(sk, joints);
+    for (size_t v = 0; v < whole->size(); ++v) {
+      if (std::memcmp(&(*part)[v], &(*whole)[v], 4) == 0) continue;
+      ASSERT_FALSE(read[v % sk.channel_count()]) << clip.name << " value " << v;
+      ASSERT_EQ((*part)[v], 0.0f) << clip.name << " value " << v;
+      ++left_out;
+    }
+    std::vector<float> from_part(size_t(clip.frame_count) * runtime::kFeatureDims);
+    std::vector<float> from_whole(from_part.size());
+    std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+    ASSERT_TRUE((runtime::FeatureJob{&sk, &joints, *part, from_part, scratch, {}}).Run().ok());
+    ASSERT_TRUE((runtime::FeatureJob{&sk, &joints, *whole, from_whole, scratch, {}}).Run().ok());
+    EXPECT_TRUE(runtime::SameBits(from_part, from_whole)) << clip.name;
+    ASSERT_TRUE(db->DecodedFeatureChannels(i, &again).ok());
+    EXPECT_EQ(again.get(), whole.get());
+  }
+  EXPECT_GT(left_out, 0u);  // the bake split the channels
+}
+
 TEST_F(AssetsDatabase, CacheStaysWithinItsBudget) {
   const size_t budget = 200 * 1024;
   const auto db = Open(budget);

@@ -29,8 +29,10 @@ void DecodeBlob(std::vector<uint8_t> blob) {
     const uint32_t count =
         std::min<uint32_t>(F - begin, std::max<uint32_t>(1, (1u << 20) / std::max(C, 1u)));
     std::vector<float> out(size_t(count) * C);
-    const DecodeFramesJob job{blob, begin, std::min(count, F - begin), out, scratch};
-    (void)job.Run();  // an error or values; the sanitizers watch the memory
+    for (const bool lead_only : {false, true}) {
+      const DecodeFramesJob job{blob, begin, std::min(count, F - begin), out, scratch, lead_only};
+      (void)job.Run();  // an error or values; the sanitizers watch the memory
+    }
   }
 }
 
@@ -46,6 +48,8 @@ void RoundTrip(const uint8_t* data, size_t size) {
     const uint8_t b = data[2 + c % 2];
     links.parent.push_back(c == 0 || (b >> c % 8 & 1) ? -1 : int32_t((b + c) % c));
     links.sibling.push_back(c == 0 ? -1 : int32_t(c - 1));
+    links.lead.push_back(data[3] >> c % 8 &
+                         1);  // the split a reader asked for, closed by the codec
   }
   data += 4;
   size -= 4;
@@ -64,6 +68,17 @@ void RoundTrip(const uint8_t* data, size_t size) {
   if (!DecodeFramesJob{blob, a, n, window, scratch}.Run().ok() ||
       !SameBits(window, std::span<const float>(values).subspan(size_t(a) * C, window.size()))) {
     __builtin_trap();
+  }
+  // Lead only: at least the channels asked for are the source's.
+  std::fill(window.begin(), window.end(), 0.0f);
+  if (!DecodeFramesJob{blob, a, n, window, scratch, true}.Run().ok()) __builtin_trap();
+  for (uint32_t f = 0; f < n; ++f) {
+    for (uint32_t c = 0; c < C; ++c) {
+      const size_t i = size_t(f) * C + c;
+      if (links.lead[c] && std::memcmp(&window[i], &values[size_t(a) * C + i], 4) != 0) {
+        __builtin_trap();
+      }
+    }
   }
 }
 

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -43,6 +44,12 @@ float Bits(uint32_t u) {
   float f;
   std::memcpy(&f, &u, 4);
   return f;
+}
+
+uint32_t GetLE32(const std::vector<uint8_t>& bytes, size_t at) {
+  uint32_t v;
+  std::memcpy(&v, bytes.data() + at, 4);
+  return v;
 }
 
 TEST(Codec, RandomFloatBitsIncludingNanPayloads) {
@@ -159,13 +166,13 @@ TEST(Codec, RefusesOtherFormatVersions) {
   for (size_t i = 0; i < values.size(); ++i) values[i] = float(i) * 0.5f;
   std::vector<uint8_t> blob;
   ASSERT_TRUE(EncodeClipValues(values, 10, ChainLinks(3), {}, &blob).ok());
-  blob[4] = 4, blob[5] = 0;  // version 4: per-channel models only, an older build's
+  blob[4] = 5, blob[5] = 0;  // version 5: no lead channels, an older build's
   const uint64_t h = dbformat::Hash64(std::span(blob).first(blob.size() - 8));
   std::memcpy(blob.data() + blob.size() - 8, &h, 8);
   CodecInfo info;
   const Status s = ReadCodecInfo(blob, &info);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("format version 4, this build reads version 5"), std::string::npos)
+  EXPECT_NE(s.message().find("format version 5, this build reads version 6"), std::string::npos)
       << s.message();
 }
 
@@ -412,6 +419,83 @@ TEST_F(CodecRandomAccess, DamagedBlobsFailTheHashOrDecodeSafely) {
   for (size_t len : {size_t{0}, size_t{10}, blob_.size() / 2, blob_.size() - 1}) {
     EXPECT_FALSE(DecodeClipValues(std::span(blob_).first(len), &out).ok()) << len;
   }
+}
+
+// The lead channels (ChannelLinks::lead) and the channels their predictions read come first in
+// each block: a lead-only job writes exactly those and the constants, never reads the others'
+// data, and a whole decode is unchanged.
+TEST(Codec, LeadChannelsDecodeAlone) {
+  const int channels = 12;  // four joints of three channels (ChainLinks)
+  const uint32_t frames = 157;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> noise(-0.5, 0.5);
+  std::vector<float> values;
+  for (uint32_t f = 0; f < frames; ++f) {
+    for (int c = 0; c < channels; ++c) {
+      char text[32];
+      std::snprintf(text, sizeof(text), "%.6g", 40.0 * std::sin(0.03 * f * (c + 1)) + noise(rng));
+      values.push_back(c == 10 ? 7.5f : std::strtof(text, nullptr));
+    }
+  }
+  ChannelLinks links = ChainLinks(channels);
+  links.lead.assign(channels, 0);
+  links.lead[7] = 1;
+  // 7 reads its sibling 6 and its parent 4; 6 reads 3; 4 reads 3 and 1; 3 reads 0; 1 reads 0.
+  const std::vector<int> expected_lead = {0, 1, 3, 4, 6, 7};
+  std::vector<uint8_t> blob, plain;
+  ASSERT_TRUE(EncodeClipValues(values, frames, links, {}, &blob).ok());
+  ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), {}, &plain).ok());
+  EXPECT_LE(blob.size(), plain.size() + 8);  // a few bytes of runs in the channel table
+  std::vector<float> back;
+  CodecInfo info;
+  ASSERT_TRUE(DecodeClipValues(blob, &back, &info).ok());
+  EXPECT_TRUE(SameBits(back, values));
+
+  const float sentinel = Bits(0x7FC0BEEFu);
+  std::vector<uint8_t> scratch(info.scratch_bytes);
+  const auto expect_lead_only = [&](const std::vector<uint8_t>& b, uint32_t first, uint32_t count) {
+    std::vector<float> out(size_t{count} * channels, sentinel);
+    const Status s = DecodeFramesJob{b, first, count, out, scratch, true}.Run();
+    ASSERT_TRUE(s.ok()) << s.message();
+    for (uint32_t f = 0; f < count; ++f) {
+      for (int c = 0; c < channels; ++c) {
+        const bool written = c == 10 || std::find(expected_lead.begin(), expected_lead.end(), c) !=
+                                            expected_lead.end();
+        const float want = written ? values[size_t{first + f} * channels + c] : sentinel;
+        ASSERT_EQ(std::memcmp(&out[size_t{f} * channels + c], &want, 4), 0)
+            << "frame " << first + f << " channel " << c << " of " << first << "+" << count;
+      }
+    }
+  };
+  expect_lead_only(blob, 0, frames);
+  for (uint32_t first : {0u, 5u, 20u, 33u, 150u}) {
+    for (uint32_t count : {1u, 19u, 20u, 41u})
+      expect_lead_only(blob, first, std::min(count, frames - first));
+  }
+
+  // The last data byte (before the hash) holds the last block's raw bits of channel 11, the last
+  // channel coded: damaged, it changes a whole decode but not a lead-only one.
+  std::vector<uint8_t> damaged = blob;
+  damaged[damaged.size() - 9] ^= 0xFF;
+  expect_lead_only(damaged, 0, frames);
+  std::vector<float> whole(values.size());
+  const Status s = DecodeFramesJob{damaged, 0, frames, whole, scratch}.Run();
+  EXPECT_TRUE(!s.ok() || !SameBits(whole, values));
+
+  // The runs end the channel table: lead 0-1, not 2, lead 3-4, not 5, lead 6-7 (the constant 10
+  // joins the trailing run). Moved so that 7 stays lead and its parent 4 does not: damaged.
+  const uint32_t table_end = 28 + GetLE32(blob, 24);
+  const std::vector<uint8_t> runs(blob.begin() + table_end - 6, blob.begin() + table_end);
+  ASSERT_EQ(runs, (std::vector<uint8_t>{5, 2, 1, 2, 1, 2}));
+  std::vector<uint8_t> moved = blob;
+  moved[table_end - 3] = 1, moved[table_end - 2] = 2;  // lead 3, not 4-5
+  const uint64_t h = dbformat::Hash64(std::span(moved).first(moved.size() - 8));
+  std::memcpy(moved.data() + moved.size() - 8, &h, 8);
+  const Status bad = DecodeClipValues(moved, &back);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.message().find("lead channel 7 links to channel 4 outside the lead"),
+            std::string::npos)
+      << bad.message();
 }
 
 TEST(Codec, RejectsBadInput) {

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <random>
 
 #include "mocapdb/runtime/motion_index.h"
@@ -131,6 +133,43 @@ TEST(Features, LargeSkeletonsGiveTheSameFeatures) {
   ASSERT_TRUE((FeatureJob{&small, &fs, a, out_small, scratch, {}}).Run().ok());
   ASSERT_TRUE((FeatureJob{&large, &fl, b, out_large, scratch, {}}).Run().ok());
   EXPECT_EQ(out_small, out_large);
+}
+
+// FeatureChannels names every channel FeatureJob reads: the others may hold anything (a
+// lead-only decode leaves them as they were) and the features keep their bits.
+TEST(Features, FeatureChannelsAreAllTheyRead) {
+  const Skeleton sk = Humanoid(kMixamoNames);
+  FeatureJoints joints;
+  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
+  const std::vector<uint8_t> read = FeatureChannels(sk, joints);
+  ASSERT_EQ(read.size(), sk.channel_count());
+  // Unread: the rotations of both feet, the head and both hands (their positions are their
+  // parents' business); every channel above them is read.
+  std::vector<uint8_t> expected(sk.channel_count(), 1);
+  for (const char* name : {"LeftFoot", "RightFoot", "Head", "LeftHand", "RightHand"}) {
+    const int j = sk.FindJoint(name);
+    ASSERT_GE(j, 0) << name;
+    for (uint32_t c = sk.channel_begin[j]; c < sk.channel_begin[j + 1]; ++c) expected[c] = 0;
+  }
+  EXPECT_EQ(read, expected);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> angle(-50, 50);
+  std::vector<float> a(size_t{4} * sk.channel_count());
+  for (float& v : a) v = angle(rng);
+  std::vector<float> b = a;
+  for (size_t i = 0; i < b.size(); ++i) {
+    if (!read[i % sk.channel_count()]) b[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+  std::vector<float> fa(4 * kFeatureDims), fb(4 * kFeatureDims);
+  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, a, fa, scratch, {}}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&sk, &joints, b, fb, scratch, {}}).Run().ok());
+  EXPECT_EQ(std::memcmp(fa.data(), fb.data(), fa.size() * sizeof(float)), 0);
+  // Past the joints FeatureJob plans for, it computes every joint: every channel is read.
+  Skeleton large = Humanoid(kMixamoNames);
+  for (int i = 0; i < 600; ++i) large.AddJoint("Prop" + std::to_string(i), 0, {1, 2, 3}, kYXZ);
+  ASSERT_TRUE(FindFeatureJoints(large, kNoOverride, &joints).ok());
+  EXPECT_EQ(FeatureChannels(large, joints), std::vector<uint8_t>(large.channel_count(), 1));
 }
 
 // A frame list picks frames of the values in its order (repeats allowed), as if each were run on

@@ -228,6 +228,41 @@ bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const
   return true;
 }
 
+void WriteLeadRuns(std::span<const uint8_t> lead, std::vector<uint8_t>* out) {
+  if (std::all_of(lead.begin(), lead.end(), [](uint8_t l) { return l != 0; })) {
+    out->push_back(0);
+    return;
+  }
+  std::vector<uint64_t> runs;
+  bool state = true;
+  uint64_t run = 0;
+  for (const uint8_t l : lead) {
+    if ((l != 0) != state) runs.push_back(run), run = 0, state = !state;
+    ++run;
+  }
+  if (state) runs.push_back(run);  // a trailing run of non-lead channels is implied
+  PutVarint(out, runs.size());
+  for (const uint64_t r : runs) PutVarint(out, r);
+}
+
+bool ReadLeadRuns(const uint8_t** p, const uint8_t* end, uint32_t channels,
+                  ChannelHeader* headers) {
+  uint64_t count = 0;
+  if (!GetVarint(p, end, &count) || count > uint64_t{channels} + 1) return false;
+  if (count == 0) {
+    for (uint32_t c = 0; c < channels; ++c) headers[c].lead = true;
+    return true;
+  }
+  uint64_t c = 0;
+  for (uint64_t i = 0; i < count; ++i) {
+    uint64_t run = 0;
+    if (!GetVarint(p, end, &run) || run > channels - c) return false;
+    for (const uint64_t stop = c + run; c < stop; ++c) headers[c].lead = i % 2 == 0;
+  }
+  for (; c < channels; ++c) headers[c].lead = false;
+  return true;
+}
+
 Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout) {
   if (blob.size() < kFixedHeaderBytes + kHashBytes) {
     return Status::Error("compressed clip: " + std::to_string(blob.size()) +

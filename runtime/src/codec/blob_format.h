@@ -13,8 +13,9 @@
 namespace mocapdb::runtime::codec {
 
 constexpr uint32_t kTag = 0x4344434Du;  // "MCDC"
-// 3: static rANS for lengths and flags; 4: two rANS states; 5: clip-wide models, coded restarts
-constexpr uint16_t kVersion = 5;
+// 3: static rANS for lengths and flags; 4: two rANS states; 5: clip-wide models, coded restarts;
+// 6: lead channels coded first in each block
+constexpr uint16_t kVersion = 6;
 constexpr size_t kFixedHeaderBytes = 28;  // then channel table, block index, data, hash
 constexpr size_t kHashBytes = 8;
 constexpr uint32_t kMaxChannels = CodecLimits::kMaxChannels;
@@ -140,6 +141,7 @@ struct ChannelHeader {
   int64_t ref = 0;  // index of frame 0 (constant channels: their only value)
   uint8_t default_choice = 0;
   uint8_t start_length = 0;  // median residual length: the running average at a restart
+  bool lead = true;          // in the part of each block that DecodeFramesJob::lead_only decodes
   uint8_t nibbles[kModelNibbles] = {};
   ChannelModels models;  // built from the nibbles
 };
@@ -233,6 +235,15 @@ void WriteChannelHeader(const ChannelHeader& h, bool uses_shared, int channel, T
 bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const ClipModels& clip,
                        TableCursor* cursor, ChannelHeader* h);
 
+// The lead channels, after the channel entries: a varint R, then R varint lengths of runs of
+// channels that alternate lead and not lead, starting with lead (a run may be 0); channels past
+// the last run are not lead. R = 0: every channel is lead (the blob has no split). Constants may
+// be marked either way (they are not in the blocks): the encoder marks them as the channel before
+// them, so that they extend its run.
+void WriteLeadRuns(std::span<const uint8_t> lead, std::vector<uint8_t>* out);
+// Sets headers[c].lead; false for damaged bytes (runs past the channel count, or past the table).
+bool ReadLeadRuns(const uint8_t** p, const uint8_t* end, uint32_t channels, ChannelHeader* headers);
+
 // The parsed fixed part of a blob.
 struct BlobLayout {
   CodecInfo info;
@@ -254,7 +265,8 @@ struct BlobLayout {
 // clip, decoded one after another through the same scratch (playback, streaming), parse it once.
 struct ParsedTable {
   uint64_t magic;  // kParsedMagic once the headers after it are complete
-  uint32_t channel_count, table_bytes, varying_count, pad;
+  uint32_t channel_count, table_bytes, varying_count;
+  uint32_t lead_count;  // the first lead_count varying channels of the order are the lead ones
   StaticModel restart;  // the clip's restart-length model
   bool Holds(const BlobLayout& L) const {
     return magic == kParsedMagic && channel_count == L.info.channel_count &&

@@ -145,16 +145,36 @@ Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* tabl
     return Status::Error("compressed clip is damaged: clip models of the channel table");
   }
   BuildModelFromNibbles(clip.restart, kRestartSymbols, &parsed->restart);
-  uint32_t varying_count = 0, constant_count = 0;
   TableCursor cursor;
   for (uint32_t c = 0; c < C; ++c) {
     if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), clip, &cursor, &headers[c])) {
       return Status::Error("compressed clip is damaged: channel table entry " + std::to_string(c));
     }
+  }
+  if (!ReadLeadRuns(&p, table_end, C, headers)) {
+    return Status::Error("compressed clip is damaged: lead channels of the channel table");
+  }
+  // Varying lead channels, the other varying ones, then the constants (from the end). A lead
+  // channel's prediction may only read lead channels or constants: the lead part decodes alone.
+  uint32_t lead_count = 0, varying_count = 0, constant_count = 0;
+  for (uint32_t c = 0; c < C; ++c) {
+    const ChannelHeader& h = headers[c];
+    if (h.ns.system == System::kConstant) continue;
+    for (const int32_t link : {h.parent, h.sibling}) {
+      if (h.lead && link >= 0 && !headers[link].lead &&
+          headers[link].ns.system != System::kConstant) {
+        return Status::Error("compressed clip is damaged: lead channel " + std::to_string(c) +
+                             " links to channel " + std::to_string(link) + " outside the lead");
+      }
+    }
+    lead_count += h.lead;
+  }
+  for (uint32_t c = 0, lead_at = 0, other_at = lead_count; c < C; ++c) {
     if (headers[c].ns.system == System::kConstant) {
       order[C - 1 - constant_count++] = c;
     } else {
-      order[varying_count++] = c;
+      order[headers[c].lead ? lead_at++ : other_at++] = c;
+      ++varying_count;
     }
   }
   if (p != table_end) return Status::Error("compressed clip is damaged: channel table size");
@@ -162,7 +182,7 @@ Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* tabl
   parsed->channel_count = C;
   parsed->table_bytes = L.table_bytes;
   parsed->varying_count = varying_count;
-  parsed->pad = 0;
+  parsed->lead_count = lead_count;
   parsed->magic = ParsedTable::kParsedMagic;
   return Status::Ok();
 }
@@ -197,6 +217,7 @@ Status DecodeFramesJob::Run() const {
   }
   const uint32_t varying_count = parsed->varying_count;
   const uint32_t constant_count = C - varying_count;
+  const uint32_t decoded_count = lead_only ? parsed->lead_count : varying_count;
 
   const uint32_t last = first_frame + frame_count;
   for (uint32_t b = first_frame / B; b * B < last; ++b) {
@@ -215,15 +236,23 @@ Status DecodeFramesJob::Run() const {
       const uint32_t bits_of_value = static_cast<uint32_t>(headers[c].ref);
       for (uint32_t f = f0; f < f1; ++f) std::memcpy(&frames.at(f, c), &bits_of_value, 4);
     }
-    for (uint32_t i = 0; i < varying_count; ++i) {
+    // The lead channels come first in each block's streams: a lead-only job stops after them.
+    for (uint32_t i = 0; i < decoded_count; ++i) {
       const uint32_t c = order[i];
       if (Status s = DecodeChannel(L, headers[c], parsed->restart, c, frames, rc, bits); !s.ok())
         return s;
     }
     if (!inside) {
       const uint32_t from = std::max(f0, first_frame), to = std::min(f1, last);
-      std::memcpy(output.data() + size_t{from - first_frame} * C, &frames.at(from, 0),
-                  size_t{to - from} * C * sizeof(float));
+      float* dst = output.data() + size_t{from - first_frame} * C;
+      if (decoded_count == varying_count) {
+        std::memcpy(dst, &frames.at(from, 0), size_t{to - from} * C * sizeof(float));
+      } else {  // only what was decoded: the other channels of output stay as they were
+        for (uint32_t f = from; f < to; ++f, dst += C) {
+          for (uint32_t i = 0; i < decoded_count; ++i) dst[order[i]] = frames.at(f, order[i]);
+          for (uint32_t i = C - constant_count; i < C; ++i) dst[order[i]] = frames.at(f, order[i]);
+        }
+      }
     }
   }
   return Status::Ok();

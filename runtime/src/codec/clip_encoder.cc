@@ -63,6 +63,8 @@ struct Encoder {
   ClipModels clip_models;         // the restart model and the shared length model
   StaticModel restart_model;
   std::vector<bool> uses_shared;  // per channel: codes its lengths with the shared model
+  std::vector<uint8_t> lead;      // per channel: in the lead part (empty: no split)
+  std::vector<uint32_t> order;    // varying channels as each block codes them: lead ones first
   RansEncoder rc;                 // reused by every block
   CodecStats stats;
 
@@ -397,6 +399,32 @@ struct Encoder {
     }
   }
 
+  // The lead part: the requested channels and, as the decoder must have them first, every
+  // varying channel their predictions may read (links point to lower channels, so one pass from
+  // the top closes the set). Constants are outside the blocks: each is marked as the channel
+  // before it, to extend that channel's run in the table.
+  void SplitLead() {
+    order.clear();
+    if (!links->lead.empty()) {
+      lead.assign(links->lead.begin(), links->lead.end());
+      for (uint32_t c = channels; c-- > 0;) {
+        if (!lead[c] || !varying(c)) continue;
+        for (const int32_t link : {links->parent[c], links->sibling[c]}) {
+          if (link >= 0) lead[size_t(link)] = 1;
+        }
+      }
+      for (uint32_t c = 0; c < channels; ++c) {
+        if (!varying(c)) lead[c] = c > 0 ? lead[c - 1] : 1;
+      }
+      for (uint32_t c = 0; c < channels; ++c) {
+        if (varying(c) && lead[c]) order.push_back(c);
+      }
+    }
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (varying(c) && (lead.empty() || !lead[c])) order.push_back(c);
+    }
+  }
+
   void EncodeBlock(uint32_t b, std::vector<uint8_t>* rans_bytes, std::vector<uint8_t>* raw_bytes) {
     BitWriter bits(raw_bytes);
     std::vector<int32_t> avg(channels, 0);
@@ -408,8 +436,7 @@ struct Encoder {
     const uint32_t t = static_cast<uint32_t>(options.cluster_frames);
     const uint32_t f_end = std::min(frames, (b + 1) * block_frames);
     // Channel-major: each channel's frames of the block in one run, as the decoder reads them.
-    for (uint32_t c = 0; c < channels; ++c) {
-      if (!varying(c)) continue;
+    for (const uint32_t c : order) {
       for (uint32_t f = b * block_frames; f < f_end; ++f) {
         if (f % t == 0) {
           const int ch = choice[size_t{f / t} * channels + c];
@@ -456,7 +483,9 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
                         const ChannelLinks& links, const CodecOptions& options,
                         std::vector<uint8_t>* blob, CodecStats* stats) {
   const size_t channels = links.parent.size();
-  if (links.sibling.size() != channels) return Status::Error("codec: link arrays differ in size");
+  if (links.sibling.size() != channels || (!links.lead.empty() && links.lead.size() != channels)) {
+    return Status::Error("codec: link arrays differ in size");
+  }
   if (channels > kMaxChannels || frame_count > kMaxFrames) {
     return Status::Error("codec: " + std::to_string(frame_count) + " frames x " +
                          std::to_string(channels) + " channels is over the limits");
@@ -494,6 +523,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
   e.ChoosePredictors();
   e.ComputeResiduals();
   e.TrainModels();
+  e.SplitLead();
 
   const uint32_t blocks = (frame_count + e.block_frames - 1) / e.block_frames;
   std::vector<uint8_t> table, data;
@@ -501,6 +531,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
   TableCursor cursor;
   for (uint32_t c = 0; c < e.channels; ++c)
     WriteChannelHeader(e.headers[c], e.uses_shared[c], static_cast<int>(c), &cursor, &table);
+  WriteLeadRuns(e.lead, &table);
   std::vector<uint32_t> rans_offsets, raw_offsets;
   std::vector<uint8_t> raw;
   for (uint32_t b = 0; b < blocks; ++b) {
@@ -567,10 +598,12 @@ void CodecStats::Add(const CodecStats& o) {
 }
 
 Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,
-                  CodecStats* stats) {
+                  CodecStats* stats, std::span<const uint8_t> lead) {
   if (Status s = clip.Validate(); !s.ok()) return s;
-  return EncodeClipValues(clip.values, static_cast<uint32_t>(clip.frame_count),
-                          ChannelLinks::FromSkeleton(clip.skeleton), options, blob, stats);
+  ChannelLinks links = ChannelLinks::FromSkeleton(clip.skeleton);
+  links.lead.assign(lead.begin(), lead.end());
+  return EncodeClipValues(clip.values, static_cast<uint32_t>(clip.frame_count), links, options,
+                          blob, stats);
 }
 
 }  // namespace mocapdb::runtime

@@ -50,6 +50,11 @@ struct CodecInfo {
 struct ChannelLinks {
   std::vector<int32_t> parent;
   std::vector<int32_t> sibling;
+  // Per channel, nonzero for a channel that readers want without the others (the ones a
+  // search's features read: FeatureChannels). These and every channel their predictions read
+  // are coded first in each block, so that DecodeFramesJob::lead_only stops after them. Empty:
+  // no split (every channel is lead).
+  std::vector<uint8_t> lead;
   static ChannelLinks FromSkeleton(const Skeleton& skeleton);
 };
 
@@ -70,8 +75,9 @@ struct CodecStats {
 Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
                         const ChannelLinks& links, const CodecOptions& options,
                         std::vector<uint8_t>* blob, CodecStats* stats = nullptr);
+// `lead`: ChannelLinks::lead (empty: no split).
 Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,
-                  CodecStats* stats = nullptr);
+                  CodecStats* stats = nullptr, std::span<const uint8_t> lead = {});
 
 // Checks tag, version, sizes and hash, and reads the header.
 Status ReadCodecInfo(std::span<const uint8_t> blob, CodecInfo* info);
@@ -90,6 +96,11 @@ struct DecodeFramesJob {
   uint32_t frame_count = 0;
   std::span<float> output;
   std::span<uint8_t> scratch;
+  // Only the lead channels (ChannelLinks::lead, with the channels their predictions read) and
+  // the constant channels are written; the other channels of output keep what they held. The
+  // other channels' data is not even read, so this costs about their share less. A blob without
+  // a split decodes whole.
+  bool lead_only = false;
   Status Run() const;
 };
 

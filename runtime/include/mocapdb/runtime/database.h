@@ -87,6 +87,12 @@ class Database {
   Status ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const;
   // The clip's decoded values (frame-major), through the cache.
   Status DecodedClip(uint32_t clip, std::shared_ptr<const std::vector<float>>* values) const;
+  // The same with only the channels its features read (feature_joints(); the baker codes them
+  // first in each block) and the constants decoded, the others 0: what a search needs, for about
+  // two thirds of the work on the Bandai skeletons. Through the same cache (a whole decode
+  // already there serves); clips baked without the split decode whole.
+  Status DecodedFeatureChannels(uint32_t clip,
+                                std::shared_ptr<const std::vector<float>>* values) const;
   // The restart block holding `frame`, decoded alone (about one restart interval of work),
   // through the same cache: its frames from *first_frame on. What streaming playback uses.
   Status DecodedBlock(uint32_t clip, uint32_t frame,
@@ -105,7 +111,11 @@ class Database {
   Database() = default;
   Status ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* out) const;
   Status Parse(const std::string& path);
-  // Cache keys: clip in the low 32 bits, restart block + 1 above (0: the whole clip).
+  // Cache keys: clip in the low 32 bits, restart block + 1 above (0: the whole clip), the top
+  // bit for the feature channels only.
+  static constexpr uint64_t kFeatureChannelsKey = uint64_t{1} << 63;
+  Status DecodeWhole(uint32_t clip, bool lead_only,
+                     std::shared_ptr<const std::vector<float>>* values) const;
   bool CacheLookup(uint64_t key, std::shared_ptr<const std::vector<float>>* values) const;
   void CacheInsert(uint64_t key, std::shared_ptr<const std::vector<float>> decoded,
                    std::shared_ptr<const std::vector<float>>* values) const;

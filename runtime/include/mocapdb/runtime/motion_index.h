@@ -49,6 +49,11 @@ struct FeatureJob {
   Status Run() const;
 };
 
+// Per channel of the skeleton, 1 where FeatureJob reads it (every channel of the joints above
+// the feature joints, the translation channels of those), else 0: the baker codes these first
+// (ChannelLinks::lead), so a search decodes only them.
+std::vector<uint8_t> FeatureChannels(const Skeleton& skeleton, const FeatureJoints& joints);
+
 // The features of one pose from its joints' global transforms (kFeatureDims floats to `out`).
 void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
                    float* out);
