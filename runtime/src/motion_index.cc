@@ -195,8 +195,8 @@ JointRecipe MakeRecipe(const Skeleton& sk, int joint, uint8_t what) {
 }
 
 // One joint's model-space transform from its parent's. Only the translation of a kPosition joint
-// is written (FrameFeatures reads nothing else of it); Euler rotations are built as products of
-// elementary rotation matrices in channel order, the rotation LocalTransform composes as
+// is written (FrameFeatures reads nothing else of it); Euler rotations multiply the parent's
+// rotation by each elementary rotation in channel order, the rotation LocalTransform composes as
 // quaternions, without the quaternion products and the conversion to a matrix.
 void ApplyRecipe(const Skeleton& sk, const JointRecipe& r, std::span<const float> frame,
                  std::span<Eigen::Affine3f> globals) {
@@ -212,7 +212,9 @@ void ApplyRecipe(const Skeleton& sk, const JointRecipe& r, std::span<const float
     if (r.translation_channel[k] >= 0) t[k] = frame[size_t(r.translation_channel[k])];
   }
   if (r.what == kTransform) {
-    Eigen::Matrix3f m = Eigen::Matrix3f::Identity();
+    // The parent's rotation times each elementary rotation in turn: no 3x3 product at the end.
+    Eigen::Matrix3f m =
+        parent < 0 ? Eigen::Matrix3f::Identity() : Eigen::Matrix3f(globals[parent].linear());
     for (int i = 0; i < r.rotations; ++i) {
       const float a = frame[r.rotation_channel[i]] * (std::numbers::pi_v<float> / 180.0f);
       const float cs = std::cos(a), sn = std::sin(a);
@@ -222,7 +224,7 @@ void ApplyRecipe(const Skeleton& sk, const JointRecipe& r, std::span<const float
       m.col(u) = cu * cs + cv * sn;
       m.col(v) = cv * cs - cu * sn;
     }
-    g.linear() = parent < 0 ? m : Eigen::Matrix3f(globals[parent].linear() * m);
+    g.linear() = m;
   }
   g.translation() =
       parent < 0 ? t
