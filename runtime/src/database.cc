@@ -294,18 +294,12 @@ Status Database::DecodeWhole(uint32_t clip, bool lead_only,
   if (CacheLookup(whole, values) || (lead_only && CacheLookup(key, values))) return Status::Ok();
   std::vector<uint8_t> blob;
   if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
+  auto decoded = std::make_shared<std::vector<float>>();
   CodecInfo info;
-  Status s = ReadCodecInfo(blob, &info);
-  if (!s.ok()) return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
-  if (s = CheckDecoded(clip, info); !s.ok()) return s;
-  // Zeroed: a lead-only decode leaves the other channels as they are.
-  auto decoded =
-      std::make_shared<std::vector<float>>(size_t{info.frame_count} * info.channel_count);
-  std::vector<uint8_t> scratch(info.scratch_bytes);
-  const DecodeFramesJob job{blob, 0, info.frame_count, *decoded, scratch, lead_only};
-  if (s = job.Run(); !s.ok()) {
+  if (Status s = DecodeClipValues(blob, decoded.get(), &info, lead_only); !s.ok()) {
     return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
   }
+  if (Status s = CheckDecoded(clip, info); !s.ok()) return s;
   CacheInsert(key, std::move(decoded), values);
   return Status::Ok();
 }

@@ -538,7 +538,7 @@ Status FeatureStore::Build(const Database& db, FeatureStore* out) {
   for (uint32_t c = 0; c < db.clips().size(); ++c) {
     const DatabaseClip& clip = db.clips()[c];
     if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;
-    if (Status s = DecodeClipValues(blob, &values, nullptr); !s.ok()) {
+    if (Status s = DecodeClipValues(blob, &values, nullptr, /*lead_only=*/true); !s.ok()) {
       return Status::Error(clip.name + ": " + s.message());
     }
     const Skeleton& skeleton = db.skeletons()[clip.skeleton];

@@ -134,6 +134,27 @@ TEST_F(AssetsDatabase, FeatureChannelsGiveTheFeaturesOfTheWholeClip) {
   EXPECT_GT(left_out, 0u);  // the bake split the channels
 }
 
+// The feature store (motion matching) decodes only the feature channels too: its curves are
+// those of the whole clips, bit for bit.
+TEST_F(AssetsDatabase, FeatureStoreHoldsTheCurvesOfTheWholeClips) {
+  const auto db = Open();
+  runtime::FeatureStore store;
+  ASSERT_TRUE(runtime::FeatureStore::Build(*db, &store).ok());
+  ASSERT_EQ(store.clip_count(), db->clips().size());
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    const runtime::DatabaseClip& clip = db->clips()[i];
+    const runtime::Skeleton& sk = db->skeletons()[clip.skeleton];
+    std::shared_ptr<const std::vector<float>> whole;
+    ASSERT_TRUE(db->DecodedClip(i, &whole).ok());
+    std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+    std::vector<float> curve;
+    ASSERT_TRUE(runtime::SampledFeatures(sk, db->feature_joints()[clip.skeleton], *whole,
+                                         clip.frame_time, store.period(), scratch, &curve)
+                    .ok());
+    EXPECT_TRUE(runtime::SameBits(curve, store.curve(i))) << clip.name;
+  }
+}
+
 TEST_F(AssetsDatabase, CacheStaysWithinItsBudget) {
   const size_t budget = 200 * 1024;
   const auto db = Open(budget);

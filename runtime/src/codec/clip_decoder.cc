@@ -269,13 +269,13 @@ Status ReadCodecInfo(std::span<const uint8_t> blob, CodecInfo* info) {
   return Status::Ok();
 }
 
-Status DecodeClipValues(std::span<const uint8_t> blob, std::vector<float>* values,
-                        CodecInfo* info) {
+Status DecodeClipValues(std::span<const uint8_t> blob, std::vector<float>* values, CodecInfo* info,
+                        bool lead_only) {
   CodecInfo local;
   if (Status s = ReadCodecInfo(blob, &local); !s.ok()) return s;
   std::vector<uint8_t> scratch(local.scratch_bytes);
   values->assign(size_t{local.frame_count} * local.channel_count, 0.0f);
-  DecodeFramesJob job{blob, 0, local.frame_count, *values, scratch};
+  DecodeFramesJob job{blob, 0, local.frame_count, *values, scratch, lead_only};
   if (Status s = job.Run(); !s.ok()) return s;
   if (info != nullptr) *info = local;
   return Status::Ok();

@@ -104,8 +104,9 @@ struct DecodeFramesJob {
   Status Run() const;
 };
 
-// Convenience: validates and decodes a whole blob into values (allocates).
+// Convenience: validates and decodes a whole blob into values (allocates; lead_only as in
+// DecodeFramesJob, the other channels 0).
 Status DecodeClipValues(std::span<const uint8_t> blob, std::vector<float>* values,
-                        CodecInfo* info = nullptr);
+                        CodecInfo* info = nullptr, bool lead_only = false);
 
 }  // namespace mocapdb::runtime

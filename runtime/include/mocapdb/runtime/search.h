@@ -141,9 +141,9 @@ class DecodedStore {
   std::vector<std::vector<float>> values_;
 };
 
-// The feature curve of every clip at the reference rate, computed once (each clip decoded
-// once): what a game keeps in memory to match against, 15 floats a frame (1/9 of the decoded
-// Bandai clips). Read-only once built; any number of searchers may share one.
+// The feature curve of every clip at the reference rate, computed once (each clip's feature
+// channels decoded once): what a game keeps in memory to match against, 15 floats a frame (1/9
+// of the decoded Bandai clips). Read-only once built; any number of searchers may share one.
 class FeatureStore {
  public:
   static Status Build(const Database& db, FeatureStore* out);
