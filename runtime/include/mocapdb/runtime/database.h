@@ -89,7 +89,7 @@ class Database {
   Status DecodedClip(uint32_t clip, std::shared_ptr<const std::vector<float>>* values) const;
   // The same with only the channels its features read (feature_joints(); the baker codes them
   // first in each block) and the constants decoded, the others 0: what a search needs, for about
-  // two thirds of the work on the Bandai skeletons. Through the same cache (a whole decode
+  // 70% of the work on the Bandai skeletons (codec_bench). Through the same cache (a whole decode
   // already there serves); clips baked without the split decode whole.
   Status DecodedFeatureChannels(uint32_t clip,
                                 std::shared_ptr<const std::vector<float>>* values) const;
