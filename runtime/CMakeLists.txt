@@ -10,6 +10,7 @@ add_library(mocapdb_runtime
   src/codec/clip_encoder.cc
   src/codec/number_system.cc
   src/kinematics.cc
+  src/features.cc
   src/motion_index.cc
   src/matcher.cc
   src/sampling.cc

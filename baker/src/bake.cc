@@ -81,7 +81,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       return out;
     }
     std::vector<float> features(size_t(clip.frame_count) * runtime::kFeatureDims);
-    std::vector<Eigen::Affine3f> scratch(clip.skeleton.joint_count());
+    std::vector<runtime::FeatureLanes> scratch(clip.skeleton.joint_count());
     if (Status s =
             runtime::FeatureJob{&clip.skeleton, &joints, clip.values, features, scratch, {}}.Run();
         !s.ok()) {

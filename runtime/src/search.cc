@@ -64,7 +64,7 @@ Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
   const auto slice =
       values.subspan(size_t(range.begin) * channels, size_t(end - range.begin) * channels);
   out->features.resize(size_t(end - range.begin) * kFeatureDims);
-  std::vector<Eigen::Affine3f> scratch(skeleton.joint_count());
+  std::vector<FeatureLanes> scratch(skeleton.joint_count());
   if (Status s = FeatureJob{&skeleton, &joints, slice, out->features, scratch, {}}.Run(); !s.ok()) {
     return s;
   }
@@ -495,7 +495,7 @@ Status ResampleCurve(std::span<const float> curve, double frame_time, double per
 
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
-                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out, uint32_t step) {
+                       std::span<FeatureLanes> scratch, std::vector<float>* out, uint32_t step) {
   const size_t channels = skeleton.channel_count();
   if (channels == 0 || values.size() % channels != 0 || !(period > 0)) {
     return Status::Error("features: values are not whole frames");
@@ -534,7 +534,7 @@ Status FeatureStore::Build(const Database& db, FeatureStore* out) {
   out->boxes_.assign(db.clips().size() * 2 * kFeatureDims, 0.0f);
   std::vector<uint8_t> blob;
   std::vector<float> values;
-  std::vector<Eigen::Affine3f> scratch;
+  std::vector<FeatureLanes> scratch;
   for (uint32_t c = 0; c < db.clips().size(); ++c) {
     const DatabaseClip& clip = db.clips()[c];
     if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;

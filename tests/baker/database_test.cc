@@ -124,7 +124,7 @@ TEST_F(AssetsDatabase, FeatureChannelsGiveTheFeaturesOfTheWholeClip) {
     }
     std::vector<float> from_part(size_t(clip.frame_count) * runtime::kFeatureDims);
     std::vector<float> from_whole(from_part.size());
-    std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+    std::vector<runtime::FeatureLanes> scratch(sk.joint_count());
     ASSERT_TRUE((runtime::FeatureJob{&sk, &joints, *part, from_part, scratch, {}}).Run().ok());
     ASSERT_TRUE((runtime::FeatureJob{&sk, &joints, *whole, from_whole, scratch, {}}).Run().ok());
     EXPECT_TRUE(runtime::SameBits(from_part, from_whole)) << clip.name;
@@ -146,7 +146,7 @@ TEST_F(AssetsDatabase, FeatureStoreHoldsTheCurvesOfTheWholeClips) {
     const runtime::Skeleton& sk = db->skeletons()[clip.skeleton];
     std::shared_ptr<const std::vector<float>> whole;
     ASSERT_TRUE(db->DecodedClip(i, &whole).ok());
-    std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+    std::vector<runtime::FeatureLanes> scratch(sk.joint_count());
     std::vector<float> curve;
     ASSERT_TRUE(runtime::SampledFeatures(sk, db->feature_joints()[clip.skeleton], *whole,
                                          clip.frame_time, store.period(), scratch, &curve)

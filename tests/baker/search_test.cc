@@ -67,7 +67,7 @@ std::vector<SearchHit> Reference(const Database& db, const Query& q, const Searc
     const DatabaseClip& clip = db.clips()[c];
     const Skeleton& sk = db.skeletons()[clip.skeleton];
     std::vector<float> full(size_t(clip.frame_count) * kFeatureDims);
-    std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+    std::vector<runtime::FeatureLanes> scratch(sk.joint_count());
     const FeatureJob job{&sk, &db.feature_joints()[clip.skeleton], *values, full, scratch, {}};
     EXPECT_TRUE(job.Run().ok());
     const std::vector<float> curve = sample(full, clip.frame_time);

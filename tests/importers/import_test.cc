@@ -130,7 +130,7 @@ void ExpectFeatureJoints(const std::string& file, const std::array<const char*, 
     EXPECT_EQ(sk.joint_names[f.effectors[e]], names[e]) << file;
   }
   std::vector<float> features(size_t(clips[0].clip.frame_count) * runtime::kFeatureDims);
-  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  std::vector<runtime::FeatureLanes> scratch(sk.joint_count());
   ASSERT_TRUE(
       (runtime::FeatureJob{&sk, &f, clips[0].clip.values, features, scratch, {}}).Run().ok());
   // FeatureJob computes only the joints the features need, Euler rotations as matrices: the

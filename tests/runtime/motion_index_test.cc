@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "mocapdb/runtime/motion_index.h"
@@ -101,7 +103,7 @@ TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
   std::vector<float> b = a;  // the same pose, moved and turned about the vertical axis
   b[0] += 250, b[2] -= 120, b[3] += 73;
   std::vector<float> fa(kFeatureDims), fb(kFeatureDims);
-  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  std::vector<FeatureLanes> scratch(sk.joint_count());
   ASSERT_TRUE((FeatureJob{&sk, &joints, a, fa, scratch, {}}).Run().ok());
   ASSERT_TRUE((FeatureJob{&sk, &joints, b, fb, scratch, {}}).Run().ok());
   for (int k = 0; k < kFeatureDims; ++k) EXPECT_NEAR(fa[k], fb[k], 1e-3) << k;
@@ -129,7 +131,7 @@ TEST(Features, LargeSkeletonsGiveTheSameFeatures) {
   for (float& v : a) v = angle(rng);
   for (size_t c = 0; c < b.size(); ++c) b[c] = c < a.size() ? a[c] : angle(rng);
   std::vector<float> out_small(kFeatureDims), out_large(kFeatureDims);
-  std::vector<Eigen::Affine3f> scratch(large.joint_count());
+  std::vector<FeatureLanes> scratch(large.joint_count());
   ASSERT_TRUE((FeatureJob{&small, &fs, a, out_small, scratch, {}}).Run().ok());
   ASSERT_TRUE((FeatureJob{&large, &fl, b, out_large, scratch, {}}).Run().ok());
   EXPECT_EQ(out_small, out_large);
@@ -161,7 +163,7 @@ TEST(Features, FeatureChannelsAreAllTheyRead) {
     if (!read[i % sk.channel_count()]) b[i] = std::numeric_limits<float>::quiet_NaN();
   }
   std::vector<float> fa(4 * kFeatureDims), fb(4 * kFeatureDims);
-  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  std::vector<FeatureLanes> scratch(sk.joint_count());
   ASSERT_TRUE((FeatureJob{&sk, &joints, a, fa, scratch, {}}).Run().ok());
   ASSERT_TRUE((FeatureJob{&sk, &joints, b, fb, scratch, {}}).Run().ok());
   EXPECT_EQ(std::memcmp(fa.data(), fb.data(), fa.size() * sizeof(float)), 0);
@@ -184,7 +186,7 @@ TEST(Features, FrameListPicksFrames) {
   std::vector<float> values(frames * sk.channel_count());
   for (float& v : values) v = angle(rng);
   std::vector<float> all(frames * kFeatureDims);
-  std::vector<Eigen::Affine3f> scratch(sk.joint_count());
+  std::vector<FeatureLanes> scratch(sk.joint_count());
   ASSERT_TRUE((FeatureJob{&sk, &joints, values, all, scratch, {}}).Run().ok());
   const std::vector<uint32_t> pick = {4, 0, 4, 2};
   std::vector<float> picked(pick.size() * kFeatureDims);
@@ -201,6 +203,91 @@ TEST(Features, FrameListPicksFrames) {
   EXPECT_NE(s.message().find("frame 5 past the values' 5"), std::string::npos) << s.message();
   std::vector<float> small(kFeatureDims);
   EXPECT_FALSE((FeatureJob{&sk, &joints, values, small, scratch, pick}).Run().ok());
+}
+
+// FeatureJob runs kFeatureLanes frames at once: a frame's features are the same bits whatever
+// lane it lands in and however many frames share its job (a tail of fewer frames repeats the
+// last one), so the search's sampled curves match the baker's.
+TEST(Features, EveryFrameGetsTheSameBitsInAnyLane) {
+  const Skeleton sk = Humanoid(kMixamoNames);
+  FeatureJoints joints;
+  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> angle(-400, 400);
+  const uint32_t frames = 3 * kFeatureLanes - 3;
+  std::vector<float> values(frames * sk.channel_count());
+  for (float& v : values) v = angle(rng);
+  values[5] = 1e7f;  // a rotation past the exact reduction: libm's path in one lane only
+  std::vector<FeatureLanes> scratch(sk.joint_count());
+  std::vector<float> all(frames * kFeatureDims);
+  ASSERT_TRUE((FeatureJob{&sk, &joints, values, all, scratch, {}}).Run().ok());
+  std::vector<uint32_t> reversed;
+  for (uint32_t f = frames; f-- > 0;) reversed.push_back(f);
+  std::vector<float> back(frames * kFeatureDims), one(kFeatureDims);
+  ASSERT_TRUE((FeatureJob{&sk, &joints, values, back, scratch, reversed}).Run().ok());
+  for (uint32_t f = 0; f < frames; ++f) {
+    const std::vector<uint32_t> alone = {f};
+    ASSERT_TRUE((FeatureJob{&sk, &joints, values, one, scratch, alone}).Run().ok());
+    for (int k = 0; k < kFeatureDims; ++k) {
+      const float want = all[f * kFeatureDims + k];
+      EXPECT_EQ(std::bit_cast<uint32_t>(one[k]), std::bit_cast<uint32_t>(want)) << f << " " << k;
+      EXPECT_EQ(std::bit_cast<uint32_t>(back[(frames - 1 - f) * kFeatureDims + k]),
+                std::bit_cast<uint32_t>(want))
+          << f << " " << k;
+    }
+  }
+  EXPECT_NE(all[0], all[kFeatureDims]);  // frames differ
+}
+
+// The rotations' sines and cosines: within a few float ulp of the exact values over many turns
+// and at every quadrant boundary (where a reduction in radians loses most), exact at the
+// multiples of 90 degrees; past 2^22 degrees, and for non-finite angles, libm's.
+TEST(Features, SinCosDegreesIsAccurateEverywhere) {
+  std::vector<float> angles = {0.0f,       -0.0f,       1e-30f,    -1e-20f, 45.0f,
+                               -45.0f,     89.99999f,   90.0f,     180.0f,  -270.0f,
+                               359.99997f, 1e5f + 0.5f, 4194303.5f};
+  for (int q = -16; q <= 16; ++q) {
+    const float b = 45.0f * float(q);
+    angles.push_back(std::nextafter(b, -1e9f)), angles.push_back(std::nextafter(b, 1e9f));
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> wide(-3600, 3600);
+  for (int i = 0; i < 20000; ++i) angles.push_back(wide(rng));
+  while (angles.size() % kFeatureLanes != 0) angles.push_back(0.0f);
+  float s[kFeatureLanes], c[kFeatureLanes];
+  double worst = 0;
+  for (size_t i = 0; i < angles.size(); i += kFeatureLanes) {
+    SinCosDegrees(&angles[i], s, c);
+    for (int l = 0; l < kFeatureLanes; ++l) {
+      const double d = angles[i + size_t(l)];
+      const double r = std::fmod(d, 360.0) * (std::numbers::pi / 180.0);
+      const double ws = std::sin(r), wc = std::cos(r);
+      // Relative to the value, with the absolute floor of a float near 1 (2^-24).
+      const double es = std::fabs(s[l] - ws) / (std::fabs(ws) + 6e-8);
+      const double ec = std::fabs(c[l] - wc) / (std::fabs(wc) + 6e-8);
+      worst = std::max({worst, es, ec});
+      ASSERT_LT(es, 2.5e-7) << d;
+      ASSERT_LT(ec, 2.5e-7) << d;
+    }
+  }
+  EXPECT_GT(worst, 0.0);  // not exact everywhere: the comparison compares
+  const float exact[kFeatureLanes] = {0, 90, 180, 270, -90, -180, 360, 720};
+  SinCosDegrees(exact, s, c);
+  const float want_s[kFeatureLanes] = {0, 1, 0, -1, -1, 0, 0, 0};
+  const float want_c[kFeatureLanes] = {1, 0, -1, 0, 0, -1, 1, 1};
+  for (int l = 0; l < kFeatureLanes; ++l) {
+    EXPECT_EQ(s[l], want_s[l]) << exact[l];
+    EXPECT_EQ(c[l], want_c[l]) << exact[l];
+  }
+  const float inf = std::numeric_limits<float>::infinity();
+  const float odd[kFeatureLanes] = {1e7f, -3e9f, 4194304.0f, inf, -inf, std::nanf(""), 10, 20};
+  SinCosDegrees(odd, s, c);
+  for (int l = 0; l < 6; ++l) {
+    const float a = odd[l] * (std::numbers::pi_v<float> / 180.0f);
+    EXPECT_EQ(std::bit_cast<uint32_t>(s[l]), std::bit_cast<uint32_t>(std::sin(a))) << odd[l];
+    EXPECT_EQ(std::bit_cast<uint32_t>(c[l]), std::bit_cast<uint32_t>(std::cos(a))) << odd[l];
+  }
+  EXPECT_NEAR(s[6], std::sin(10 * std::numbers::pi / 180), 1e-7);  // lanes beside them are kept
 }
 
 TEST(MotionIndex, EigenvaluesOfAKnownCovariance) {

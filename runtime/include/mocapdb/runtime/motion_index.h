@@ -34,17 +34,32 @@ Status FindFeatureJoints(const Skeleton& skeleton,
                          const std::array<std::string, kEndEffectorCount>& overrides,
                          FeatureJoints* out);
 
+// FeatureJob's working memory for one joint: its model-space transform in kFeatureLanes frames
+// at once, one array per matrix entry (rotation[3 * column + row], translation[row]), so that
+// the kinematics run as loops over frames (SIMD).
+constexpr int kFeatureLanes = 8;
+struct FeatureLanes {
+  float rotation[9][kFeatureLanes];
+  float translation[3][kFeatureLanes];
+};
+
+// sin and cos of kFeatureLanes angles in degrees, as FeatureJob computes its rotations: reduced
+// exactly by quarter turns, then polynomials, within a few ulp of the exact values and the same
+// bits on every build (IEEE operations only); angles of 2^22 degrees and more, and non-finite
+// ones, as std::sin and std::cos of their radians.
+void SinCosDegrees(const float* degrees, float* sines, float* cosines);
+
 // Features of a range of frames: for each frame, the five positions relative to the root joint,
 // in a frame whose y is up (the skeleton's +Y) and whose x points to the body's left (from
 // right hip to left hip, projected on the ground), so a motion has the same features wherever it
 // happens and whichever way it faces. Output: 15 floats per frame computed. Scratch: joint_count
-// affines.
+// FeatureLanes.
 struct FeatureJob {
   const Skeleton* skeleton = nullptr;
   const FeatureJoints* joints = nullptr;
   std::span<const float> values;  // frame-major channel values
   std::span<float> output;
-  std::span<Eigen::Affine3f> scratch;
+  std::span<FeatureLanes> scratch;
   std::span<const uint32_t> frames;  // the frames of `values` to compute, in order; empty: all
   Status Run() const;
 };

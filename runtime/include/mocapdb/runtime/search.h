@@ -67,8 +67,7 @@ Status ResampleCurve(std::span<const float> curve, double frame_time, double per
 // step-th of those samples (0, step, 2 step, ...).
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
-                       std::span<Eigen::Affine3f> scratch, std::vector<float>* out,
-                       uint32_t step = 1);
+                       std::span<FeatureLanes> scratch, std::vector<float>* out, uint32_t step = 1);
 
 enum class SearchMethod : uint8_t {
   kProposed,    // group filter, clip filter, decode the candidates, DTW
@@ -214,7 +213,7 @@ class Searcher {
   double reference_frame_time_;
   std::vector<Candidate> candidates_;
   std::vector<float> features_, query_features_, shorter_, longer_;
-  std::vector<Eigen::Affine3f> transforms_;
+  std::vector<FeatureLanes> transforms_;
   std::shared_ptr<const std::vector<float>> decoded_;
   float box_[2 * kFeatureDims], query_box_[2 * kFeatureDims];
   DtwScratch dtw_;
