@@ -245,19 +245,25 @@ double BoxBoundJob::Run() const {
   };
   BoxBoundScratch& s = *scratch;
   s.sums.assign(groups, 0.0);
+  // The windows' last start: a compared sample meets only the part of the other curve that the
+  // windows' bands reach, and only that part gets distances.
+  const uint32_t last_start = starts(groups - 1).second;
   if (clip_longer) {
     // Compared query sample i meets clip samples W + st * j, |i - j| <= r: the boxes over them.
     for (uint32_t i = 0; i < n; ++i) {
-      SquaredDistances<false>(&query[size_t(i) * st * D], 1, boxes->upper.data(),
-                              boxes->lower.data(), S, S, &s);  // query sample i to every box
       const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
+      const uint32_t first = before / L, count = (last_start + after) / L - first + 1;
+      SquaredDistances<false>(&query[size_t(i) * st * D], 1, boxes->upper.data() + first,
+                              boxes->lower.data() + first, S, count,
+                              &s);  // query sample i to the boxes it reaches
       AddSlidingMinima(
           s.distance.data(), groups,
           [&](uint32_t g) {
             const auto [w0, w1] = starts(g);
-            return std::pair<uint32_t, uint32_t>{(w0 + before) / L, (w1 + after) / L};
+            return std::pair<uint32_t, uint32_t>{(w0 + before) / L - first,
+                                                 (w1 + after) / L - first};
           },
-          1.0, s.sums.data(), s.queue, S);
+          1.0, s.sums.data(), s.queue, count);
       if (reached(i)) return limit;
     }
   } else {
@@ -269,16 +275,17 @@ double BoxBoundJob::Run() const {
     for (uint32_t b = 0; b < S; ++b) {
       const uint32_t k0 = (b * L + st - 1) / st, k1 = std::min(n - 1, (b * L + L - 1) / st);
       if (k0 > k1) continue;  // no compared sample in this box
-      SquaredDistances<true>(s.points.data(), mq, &boxes->upper[b], &boxes->lower[b], S, mq,
-                             &s);  // every query sample to box b
       const uint32_t before = st * (k0 > r ? k0 - r : 0), after = st * std::min(n - 1, k1 + r);
+      const uint32_t count = last_start + after - before + 1;
+      SquaredDistances<true>(s.points.data() + before, mq, &boxes->upper[b], &boxes->lower[b], S,
+                             count, &s);  // the query samples box b reaches, to box b
       AddSlidingMinima(
           s.distance.data(), groups,
           [&](uint32_t g) {
             const auto [w0, w1] = starts(g);
-            return std::pair<uint32_t, uint32_t>{w0 + before, w1 + after};
+            return std::pair<uint32_t, uint32_t>{w0, w1 + after - before};
           },
-          double(k1 - k0 + 1), s.sums.data(), s.queue, mq);
+          double(k1 - k0 + 1), s.sums.data(), s.queue, count);
       if (reached(b)) return limit;
     }
   }
