@@ -99,17 +99,32 @@ void ApplyRecipe(const Skeleton& sk, const JointRecipe& r, const float* const* f
   FeatureLanes& g = scratch[size_t(r.joint)];
   const FeatureLanes* p = parent < 0 ? nullptr : &scratch[size_t(parent)];
   if (r.what == kTransform && r.rotations == JointRecipe::kGeneral) {
+    // The local matrices frame by frame (quaternions, scales), then the parent's times them
+    // across the lanes.
+    float local[12][L];  // rotation-scale 3 x 3 column-major, then translation
     for (int l = 0; l < L; ++l) {
-      const size_t channels = sk.channel_count();
-      Eigen::Affine3f m = ToMatrix(LocalTransform(sk, r.joint, {frames[l], channels}));
-      if (p != nullptr) {
-        Eigen::Affine3f pm = Eigen::Affine3f::Identity();
-        for (int k = 0; k < 9; ++k) pm.linear()(k % 3, k / 3) = p->rotation[k][l];
-        for (int k = 0; k < 3; ++k) pm.translation()[k] = p->translation[k][l];
-        m = pm * m;
+      const Eigen::Affine3f m =
+          ToMatrix(LocalTransform(sk, r.joint, {frames[l], size_t(sk.channel_count())}));
+      for (int k = 0; k < 9; ++k) local[k][l] = m.linear()(k % 3, k / 3);
+      for (int k = 0; k < 3; ++k) local[9 + k][l] = m.translation()[k];
+    }
+    if (p == nullptr) {
+      for (int k = 0; k < 9; ++k) std::copy_n(local[k], L, g.rotation[k]);
+      for (int k = 0; k < 3; ++k) std::copy_n(local[9 + k], L, g.translation[k]);
+      return;
+    }
+    for (int row = 0; row < 3; ++row) {
+      for (int col = 0; col < 4; ++col) {  // column 3: the translation
+        const float* x = local[3 * col];
+        const float* y = local[3 * col + 1];
+        const float* z = local[3 * col + 2];
+        float* out = col < 3 ? g.rotation[3 * col + row] : g.translation[row];
+        for (int l = 0; l < L; ++l) {
+          const float v = p->rotation[row][l] * x[l] + p->rotation[3 + row][l] * y[l] +
+                          p->rotation[6 + row][l] * z[l];
+          out[l] = col < 3 ? v : v + p->translation[row][l];
+        }
       }
-      for (int k = 0; k < 9; ++k) g.rotation[k][l] = m.linear()(k % 3, k / 3);
-      for (int k = 0; k < 3; ++k) g.translation[k][l] = m.translation()[k];
     }
     return;
   }
