@@ -38,6 +38,43 @@ void PoseFeatures(const float* origin, const float* left_hip, const float* right
   }
 }
 
+// The angle is reduced exactly in degrees (a multiple of 90 off, exact below 2^22), then
+// minimax polynomials on [-pi/4, pi/4] (Cephes' sinf and cosf), in a loop that vectorizes.
+// Inlined into the kinematics: the angles gathered from the frames then stay in registers (a
+// call would store them one by one and load them as vectors, which stalls).
+[[gnu::always_inline]] inline void SinCosLanes(const float* __restrict degrees,
+                                               float* __restrict sines, float* __restrict cosines) {
+  constexpr float kRadians = std::numbers::pi_v<float> / 180.0f;
+  constexpr float kExact = 4194304.0f;  // 2^22: q * 90 and d - q * 90 are exact below it
+  for (int l = 0; l < L; ++l) {
+    // 0 for the angles left to libm (NaN too), by a mask: a select would stop the SIMD.
+    const uint32_t keep = 0u - uint32_t(std::fabs(degrees[l]) < kExact);
+    const float d = std::bit_cast<float>(std::bit_cast<uint32_t>(degrees[l]) & keep);
+    const int q = int(d * (1.0f / 90.0f) + std::copysign(0.5f, d));  // nearest quarter turn
+    const float x = (d - float(q) * 90.0f) * kRadians;
+    const float z = x * x;
+    const float s = x + x * z * ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f);
+    const float c =
+        1.0f - 0.5f * z +
+        z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f);
+    // Quadrant q: odd ones swap sine and cosine, the sine is negated in quadrants 2 and 3, the
+    // cosine in 1 and 2 (bit operations, not branches: the loop stays SIMD).
+    const uint32_t swap = 0u - uint32_t(q & 1);
+    const uint32_t sb = std::bit_cast<uint32_t>(s), cb = std::bit_cast<uint32_t>(c);
+    sines[l] = std::bit_cast<float>(((cb & swap) | (sb & ~swap)) ^ (uint32_t(q & 2) << 30));
+    cosines[l] = std::bit_cast<float>(((sb & swap) | (cb & ~swap)) ^ (uint32_t((q + 1) & 2) << 30));
+  }
+  bool any_large = false;
+  for (int l = 0; l < L; ++l) any_large |= !(std::fabs(degrees[l]) < kExact);
+  if (!any_large) return;
+  for (int l = 0; l < L; ++l) {
+    if (!(std::fabs(degrees[l]) < kExact)) {
+      const float a = degrees[l] * kRadians;
+      sines[l] = std::sin(a), cosines[l] = std::cos(a);
+    }
+  }
+}
+
 // What a frame's features need of each joint: nothing, its position (the eight joints the
 // features read), or its whole transform (their ancestors).
 enum : uint8_t { kUnused = 0, kPosition = 1, kTransform = 2 };
@@ -148,7 +185,7 @@ void ApplyRecipe(const Skeleton& sk, const JointRecipe& r, const float* const* f
     for (int i = 0; i < r.rotations; ++i) {
       float degrees[L], sn[L], cs[L];
       for (int l = 0; l < L; ++l) degrees[l] = frames[l][r.rotation_channel[i]];
-      SinCosDegrees(degrees, sn, cs);
+      SinCosLanes(degrees, sn, cs);
       // m * R_k(a): only the two columns other than k change.
       const int u = r.columns[i][0], v = r.columns[i][1];
       for (int row = 0; row < 3; ++row) {
@@ -189,39 +226,8 @@ void LaneFeatures(std::span<const FeatureLanes> scratch, const FeatureJoints& f,
 
 }  // namespace
 
-// The angle is reduced exactly in degrees (a multiple of 90 off, exact below 2^22), then
-// minimax polynomials on [-pi/4, pi/4] (Cephes' sinf and cosf), in a loop that vectorizes.
-void SinCosDegrees(const float* __restrict degrees, float* __restrict sines,
-                   float* __restrict cosines) {
-  constexpr float kRadians = std::numbers::pi_v<float> / 180.0f;
-  constexpr float kExact = 4194304.0f;  // 2^22: q * 90 and d - q * 90 are exact below it
-  for (int l = 0; l < L; ++l) {
-    // 0 for the angles left to libm (NaN too), by a mask: a select would stop the SIMD.
-    const uint32_t keep = 0u - uint32_t(std::fabs(degrees[l]) < kExact);
-    const float d = std::bit_cast<float>(std::bit_cast<uint32_t>(degrees[l]) & keep);
-    const int q = int(d * (1.0f / 90.0f) + std::copysign(0.5f, d));  // nearest quarter turn
-    const float x = (d - float(q) * 90.0f) * kRadians;
-    const float z = x * x;
-    const float s = x + x * z * ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f);
-    const float c =
-        1.0f - 0.5f * z +
-        z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f);
-    // Quadrant q: odd ones swap sine and cosine, the sine is negated in quadrants 2 and 3, the
-    // cosine in 1 and 2 (bit operations, not branches: the loop stays SIMD).
-    const uint32_t swap = 0u - uint32_t(q & 1);
-    const uint32_t sb = std::bit_cast<uint32_t>(s), cb = std::bit_cast<uint32_t>(c);
-    sines[l] = std::bit_cast<float>(((cb & swap) | (sb & ~swap)) ^ (uint32_t(q & 2) << 30));
-    cosines[l] = std::bit_cast<float>(((sb & swap) | (cb & ~swap)) ^ (uint32_t((q + 1) & 2) << 30));
-  }
-  bool any_large = false;
-  for (int l = 0; l < L; ++l) any_large |= !(std::fabs(degrees[l]) < kExact);
-  if (!any_large) return;
-  for (int l = 0; l < L; ++l) {
-    if (!(std::fabs(degrees[l]) < kExact)) {
-      const float a = degrees[l] * kRadians;
-      sines[l] = std::sin(a), cosines[l] = std::cos(a);
-    }
-  }
+void SinCosDegrees(const float* degrees, float* sines, float* cosines) {
+  SinCosLanes(degrees, sines, cosines);
 }
 
 void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
