@@ -116,39 +116,48 @@ double AbandoningDtw(const float* a, const float* longer, uint32_t start, uint32
   return prev[n];
 }
 
-// The windows at `start` and `start + 1` at once, without row or column bounds (LB_Keogh off):
-// their cells are independent, so the two dependency chains (each cell waits on its left
+// The N windows at `start`, `start + 1`, ... at once, without row or column bounds (LB_Keogh
+// off): their cells are independent, so the N dependency chains (each cell waits on its left
 // neighbour's add and min) interleave. Each window is abandoned on its own rows, exactly as
-// AbandoningDtw would abandon it; the pair stops when both are. Rows need n + 1 entries each.
-template <int kDims>
-void AbandoningDtwPair(const float* a, const float* longer, uint32_t start, uint32_t n, int dims,
-                       int r, double limit, const DistanceRings& rings, double* prev_a,
-                       double* cur_a, double* prev_b, double* cur_b, double cost[2]) {
-  for (double* row : {prev_a, cur_a, prev_b, cur_b}) std::fill(row, row + n + 1, kInf);
-  prev_a[0] = prev_b[0] = 0;
-  bool alive_a = true, alive_b = true;
+// AbandoningDtw would abandon it; the group stops when all are. `rows` holds 2 N rows of n + 1
+// entries (each window's previous and current row).
+template <int kDims, int N>
+void AbandoningDtwGroup(const float* a, const float* longer, uint32_t start, uint32_t n, int dims,
+                        int r, double limit, const DistanceRings& rings, double* rows,
+                        double cost[N]) {
+  double* prev[N];
+  double* cur[N];
+  for (int g = 0; g < N; ++g) {
+    prev[g] = rows + size_t(2 * g) * (n + 1), cur[g] = prev[g] + (n + 1);
+  }
+  std::fill(rows, rows + size_t(2 * N) * (n + 1), kInf);
+  for (int g = 0; g < N; ++g) prev[g][0] = 0;
+  bool alive[N];
+  std::fill_n(alive, N, true);
   for (uint32_t i = 0; i < n; ++i) {
     const uint32_t lo = i > uint32_t(r) ? i - uint32_t(r) : 0;
     const uint32_t hi = std::min<uint32_t>(n - 1, i + uint32_t(r));
-    const double* d = rings.Row<kDims>(a, longer, dims, i, start + lo, start + hi + 2);
-    cur_a[lo] = cur_b[lo] = kInf;
-    double min_a = kInf, min_b = kInf, left_a = kInf, left_b = kInf;
+    const double* d = rings.Row<kDims>(a, longer, dims, i, start + lo, start + hi + N);
+    double row_min[N], left[N];
+    for (int g = 0; g < N; ++g) cur[g][lo] = kInf, row_min[g] = kInf, left[g] = kInf;
     for (uint32_t j = lo; j <= hi; ++j) {
-      left_a = d[(start + j) & rings.mask] + std::min(std::min(prev_a[j + 1], prev_a[j]), left_a);
-      left_b =
-          d[(start + 1 + j) & rings.mask] + std::min(std::min(prev_b[j + 1], prev_b[j]), left_b);
-      cur_a[j + 1] = left_a, cur_b[j + 1] = left_b;
-      min_a = std::min(min_a, left_a), min_b = std::min(min_b, left_b);
+      for (int g = 0; g < N; ++g) {
+        left[g] = d[(start + uint32_t(g) + j) & rings.mask] +
+                  std::min(std::min(prev[g][j + 1], prev[g][j]), left[g]);
+        cur[g][j + 1] = left[g];
+        row_min[g] = std::min(row_min[g], left[g]);
+      }
     }
-    if (i == 0) prev_a[0] = prev_b[0] = kInf;
-    alive_a = alive_a && min_a < limit;
-    alive_b = alive_b && min_b < limit;
-    if (!alive_a && !alive_b) break;
-    std::swap(prev_a, cur_a);
-    std::swap(prev_b, cur_b);
+    bool any = false;
+    for (int g = 0; g < N; ++g) {
+      if (i == 0) prev[g][0] = kInf;
+      alive[g] = alive[g] && row_min[g] < limit;
+      any = any || alive[g];
+      std::swap(prev[g], cur[g]);
+    }
+    if (!any) break;
   }
-  cost[0] = alive_a ? prev_a[n] : kInf;
-  cost[1] = alive_b ? prev_b[n] : kInf;
+  for (int g = 0; g < N; ++g) cost[g] = alive[g] ? prev[g][n] : kInf;
 }
 
 }  // namespace
@@ -174,12 +183,13 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
   const size_t long_values = size_t(m) * dims, short_values = size_t(n) * dims;
   s.upper.resize(long_values + short_values);
   s.lower.resize(long_values + short_values);
-  for (auto* row : {&s.row0, &s.row1, &s.row2, &s.row3}) row->resize(n + 1);
+  for (auto* row : {&s.row0, &s.row1}) row->resize(n + 1);
+  s.group_rows.resize(size_t(8) * (n + 1));
   s.terms.resize(n);
   s.cumulative_short.resize(n + 1);
   s.cumulative_long.resize(n + 1);
   uint32_t ring_width = 1;
-  while (ring_width < 2 * uint32_t(r) + 1) ring_width *= 2;
+  while (ring_width < 2 * uint32_t(r) + 4) ring_width *= 2;  // four windows' columns of a row
   const bool keep = size_t(n) * ring_width <= kRingBudget;
   s.ring.resize(keep ? size_t(n) * ring_width : ring_width);
   s.ring_next.resize(n);
@@ -262,19 +272,28 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
       limit = cost;
       best = {cost / double(n), window, n};
     };
-    // The next window too, when it passes LB_Kim (against the limit before this one's cost,
-    // which can only be higher: more work at worst, the same best window). The ring must hold
-    // both windows' columns of a row.
-    const uint32_t next = start + 1;
-    if (!lb_keogh && rings.mask >= 2 * uint32_t(r) + 1 && next + n <= m &&
-        !(hinted && next == uint32_t(hint)) && kim_of(next) < limit) {
-      ++c.windows;
-      double cost[2];
-      AbandoningDtwPair<kDims>(a, longer.data(), start, n, dims, r, limit, rings, s.row0.data(),
-                               s.row1.data(), s.row2.data(), s.row3.data(), cost);
-      record(start, cost[0]);
-      record(next, cost[1]);
-      ++start;
+    // The next windows too, as many of the next three as pass LB_Kim in a row (against the limit
+    // before this one's cost, which can only be higher: more work at worst, the same best
+    // window): four or two at once. The ring must hold all their columns of a row.
+    uint32_t more = 0;
+    while (!lb_keogh && more < 3 && rings.mask + 1 >= 2 * uint32_t(r) + 2 + more &&
+           start + more + 1 + n <= m && !(hinted && start + more + 1 == uint32_t(hint)) &&
+           kim_of(start + more + 1) < limit) {
+      ++more;
+    }
+    if (more >= 1) {
+      const int group = more == 3 ? 4 : 2;
+      c.windows += uint64_t(group - 1);
+      double cost[4];
+      if (group == 4) {
+        AbandoningDtwGroup<kDims, 4>(a, longer.data(), start, n, dims, r, limit, rings,
+                                     s.group_rows.data(), cost);
+      } else {
+        AbandoningDtwGroup<kDims, 2>(a, longer.data(), start, n, dims, r, limit, rings,
+                                     s.group_rows.data(), cost);
+      }
+      for (int g = 0; g < group; ++g) record(start + uint32_t(g), cost[g]);
+      start += uint32_t(group - 1);
       continue;
     }
     record(start, AbandoningDtw<kDims>(a, longer.data(), start, n, dims, r, limit,

@@ -89,8 +89,9 @@ struct DtwCounters {
 
 // Per-thread working memory of DtwMatchJob; grows to the largest curves seen, then stays.
 struct DtwScratch {
-  std::vector<float> upper, lower;             // envelopes: longer curve, then shorter curve
-  std::vector<double> row0, row1, row2, row3;  // DTW rows (two windows at once)
+  std::vector<float> upper, lower;  // envelopes: longer curve, then shorter curve
+  std::vector<double> row0, row1;   // DTW rows
+  std::vector<double> group_rows;   // two rows of each of up to four windows at once
   std::vector<double> terms, cumulative_short, cumulative_long;  // per-frame bound terms
   std::vector<uint32_t> queue;                                   // envelope computation
   std::vector<double> ring;         // frame distances kept across windows (dtw.cc)
