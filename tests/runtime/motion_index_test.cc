@@ -43,6 +43,23 @@ constexpr std::array<const char*, 11> kMixamoNames = {
     "Hips", "LeftUpLeg", "LeftFoot", "RightUpLeg", "RightFoot", "Spine",
     "Head", "LeftArm",   "LeftHand", "RightArm",   "RightHand"};
 
+// The feature joints of a skeleton whose names the heuristic knows.
+FeatureJoints JointsOf(const Skeleton& sk) {
+  FeatureJoints joints;
+  EXPECT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
+  return joints;
+}
+
+// `frames` frames of channel values drawn uniformly from [lo, hi] (the same for the same seed).
+std::vector<float> RandomFrames(const Skeleton& sk, size_t frames, float lo, float hi,
+                                unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> angle(lo, hi);
+  std::vector<float> values(frames * sk.channel_count());
+  for (float& v : values) v = angle(rng);
+  return values;
+}
+
 TEST(FeatureJoints, FindsJointsAcrossNamingConventions) {
   const std::array<std::array<const char*, 11>, 4> conventions = {{
       kMixamoNames,
@@ -93,12 +110,8 @@ TEST(FeatureJoints, OverridesAndClearErrors) {
 
 TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
   const Skeleton sk = Humanoid(kMixamoNames);
-  FeatureJoints joints;
-  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<float> angle(-40, 40);
-  std::vector<float> a(sk.channel_count());
-  for (float& v : a) v = angle(rng);
+  const FeatureJoints joints = JointsOf(sk);
+  std::vector<float> a = RandomFrames(sk, 1, -40, 40, 5);
   a[0] = 3, a[1] = 95, a[2] = -7;
   std::vector<float> b = a;  // the same pose, moved and turned about the vertical axis
   b[0] += 250, b[2] -= 120, b[3] += 73;
@@ -154,10 +167,7 @@ TEST(Features, FeatureChannelsAreAllTheyRead) {
     for (uint32_t c = sk.channel_begin[j]; c < sk.channel_begin[j + 1]; ++c) expected[c] = 0;
   }
   EXPECT_EQ(read, expected);
-  std::mt19937 rng(9);
-  std::uniform_real_distribution<float> angle(-50, 50);
-  std::vector<float> a(size_t{4} * sk.channel_count());
-  for (float& v : a) v = angle(rng);
+  const std::vector<float> a = RandomFrames(sk, 4, -50, 50, 9);
   std::vector<float> b = a;
   for (size_t i = 0; i < b.size(); ++i) {
     if (!read[i % sk.channel_count()]) b[i] = std::numeric_limits<float>::quiet_NaN();
@@ -178,13 +188,9 @@ TEST(Features, FeatureChannelsAreAllTheyRead) {
 // its own; a frame past the values is an error.
 TEST(Features, FrameListPicksFrames) {
   const Skeleton sk = Humanoid(kMixamoNames);
-  FeatureJoints joints;
-  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
-  std::mt19937 rng(9);
-  std::uniform_real_distribution<float> angle(-90, 90);
+  const FeatureJoints joints = JointsOf(sk);
   const size_t frames = 5;
-  std::vector<float> values(frames * sk.channel_count());
-  for (float& v : values) v = angle(rng);
+  const std::vector<float> values = RandomFrames(sk, frames, -90, 90, 9);
   std::vector<float> all(frames * kFeatureDims);
   std::vector<FeatureLanes> scratch(sk.joint_count());
   ASSERT_TRUE((FeatureJob{&sk, &joints, values, all, scratch, {}}).Run().ok());
@@ -210,13 +216,9 @@ TEST(Features, FrameListPicksFrames) {
 // last one), so the search's sampled curves match the baker's.
 TEST(Features, EveryFrameGetsTheSameBitsInAnyLane) {
   const Skeleton sk = Humanoid(kMixamoNames);
-  FeatureJoints joints;
-  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &joints).ok());
-  std::mt19937 rng(21);
-  std::uniform_real_distribution<float> angle(-400, 400);
+  const FeatureJoints joints = JointsOf(sk);
   const uint32_t frames = 3 * kFeatureLanes - 3;
-  std::vector<float> values(frames * sk.channel_count());
-  for (float& v : values) v = angle(rng);
+  std::vector<float> values = RandomFrames(sk, frames, -400, 400, 21);
   values[5] = 1e7f;  // a rotation past the exact reduction: libm's path in one lane only
   std::vector<FeatureLanes> scratch(sk.joint_count());
   std::vector<float> all(frames * kFeatureDims);
