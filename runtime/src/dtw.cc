@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace mocapdb::runtime {
 
@@ -60,26 +63,32 @@ void Cumulate(const double* terms, uint32_t n, double* cumulative) {
 // Frame distances between the short curve's frames (rows) and the long curve's (columns), kept
 // across the windows of one match: window `start` compares row i with columns start + [i - r,
 // i + r], so the next window needs one new column per row, not 2r + 1. Each row keeps the last
-// `mask + 1` columns it computed (a ring, at least 2r + 1 wide) and `next[i]`, the column after
+// `mask + 1` columns it computed (a ring, at least 2r + 8 wide) and `next[i]`, the column after
 // them. Windows must come in non-decreasing order of start between Reset calls. Without `keep`
 // (rings of every row would exceed kRingBudget) one ring serves every row, filled afresh.
+// A row's first kRingMirror entries are repeated after its end, so that the columns of
+// consecutive windows, `(c & mask) + g`, are contiguous in memory for g < kRingMirror.
 constexpr size_t kRingBudget = size_t{1} << 20;  // doubles: 8 MB of scratch at most
+constexpr uint32_t kRingMirror = 8;
 struct DistanceRings {
   double* ring;
   uint32_t* next;
   uint32_t mask;
   bool keep;
+  size_t Stride() const { return size_t(mask) + 1 + kRingMirror; }
   void Reset(uint32_t n) const { std::fill(next, next + n, 0u); }
   // Row i's distances to columns [from, to); returns the ring of row i (index column & mask).
   template <int kDims>
   const double* Row(const float* a, const float* longer, int dims, uint32_t i, uint32_t from,
                     uint32_t to) const {
-    double* row = keep ? ring + size_t(i) * (mask + 1) : ring;
+    double* row = keep ? ring + size_t(i) * Stride() : ring;
     // Columns before `from` are never asked for again; those from next[i] on are new.
     uint32_t c = keep ? std::max(next[i], from) : from;
     const float* ai = a + size_t(i) * dims;
     for (; c < to; ++c) {
-      row[c & mask] = detail::FrameDistanceT<kDims>(ai, longer + size_t(c) * dims, dims);
+      const uint32_t at = c & mask;
+      row[at] = detail::FrameDistanceT<kDims>(ai, longer + size_t(c) * dims, dims);
+      if (at < kRingMirror) row[at + mask + 1] = row[at];
     }
     next[i] = std::max(next[i], to);
     return row;
@@ -119,45 +128,70 @@ double AbandoningDtw(const float* a, const float* longer, uint32_t start, uint32
 // The N windows at `start`, `start + 1`, ... at once, without row or column bounds (LB_Keogh
 // off): their cells are independent, so the N dependency chains (each cell waits on its left
 // neighbour's add and min) interleave. Each window is abandoned on its own rows, exactly as
-// AbandoningDtw would abandon it; the group stops when all are. `rows` holds 2 N rows of n + 1
-// entries (each window's previous and current row).
+// AbandoningDtw would abandon it; the group stops when all are. `rows` holds 2 (n + 1) N
+// entries: the previous and the current row, the N windows' cells of a column side by side, so
+// that with SSE2 two windows take one instruction (the same IEEE operations in the same order:
+// the same costs, bit for bit).
 template <int kDims, int N>
 void AbandoningDtwGroup(const float* a, const float* longer, uint32_t start, uint32_t n, int dims,
                         int r, double limit, const DistanceRings& rings, double* rows,
                         double cost[N]) {
-  double* prev[N];
-  double* cur[N];
-  for (int g = 0; g < N; ++g) {
-    prev[g] = rows + size_t(2 * g) * (n + 1), cur[g] = prev[g] + (n + 1);
-  }
-  std::fill(rows, rows + size_t(2 * N) * (n + 1), kInf);
-  for (int g = 0; g < N; ++g) prev[g][0] = 0;
-  bool alive[N];
-  std::fill_n(alive, N, true);
-  for (uint32_t i = 0; i < n; ++i) {
+  static_assert(N % 2 == 0 && N <= int(kRingMirror), "pairs of windows, within the mirror");
+  double* prev = rows;
+  double* cur = rows + size_t(n + 1) * N;
+  std::fill(rows, rows + 2 * size_t(n + 1) * N, kInf);
+  std::fill_n(prev, N, 0.0);
+  unsigned alive = (1u << N) - 1;
+  for (uint32_t i = 0; i < n && alive != 0; ++i) {
     const uint32_t lo = i > uint32_t(r) ? i - uint32_t(r) : 0;
     const uint32_t hi = std::min<uint32_t>(n - 1, i + uint32_t(r));
     const double* d = rings.Row<kDims>(a, longer, dims, i, start + lo, start + hi + N);
-    double row_min[N], left[N];
-    for (int g = 0; g < N; ++g) cur[g][lo] = kInf, row_min[g] = kInf, left[g] = kInf;
+    std::fill_n(cur + size_t(lo) * N, N, kInf);
+    unsigned below = 0;  // the windows whose row minimum is below the limit
+#if defined(__SSE2__)
+    // std::min(x, y) is y < x ? y : x, which is _mm_min_pd(y, x): the same result for NaNs too.
+    constexpr int P = N / 2;
+    __m128d left[P], row_min[P], diag[P];
+    for (int p = 0; p < P; ++p) {
+      left[p] = row_min[p] = _mm_set1_pd(kInf);
+      diag[p] = _mm_loadu_pd(prev + size_t(lo) * N + 2 * p);
+    }
     for (uint32_t j = lo; j <= hi; ++j) {
+      const double* dj = d + ((start + j) & rings.mask);  // window g's column is dj[g]
+      const double* up_row = prev + size_t(j + 1) * N;
+      double* out = cur + size_t(j + 1) * N;
+      for (int p = 0; p < P; ++p) {
+        const __m128d up = _mm_loadu_pd(up_row + 2 * p);
+        const __m128d best = _mm_min_pd(left[p], _mm_min_pd(diag[p], up));
+        left[p] = _mm_add_pd(_mm_loadu_pd(dj + 2 * p), best);
+        _mm_storeu_pd(out + 2 * p, left[p]);
+        row_min[p] = _mm_min_pd(left[p], row_min[p]);
+        diag[p] = up;
+      }
+    }
+    const __m128d bound = _mm_set1_pd(limit);
+    for (int p = 0; p < P; ++p) {
+      below |= unsigned(_mm_movemask_pd(_mm_cmplt_pd(row_min[p], bound))) << (2 * p);
+    }
+#else
+    double left[N], row_min[N];
+    std::fill_n(left, N, kInf);
+    std::fill_n(row_min, N, kInf);
+    for (uint32_t j = lo; j <= hi; ++j) {
+      const double* dj = d + ((start + j) & rings.mask);
       for (int g = 0; g < N; ++g) {
-        left[g] = d[(start + uint32_t(g) + j) & rings.mask] +
-                  std::min(std::min(prev[g][j + 1], prev[g][j]), left[g]);
-        cur[g][j + 1] = left[g];
+        left[g] = dj[g] + std::min(std::min(prev[(j + 1) * N + g], prev[j * N + g]), left[g]);
+        cur[(j + 1) * N + g] = left[g];
         row_min[g] = std::min(row_min[g], left[g]);
       }
     }
-    bool any = false;
-    for (int g = 0; g < N; ++g) {
-      if (i == 0) prev[g][0] = kInf;
-      alive[g] = alive[g] && row_min[g] < limit;
-      any = any || alive[g];
-      std::swap(prev[g], cur[g]);
-    }
-    if (!any) break;
+    for (int g = 0; g < N; ++g) below |= unsigned(row_min[g] < limit) << g;
+#endif
+    if (i == 0) std::fill_n(prev, N, kInf);
+    alive &= below;
+    std::swap(prev, cur);
   }
-  for (int g = 0; g < N; ++g) cost[g] = alive[g] ? prev[g][n] : kInf;
+  for (int g = 0; g < N; ++g) cost[g] = (alive >> g) & 1 ? prev[size_t(n) * N + g] : kInf;
 }
 
 }  // namespace
@@ -184,14 +218,14 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
   s.upper.resize(long_values + short_values);
   s.lower.resize(long_values + short_values);
   for (auto* row : {&s.row0, &s.row1}) row->resize(n + 1);
-  s.group_rows.resize(size_t(8) * (n + 1));
+  s.group_rows.resize(size_t(16) * (n + 1));
   s.terms.resize(n);
   s.cumulative_short.resize(n + 1);
   s.cumulative_long.resize(n + 1);
   uint32_t ring_width = 1;
-  while (ring_width < 2 * uint32_t(r) + 4) ring_width *= 2;  // four windows' columns of a row
-  const bool keep = size_t(n) * ring_width <= kRingBudget;
-  s.ring.resize(keep ? size_t(n) * ring_width : ring_width);
+  while (ring_width < 2 * uint32_t(r) + 8) ring_width *= 2;  // eight windows' columns of a row
+  const bool keep = size_t(n) * (ring_width + kRingMirror) <= kRingBudget;
+  s.ring.resize((keep ? size_t(n) : 1) * (ring_width + kRingMirror));
   s.ring_next.resize(n);
   const DistanceRings rings{s.ring.data(), s.ring_next.data(), ring_width - 1, keep};
   rings.Reset(n);
@@ -272,20 +306,23 @@ WindowMatch MatchWindows(const DtwMatchJob& job) {
       limit = cost;
       best = {cost / double(n), window, n};
     };
-    // The next windows too, as many of the next three as pass LB_Kim in a row (against the limit
+    // The next windows too, as many of the next seven as pass LB_Kim in a row (against the limit
     // before this one's cost, which can only be higher: more work at worst, the same best
-    // window): four or two at once. The ring must hold all their columns of a row.
+    // window): eight, four or two at once. The ring must hold all their columns of a row.
     uint32_t more = 0;
-    while (!lb_keogh && more < 3 && rings.mask + 1 >= 2 * uint32_t(r) + 2 + more &&
+    while (!lb_keogh && more < 7 && rings.mask + 1 >= 2 * uint32_t(r) + 2 + more &&
            start + more + 1 + n <= m && !(hinted && start + more + 1 == uint32_t(hint)) &&
            kim_of(start + more + 1) < limit) {
       ++more;
     }
     if (more >= 1) {
-      const int group = more == 3 ? 4 : 2;
+      const int group = more == 7 ? 8 : more >= 3 ? 4 : 2;
       c.windows += uint64_t(group - 1);
-      double cost[4];
-      if (group == 4) {
+      double cost[8];
+      if (group == 8) {
+        AbandoningDtwGroup<kDims, 8>(a, longer.data(), start, n, dims, r, limit, rings,
+                                     s.group_rows.data(), cost);
+      } else if (group == 4) {
         AbandoningDtwGroup<kDims, 4>(a, longer.data(), start, n, dims, r, limit, rings,
                                      s.group_rows.data(), cost);
       } else {

@@ -91,7 +91,7 @@ struct DtwCounters {
 struct DtwScratch {
   std::vector<float> upper, lower;  // envelopes: longer curve, then shorter curve
   std::vector<double> row0, row1;   // DTW rows
-  std::vector<double> group_rows;   // two rows of each of up to four windows at once
+  std::vector<double> group_rows;   // two rows of up to eight windows at once
   std::vector<double> terms, cumulative_short, cumulative_long;  // per-frame bound terms
   std::vector<uint32_t> queue;                                   // envelope computation
   std::vector<double> ring;         // frame distances kept across windows (dtw.cc)
