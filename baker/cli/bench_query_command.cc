@@ -198,7 +198,9 @@ std::string Svg(const std::vector<SetResult>& sets) {
     if (s.evaluated) shown.push_back(&s);
   }
   const int w = 360, h = 320, pad = 50;
-  const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+  const char* colors[] = {"#d62728", "#1f77b4", "#2ca02c", "#9467bd",
+                          "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+  constexpr size_t kColors = sizeof colors / sizeof colors[0];
   std::string svg;
   char buf[512];
   std::snprintf(buf, sizeof buf,
@@ -242,11 +244,11 @@ std::string Svg(const std::vector<SetResult>& sets) {
       }
       std::snprintf(buf, sizeof buf,
                     "<polyline points=\"%s\" fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\"/>\n",
-                    points.c_str(), colors[c % 6]);
+                    points.c_str(), colors[c % kColors]);
       svg += buf;
       for (int k = 0; k < kRankDepth; ++k) {
         std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"/>\n",
-                      X(r.recall[k]), Y(r.precision[k]), colors[c % 6]);
+                      X(r.recall[k]), Y(r.precision[k]), colors[c % kColors]);
         svg += buf;
       }
     }
@@ -257,7 +259,7 @@ std::string Svg(const std::vector<SetResult>& sets) {
       std::snprintf(buf, sizeof buf,
                     "<rect x=\"%d\" y=\"%d\" width=\"12\" height=\"4\" fill=\"%s\"/>"
                     "<text x=\"%d\" y=\"%d\">%s</text>\n",
-                    pad + int(c % 3) * 260, h + 20 + int(c / 3) * 18, colors[c % 6],
+                    pad + int(c % 3) * 260, h + 20 + int(c / 3) * 18, colors[c % kColors],
                     pad + int(c % 3) * 260 + 18, h + 26 + int(c / 3) * 18,
                     XmlEscaped(shown[0]->configs[c].name).c_str());
       svg += buf;
@@ -413,6 +415,13 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     runtime::SearchOptions fast = ours;
     fast.clip_threshold = std::max(ours.clip_threshold, 0.75), fast.max_candidates = 20;
     configs.push_back({"proposed, fast (0.75, max 20)", fast});
+    // The paper times its method (Table 2) "with number of candidate clips = 5": the filters'
+    // five best scored clips decoded and matched.
+    if (ours.max_candidates == 0 || ours.max_candidates > 5) {
+      runtime::SearchOptions five = ours;
+      five.max_candidates = 5;
+      configs.push_back({"proposed, 5 candidates (Table 2)", five});
+    }
     // Thresholds 0 pass every clip with a finite score: the stored bounds alone, so the hits of
     // non-filtering (a bound never changes one) and what the bounds buy by themselves.
     runtime::SearchOptions exact = ours;

@@ -47,43 +47,57 @@ void AddSlidingMinima(const float* v, uint32_t groups, Range range, double weigh
 // of 15 float squares is off by less than 1e-6 relative.
 constexpr double kFloatMargin = 1e-5;
 
-// d[i] += (distance of value p_i from [lo_i, up_i])^2 for i < n, where either the values or the
-// intervals vary with i (kPointsVary) and the other is one scalar. Float arithmetic, four at a
-// time in SIMD: the bound's inner loop, hence kFloatMargin.
+// s->distance[i] = squared distance of point i from box i, i < n (dimension k of points and
+// boxes at k * point_step and k * box_step), where either the points vary with i (kPointsVary:
+// one box) or the boxes do (one point). Float arithmetic, in SIMD: the bound's inner loop, hence
+// kFloatMargin. Eight distances at a time are summed over the dimensions in registers, in
+// dimension order as the scalar tail sums them (two sums interleaved: one chain of 15 dependent
+// additions would leave the core waiting).
 template <bool kPointsVary>
-void AddSquaredGaps(const float* p, const float* up, const float* lo, uint32_t n, float* d) {
+void SquaredDistances(const float* points, size_t point_step, const float* upper,
+                      const float* lower, size_t box_step, uint32_t n, BoxBoundScratch* s) {
+  s->distance.resize(n);
+  float* d = s->distance.data();
   uint32_t i = 0;
 #if defined(__SSE2__)
   // GCC does not turn the max below into SIMD by itself (it honours NaNs); _mm_max_ps(v, 0) is
   // 0 for a NaN v, as the scalar loop.
   const __m128 zero = _mm_setzero_ps();
-  for (; i + 4 <= n; i += 4) {
-    const __m128 x = kPointsVary ? _mm_loadu_ps(p + i) : _mm_set1_ps(*p);
-    const __m128 u = kPointsVary ? _mm_set1_ps(*up) : _mm_loadu_ps(up + i);
-    const __m128 l = kPointsVary ? _mm_set1_ps(*lo) : _mm_loadu_ps(lo + i);
+  const auto gap = [&](int k, uint32_t at) {
+    const float* pk = points + size_t(k) * point_step;
+    const float* uk = upper + size_t(k) * box_step;
+    const float* lk = lower + size_t(k) * box_step;
+    const __m128 x = kPointsVary ? _mm_loadu_ps(pk + at) : _mm_set1_ps(*pk);
+    const __m128 u = kPointsVary ? _mm_set1_ps(*uk) : _mm_loadu_ps(uk + at);
+    const __m128 l = kPointsVary ? _mm_set1_ps(*lk) : _mm_loadu_ps(lk + at);
     const __m128 e = _mm_max_ps(_mm_max_ps(_mm_sub_ps(x, u), _mm_sub_ps(l, x)), zero);
-    _mm_storeu_ps(d + i, _mm_add_ps(_mm_loadu_ps(d + i), _mm_mul_ps(e, e)));
+    return _mm_mul_ps(e, e);
+  };
+  for (; i + 8 <= n; i += 8) {
+    __m128 a = zero, b = zero;
+    for (int k = 0; k < D; ++k) a = _mm_add_ps(a, gap(k, i)), b = _mm_add_ps(b, gap(k, i + 4));
+    _mm_storeu_ps(d + i, a);
+    _mm_storeu_ps(d + i + 4, b);
+  }
+  for (; i + 4 <= n; i += 4) {
+    __m128 a = zero;
+    for (int k = 0; k < D; ++k) a = _mm_add_ps(a, gap(k, i));
+    _mm_storeu_ps(d + i, a);
   }
 #endif
   for (; i < n; ++i) {
-    const float x = kPointsVary ? p[i] : *p;
-    // Inside the interval, or a NaN feature: no distance (NaN compares false).
-    const float above = x - (kPointsVary ? *up : up[i]), below = (kPointsVary ? *lo : lo[i]) - x;
-    const float e = above > 0.0f ? above : below > 0.0f ? below : 0.0f;
-    d[i] += e * e;
-  }
-}
-
-// s->distance[i] = squared distance of point i from box i, i < n, dimension by dimension
-// (dimension k of points and boxes at k * point_step and k * box_step), where either the points
-// vary with i (kPointsVary: one box) or the boxes do (one point).
-template <bool kPointsVary>
-void SquaredDistances(const float* points, size_t point_step, const float* upper,
-                      const float* lower, size_t box_step, uint32_t n, BoxBoundScratch* s) {
-  s->distance.assign(n, 0.0f);
-  for (int k = 0; k < D; ++k) {
-    AddSquaredGaps<kPointsVary>(points + size_t(k) * point_step, upper + size_t(k) * box_step,
-                                lower + size_t(k) * box_step, n, s->distance.data());
+    float sum = 0.0f;
+    for (int k = 0; k < D; ++k) {
+      const float x =
+          kPointsVary ? points[size_t(k) * point_step + i] : points[size_t(k) * point_step];
+      const float up = upper[size_t(k) * box_step + (kPointsVary ? 0 : i)];
+      const float lo = lower[size_t(k) * box_step + (kPointsVary ? 0 : i)];
+      // Inside the interval, or a NaN feature: no distance (NaN compares false).
+      const float above = x - up, below = lo - x;
+      const float e = above > 0.0f ? above : below > 0.0f ? below : 0.0f;
+      sum += e * e;
+    }
+    d[i] = sum;
   }
 }
 
