@@ -102,6 +102,9 @@ set_tests_properties(cli.bake_assets PROPERTIES FIXTURES_SETUP cli_db
 add_test(NAME cli.info_json COMMAND mocapdb info ${DB} --json)
 set_tests_properties(cli.info_json PROPERTIES FIXTURES_REQUIRED cli_db
   PASS_REGULAR_EXPRESSION "\"clips\": 24")
+add_test(NAME cli.info_feature_joints COMMAND mocapdb info ${DB})
+set_tests_properties(cli.info_feature_joints PROPERTIES FIXTURES_REQUIRED cli_db
+  PASS_REGULAR_EXPRESSION "features on left_hand 'LeftHand' right_hand 'RightHand' left_foot 'LeftFoot' right_foot 'RightFoot' head 'Head'")
 add_test(NAME cli.verify COMMAND mocapdb verify ${DB})
 set_tests_properties(cli.verify PROPERTIES FIXTURES_REQUIRED cli_db)
 add_test(NAME cli.extract_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB=$<TARGET_FILE:mocapdb>

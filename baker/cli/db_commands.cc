@@ -59,6 +59,20 @@ int RunInfo(const std::string& path, bool json) {
   nlohmann::json sections = nlohmann::json::object();
   for (const runtime::DatabaseSection& s : db->sections()) sections[TagName(s.tag)] = s.size;
   j["section_bytes"] = sections;
+  // The joints each skeleton's features are measured on: what the name heuristic, the
+  // structural fallback or the overrides chose at bake time.
+  static const char* kEffectorKeys[runtime::kEndEffectorCount] = {
+      "left_hand", "right_hand", "left_foot", "right_foot", "head"};
+  nlohmann::json skeletons = nlohmann::json::array();
+  for (size_t k = 0; k < db->skeletons().size(); ++k) {
+    const runtime::Skeleton& sk = db->skeletons()[k];
+    nlohmann::json row = {{"joints", sk.joint_count()}};
+    for (int e = 0; e < runtime::kEndEffectorCount; ++e) {
+      row[kEffectorKeys[e]] = sk.joint_names[db->feature_joints()[k].effectors[e]];
+    }
+    skeletons.push_back(row);
+  }
+  j["feature_joints"] = skeletons;
   if (json) {
     std::cout << j.dump(2) << "\n";
     return 0;
@@ -74,6 +88,13 @@ int RunInfo(const std::string& path, bool json) {
               static_cast<unsigned long long>(index_bytes),
               static_cast<unsigned long long>(SectionBytes(*db, f::kFeatureBounds)),
               static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
+  for (const nlohmann::json& sk : skeletons) {
+    std::printf("skeleton of %d joints, features on", sk["joints"].get<int>());
+    for (const char* key : kEffectorKeys) {
+      std::printf(" %s '%s'", key, sk[key].get<std::string>().c_str());
+    }
+    std::printf("\n");
+  }
   for (const runtime::DatabaseSection& s : db->sections()) {
     std::printf("  section %s %12llu bytes\n", TagName(s.tag).c_str(),
                 static_cast<unsigned long long>(s.size));

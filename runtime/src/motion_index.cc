@@ -6,6 +6,8 @@
 #include <cmath>
 #include <string>
 
+#include "mocapdb/runtime/kinematics.h"
+
 namespace mocapdb::runtime {
 namespace {
 
@@ -77,6 +79,138 @@ int ChildToward(const Skeleton& sk, int ancestor, int joint) {
   return joint;
 }
 
+// Follows a chain down while it does not branch: the joint where it splits (a hand with fingers,
+// a head with eyes) or its last joint.
+int ChainEnd(const std::vector<std::vector<int>>& children, int j) {
+  while (children[j].size() == 1) j = children[j][0];
+  return j;
+}
+
+// The side a chain's names give (-1 left, +1 right, 0 none), from its end up to `top`.
+int ChainSide(const Skeleton& sk, int top, int end) {
+  for (int j = end; j >= 0; j = sk.parents[j]) {
+    if (const int side = Side(sk.joint_names[j], Lower(sk.joint_names[j]), ""); side != 0) {
+      return side;
+    }
+    if (j == top) break;
+  }
+  return 0;
+}
+
+// Orders a pair of chain ends (their chains start at `tops`) as {left, right}: by their names
+// where they tell, else by the rest pose, taking the character to face +Z (glTF's convention, and
+// most BVH files') when its up axis is closer to Y than to Z, else -Y (Z-up tools).
+std::array<int, 2> LeftRight(const Skeleton& sk, const std::vector<Eigen::Vector3f>& pos,
+                             const Eigen::Vector3f& up, std::array<int, 2> tops,
+                             std::array<int, 2> ends) {
+  const int a = ChainSide(sk, tops[0], ends[0]), b = ChainSide(sk, tops[1], ends[1]);
+  bool a_right;
+  if (a != 0 && a != b) {
+    a_right = a > 0;
+  } else if (b != 0 && a == 0) {
+    a_right = b < 0;
+  } else {
+    const Eigen::Vector3f forward = std::abs(up.y()) >= std::abs(up.z())
+                                        ? Eigen::Vector3f::UnitZ()
+                                        : Eigen::Vector3f(-Eigen::Vector3f::UnitY());
+    a_right = (pos[ends[0]] - pos[ends[1]]).dot(forward.cross(up)) > 0;
+  }
+  return a_right ? std::array<int, 2>{ends[1], ends[0]} : std::array<int, 2>{ends[0], ends[1]};
+}
+
+// Where the names say nothing ("joint_7", "leg_joint_L_5"): a humanoid's tree splits into three or
+// more branches twice, at the hips (the legs and the spine) and at the chest (the arms and the
+// neck). The limbs are the pairs of branches with as many joints each (a tail or a neck has a
+// count of its own); the rest pose breaks ties, taking the spine (hips to chest) as up: the legs
+// end lowest, the arms farthest apart, the head highest of the chest's other branches. It also
+// gives the sides where the names do not, which only means something when the rest pose is a
+// standing one (BVH files whose joints all carry rotations often have rest offsets that are not).
+Status FindByStructure(const Skeleton& sk, FeatureJoints* out) {
+  const int n = sk.joint_count();
+  std::vector<std::vector<int>> children(n);
+  for (int j = 0; j < n; ++j) {
+    if (sk.parents[j] >= 0 && !(sk.joint_flags[j] & kJointEndSite)) {
+      children[sk.parents[j]].push_back(j);
+    }
+  }
+  std::vector<int> size(n, 1);  // joints in each subtree (children come after their parents)
+  for (int j = n - 1; j > 0; --j) {
+    if (sk.parents[j] >= 0) size[sk.parents[j]] += size[j];
+  }
+  // The hips: the shallowest joint with three or more branches. The chest: below it, the one
+  // with the largest subtree (arms and head; a foot with three toes has a small one).
+  int hips = -1, chest = -1;
+  for (int j = 0; j < n; ++j) {
+    if (children[j].size() >= 3 && (hips < 0 || Depth(sk, j) < Depth(sk, hips))) hips = j;
+  }
+  for (int j = 0; j < n && hips >= 0; ++j) {
+    if (children[j].size() < 3 || ChildToward(sk, hips, j) < 0) continue;
+    if (chest < 0 || size[j] > size[chest]) chest = j;
+  }
+  if (chest < 0) return Status::Error("no two joints where three branches meet (hips, chest)");
+  std::vector<JointTransform> rest(n);
+  for (int j = 0; j < n; ++j) {
+    rest[j] = {sk.rest_translations[j], sk.rest_rotations[j], sk.rest_scales[j]};
+  }
+  std::vector<Eigen::Affine3f> model(n);
+  if (Status s = LocalToModelJob{&sk, rest, model}.Run(); !s.ok()) return s;
+  std::vector<Eigen::Vector3f> pos(n);
+  for (int j = 0; j < n; ++j) pos[j] = model[j].translation();
+  Eigen::Vector3f up = pos[chest] - pos[hips];
+  if (!(up.norm() > 0)) return Status::Error("the chest is where the hips are in the rest pose");
+  up.normalize();
+
+  struct Branch {
+    int top, end, joints;
+    float height;
+  };
+  const auto branches_of = [&](int j, int skip) {
+    std::vector<Branch> found;
+    for (const int c : children[j]) {
+      if (c == skip) continue;
+      const int end = ChainEnd(children, c);
+      found.push_back({c, end, Depth(sk, end) - Depth(sk, c) + 1, up.dot(pos[end])});
+    }
+    return found;
+  };
+  // The pair of branches with as many joints each (where there is one) that scores lowest.
+  const auto pick_pair = [](const std::vector<Branch>& b, auto score) {
+    std::array<size_t, 2> best{0, 1};
+    float best_score = 0;
+    bool best_even = false, found = false;
+    for (size_t i = 0; i < b.size(); ++i) {
+      for (size_t k = i + 1; k < b.size(); ++k) {
+        const bool even = b[i].joints == b[k].joints;
+        const float sc = score(b[i], b[k]);
+        if (!found || (even && !best_even) || (even == best_even && sc < best_score)) {
+          best = {i, k}, best_score = sc, best_even = even, found = true;
+        }
+      }
+    }
+    return best;
+  };
+  const std::vector<Branch> legs = branches_of(hips, ChildToward(sk, hips, chest));
+  const std::vector<Branch> upper = branches_of(chest, -1);
+  const auto l =
+      pick_pair(legs, [](const Branch& a, const Branch& b) { return a.height + b.height; });
+  const auto a = pick_pair(
+      upper, [&](const Branch& x, const Branch& y) { return -(pos[x.end] - pos[y.end]).norm(); });
+  int head = -1;  // the highest of the chest's other branches
+  for (size_t i = 0; i < upper.size(); ++i) {
+    if (i != a[0] && i != a[1] && (head < 0 || upper[i].height > upper[head].height)) {
+      head = static_cast<int>(i);
+    }
+  }
+  const auto feet =
+      LeftRight(sk, pos, up, {legs[l[0]].top, legs[l[1]].top}, {legs[l[0]].end, legs[l[1]].end});
+  const auto hands = LeftRight(sk, pos, up, {upper[a[0]].top, upper[a[1]].top},
+                               {upper[a[0]].end, upper[a[1]].end});
+  out->effectors[kLeftHand] = hands[0], out->effectors[kRightHand] = hands[1];
+  out->effectors[kLeftFoot] = feet[0], out->effectors[kRightFoot] = feet[1];
+  out->effectors[kHead] = upper[head].end;
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status FindFeatureJoints(const Skeleton& sk,
@@ -85,6 +219,7 @@ Status FindFeatureJoints(const Skeleton& sk,
   static const char* kNames[kEndEffectorCount] = {"left hand", "right hand", "left foot",
                                                   "right foot", "head"};
   FeatureJoints f;
+  int unnamed = -1;  // the first effector neither an override nor the names give
   for (int e = 0; e < kEndEffectorCount; ++e) {
     int joint = -1;
     if (!overrides[e].empty()) {
@@ -100,12 +235,22 @@ Status FindFeatureJoints(const Skeleton& sk,
       joint = e <= kRightHand ? FindPart(sk, {"hand", "wrist"}, side)
                               : FindPart(sk, {"foot", "ankle", "toe"}, side);
     }
-    if (joint < 0) {
-      return Status::Error(std::string("feature joints: cannot find the ") + kNames[e] +
-                           " (looked for hand/wrist, foot/ankle/toe or head with a left/right "
-                           "marker); name it with an override");
-    }
+    if (joint < 0 && unnamed < 0) unnamed = e;
     f.effectors[e] = joint;
+  }
+  // Names or structure, not a mix of both: the five effectors then come from one reading of the
+  // skeleton (overrides still win).
+  if (unnamed >= 0) {
+    FeatureJoints structural;
+    if (Status s = FindByStructure(sk, &structural); !s.ok()) {
+      return Status::Error(std::string("feature joints: cannot find the ") + kNames[unnamed] +
+                           " (looked for hand/wrist, foot/ankle/toe or head with a left/right "
+                           "marker, and for a humanoid's branching: " +
+                           s.message() + "); name it with an override");
+    }
+    for (int e = 0; e < kEndEffectorCount; ++e) {
+      if (overrides[e].empty()) f.effectors[e] = structural.effectors[e];
+    }
   }
   f.root = f.effectors[0];
   for (int e = 1; e < kEndEffectorCount; ++e) f.root = CommonAncestor(sk, f.root, f.effectors[e]);

@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
 #include <filesystem>
+#include <set>
 
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/import.h"
@@ -176,6 +178,66 @@ TEST(FeatureJointsOnFiles, FoxRigNamesItsFrontPawsHands) {
   ExpectFeatureJoints(
       testing::SharedData("gltf/Fox.gltf"),
       {"b_LeftHand_011", "b_RightHand_08", "b_LeftFoot01_017", "b_RightFoot01_021", "b_Head_05"});
+}
+
+// Names that say nothing of hands and feet ("arm_joint_L_3"): found by the skeleton's branching.
+TEST(FeatureJointsOnFiles, RiggedFigureByItsStructure) {
+  MOCAPDB_REQUIRE_SHARED_DATA("gltf/RiggedFigure.gltf");
+  ExpectFeatureJoints(
+      testing::SharedData("gltf/RiggedFigure.gltf"),
+      {"arm_joint_L_3", "arm_joint_R_3", "leg_joint_L_5", "leg_joint_R_5", "neck_joint_2"});
+}
+
+TEST(FeatureJointsOnFiles, TwoJointsAreNoFigure) {
+  MOCAPDB_REQUIRE_SHARED_DATA("gltf/RiggedSimple.gltf");
+  std::vector<ImportedClip> clips;
+  ASSERT_TRUE(ImportFile(testing::SharedData("gltf/RiggedSimple.gltf"), {}, &clips).ok());
+  runtime::FeatureJoints f;
+  const Status s = runtime::FindFeatureJoints(clips[0].clip.skeleton, {}, &f);
+  EXPECT_NE(s.message().find("name it with an override"), std::string::npos) << s.message();
+}
+
+// The Bandai skeleton with its names blanked: its branching gives the hands and the head the
+// names give, the feet on the same legs (the toes, where those chains end) and so the same hips.
+// Its rest offsets are no standing pose (every joint carries rotations), so the sides are the
+// rest pose's guess: compared as pairs.
+TEST(FeatureJointsOnFiles, BandaiSkeletonWithoutNames) {
+  const std::string file = testing::SharedData("bandai1/dataset-1_walk_normal_001.bvh");
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai1/dataset-1_walk_normal_001.bvh");
+  std::vector<ImportedClip> clips;
+  ASSERT_TRUE(ImportFile(file, {}, &clips).ok());
+  runtime::Skeleton sk = clips[0].clip.skeleton;
+  runtime::FeatureJoints named, blank;
+  ASSERT_TRUE(runtime::FindFeatureJoints(sk, {}, &named).ok());
+  for (int j = 0; j < sk.joint_count(); ++j) sk.joint_names[j] = "joint" + std::to_string(j);
+  const Status s = runtime::FindFeatureJoints(sk, {}, &blank);
+  ASSERT_TRUE(s.ok()) << s.message();
+  const auto pair = [](int a, int b) { return std::minmax(a, b); };
+  using runtime::kLeftFoot, runtime::kLeftHand, runtime::kRightFoot, runtime::kRightHand;
+  EXPECT_EQ(blank.effectors[runtime::kHead], named.effectors[runtime::kHead]);
+  EXPECT_EQ(pair(blank.effectors[kLeftHand], blank.effectors[kRightHand]),
+            pair(named.effectors[kLeftHand], named.effectors[kRightHand]));
+  EXPECT_EQ(pair(sk.parents[blank.effectors[kLeftFoot]], sk.parents[blank.effectors[kRightFoot]]),
+            pair(named.effectors[kLeftFoot], named.effectors[kRightFoot]));
+  EXPECT_EQ(pair(blank.left_hip, blank.right_hip), pair(named.left_hip, named.right_hip));
+}
+
+// The fox with its names blanked: its spine runs forward, so the tail (three joints) ends
+// farther "down" than the hind feet; the legs are the pair with as many joints each (four).
+TEST(FeatureJointsOnFiles, FoxWithoutNamesTheTailIsNoLeg) {
+  MOCAPDB_REQUIRE_SHARED_DATA("gltf/Fox.gltf");
+  std::vector<ImportedClip> clips;
+  ASSERT_TRUE(ImportFile(testing::SharedData("gltf/Fox.gltf"), {}, &clips).ok());
+  runtime::Skeleton sk = clips[0].clip.skeleton;
+  const std::vector<std::string> names = sk.joint_names;
+  for (int j = 0; j < sk.joint_count(); ++j) sk.joint_names[j] = "joint" + std::to_string(j);
+  runtime::FeatureJoints f;
+  const Status s = runtime::FindFeatureJoints(sk, {}, &f);
+  ASSERT_TRUE(s.ok()) << s.message();
+  std::set<std::string> got;
+  for (const int e : f.effectors) got.insert(names[e]);
+  EXPECT_EQ(got, (std::set<std::string>{"b_LeftHand_011", "b_RightHand_08", "b_LeftFoot02_018",
+                                        "b_RightFoot02_022", "b_Head_05"}));
 }
 
 }  // namespace

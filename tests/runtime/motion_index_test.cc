@@ -96,14 +96,85 @@ TEST(FeatureJoints, PrefersTheJointClosestToTheRoot) {
   EXPECT_EQ(f.effectors[kLeftFoot], 2);
 }
 
-TEST(FeatureJoints, OverridesAndClearErrors) {
-  const Skeleton sk = Humanoid({"root", "a", "b", "c", "d", "e", "f", "g", "h", "i", "j"});
-  FeatureJoints f;
-  const Status missing = FindFeatureJoints(sk, kNoOverride, &f);
-  EXPECT_NE(missing.message().find("cannot find the left hand"), std::string::npos);
-  const std::array<std::string, kEndEffectorCount> names = {"h", "j", "b", "d", "f"};
-  ASSERT_TRUE(FindFeatureJoints(sk, names, &f).ok());
+// Humanoid(), its names saying nothing, turned by `turn` (rest translations and the root's).
+Skeleton Anonymous(const Eigen::Matrix3f& turn = Eigen::Matrix3f::Identity()) {
+  Skeleton sk = Humanoid({"root", "a", "b", "c", "d", "e", "f", "g", "h", "i", "j"});
+  for (Eigen::Vector3f& t : sk.rest_translations) t = turn * t;
+  return sk;
+}
+
+void ExpectHumanoidJoints(const FeatureJoints& f) {
+  EXPECT_EQ(f.effectors[kLeftHand], 8);
   EXPECT_EQ(f.effectors[kRightHand], 10);
+  EXPECT_EQ(f.effectors[kLeftFoot], 2);
+  EXPECT_EQ(f.effectors[kRightFoot], 4);
+  EXPECT_EQ(f.effectors[kHead], 6);
+  EXPECT_EQ(f.root, 0);
+  EXPECT_EQ(f.left_hip, 1);
+  EXPECT_EQ(f.right_hip, 3);
+}
+
+TEST(FeatureJoints, WithoutNamesTheBranchingAndTheRestPoseTell) {
+  FeatureJoints f;
+  // Y up, facing +Z: the left limbs are on +X (as Humanoid() builds them).
+  ASSERT_TRUE(FindFeatureJoints(Anonymous(), kNoOverride, &f).ok());
+  ExpectHumanoidJoints(f);
+  // Z up, facing -Y (Blender's frame): the same skeleton turned about X.
+  const Eigen::Matrix3f z_up =
+      Eigen::AngleAxisf(std::numbers::pi_v<float> / 2, Eigen::Vector3f::UnitX()).matrix();
+  ASSERT_TRUE(FindFeatureJoints(Anonymous(z_up), kNoOverride, &f).ok());
+  ExpectHumanoidJoints(f);
+  // Mirrored, with names that give the sides: the names win over the pose.
+  Skeleton named = Anonymous(Eigen::Vector3f(-1, 1, 1).asDiagonal());
+  named.joint_names = {"root",          "leg_joint_L_1", "leg_joint_L_2", "leg_joint_R_1",
+                       "leg_joint_R_2", "torso",         "neck",          "arm_joint_L_1",
+                       "arm_joint_L_2", "arm_joint_R_1", "arm_joint_R_2"};
+  ASSERT_TRUE(FindFeatureJoints(named, kNoOverride, &f).ok());
+  ExpectHumanoidJoints(f);
+  // The same mirror without names: the pose decides, so the sides swap.
+  ASSERT_TRUE(
+      FindFeatureJoints(Anonymous(Eigen::Vector3f(-1, 1, 1).asDiagonal()), kNoOverride, &f).ok());
+  EXPECT_EQ(f.effectors[kLeftHand], 10);
+  EXPECT_EQ(f.effectors[kLeftFoot], 4);
+}
+
+TEST(FeatureJoints, WithoutNamesFingersToesAndATailAreNotLimbs) {
+  Skeleton sk = Anonymous();
+  const int left_toe = sk.AddJoint("k", 2, {0, -5, 10}, kYXZ);  // the legs go on to toes
+  const int right_toe = sk.AddJoint("l", 4, {0, -5, 10}, kYXZ);
+  for (int i = 0; i < 3; ++i)
+    sk.AddJoint("f" + std::to_string(i), 8, {5, 0, 2.0f * float(i)}, kYXZ);
+  // A tail from the hips, as many joints as a leg, pointing back and a little down.
+  const int t1 = sk.AddJoint("t1", 0, {0, -2, -20}, kYXZ);
+  sk.AddJoint("t3", sk.AddJoint("t2", t1, {0, -10, -20}, kYXZ), {0, -10, -20}, kYXZ);
+  // Three joints hanging from the head (eyes, jaw): a split, but a small subtree, not the chest.
+  for (int i = 0; i < 3; ++i)
+    sk.AddJoint("e" + std::to_string(i), 6, {2.0f * float(i), 5, 5}, kYXZ);
+  FeatureJoints f;
+  ASSERT_TRUE(FindFeatureJoints(sk, kNoOverride, &f).ok());
+  EXPECT_EQ(f.effectors[kLeftHand], 8);  // where the fingers split
+  EXPECT_EQ(f.effectors[kRightHand], 10);
+  EXPECT_EQ(f.effectors[kLeftFoot], left_toe);  // where the leg chains end
+  EXPECT_EQ(f.effectors[kRightFoot], right_toe);
+  EXPECT_EQ(f.effectors[kHead], 6);  // where the face splits
+}
+
+TEST(FeatureJoints, OverridesAndClearErrors) {
+  // A chain of joints has no hips or chest to find.
+  Skeleton chain;
+  int parent = chain.AddJoint("root", -1, Eigen::Vector3f::Zero(), kRootChannels);
+  for (const char* name : {"a", "b", "c", "d", "e"}) {
+    parent = chain.AddJoint(name, parent, {0, 10, 0}, kYXZ);
+  }
+  FeatureJoints f;
+  const Status missing = FindFeatureJoints(chain, kNoOverride, &f);
+  EXPECT_NE(missing.message().find("cannot find the left hand"), std::string::npos);
+  EXPECT_NE(missing.message().find("three branches"), std::string::npos) << missing.message();
+  const Skeleton sk = Anonymous();
+  const std::array<std::string, kEndEffectorCount> names = {"j", "h", "b", "d", "f"};
+  ASSERT_TRUE(FindFeatureJoints(sk, names, &f).ok());
+  EXPECT_EQ(f.effectors[kLeftHand], 10);  // the overrides win over the structure
+  EXPECT_EQ(f.effectors[kRightHand], 8);
   const std::array<std::string, kEndEffectorCount> bad = {"h", "j", "b", "nope", "f"};
   EXPECT_NE(FindFeatureJoints(sk, bad, &f).message().find("override 'nope'"), std::string::npos);
 }

@@ -28,8 +28,10 @@ struct FeatureJoints {
 // Finds the joints from their names (case-insensitive): hand or wrist, foot or ankle (toe as a
 // fallback), head; a side from "left"/"right" or an l/r marker ("Hand_L", "l_hand", "LHand"). Among
 // several candidates the one closest to the root wins (so "LeftHand" beats "LeftHandIndex1").
-// Non-empty override names replace the heuristic joint by joint. A joint that cannot be found is
-// an error that names it.
+// Where the names do not give all five, the skeleton's shape gives them (a humanoid's tree splits
+// at the hips and at the chest; docs/motion_index.md), from the skeleton alone, so every clip of
+// one skeleton gets the same joints. Non-empty override names replace either joint by joint. A
+// joint that neither finds is an error that names it.
 Status FindFeatureJoints(const Skeleton& skeleton,
                          const std::array<std::string, kEndEffectorCount>& overrides,
                          FeatureJoints* out);
