@@ -99,6 +99,11 @@ set(DB ${CMAKE_CURRENT_BINARY_DIR}/cli_assets.mocapdb)
 add_test(NAME cli.bake_assets COMMAND mocapdb bake ${DB} ${PROJECT_SOURCE_DIR}/assets)
 set_tests_properties(cli.bake_assets PROPERTIES FIXTURES_SETUP cli_db
   PASS_REGULAR_EXPRESSION "24 clips from 24 files")
+add_test(NAME cli.bake_skip_failed COMMAND mocapdb bake --skip-failed
+  ${CMAKE_CURRENT_BINARY_DIR}/cli_skip.mocapdb ${PROJECT_SOURCE_DIR}/assets/bvh/walk_001.bvh
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh)
+set_tests_properties(cli.bake_skip_failed PROPERTIES
+  PASS_REGULAR_EXPRESSION "skipped 1 of 2 files")
 add_test(NAME cli.info_json COMMAND mocapdb info ${DB} --json)
 set_tests_properties(cli.info_json PROPERTIES FIXTURES_REQUIRED cli_db
   PASS_REGULAR_EXPRESSION "\"clips\": 24")

@@ -233,6 +233,8 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_option("--labels", bake->options.labels_csv, "Labels CSV (file,<key>,...)");
   b->add_flag("!--no-feature-bounds", bake->options.feature_bounds,
               "Leave out the feature boxes that let searches skip decoding (a smaller database)");
+  b->add_flag("--skip-failed", bake->options.skip_failed,
+              "Leave out files that fail to import or index (each reported) instead of failing");
   b->add_option("--threads", bake->options.threads, "Worker threads (default: one per core)")
       ->check(CLI::Range(0, 256));
   b->add_option("--end-effectors", bake->end_effectors,
@@ -259,9 +261,13 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
       *exit_code = Fail(s);
       return;
     }
+    for (const std::string& why : stats.skipped) std::fprintf(stderr, "skipped: %s\n", why.c_str());
+    if (!stats.skipped.empty()) {
+      std::fprintf(stderr, "skipped %zu of %zu files\n", stats.skipped.size(), stats.files);
+    }
     std::printf(
         "%s: %zu clips from %zu files in %zu groups, %llu -> %llu bytes (%.2f%%) in %.2f s\n",
-        bake->out.c_str(), stats.clips, stats.files, stats.groups,
+        bake->out.c_str(), stats.clips, stats.files - stats.skipped.size(), stats.groups,
         static_cast<unsigned long long>(stats.original_bytes),
         static_cast<unsigned long long>(stats.file_bytes),
         stats.original_bytes ? 100.0 * double(stats.file_bytes) / double(stats.original_bytes)

@@ -170,10 +170,18 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   // Sequential, deterministic assembly.
   std::vector<BakedClip> clips;
   for (FileResult& r : results) {
-    if (!r.status.ok()) return r.status;
+    if (!r.status.ok() && !options.skip_failed) return r.status;
+    if (!r.status.ok()) {
+      stats->skipped.push_back(r.status.message());
+      continue;
+    }
     stats->index_seconds += r.index_seconds;
     stats->compress_seconds += r.compress_seconds;
     for (BakedClip& c : r.clips) clips.push_back(std::move(c));
+  }
+  if (clips.empty() && !stats->skipped.empty()) {
+    return Status::Error("bake: every file failed (" + std::to_string(stats->skipped.size()) +
+                         "), the first: " + stats->skipped.front());
   }
   std::set<std::string> names;
   std::vector<runtime::Skeleton> skeletons;

@@ -267,6 +267,43 @@ TEST(Database, BakeNamesTheFileWhoseJointsCannotBeFound) {
   EXPECT_NE(one.message().find("two separate leg chains"), std::string::npos) << one.message();
 }
 
+// --skip-failed: the files that fail are reported and left out, the others baked as without them.
+TEST(Database, SkipFailedLeavesOutWhatFailsAndSaysWhy) {
+  const std::string dir = Temp("mixed");
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(importers::WriteFileAtomic(
+                  dir + "/stick.bvh",
+                  "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\n"
+                  "Frames: 2\nFrame Time: 0.1\n1\n2\n")
+                  .ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/cut.bvh", "HIERARCHY\nROOT a\n{\n OFFSET 0").ok());
+  const std::vector<std::string> inputs = {testing::Assets("bvh/walk_001.bvh"), dir,
+                                           testing::Assets("bvh/wave_002.bvh")};
+  std::filesystem::remove(Temp("mixed.mocapdb"));  // from an earlier run
+  std::filesystem::remove(Temp("none.mocapdb"));
+  BakeStats stats;
+  EXPECT_FALSE(Bake(inputs, Temp("mixed.mocapdb"), {}, &stats).ok());
+  EXPECT_FALSE(std::filesystem::exists(Temp("mixed.mocapdb")));
+
+  BakeOptions skip;
+  skip.skip_failed = true;
+  ASSERT_TRUE(Bake(inputs, Temp("mixed.mocapdb"), skip, &stats).ok());
+  ASSERT_EQ(stats.skipped.size(), 2u);
+  EXPECT_NE(stats.skipped[0].find("cut.bvh"), std::string::npos) << stats.skipped[0];
+  EXPECT_NE(stats.skipped[1].find("stick.bvh"), std::string::npos) << stats.skipped[1];
+  EXPECT_NE(stats.skipped[1].find("cannot find the left hand"), std::string::npos);
+  EXPECT_EQ(stats.clips, 2u);
+  // The database is the one the good files alone give.
+  ASSERT_TRUE(Bake({inputs[0], inputs[2]}, Temp("good.mocapdb"), {}, &stats).ok());
+  EXPECT_TRUE(stats.skipped.empty());
+  EXPECT_TRUE(Bytes(Temp("mixed.mocapdb")) == Bytes(Temp("good.mocapdb")));
+
+  // Nothing left to bake is still an error.
+  EXPECT_NE(Bake({dir}, Temp("none.mocapdb"), skip, &stats).message().find("every file failed"),
+            std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(Temp("none.mocapdb")));
+}
+
 TEST(Database, EndEffectorOverridesReachTheIndex) {
   BakeOptions options;
   // Swapped hands: a valid, if odd, choice the heuristic would never make.

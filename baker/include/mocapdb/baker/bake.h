@@ -21,6 +21,9 @@ struct BakeOptions {
   // Store each clip's feature boxes (section FBND), so that searches skip candidates without
   // decoding them; off: a smaller database whose searches decode every candidate.
   bool feature_bounds = true;
+  // Leave out the files that fail to import or to index (each reported in BakeStats::skipped)
+  // instead of failing the bake: one odd file in a library of thousands does not stop it.
+  bool skip_failed = false;
   // Called from the worker threads (serialized) as files finish: (files done, files in all).
   std::function<void(size_t, size_t)> progress;
 };
@@ -31,7 +34,8 @@ struct BakeStats {
   uint64_t index_bytes = 0, compressed_bytes = 0, format_bytes = 0;
   uint64_t bound_bytes = 0;  // the feature bounds (FBND), beside the two-level index
   double index_seconds = 0, cluster_seconds = 0, compress_seconds = 0,
-         total_seconds = 0;  // index and compress are summed over threads
+         total_seconds = 0;          // index and compress are summed over threads
+  std::vector<std::string> skipped;  // with skip_failed: why each file left out was (file: ...)
 };
 
 // Bakes the motion files under `inputs` (files or folders, recursively) into one database file,
