@@ -170,8 +170,8 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   // Sequential, deterministic assembly.
   std::vector<BakedClip> clips;
   for (FileResult& r : results) {
-    if (!r.status.ok() && !options.skip_failed) return r.status;
     if (!r.status.ok()) {
+      if (!options.skip_failed) return r.status;
       stats->skipped.push_back(r.status.message());
       continue;
     }

@@ -96,7 +96,8 @@ TEST(FeatureJoints, PrefersTheJointClosestToTheRoot) {
   EXPECT_EQ(f.effectors[kLeftFoot], 2);
 }
 
-// Humanoid(), its names saying nothing, turned by `turn` (rest translations and the root's).
+// Humanoid(), its names saying nothing, its rest translations mapped by `turn` (a rotation or a
+// mirror).
 Skeleton Anonymous(const Eigen::Matrix3f& turn = Eigen::Matrix3f::Identity()) {
   Skeleton sk = Humanoid({"root", "a", "b", "c", "d", "e", "f", "g", "h", "i", "j"});
   for (Eigen::Vector3f& t : sk.rest_translations) t = turn * t;
