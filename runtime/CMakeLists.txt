@@ -16,6 +16,7 @@ add_library(mocapdb_runtime
   src/sampling.cc
   src/search.cc
   src/skeleton.cc
+  src/up_axis.cc
 )
 add_library(mocapdb::runtime ALIAS mocapdb_runtime)
 target_include_directories(mocapdb_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

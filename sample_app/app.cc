@@ -160,7 +160,7 @@ bool App::RunSearch() {
       return false;
     }
     const runtime::Clip& clip = query_file_.front().clip;
-    s = runtime::PrepareQuery(clip, {}, {}, db_->parameters(), &query);
+    s = runtime::PrepareQuery(*db_, clip, {}, {}, &query);
     query_name_ = clip.name + " (file)";
     query_track_ = Track{clip.name,
                          &clip.skeleton,

@@ -86,7 +86,7 @@ endif()
 add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 
 add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/damage_test.cc
-  baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc)
+  baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc baker/up_axis_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
                       mocapdb_warnings)
@@ -109,7 +109,15 @@ set_tests_properties(cli.info_json PROPERTIES FIXTURES_REQUIRED cli_db
   PASS_REGULAR_EXPRESSION "\"clips\": 24")
 add_test(NAME cli.info_feature_joints COMMAND mocapdb info ${DB})
 set_tests_properties(cli.info_feature_joints PROPERTIES FIXTURES_REQUIRED cli_db
-  PASS_REGULAR_EXPRESSION "features on left_hand 'LeftHand' right_hand 'RightHand' left_foot 'LeftFoot' right_foot 'RightFoot' head 'Head'")
+  PASS_REGULAR_EXPRESSION "features on left_hand 'LeftHand' right_hand 'RightHand' left_foot 'LeftFoot' right_foot 'RightFoot' head 'Head', up \\+y")
+add_test(NAME cli.bake_bad_up_axis
+  COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/never.mocapdb ${PROJECT_SOURCE_DIR}/assets/bvh --up-axis w)
+set_tests_properties(cli.bake_bad_up_axis PROPERTIES
+  PASS_REGULAR_EXPRESSION "--up-axis 'w': expected auto, \\+x")
+add_test(NAME cli.query_bad_up_axis
+  COMMAND mocapdb query ${DB} ${PROJECT_SOURCE_DIR}/assets/bvh/walk_001.bvh --up-axis q)
+set_tests_properties(cli.query_bad_up_axis PROPERTIES FIXTURES_REQUIRED cli_db
+  PASS_REGULAR_EXPRESSION "--up-axis 'q': expected auto")
 add_test(NAME cli.verify COMMAND mocapdb verify ${DB})
 set_tests_properties(cli.verify PROPERTIES FIXTURES_REQUIRED cli_db)
 add_test(NAME cli.extract_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB=$<TARGET_FILE:mocapdb>

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 #include <array>
+#include <optional>
 #include <string>
 
 #include "mocapdb/runtime/search.h"
@@ -20,6 +21,8 @@ int Fail(const runtime::Status& s);
 // "LHand,RHand,,," into the five end-effector names (an empty name: the name heuristic).
 runtime::Status ParseEndEffectors(const std::string& text,
                                   std::array<std::string, runtime::kEndEffectorCount>* names);
+// "--up-axis": empty or "auto" leaves it unset (decided from the motion), else a signed axis.
+runtime::Status ParseUpAxisOption(const std::string& text, std::optional<runtime::UpAxis>* up);
 
 // Shared by `query` and `bench query`: the search options as flags (--method unless null).
 void AddSearchOptions(CLI::App* cmd, runtime::SearchOptions* options, std::string* method);

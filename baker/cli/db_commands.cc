@@ -70,6 +70,7 @@ int RunInfo(const std::string& path, bool json) {
     for (int e = 0; e < runtime::kEndEffectorCount; ++e) {
       row[kEffectorKeys[e]] = sk.joint_names[db->feature_joints()[k].effectors[e]];
     }
+    row["up"] = runtime::UpAxisName(db->feature_joints()[k].up);
     skeletons.push_back(row);
   }
   j["feature_joints"] = skeletons;
@@ -93,7 +94,7 @@ int RunInfo(const std::string& path, bool json) {
     for (const char* key : kEffectorKeys) {
       std::printf(" %s '%s'", key, sk[key].get<std::string>().c_str());
     }
-    std::printf("\n");
+    std::printf(", up %s\n", sk["up"].get<std::string>().c_str());
   }
   for (const runtime::DatabaseSection& s : db->sections()) {
     std::printf("  section %s %12llu bytes\n", TagName(s.tag).c_str(),
@@ -219,11 +220,23 @@ runtime::Status ParseEndEffectors(const std::string& text,
   return runtime::Status::Ok();
 }
 
+runtime::Status ParseUpAxisOption(const std::string& text, std::optional<runtime::UpAxis>* up) {
+  up->reset();
+  if (text.empty() || text == "auto") return runtime::Status::Ok();
+  runtime::UpAxis axis;
+  if (!runtime::ParseUpAxis(text, &axis)) {
+    return runtime::Status::Error("--up-axis '" + text +
+                                  "': expected auto, +x, +y, +z, -x, -y or -z");
+  }
+  *up = axis;
+  return runtime::Status::Ok();
+}
+
 void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   struct BakeArgs {
     std::string out;
     std::vector<std::string> inputs;
-    std::string end_effectors;
+    std::string end_effectors, up_axis;
     BakeOptions options;
   };
   auto bake = std::make_shared<BakeArgs>();
@@ -240,11 +253,18 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_option("--end-effectors", bake->end_effectors,
                 "Joint names for left hand, right hand, left foot, right foot, head, comma "
                 "separated; an empty name keeps the name heuristic (\"LHand,RHand,,,\")");
+  b->add_option("--up-axis", bake->up_axis,
+                "The world's up axis of the motion: auto (default: from the motion, per skeleton), "
+                "+y, +z, -z, ...");
   b->callback([bake, exit_code] {
     BakeStats stats;
     BakeOptions options = bake->options;
     if (runtime::Status s = ParseEndEffectors(bake->end_effectors, &options.end_effectors);
         !s.ok()) {
+      *exit_code = Fail(s);
+      return;
+    }
+    if (runtime::Status s = ParseUpAxisOption(bake->up_axis, &options.up_axis); !s.ok()) {
       *exit_code = Fail(s);
       return;
     }

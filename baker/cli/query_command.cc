@@ -37,7 +37,7 @@ runtime::Status ParseFrameRange(const std::string& text, runtime::FrameRange* ra
 runtime::Status PrepareQueryArgument(
     const runtime::Database& db, const std::string& query, runtime::FrameRange range,
     const std::array<std::string, runtime::kEndEffectorCount>& end_effectors,
-    std::string* described, runtime::Query* out) {
+    std::optional<runtime::UpAxis> up, std::string* described, runtime::Query* out) {
   std::error_code ec;
   if (!std::filesystem::exists(query, ec)) {
     const int clip = db.FindClip(query);
@@ -54,8 +54,7 @@ runtime::Status PrepareQueryArgument(
   *described = query + (clips.size() > 1 ? " (first of " + std::to_string(clips.size()) +
                                                " animations: " + clip.name + ")"
                                          : "");
-  if (runtime::Status s = runtime::PrepareQuery(clip, end_effectors, range, db.parameters(), out);
-      !s.ok()) {
+  if (runtime::Status s = runtime::PrepareQuery(db, clip, end_effectors, range, out, up); !s.ok()) {
     return runtime::Status::Error(query + ": " + s.message());
   }
   return runtime::Status::Ok();
@@ -121,7 +120,7 @@ void AddSearchOptions(CLI::App* cmd, runtime::SearchOptions* o, std::string* met
 
 void AddQueryCommand(CLI::App& app, int* exit_code) {
   struct Args {
-    std::string db, query, frames, method = "proposed", end_effectors;
+    std::string db, query, frames, method = "proposed", end_effectors, up_axis;
     bool json = false;
     runtime::SearchOptions options;
   };
@@ -137,6 +136,9 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
   q->add_option("--end-effectors", a->end_effectors,
                 "The query file's left hand, right hand, left foot, right foot and head joints "
                 "(as for bake)");
+  q->add_option("--up-axis", a->up_axis,
+                "The query file's up axis: auto (default: the database's for its skeleton, else "
+                "from its motion), +y, +z, ...");
   q->add_flag("--json", a->json, "Print JSON");
   q->callback([a, exit_code] {
     runtime::SearchOptions options = a->options;
@@ -151,6 +153,11 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
       *exit_code = Fail(s);
       return;
     }
+    std::optional<runtime::UpAxis> up;
+    if (runtime::Status s = ParseUpAxisOption(a->up_axis, &up); !s.ok()) {
+      *exit_code = Fail(s);
+      return;
+    }
     std::unique_ptr<runtime::Database> db;
     if (runtime::Status s = runtime::Database::Open(a->db, {}, &db); !s.ok()) {
       *exit_code = Fail(s);
@@ -159,7 +166,7 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
     runtime::Query query;
     std::string described;
     if (runtime::Status s =
-            PrepareQueryArgument(*db, a->query, range, end_effectors, &described, &query);
+            PrepareQueryArgument(*db, a->query, range, end_effectors, up, &described, &query);
         !s.ok()) {
       *exit_code = Fail(s);
       return;

@@ -32,6 +32,7 @@ struct BakedClip {
   runtime::DatabaseClip info;
   runtime::Skeleton skeleton;
   runtime::FeatureJoints joints;
+  runtime::UpEvidence up_evidence;
   runtime::MotionIndex index;
   ClusterInput cluster;
   std::vector<uint8_t> blob;
@@ -46,9 +47,23 @@ struct FileResult {
   double index_seconds = 0, compress_seconds = 0;
 };
 
+// The up axes decided for skeletons whose clips were first baked with another one.
+using UpDecisions = std::vector<std::pair<runtime::Skeleton, runtime::UpAxis>>;
+
+// The up axis a clip is baked with: the option's; else the one decided for its skeleton; else +Y,
+// the first pass's guess (the convention of BVH and glTF), which the evidence usually confirms.
+runtime::UpAxis BakeUpAxis(const BakeOptions& options, const UpDecisions& decided,
+                           const runtime::Skeleton& skeleton) {
+  if (options.up_axis) return *options.up_axis;
+  for (const auto& [sk, up] : decided) {
+    if (sk == skeleton) return up;
+  }
+  return runtime::UpAxis::kPosY;
+}
+
 // Everything that depends on one file only; runs on the worker threads.
 FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* labels,
-                    const BakeOptions& options) {
+                    const BakeOptions& options, const UpDecisions& decided) {
   FileResult out;
   std::vector<importers::ImportedClip> imported;
   if (Status s = importers::ImportFile(path, options.import, &imported); !s.ok()) {
@@ -76,6 +91,12 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     auto t0 = Clock::now();
     runtime::FeatureJoints joints;
     if (Status s = runtime::FindFeatureJoints(clip.skeleton, options.end_effectors, &joints);
+        !s.ok()) {
+      out.status = Status::Error(path + ": " + s.message());
+      return out;
+    }
+    joints.up = BakeUpAxis(options, decided, clip.skeleton);
+    if (Status s = runtime::MeasureUpEvidence(clip.skeleton, joints, clip.values, &b.up_evidence);
         !s.ok()) {
       out.status = Status::Error(path + ": " + s.message());
       return out;
@@ -147,25 +168,62 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
 
   // Per-file work on the worker threads; results land in input order.
   std::vector<FileResult> results(files.size());
-  std::atomic<size_t> next{0};
-  std::mutex progress_mutex;
-  size_t done = 0;
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  const size_t threads =
-      std::min<size_t>(options.threads > 0 ? size_t(options.threads) : hw, files.size());
-  auto worker = [&] {
-    for (size_t i = next++; i < files.size(); i = next++) {
-      results[i] = BakeFile(files[i], tables[table_of[i]].Find(files[i]), options);
-      if (options.progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        options.progress(++done, files.size());
+  const auto bake_files = [&](const std::vector<size_t>& which, const UpDecisions& decided) {
+    std::atomic<size_t> next{0};
+    std::mutex progress_mutex;
+    size_t done = 0;
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    const size_t threads =
+        std::min<size_t>(options.threads > 0 ? size_t(options.threads) : hw, which.size());
+    auto worker = [&] {
+      for (size_t k = next++; k < which.size(); k = next++) {
+        const size_t i = which[k];
+        results[i] = BakeFile(files[i], tables[table_of[i]].Find(files[i]), options, decided);
+        if (options.progress) {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          options.progress(++done, which.size());
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (std::thread& t : pool) t.join();
+  };
+  std::vector<size_t> all(files.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  bake_files(all, {});
+  // Each skeleton's up axis from the evidence of all its clips (summed in input order: the same
+  // decision whatever the threads); the files of a skeleton whose axis is not the +Y that the
+  // first pass assumed are baked again with it.
+  if (!options.up_axis) {
+    std::vector<runtime::Skeleton> seen;
+    std::vector<runtime::UpEvidence> evidence;
+    for (const FileResult& r : results) {
+      for (const BakedClip& c : r.clips) {
+        const size_t k = size_t(std::find(seen.begin(), seen.end(), c.skeleton) - seen.begin());
+        if (k == seen.size()) seen.push_back(c.skeleton), evidence.emplace_back();
+        evidence[k].Add(c.up_evidence);
       }
     }
-  };
-  std::vector<std::thread> pool;
-  for (size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+    UpDecisions decided;
+    for (size_t k = 0; k < seen.size(); ++k) {
+      const runtime::UpAxis up =
+          runtime::DecideUpAxis(evidence[k]).value_or(runtime::UpAxis::kPosY);
+      if (up != runtime::UpAxis::kPosY) decided.emplace_back(seen[k], up);
+    }
+    std::vector<size_t> again;
+    for (size_t i = 0; i < results.size(); ++i) {
+      for (const BakedClip& c : results[i].clips) {
+        if (c.joints.up != BakeUpAxis(options, decided, c.skeleton)) {
+          again.push_back(i);
+          break;
+        }
+      }
+    }
+    if (!again.empty()) bake_files(again, decided);
+    stats->files_rebaked = again.size();
+  }
 
   // Sequential, deterministic assembly.
   std::vector<BakedClip> clips;

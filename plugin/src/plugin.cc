@@ -372,13 +372,7 @@ mocapdb_status mocapdb_search_file(mocapdb_database* d, const char* path,
       if (rt::Status s = mocapdb::importers::ReadBvhFile(path, &clip); !s.ok()) {
         return Fail(MOCAPDB_ERROR_IO, s.message());
       }
-      rt::FeatureJoints joints;
-      if (rt::Status s = rt::FindFeatureJoints(clip.skeleton, {}, &joints); !s.ok()) {
-        return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, std::string(path) + ": " + s.message());
-      }
-      if (rt::Status s = rt::PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, {},
-                                          d->db->parameters(), &w.query);
-          !s.ok()) {
+      if (rt::Status s = rt::PrepareQuery(*d->db, clip, {}, {}, &w.query); !s.ok()) {
         return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, std::string(path) + ": " + s.message());
       }
       return MOCAPDB_OK;

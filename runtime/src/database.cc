@@ -69,9 +69,9 @@ Status Database::Parse(const std::string& path) {
   ByteReader header(bytes);
   if (header.Get<uint32_t>() != kMagic) return bad("not a mocapdb database (wrong magic)");
   const uint16_t version = header.Get<uint16_t>();
-  if (version != kVersion) {
+  if (version < kOldestReadableVersion || version > kVersion) {
     return bad("database format version " + std::to_string(version) + ", this build reads " +
-               std::to_string(kVersion));
+               std::to_string(kOldestReadableVersion) + " to " + std::to_string(kVersion));
   }
   const uint16_t flags = header.Get<uint16_t>();
   const uint32_t count = header.Get<uint32_t>();
@@ -124,7 +124,7 @@ Status Database::Parse(const std::string& path) {
     skeletons_.emplace_back();
     feature_joints_.emplace_back();
     if (!ReadSkeleton(sk, &skeletons_.back()) ||
-        !ReadFeatureJoints(sk, skeletons_.back().joint_count(), &feature_joints_.back())) {
+        !ReadFeatureJoints(sk, skeletons_.back().joint_count(), version, &feature_joints_.back())) {
       return bad("bad skeleton " + std::to_string(i));
     }
   }

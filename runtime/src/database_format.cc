@@ -70,13 +70,20 @@ void WriteFeatureJoints(ByteWriter& w, const FeatureJoints& f) {
   w.Put<int32_t>(f.root);
   w.Put<int32_t>(f.left_hip);
   w.Put<int32_t>(f.right_hip);
+  w.Put<uint8_t>(uint8_t(f.up));
 }
 
-bool ReadFeatureJoints(ByteReader& r, int joint_count, FeatureJoints* f) {
+bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, FeatureJoints* f) {
   for (int& e : f->effectors) e = r.Get<int32_t>();
   f->root = r.Get<int32_t>();
   f->left_hip = r.Get<int32_t>();
   f->right_hip = r.Get<int32_t>();
+  f->up = UpAxis::kPosY;
+  if (version >= 3) {
+    const uint8_t up = r.Get<uint8_t>();
+    if (up >= kUpAxisCount) return false;
+    f->up = UpAxis(up);
+  }
   const auto in_range = [&](int j) { return j >= 0 && j < joint_count; };
   for (int e : f->effectors) {
     if (!in_range(e)) return false;

@@ -18,9 +18,10 @@ namespace {
 constexpr int L = kFeatureLanes;
 
 // The features of one pose from the positions of the feature root, the two hips and the five
-// effectors: one order of float operations, shared by FrameFeatures and FeatureJob.
-void PoseFeatures(const float* origin, const float* left_hip, const float* right_hip,
-                  const float* const* effectors, float* out) {
+// effectors: one order of float operations, shared by FrameFeatures and FeatureJob. Positions are
+// in a frame whose y is up (PoseFeatures turns model space into it).
+void UpPoseFeatures(const float* origin, const float* left_hip, const float* right_hip,
+                    const float* const* effectors, float* out) {
   float lx = left_hip[0] - right_hip[0], lz = left_hip[2] - right_hip[2];
   const float norm = std::sqrt(lx * lx + lz * lz);
   if (norm < 1e-6f) {  // hips stacked: keep world axes
@@ -36,6 +37,23 @@ void PoseFeatures(const float* origin, const float* left_hip, const float* right
     out[3 * e + 1] = dy;
     out[3 * e + 2] = dx * -lz + dy * 0.0f + dz * lx;
   }
+}
+
+// Model space to a frame whose y is the up axis: the two other axes follow it in cyclic order
+// (x, y, z for +Y; y, z, x for +Z), so the frame stays right-handed, and a downward axis turns x
+// and y around. Multiplying by 1 is exact: a +Y skeleton gets the same bits as without this.
+void PoseFeatures(UpAxis up, const float* origin, const float* left_hip, const float* right_hip,
+                  const float* const* effectors, float* out) {
+  const int y = int(up) % 3, x = (y + 2) % 3, z = (y + 1) % 3;
+  const float sign = int(up) < 3 ? 1.0f : -1.0f;
+  const auto to_up = [&](const float* p, float* q) {
+    q[0] = sign * p[x], q[1] = sign * p[y], q[2] = p[z];
+  };
+  float o[3], l[3], r[3], e[kEndEffectorCount][3];
+  const float* ep[kEndEffectorCount];
+  to_up(origin, o), to_up(left_hip, l), to_up(right_hip, r);
+  for (int k = 0; k < kEndEffectorCount; ++k) to_up(effectors[k], e[k]), ep[k] = e[k];
+  UpPoseFeatures(o, l, r, ep, out);
 }
 
 // The angle is reduced exactly in degrees (a multiple of 90 off, exact below 2^22), then
@@ -221,7 +239,7 @@ void LaneFeatures(std::span<const FeatureLanes> scratch, const FeatureJoints& f,
   at(f.root, origin), at(f.left_hip, left), at(f.right_hip, right);
   for (int e = 0; e < kEndEffectorCount; ++e)
     at(f.effectors[e], effector[e]), effectors[e] = effector[e];
-  PoseFeatures(origin, left, right, effectors, out);
+  PoseFeatures(f.up, origin, left, right, effectors, out);
 }
 
 }  // namespace
@@ -236,7 +254,7 @@ void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints
   for (int e = 0; e < kEndEffectorCount; ++e) {
     effectors[e] = globals[joints.effectors[e]].translation().data();
   }
-  PoseFeatures(globals[joints.root].translation().data(),
+  PoseFeatures(joints.up, globals[joints.root].translation().data(),
                globals[joints.left_hip].translation().data(),
                globals[joints.right_hip].translation().data(), effectors, out);
 }

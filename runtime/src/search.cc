@@ -74,14 +74,44 @@ Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
   return Status::Ok();
 }
 
-Status PrepareQuery(const Clip& clip,
-                    const std::array<std::string, kEndEffectorCount>& end_effectors,
-                    FrameRange range, const DatabaseParameters& parameters, Query* out) {
-  FeatureJoints joints;
-  if (Status s = FindFeatureJoints(clip.skeleton, end_effectors, &joints); !s.ok()) {
+Status QueryFeatureJoints(const Database& db, const Clip& clip,
+                          const std::array<std::string, kEndEffectorCount>& end_effectors,
+                          std::optional<UpAxis> up, FeatureJoints* out) {
+  if (Status s = FindFeatureJoints(clip.skeleton, end_effectors, out); !s.ok()) {
     return Status::Error("the database cannot match this skeleton: " + s.message());
   }
-  return PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, range, parameters, out);
+  const std::vector<Skeleton>& skeletons = db.skeletons();
+  if (const auto same = std::find(skeletons.begin(), skeletons.end(), clip.skeleton);
+      !up && same != skeletons.end()) {
+    up = db.feature_joints()[size_t(same - skeletons.begin())].up;
+  }
+  if (!up) {
+    UpEvidence evidence;
+    if (Status s = MeasureUpEvidence(clip.skeleton, *out, clip.values, &evidence); !s.ok()) {
+      return s;
+    }
+    up = DecideUpAxis(evidence);
+  }
+  if (!up) {  // the database's most common, as a motion that says nothing most likely has it
+    std::array<size_t, kUpAxisCount> clips{};
+    for (const DatabaseClip& c : db.clips()) ++clips[size_t(db.feature_joints()[c.skeleton].up)];
+    UpAxis most = UpAxis::kPosY;
+    for (int k = 0; k < kUpAxisCount; ++k) {
+      if (clips[size_t(k)] > clips[size_t(most)]) most = UpAxis(k);
+    }
+    up = most;
+  }
+  out->up = *up;
+  return Status::Ok();
+}
+
+Status PrepareQuery(const Database& db, const Clip& clip,
+                    const std::array<std::string, kEndEffectorCount>& end_effectors,
+                    FrameRange range, Query* out, std::optional<UpAxis> up) {
+  FeatureJoints joints;
+  if (Status s = QueryFeatureJoints(db, clip, end_effectors, up, &joints); !s.ok()) return s;
+  return PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, range, db.parameters(),
+                      out);
 }
 
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out) {

@@ -525,5 +525,49 @@ TEST(Database, FeatureBoundsAreOptionalAndCheckedAgainstTheClips) {
   EXPECT_NE(s.message().find("feature bounds of clip 0"), std::string::npos) << s.message();
 }
 
+// Version 2 had no up axis in SKEL: such a file still opens, its skeletons +Y (what its features
+// were measured with).
+TEST(Database, Version2FilesOpenWithUpPlusY) {
+  namespace fmt = runtime::dbformat;
+  BakeOptions z_up;
+  z_up.up_axis = runtime::UpAxis::kPosZ;
+  BakeStats stats;
+  const std::string path = Temp("v3.mocapdb"), old = Temp("v2.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, z_up, &stats).ok());
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(path, {}, &db).ok());
+  ASSERT_EQ(db->feature_joints().size(), 1u);
+  EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosZ);
+  // Version 2's bytes: the one skeleton's up axis, SKEL's last byte, becomes padding.
+  std::string file = Bytes(path);
+  uint32_t count;
+  std::memcpy(&count, file.data() + 8, 4);
+  for (uint32_t entry = 0; entry < count; ++entry) {
+    const size_t e = fmt::kHeaderBytes + size_t(entry) * fmt::kSectionEntryBytes;
+    uint32_t tag;
+    uint64_t offset, size;
+    std::memcpy(&tag, &file[e], 4);
+    if (tag != fmt::kSkeletons) continue;
+    std::memcpy(&offset, &file[e + 8], 8);
+    std::memcpy(&size, &file[e + 16], 8);
+    ASSERT_EQ(file[offset + size - 1], char(runtime::UpAxis::kPosZ));
+    file[offset + size - 1] = 0;
+    --size;
+    std::memcpy(&file[e + 16], &size, 8);
+    file[4] = 2;
+    FixHashes(&file, entry);
+  }
+  ASSERT_EQ(file[4], 2);
+  Overwrite(old, file);
+  const runtime::Status s = Database::Open(old, {}, &db);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosY);
+  file[4] = 1;
+  FixHashes(&file, 0);
+  Overwrite(old, file);
+  EXPECT_NE(Database::Open(old, {}, &db).message().find("format version 1, this build reads 2 to"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace mocapdb::baker

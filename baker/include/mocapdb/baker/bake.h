@@ -2,6 +2,7 @@
 
 #include <array>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,10 @@ struct BakeOptions {
   // Joint names for left hand, right hand, left foot, right foot and head; an empty name leaves
   // that one to FindFeatureJoints' heuristic.
   std::array<std::string, runtime::kEndEffectorCount> end_effectors;
+  // The world's up axis of every skeleton; unset: decided per skeleton from its clips' motion
+  // (runtime::DecideUpAxis on the evidence of all of them; +Y, the BVH and glTF convention, when
+  // it is not decisive).
+  std::optional<runtime::UpAxis> up_axis;
   // Store each clip's feature boxes (section FBND), so that searches skip candidates without
   // decoding them; off: a smaller database whose searches decode every candidate.
   bool feature_bounds = true;
@@ -36,6 +41,7 @@ struct BakeStats {
   double index_seconds = 0, cluster_seconds = 0, compress_seconds = 0,
          total_seconds = 0;          // index and compress are summed over threads
   std::vector<std::string> skipped;  // with skip_failed: why each file left out was (file: ...)
+  size_t files_rebaked = 0;  // baked twice: their skeleton's up axis turned out not to be +Y
 };
 
 // Bakes the motion files under `inputs` (files or folders, recursively) into one database file,

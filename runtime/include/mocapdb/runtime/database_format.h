@@ -14,8 +14,9 @@
 
 namespace mocapdb::runtime::dbformat {
 
-constexpr uint32_t kMagic = 0x4244434Du;  // "MCDB"
-constexpr uint16_t kVersion = 2;          // 2: feature joints in SKEL
+constexpr uint32_t kMagic = 0x4244434Du;        // "MCDB"
+constexpr uint16_t kVersion = 3;                // 2: feature joints in SKEL; 3: their up axis
+constexpr uint16_t kOldestReadableVersion = 2;  // read with up +Y, what their features assumed
 constexpr size_t kHeaderBytes = 32;
 constexpr size_t kSectionEntryBytes = 32;
 constexpr uint32_t kMaxSections = 64;
@@ -154,7 +155,7 @@ bool ReadParameters(ByteReader& r, DatabaseParameters* p);
 void WriteSkeleton(ByteWriter& w, const Skeleton& s);
 bool ReadSkeleton(ByteReader& r, Skeleton* s);
 void WriteFeatureJoints(ByteWriter& w, const FeatureJoints& f);
-bool ReadFeatureJoints(ByteReader& r, int joint_count, FeatureJoints* f);
+bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, FeatureJoints* f);
 void WriteClip(ByteWriter& w, const DatabaseClip& c);
 bool ReadClip(ByteReader& r, DatabaseClip* c);
 void WriteIndex(ByteWriter& w, const MotionIndex& m);

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -17,12 +18,20 @@ namespace mocapdb::runtime {
 enum EndEffector : int { kLeftHand, kRightHand, kLeftFoot, kRightFoot, kHead, kEndEffectorCount };
 constexpr int kFeatureDims = 3 * kEndEffectorCount;  // d = 15
 
+// The world's up direction in a skeleton's model space. BVH and glTF say +Y; some tools write
+// +Z (docs/motion_index.md, "Up").
+enum class UpAxis : uint8_t { kPosX, kPosY, kPosZ, kNegX, kNegY, kNegZ };
+constexpr int kUpAxisCount = 6;
+const char* UpAxisName(UpAxis up);                      // "+x", "+y", ...
+bool ParseUpAxis(const std::string& text, UpAxis* up);  // "+z", "z", "-Y", ... (any case)
+
 // The joints the features are measured on, and the frame they are expressed in.
 struct FeatureJoints {
   std::array<int, kEndEffectorCount> effectors{};
-  int root = -1;       // lowest common ancestor of the five: the origin of the feature frame
-  int left_hip = -1;   // the feet chains' first joints below their common ancestor: their
-  int right_hip = -1;  // difference gives the body's left direction, hence its heading
+  int root = -1;              // lowest common ancestor of the five: the origin of the feature frame
+  int left_hip = -1;          // the feet chains' first joints below their common ancestor: their
+  int right_hip = -1;         // difference gives the body's left direction, hence its heading
+  UpAxis up = UpAxis::kPosY;  // heights are measured along it, headings about it
 };
 
 // Finds the joints from their names (case-insensitive): hand or wrist, foot or ankle (toe as a
@@ -35,6 +44,26 @@ struct FeatureJoints {
 Status FindFeatureJoints(const Skeleton& skeleton,
                          const std::array<std::string, kEndEffectorCount>& overrides,
                          FeatureJoints* out);
+
+// What a motion says about its up axis: the feature root's offset from the feet's midpoint (the
+// pelvis stands above the feet, a quadruped's too, whose head is as much ahead), over frames
+// spread evenly through it (at most kUpEvidenceFrames per call; non-finite poses are skipped).
+// Sums, so the evidence of many clips of one skeleton adds up (in a fixed order: the same bits).
+struct UpEvidence {
+  double sum[3] = {0, 0, 0};  // the offsets, summed
+  double length_sum = 0;      // their lengths, summed
+  uint64_t frames = 0;
+  void Add(const UpEvidence& other);
+};
+constexpr uint32_t kUpEvidenceFrames = 64;
+Status MeasureUpEvidence(const Skeleton& skeleton, const FeatureJoints& joints,
+                         std::span<const float> values, UpEvidence* out);
+// The signed axis nearest the mean offset, if the evidence is decisive: the mean offset at least
+// half as long as the offsets are on average (the pelvis stays on one side of the feet) and within
+// about 18 degrees of that axis (its component at least three times the other two together).
+// Standing, walking and most of what mocap records decide it; lying, crawling and handstands
+// alone may not, or may decide it wrong, hence evidence summed over a skeleton's clips.
+std::optional<UpAxis> DecideUpAxis(const UpEvidence& evidence);
 
 // FeatureJob's working memory for one joint: its model-space transform in kFeatureLanes frames
 // at once, one array per matrix entry (rotation[3 * column + row], translation[row]), so that
@@ -52,8 +81,8 @@ struct FeatureLanes {
 void SinCosDegrees(const float* degrees, float* sines, float* cosines);
 
 // Features of a range of frames: for each frame, the five positions relative to the root joint,
-// in a frame whose y is up (the skeleton's +Y) and whose x points to the body's left (from
-// right hip to left hip, projected on the ground), so a motion has the same features wherever it
+// in a frame whose y is up (`joints->up`) and whose x points to the body's left (from right hip
+// to left hip, projected on the ground), so a motion has the same features wherever it
 // happens and whichever way it faces. Output: 15 floats per frame computed. Scratch: joint_count
 // FeatureLanes.
 struct FeatureJob {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -41,12 +42,19 @@ struct FrameRange {
 Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
                     std::span<const float> values, double frame_time, FrameRange range,
                     const DatabaseParameters& parameters, Query* out);
-// From a clip of any importer: its feature joints found by FindFeatureJoints (a non-empty name
-// in end_effectors overrides the heuristic), then as above. The error says so when the clip's
-// skeleton lacks what the features need (the database cannot match it).
-Status PrepareQuery(const Clip& clip,
+// The feature joints of a clip from any importer, for a search of `db`: found by
+// FindFeatureJoints (a non-empty name in end_effectors overrides the heuristic), and its up axis:
+// `up` if given; else that of the database's skeleton if the clip's skeleton is one of them; else
+// the clip's own motion's (DecideUpAxis) if decisive; else the one most of the database's clips
+// have. The error says so when the clip's skeleton lacks what the features need (the database
+// cannot match it).
+Status QueryFeatureJoints(const Database& db, const Clip& clip,
+                          const std::array<std::string, kEndEffectorCount>& end_effectors,
+                          std::optional<UpAxis> up, FeatureJoints* out);
+// From a clip of any importer: its joints from QueryFeatureJoints, then as above.
+Status PrepareQuery(const Database& db, const Clip& clip,
                     const std::array<std::string, kEndEffectorCount>& end_effectors,
-                    FrameRange range, const DatabaseParameters& parameters, Query* out);
+                    FrameRange range, Query* out, std::optional<UpAxis> up = std::nullopt);
 // From a clip of the database (decoded through its cache).
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out);
 
