@@ -54,9 +54,15 @@ runtime::Status PrepareQueryArgument(
   *described = query + (clips.size() > 1 ? " (first of " + std::to_string(clips.size()) +
                                                " animations: " + clip.name + ")"
                                          : "");
-  if (runtime::Status s = runtime::PrepareQuery(db, clip, end_effectors, range, out, up); !s.ok()) {
-    return runtime::Status::Error(query + ": " + s.message());
+  // The up axis is said: when the file's skeleton is not the database's it is a guess.
+  runtime::FeatureJoints joints;
+  runtime::Status s = runtime::QueryFeatureJoints(db, clip, end_effectors, up, &joints);
+  if (s.ok()) {
+    s = runtime::PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, range,
+                              db.parameters(), out);
   }
+  if (!s.ok()) return runtime::Status::Error(query + ": " + s.message());
+  *described += std::string(", up ") + runtime::UpAxisName(joints.up);
   return runtime::Status::Ok();
 }
 
