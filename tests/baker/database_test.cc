@@ -458,6 +458,29 @@ void FixHashes(std::string* db, uint32_t entry) {
   std::memcpy(&(*db)[24], &header, 8);
 }
 
+// The section table entry of `tag` in a database's bytes, and where its offset and size are.
+struct SectionEntry {
+  uint32_t entry = 0;
+  size_t at = 0;  // of the entry in the file
+  uint64_t offset = 0, size = 0;
+};
+SectionEntry FindEntry(const std::string& db, uint32_t tag) {
+  namespace fmt = runtime::dbformat;
+  uint32_t count;
+  std::memcpy(&count, db.data() + 8, 4);
+  for (uint32_t i = 0; i < count; ++i) {
+    SectionEntry s{i, fmt::kHeaderBytes + size_t(i) * fmt::kSectionEntryBytes};
+    uint32_t t;
+    std::memcpy(&t, &db[s.at], 4);
+    if (t != tag) continue;
+    std::memcpy(&s.offset, &db[s.at + 8], 8);
+    std::memcpy(&s.size, &db[s.at + 16], 8);
+    return s;
+  }
+  ADD_FAILURE() << "no section " << tag;
+  return {};
+}
+
 TEST(Database, FeatureBoundsAreOptionalAndCheckedAgainstTheClips) {
   namespace fmt = runtime::dbformat;
   BakeOptions without;
@@ -498,25 +521,16 @@ TEST(Database, FeatureBoundsAreOptionalAndCheckedAgainstTheClips) {
   // A bound section whose sample count disagrees with its clip's frames (checksums fixed up, as
   // a buggy writer would leave it) is refused, saying which clip.
   std::string file = Bytes(bounded);
-  uint32_t count;
-  std::memcpy(&count, file.data() + 8, 4);
-  for (uint32_t i = 0; i < count; ++i) {
-    const size_t e = fmt::kHeaderBytes + size_t(i) * fmt::kSectionEntryBytes;
-    uint32_t tag;
-    std::memcpy(&tag, &file[e], 4);
-    if (tag != fmt::kFeatureBounds) continue;
-    uint64_t offset;
-    std::memcpy(&offset, &file[e + 8], 8);
-    // Clip 0's sample count (after segment, period and clip count), one less: while the box
-    // count stays, the section still parses and only the frame check can catch it.
-    const size_t at = offset + 4 + 8 + 4;
-    uint32_t n;
-    std::memcpy(&n, &file[at], 4);
-    ASSERT_EQ(n, samples);
-    const uint32_t fewer = n % runtime::kBoundSegment == 1 ? n + 1 : n - 1;
-    std::memcpy(&file[at], &fewer, 4);
-    FixHashes(&file, i);
-  }
+  const SectionEntry fbnd = FindEntry(file, fmt::kFeatureBounds);
+  // Clip 0's sample count (after segment, period and clip count), one less: while the box count
+  // stays, the section still parses and only the frame check can catch it.
+  const size_t at = fbnd.offset + 4 + 8 + 4;
+  uint32_t n;
+  std::memcpy(&n, &file[at], 4);
+  ASSERT_EQ(n, samples);
+  const uint32_t fewer = n % runtime::kBoundSegment == 1 ? n + 1 : n - 1;
+  std::memcpy(&file[at], &fewer, 4);
+  FixHashes(&file, fbnd.entry);
   const std::string broken = Temp("bounds_broken.mocapdb");
   Overwrite(broken, file);
   std::unique_ptr<Database> c;
@@ -540,24 +554,14 @@ TEST(Database, Version2FilesOpenWithUpPlusY) {
   EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosZ);
   // Version 2's bytes: the one skeleton's up axis, SKEL's last byte, becomes padding.
   std::string file = Bytes(path);
-  uint32_t count;
-  std::memcpy(&count, file.data() + 8, 4);
-  for (uint32_t entry = 0; entry < count; ++entry) {
-    const size_t e = fmt::kHeaderBytes + size_t(entry) * fmt::kSectionEntryBytes;
-    uint32_t tag;
-    uint64_t offset, size;
-    std::memcpy(&tag, &file[e], 4);
-    if (tag != fmt::kSkeletons) continue;
-    std::memcpy(&offset, &file[e + 8], 8);
-    std::memcpy(&size, &file[e + 16], 8);
-    ASSERT_EQ(file[offset + size - 1], char(runtime::UpAxis::kPosZ));
-    file[offset + size - 1] = 0;
-    --size;
-    std::memcpy(&file[e + 16], &size, 8);
-    file[4] = 2;
-    FixHashes(&file, entry);
-  }
-  ASSERT_EQ(file[4], 2);
+  SectionEntry skel = FindEntry(file, fmt::kSkeletons);
+  ASSERT_GT(skel.size, 0u);
+  ASSERT_EQ(file[skel.offset + skel.size - 1], char(runtime::UpAxis::kPosZ));
+  --skel.size;
+  file[skel.offset + skel.size] = 0;
+  std::memcpy(&file[skel.at + 16], &skel.size, 8);
+  file[4] = 2;
+  FixHashes(&file, skel.entry);
   Overwrite(old, file);
   const runtime::Status s = Database::Open(old, {}, &db);
   ASSERT_TRUE(s.ok()) << s.message();
