@@ -18,6 +18,18 @@ namespace {
 constexpr size_t kNumberBuffer = 96;
 constexpr int kMaxGeneralDigits = 9;  // float32 round-trips at 9 significant digits
 constexpr int kMaxFixedDecimals = 20;
+constexpr int kMaxScientificDecimals = 20;  // numpy's savetxt writes %.18e
+
+int MaxDigits(BvhNumberFormat::Kind kind) {
+  switch (kind) {
+    case BvhNumberFormat::Kind::kFixed:
+      return kMaxFixedDecimals;
+    case BvhNumberFormat::Kind::kScientific:
+      return kMaxScientificDecimals;
+    default:
+      return kMaxGeneralDigits;
+  }
+}
 
 bool IsLayoutBlank(char c) { return c == ' ' || c == '\t'; }
 
@@ -43,6 +55,14 @@ int FixedDecimals(std::string_view token) {
   return static_cast<int>(token.size() - dot - 1);
 }
 
+// Decimals after the point of a token with an exponent ("9.241e+01" -> 3), or -1 without one.
+int ScientificDecimals(std::string_view token) {
+  const size_t e = token.find_first_of("eE");
+  if (e == std::string_view::npos) return -1;
+  const size_t dot = token.substr(0, e).find('.');
+  return dot == std::string_view::npos ? 0 : static_cast<int>(e - dot - 1);
+}
+
 std::vector<std::string_view> SplitBlanks(std::string_view body) {
   std::vector<std::string_view> tokens;
   size_t i = 0;
@@ -55,15 +75,22 @@ std::vector<std::string_view> SplitBlanks(std::string_view body) {
   return tokens;
 }
 
-// Candidate number formats suggested by sample tokens: fixed with each decimal count seen, and
-// general from the most significant digits seen up to float32's 9.
+// Candidate number formats suggested by sample tokens: fixed with each decimal count seen,
+// general from the most significant digits seen up to float32's 9, then scientific with each
+// count of decimals seen after a point before an exponent (last: where %g's exponents tie with
+// them, %g stays the choice).
 std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view>& tokens) {
   std::vector<BvhNumberFormat> candidates;
   bool seen_decimals[kMaxFixedDecimals + 1] = {};
+  bool seen_scientific[kMaxScientificDecimals + 1] = {};
   int max_digits = 1;
   for (std::string_view t : tokens) {
     const int decimals = FixedDecimals(t);
     if (decimals >= 0 && decimals <= kMaxFixedDecimals) seen_decimals[decimals] = true;
+    const int after_point = ScientificDecimals(t);
+    if (after_point >= 0 && after_point <= kMaxScientificDecimals) {
+      seen_scientific[after_point] = true;
+    }
     max_digits = std::max(max_digits, SignificantDigits(t));
   }
   for (int d = 0; d <= kMaxFixedDecimals; ++d) {
@@ -72,6 +99,10 @@ std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view
   }
   for (int p = std::min(max_digits, kMaxGeneralDigits); p <= kMaxGeneralDigits; ++p) {
     candidates.push_back({BvhNumberFormat::Kind::kGeneral, static_cast<uint8_t>(p)});
+  }
+  for (int d = 0; d <= kMaxScientificDecimals; ++d) {
+    if (seen_scientific[d])
+      candidates.push_back({BvhNumberFormat::Kind::kScientific, static_cast<uint8_t>(d)});
   }
   return candidates;
 }
@@ -106,6 +137,15 @@ void AppendIndent(std::string* out, int depth) { out->append(static_cast<size_t>
 
 namespace {
 
+// printf's exponent: "e", its sign, at least two digits.
+char* LayOutExponent(int e10, char* out) {
+  *out++ = 'e';
+  *out++ = e10 < 0 ? '-' : '+';
+  const int x = e10 < 0 ? -e10 : e10;
+  if (x < 10) *out++ = '0';
+  return std::to_chars(out, out + 8, x).ptr;
+}
+
 // Lays out a decimal (digits d[0..k), value d.ddd x 10^e10) as printf's %.Pg would print it,
 // given k <= P, so that no rounding is involved. Returns the end of the output.
 char* LayOutGeneral(bool negative, const char* d, int k, int e10, int precision, char* out) {
@@ -116,11 +156,7 @@ char* LayOutGeneral(bool negative, const char* d, int k, int e10, int precision,
       *out++ = '.';
       out = std::copy(d + 1, d + k, out);
     }
-    *out++ = 'e';
-    *out++ = e10 < 0 ? '-' : '+';
-    const int x = e10 < 0 ? -e10 : e10;
-    if (x < 10) *out++ = '0';
-    return std::to_chars(out, out + 8, x).ptr;
+    return LayOutExponent(e10, out);
   }
   if (e10 < 0) {
     *out++ = '0';
@@ -153,9 +189,29 @@ char* LayOutFixed(bool negative, const char* d, int k, int e10, int decimals, ch
   return out;
 }
 
+// Same for %.De, given k <= D + 1.
+char* LayOutScientific(bool negative, const char* d, int k, int e10, int decimals, char* out) {
+  if (negative) *out++ = '-';
+  *out++ = d[0];
+  if (decimals > 0) {
+    *out++ = '.';
+    for (int i = 1; i <= decimals; ++i) *out++ = i < k ? d[i] : '0';
+  }
+  return LayOutExponent(e10, out);
+}
+
 }  // namespace
 
 size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
+  const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
+                   : number.kind == BvhNumberFormat::Kind::kScientific
+                       ? std::chars_format::scientific
+                       : std::chars_format::general;
+  if (number.exact_float) {  // printf of the float as the double it converts to
+    const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, double(value), fmt,
+                                 static_cast<int>(number.digits));
+    return static_cast<size_t>(r.ptr - buffer);
+  }
   // The shortest decimal that reads back as `value`...
   char sci[48];
   const auto rs = std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
@@ -185,10 +241,16 @@ size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
     return static_cast<size_t>(LayOutFixed(negative, digits, k, e10, number.digits, buffer) -
                                buffer);
   }
+  // (Scientific: while at most 15 significant digits are printed, which a double's rounding
+  // error does not reach.)
+  if (number.kind == BvhNumberFormat::Kind::kScientific && k <= number.digits + 1 &&
+      number.digits < 15) {
+    if (zero) e10 = 0;
+    return static_cast<size_t>(LayOutScientific(negative, digits, k, e10, number.digits, buffer) -
+                               buffer);
+  }
   double decimal = 0;
   std::from_chars(sci, rs.ptr, decimal);
-  const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
-                                                                : std::chars_format::general;
   const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, decimal, fmt,
                                static_cast<int>(number.digits));
   return static_cast<size_t>(r.ptr - buffer);
@@ -202,6 +264,9 @@ namespace {
 // so its own digits are laid out and compared: no float-to-text conversion. Others take the
 // general path.
 bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
+  if (number.exact_float) {
+    return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+  }
   const char* p = token.data();
   const char* end = p + token.size();
   const bool negative = p < end && *p == '-';
@@ -245,6 +310,12 @@ bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, c
   if (number.kind == BvhNumberFormat::Kind::kGeneral) {
     if (k > number.digits) return false;
     out = LayOutGeneral(negative, digits, k, e10, number.digits, buffer);
+  } else if (number.kind == BvhNumberFormat::Kind::kScientific) {
+    if (k > number.digits + 1) return false;
+    if (number.digits >= 15) {
+      return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+    }
+    out = LayOutScientific(negative, digits, k, e10, number.digits, buffer);
   } else {
     if (first >= 0 && k - 1 - e10 > number.digits) return false;
     if (e10 + number.digits >= 15) {
@@ -330,28 +401,37 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
   // counted first instead, so that the others stop after a few misses (the same choice).
   char buffer[kNumberBuffer];
   const std::vector<BvhNumberFormat> candidates = CandidateFormats(sample);
-  // Misses of a candidate on the first `count` sample tokens, counted until they pass `stop`.
-  const auto misses_of = [&](size_t candidate, size_t count, size_t stop) {
+  // Misses of a format on the first `count` sample tokens, counted until they pass `stop`.
+  const auto misses_of = [&](BvhNumberFormat number, size_t count, size_t stop) {
     size_t misses = 0;
     for (size_t i = 0; i < count && misses <= stop; ++i) {
-      misses += !TokenMatches(sample[i], clip.values[i], candidates[candidate], buffer);
+      misses += !TokenMatches(sample[i], clip.values[i], number, buffer);
     }
     return misses;
   };
   size_t best = 0, best_misses = SIZE_MAX;
   for (size_t c = 0; c < candidates.size() && best_misses > 0; ++c) {
-    const size_t misses = misses_of(c, tokens.size(), best_misses - 1);
+    const size_t misses = misses_of(candidates[c], tokens.size(), best_misses - 1);
     if (misses < best_misses) best = c, best_misses = misses;
   }
-  best_misses = misses_of(best, sample.size(), SIZE_MAX);
+  best_misses = misses_of(candidates[best], sample.size(), SIZE_MAX);
   for (size_t c = 0; c < candidates.size(); ++c) {
     // An earlier candidate wins a tie, a later one must do better.
     if (c == best || (c > best && best_misses == 0)) continue;
     const size_t stop = c < best ? best_misses : best_misses - 1;
-    const size_t misses = misses_of(c, sample.size(), stop);
+    const size_t misses = misses_of(candidates[c], sample.size(), stop);
     if (misses <= stop) best = c, best_misses = misses;
   }
   format->number = candidates[best];
+  // Text written from float32 variables: the same candidates printing the float's own value,
+  // tried only when the shortest decimals miss (they cost a conversion per token), and taken
+  // only when they miss less.
+  for (size_t c = 0; c < candidates.size() && best_misses > 0; ++c) {
+    BvhNumberFormat exact = candidates[c];
+    exact.exact_float = true;
+    const size_t misses = misses_of(exact, sample.size(), best_misses - 1);
+    if (misses < best_misses) format->number = exact, best_misses = misses;
+  }
 
   // Every line must follow the layout; tokens the format misses become exceptions.
   const size_t max_exceptions = clip.values.size() / 4;
@@ -455,8 +535,7 @@ Status MakeBvhFormat(const Clip& clip, BvhNumberFormat number, BvhFormat* format
                            "' must be a leaf with a parent and no channels");
     }
   }
-  if (number.digits >
-      (number.kind == BvhNumberFormat::Kind::kFixed ? kMaxFixedDecimals : kMaxGeneralDigits)) {
+  if (number.digits > MaxDigits(number.kind)) {
     return Status::Error("number format asks for too many digits");
   }
 

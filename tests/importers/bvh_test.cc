@@ -112,6 +112,44 @@ TEST(Bvh, RoundTripsScientificNotationAsGeneral) {
       false);
 }
 
+// printf's %e (numpy's savetxt writes %.18e), and text printed from float32 variables (each
+// float as the double it converts to, not its shortest decimal): a format, not verbatim text or
+// exceptions.
+TEST(Bvh, RoundTripsScientificAndTextPrintedFromFloats) {
+  using K = BvhNumberFormat::Kind;
+  struct Case {
+    const char* rows[2];
+    BvhNumberFormat number;
+  };
+  const Case cases[] = {
+      {{"9.241e+01\t-0.000e+00\t5.107e-06", "1.000e+00\t-1.593e+00\t3.400e+38"},
+       {K::kScientific, 3}},
+      {{"9.241000e+01 0.000000e+00 1.000000e-45", "-4.071230e+02 5.000000e-01 1.000000e+01"},
+       {K::kScientific, 6}},
+      {{"9e+01 -0e+00 5e-06", "1e+00 -2e+00 3e+38"}, {K::kScientific, 0}},
+      // 92.41f, 0.1f, -1.3f and friends as %.18e, %f and %.9g print them.
+      {{"9.241000366210937500e+01 1.000000014901161194e-01 -1.299999952316284180e+00",
+        "2.500000000000000000e-01 3.333333432674407959e-01 3.000000000000000000e+00"},
+       {K::kScientific, 18, true}},
+      {{"92.410004 0.100000 -1.300000", "0.250000 0.333333 -0.000000"}, {K::kFixed, 6, true}},
+      {{"92.4100037 0.100000001 -1.29999995", "0.25 0.333333343 3"}, {K::kGeneral, 9, true}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.rows[0]);
+    const std::string text =
+        Header("3 Xposition Yposition Zposition", 2) + c.rows[0] + "\n" + c.rows[1] + "\n";
+    ExpectByteExactRoundTrip(text, false);
+    Clip clip;
+    BvhFormat format;
+    ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+    EXPECT_EQ(format.number, c.number);
+    EXPECT_TRUE(format.exceptions.empty());
+    const SerializedBvhFormat record = SerializeBvhFormat(format);
+    BvhFormat back;
+    ASSERT_TRUE(DeserializeBvhFormat(record.header_template, record.record, &back).ok());
+    EXPECT_EQ(back, format);
+  }
+}
+
 TEST(Bvh, IrregularMotionTextStaysVerbatim) {
   // Every token off the format (more than a quarter of them): cheaper kept as text.
   ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "+1 +2\n+3 +4\n", true);
@@ -386,13 +424,15 @@ TEST(BvhFormatRecord, DamagedRecordsAreErrors) {
 namespace mocapdb::importers {
 namespace {
 
-// printf of the float's shortest decimal, computed the slow, obvious way.
+// printf of the float's shortest decimal (or of the float itself), the slow, obvious way.
 std::string ReferenceFormat(float v, BvhNumberFormat number) {
   char shortest[64], out[128];
   *std::to_chars(shortest, shortest + 63, v, std::chars_format::scientific).ptr = '\0';
   const double d = std::strtod(shortest, nullptr);
-  std::snprintf(out, sizeof(out), number.kind == BvhNumberFormat::Kind::kFixed ? "%.*f" : "%.*g",
-                int(number.digits), d);
+  const char* spec = number.kind == BvhNumberFormat::Kind::kFixed        ? "%.*f"
+                     : number.kind == BvhNumberFormat::Kind::kScientific ? "%.*e"
+                                                                         : "%.*g";
+  std::snprintf(out, sizeof(out), spec, int(number.digits), number.exact_float ? double(v) : d);
   return out;
 }
 
@@ -414,14 +454,16 @@ TEST(Bvh, FormatBvhNumberMatchesPrintfOfTheShortestDecimal) {
     }
     for (BvhNumberFormat number :
          {BvhNumberFormat{BvhNumberFormat::Kind::kGeneral, uint8_t(1 + i % 9)},
-          BvhNumberFormat{BvhNumberFormat::Kind::kFixed, uint8_t(i % 12)}}) {
+          BvhNumberFormat{BvhNumberFormat::Kind::kFixed, uint8_t(i % 12)},
+          BvhNumberFormat{BvhNumberFormat::Kind::kScientific, uint8_t(i % 21)},
+          BvhNumberFormat{BvhNumberFormat::Kind(i % 3), uint8_t(i % 10), true}}) {
       if (number.kind == BvhNumberFormat::Kind::kFixed && std::fabs(v) > 1e30f) continue;
       ASSERT_EQ(std::string(b, FormatBvhNumber(v, number, b)), ReferenceFormat(v, number))
           << v << " kind " << int(number.kind) << " digits " << int(number.digits);
       ++checked;
     }
   }
-  EXPECT_GT(checked, 300000);
+  EXPECT_GT(checked, 600000);
 }
 
 }  // namespace

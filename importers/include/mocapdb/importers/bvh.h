@@ -24,14 +24,18 @@ struct BvhLimits {
 };
 
 // How motion values are printed: the value's shortest round-trip decimal, printed as printf's
-// %.{digits}g or %.{digits}f would print it. Printing the shortest decimal rather than the float's
-// exact binary value is what reproduces text that was written from decimals (or doubles) with more
-// digits than float32 holds: "92.469400" parses to 92.46939849..., whose %.6f is "92.469398", but
-// whose shortest decimal 92.4694 prints as "92.469400" again.
+// %.{digits}g, %.{digits}f or %.{digits}e would print it. Printing the shortest decimal rather than
+// the float's exact binary value is what reproduces text that was written from decimals (or
+// doubles) with more digits than float32 holds: "92.469400" parses to 92.46939849..., whose %.6f is
+// "92.469398", but whose shortest decimal 92.4694 prints as "92.469400" again.
 struct BvhNumberFormat {
-  enum class Kind : uint8_t { kGeneral, kFixed };
+  enum class Kind : uint8_t { kGeneral, kFixed, kScientific };
   Kind kind = Kind::kGeneral;
-  uint8_t digits = 6;  // significant digits (general) or decimals (fixed)
+  uint8_t digits =
+      6;  // significant digits (general); decimals (fixed), after the point (scientific)
+  // Print the float's own binary value instead of its shortest decimal: text a program wrote from
+  // float32 variables (printf's %f of a float 92.409999847 gives "92.410000", %.9g "92.4099998").
+  bool exact_float = false;
   bool operator==(const BvhNumberFormat&) const = default;
 };
 
