@@ -36,9 +36,7 @@ SerializedBvhFormat SerializeBvhFormat(const BvhFormat& f) {
   w.Put<uint8_t>(kRecordVersion);
   w.Put<uint8_t>(static_cast<uint8_t>(
       (split ? 1 : 0) | (f.motion_verbatim ? 2 : 0) | (f.last_line_terminated ? 4 : 0) |
-      (f.number.kind == BvhNumberFormat::Kind::kFixed ? 8 : 0) |
-      (f.number.kind == BvhNumberFormat::Kind::kScientific ? 16 : 0) |
-      (f.number.exact_float ? 32 : 0)));
+      static_cast<int>(f.number.kind) << 3 | (f.number.exact_float ? 32 : 0)));
   w.Put<uint8_t>(f.number.digits);
   w.PutVarint(split ? pos + 1 : 0);
   w.PutVarint(static_cast<uint64_t>(f.header_frames));
@@ -72,7 +70,7 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   const uint64_t frames = in.GetVarint();
   const uint64_t channels = in.GetVarint();
   if (!in.ok() || frames > uint64_t{BvhLimits::kMaxFrames} || channels > (1u << 20) ||
-      pos > header_template.size() + 1 || (flags & 24) == 24 || flags >= 64) {
+      pos > header_template.size() + 1 || flags >= 64) {
     return bad();
   }
   for (std::string* s :
@@ -96,10 +94,8 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   f.header_channels = static_cast<int32_t>(channels);
   f.motion_verbatim = flags & 2;
   f.last_line_terminated = flags & 4;
-  f.number = {flags & 8    ? BvhNumberFormat::Kind::kFixed
-              : flags & 16 ? BvhNumberFormat::Kind::kScientific
-                           : BvhNumberFormat::Kind::kGeneral,
-              digits, (flags & 32) != 0};
+  // Bits 3-4: the number format's kind (0 general, 1 fixed, 2 scientific, 3 repr).
+  f.number = {static_cast<BvhNumberFormat::Kind>((flags >> 3) & 3), digits, (flags & 32) != 0};
   if (flags & 1) {
     const size_t at = static_cast<size_t>(pos - 1);
     f.header = std::string(header_template.substr(0, at)) + std::to_string(frames) +

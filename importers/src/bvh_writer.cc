@@ -104,6 +104,7 @@ std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view
     if (seen_scientific[d])
       candidates.push_back({BvhNumberFormat::Kind::kScientific, static_cast<uint8_t>(d)});
   }
+  candidates.push_back({BvhNumberFormat::Kind::kRepr, 0});
   return candidates;
 }
 
@@ -200,9 +201,53 @@ char* LayOutScientific(bool negative, const char* d, int k, int e10, int decimal
   return LayOutExponent(e10, out);
 }
 
+// Same for Python's repr of the shortest decimal: positional for 1e-4 <= |x| < 1e16 with at
+// least one decimal, else d.ddde-05.
+char* LayOutRepr(bool negative, const char* d, int k, int e10, char* out) {
+  if (e10 < -4 || e10 >= 16) {
+    if (negative) *out++ = '-';
+    *out++ = d[0];
+    if (k > 1) {
+      *out++ = '.';
+      out = std::copy(d + 1, d + k, out);
+    }
+    return LayOutExponent(e10, out);
+  }
+  return LayOutFixed(negative, d, k, e10, std::max(1, k - 1 - e10), out);
+}
+
+// The shortest decimal of a to_chars scientific form ("-9.241e+01"): sign, digits, exponent.
+struct ShortestDecimal {
+  bool negative = false, zero = false;
+  char digits[24];
+  int k = 0, e10 = 0;
+};
+ShortestDecimal ParseScientific(const char* p, const char* end) {
+  ShortestDecimal s;
+  s.negative = p < end && *p == '-';
+  if (s.negative) ++p;
+  for (; p < end && *p != 'e' && s.k < 24; ++p) {
+    if (*p != '.') s.digits[s.k++] = *p;
+  }
+  if (p < end && *p == 'e') std::from_chars(p + 1 + (p[1] == '+'), end, s.e10);
+  s.zero = s.k == 1 && s.digits[0] == '0';
+  if (s.zero) s.e10 = 0;
+  return s;
+}
+
 }  // namespace
 
 size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
+  if (number.kind == BvhNumberFormat::Kind::kRepr) {
+    // The shortest digits of the float, or of the double it converts to (Python's float()).
+    char sci[48];
+    const auto rs =
+        number.exact_float
+            ? std::to_chars(sci, sci + sizeof(sci), double(value), std::chars_format::scientific)
+            : std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
+    const ShortestDecimal d = ParseScientific(sci, rs.ptr);
+    return static_cast<size_t>(LayOutRepr(d.negative, d.digits, d.k, d.e10, buffer) - buffer);
+  }
   const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
                    : number.kind == BvhNumberFormat::Kind::kScientific
                        ? std::chars_format::scientific
@@ -215,40 +260,27 @@ size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
   // The shortest decimal that reads back as `value`...
   char sci[48];
   const auto rs = std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
-  const char* p = sci;
-  const bool negative = *p == '-';
-  if (negative) ++p;
-  char digits[16];
-  int k = 0;
-  for (; p < rs.ptr && *p != 'e' && k < 16; ++p) {
-    if (*p != '.') digits[k++] = *p;
-  }
-  int e10 = 0;
-  if (p < rs.ptr && *p == 'e') std::from_chars(p + 1 + (p[1] == '+'), rs.ptr, e10);
-  const bool zero = k == 1 && digits[0] == '0';
+  const ShortestDecimal d = ParseScientific(sci, rs.ptr);
+  const int k = d.k, e10 = d.e10;
   // ...printed as printf would print it. When the decimal fits the format no rounding happens
   // and the digits are laid out directly; otherwise printf semantics through to_chars.
+  char* out = nullptr;
   if (number.kind == BvhNumberFormat::Kind::kGeneral && k <= number.digits && number.digits > 0) {
-    if (zero) e10 = 0;
-    return static_cast<size_t>(LayOutGeneral(negative, digits, k, e10, number.digits, buffer) -
-                               buffer);
+    out = LayOutGeneral(d.negative, d.digits, k, e10, number.digits, buffer);
   }
   // (Fixed: only while the double of the decimal is within half a unit of the last decimal, so
   // printf's rounding gives back the decimal itself.)
-  if (number.kind == BvhNumberFormat::Kind::kFixed && (zero || k - 1 - e10 <= number.digits) &&
+  if (number.kind == BvhNumberFormat::Kind::kFixed && (d.zero || k - 1 - e10 <= number.digits) &&
       e10 + number.digits < 15) {
-    if (zero) e10 = 0;
-    return static_cast<size_t>(LayOutFixed(negative, digits, k, e10, number.digits, buffer) -
-                               buffer);
+    out = LayOutFixed(d.negative, d.digits, k, e10, number.digits, buffer);
   }
   // (Scientific: while at most 15 significant digits are printed, which a double's rounding
   // error does not reach.)
   if (number.kind == BvhNumberFormat::Kind::kScientific && k <= number.digits + 1 &&
       number.digits < 15) {
-    if (zero) e10 = 0;
-    return static_cast<size_t>(LayOutScientific(negative, digits, k, e10, number.digits, buffer) -
-                               buffer);
+    out = LayOutScientific(d.negative, d.digits, k, e10, number.digits, buffer);
   }
+  if (out != nullptr) return static_cast<size_t>(out - buffer);
   double decimal = 0;
   std::from_chars(sci, rs.ptr, decimal);
   const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, decimal, fmt,
@@ -264,7 +296,7 @@ namespace {
 // so its own digits are laid out and compared: no float-to-text conversion. Others take the
 // general path.
 bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
-  if (number.exact_float) {
+  if (number.exact_float || number.kind == BvhNumberFormat::Kind::kRepr) {
     return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
   }
   const char* p = token.data();

@@ -112,9 +112,9 @@ TEST(Bvh, RoundTripsScientificNotationAsGeneral) {
       false);
 }
 
-// printf's %e (numpy's savetxt writes %.18e), and text printed from float32 variables (each
-// float as the double it converts to, not its shortest decimal): a format, not verbatim text or
-// exceptions.
+// printf's %e (numpy's savetxt writes %.18e), Python's repr, and text printed from float32
+// variables (each float as the double it converts to, not its shortest decimal): a format, not
+// verbatim text or exceptions.
 TEST(Bvh, RoundTripsScientificAndTextPrintedFromFloats) {
   using K = BvhNumberFormat::Kind;
   struct Case {
@@ -132,7 +132,12 @@ TEST(Bvh, RoundTripsScientificAndTextPrintedFromFloats) {
         "2.500000000000000000e-01 3.333333432674407959e-01 3.000000000000000000e+00"},
        {K::kScientific, 18, true}},
       {{"92.410004 0.100000 -1.300000", "0.250000 0.333333 -0.000000"}, {K::kFixed, 6, true}},
-      {{"92.4100037 0.100000001 -1.29999995", "0.25 0.333333343 3"}, {K::kGeneral, 9, true}}};
+      {{"92.4100037 0.100000001 -1.29999995", "0.25 0.333333343 3"}, {K::kGeneral, 9, true}},
+      // Python's repr of floats read from text, and of float32 values (float(np.float32(x))).
+      {{"92.41 100.0 1e-05", "-0.0 0.0001 1.5e+16"}, {K::kRepr, 0}},
+      {{"92.41000366210938 100.0 9.999999747378752e-06",
+        "-0.0 9.999999747378752e-05 1.5000000408846336e+16"},
+       {K::kRepr, 0, true}}};
   for (const Case& c : cases) {
     SCOPED_TRACE(c.rows[0]);
     const std::string text =
@@ -335,6 +340,15 @@ TEST(Bvh, FormatBvhNumberPrintsTheShortestDecimal) {
   EXPECT_EQ(fmt(-0.0f, K::kFixed, 4), "-0.0000");
   EXPECT_EQ(fmt(0.125f, K::kFixed, 2), "0.12");  // printf rounds half to even
   EXPECT_EQ(fmt(1.5f, K::kFixed, 0), "2");
+  EXPECT_EQ(fmt(92.41f, K::kRepr, 0), "92.41");
+  EXPECT_EQ(fmt(100.0f, K::kRepr, 0), "100.0");
+  EXPECT_EQ(fmt(-0.0f, K::kRepr, 0), "-0.0");
+  EXPECT_EQ(fmt(1e-4f, K::kRepr, 0), "0.0001");
+  EXPECT_EQ(fmt(1e-5f, K::kRepr, 0), "1e-05");
+  EXPECT_EQ(fmt(1e16f, K::kRepr, 0), "1e+16");
+  EXPECT_EQ(fmt(1e15f, K::kRepr, 0), "1000000000000000.0");
+  EXPECT_EQ(fmt(123456.7f, K::kRepr, 0), "123456.7");
+  EXPECT_EQ(fmt(-407.123f, K::kRepr, 0), "-407.123");
 }
 
 TEST(Bvh, TokensBeyondFloatPrecisionBecomeExceptions) {

@@ -24,12 +24,14 @@ struct BvhLimits {
 };
 
 // How motion values are printed: the value's shortest round-trip decimal, printed as printf's
-// %.{digits}g, %.{digits}f or %.{digits}e would print it. Printing the shortest decimal rather than
-// the float's exact binary value is what reproduces text that was written from decimals (or
-// doubles) with more digits than float32 holds: "92.469400" parses to 92.46939849..., whose %.6f is
-// "92.469398", but whose shortest decimal 92.4694 prints as "92.469400" again.
+// %.{digits}g, %.{digits}f or %.{digits}e (or Python's repr) would print it. Printing the shortest
+// decimal rather than the float's exact binary value is what reproduces text that was written from
+// decimals (or doubles) with more digits than float32 holds: "92.469400" parses to 92.46939849...,
+// whose %.6f is "92.469398", but whose shortest decimal 92.4694 prints as "92.469400" again.
 struct BvhNumberFormat {
-  enum class Kind : uint8_t { kGeneral, kFixed, kScientific };
+  // kRepr: Python's repr of the shortest digits: positional from 1e-4 to below 1e16, ".0" on
+  // whole numbers, else scientific ("1e-05"); `digits` unused.
+  enum class Kind : uint8_t { kGeneral, kFixed, kScientific, kRepr };
   Kind kind = Kind::kGeneral;
   uint8_t digits =
       6;  // significant digits (general); decimals (fixed), after the point (scientific)
