@@ -173,8 +173,9 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_prefetch(mocapdb_database* database, uint3
 
 /* Search (the three-step query). Results: at most `capacity` hits at `hits`, `*count` written;
  * `stats` may be NULL. The query is frames [first_frame, end_frame) of a database clip
- * (end_frame 0: to its end), a motion file, or the caller's frames: `frame_count` poses of
- * `joint_count` local transforms each, on a database skeleton, `frame_time` seconds apart. */
+ * (end_frame 0: to its end), a motion file (BVH; its feature joints and up axis found as
+ * `mocapdb query` finds them), or the caller's frames: `frame_count` poses of `joint_count` local
+ * transforms each, on a database skeleton, `frame_time` seconds apart. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_search_clip(mocapdb_database* database, uint32_t clip,
                                                   uint32_t first_frame, uint32_t end_frame,
                                                   const mocapdb_search_options* options,
