@@ -140,7 +140,7 @@ TEST(UpAxis, FeaturesOfATurnedWorldAreTheSameAlongItsUp) {
 TEST(UpAxis, EvidenceThatSaysNothingDecidesNothing) {
   runtime::UpEvidence none;
   EXPECT_EQ(runtime::DecideUpAxis(none), std::nullopt);
-  runtime::UpEvidence lying;  // the head beside the feet, half the time on either side
+  runtime::UpEvidence lying;  // the pelvis beside the feet, half the time on either side
   lying.sum[0] = 10, lying.sum[1] = 20, lying.length_sum = 200, lying.frames = 2;
   EXPECT_EQ(runtime::DecideUpAxis(lying), std::nullopt);
   runtime::UpEvidence leaning;  // always above, but 45 degrees off the axis
