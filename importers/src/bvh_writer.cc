@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -291,10 +292,11 @@ size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
 namespace {
 
 // True if FormatBvhNumber(value, number) would print exactly `token` (which parsed to value).
-// A token of at most 6 significant digits is the shortest decimal of its float (6 digits always
-// round-trip through float32, and a shorter decimal cannot fall in the float's rounding interval),
-// so its own digits are laid out and compared: no float-to-text conversion. Others take the
-// general path.
+// A token of at most 6 significant digits is the shortest decimal of its normal float (6 digits
+// always round-trip through float32's normal range, and a shorter decimal cannot fall in the
+// float's rounding interval), so its own digits are laid out and compared: no float-to-text
+// conversion. Others take the general path, and so do tokens that became a denormal (fewer
+// digits) or underflowed to zero ("1e-81" reads as 0, which prints as "0").
 bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
   if (number.exact_float || number.kind == BvhNumberFormat::Kind::kRepr) {
     return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
@@ -327,7 +329,7 @@ bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, c
     if (std::from_chars(e, end, exp).ptr != end) return false;
   }
   const int significant = first < 0 ? 1 : last - first + 1;
-  if (significant > 6) {
+  if (significant > 6 || (first >= 0 && !std::isnormal(value))) {
     return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
   }
   int e10 = 0;

@@ -371,6 +371,29 @@ TEST(Bvh, TokensBeyondFloatPrecisionBecomeExceptions) {
   EXPECT_NE(out.find("\n-1.250000 1.000000 2.000000\n"), std::string::npos);
 }
 
+// Tokens below float32's normal range read as a denormal with fewer digits, or as zero: their
+// own digits are not what the format prints for that value, so they are exceptions (the fuzzer
+// found "1.000000e-81" taken for a match, then written back as "0.000000e+00").
+TEST(Bvh, TokensThatUnderflowBecomeExceptions) {
+  const std::string rows[] = {"1 2 3\n4 1e-81 -1.4e-45\n7 8 9\n",
+                              "1.000000e+00 2.000000e+00 3.000000e+00\n"
+                              "4.000000e+00 1.000000e-81 -1.400000e-45\n"
+                              "7.000000e+00 8.000000e+00 9.000000e+00\n"};
+  for (const std::string& motion : rows) {
+    SCOPED_TRACE(motion);
+    const std::string text = Header("3 Xposition Yposition Zposition", 3) + motion;
+    ExpectByteExactRoundTrip(text, false);
+    Clip clip;
+    BvhFormat format;
+    ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+    // The underflow always (zero prints as zero); the denormal unless the format prints the
+    // float itself, whose %.2g is "1.4e-45".
+    ASSERT_FALSE(format.exceptions.empty());
+    EXPECT_EQ(format.exceptions[0].index, 4u);
+    EXPECT_EQ(format.exceptions.size(), format.number.exact_float ? 1u : 2u);
+  }
+}
+
 TEST(Bvh, DecimalFormatChangingMidClipIsExact) {
   // A channel switches from 4 to 6 decimals half way: those tokens become exceptions.
   std::string text = Header("2 Xposition Yposition", 8);
