@@ -96,7 +96,9 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       return out;
     }
     joints.up = BakeUpAxis(options, decided, clip.skeleton);
-    if (Status s = runtime::MeasureUpEvidence(clip.skeleton, joints, clip.values, &b.up_evidence);
+    if (Status s = options.up_axis ? Status::Ok()  // given: nothing to decide
+                                   : runtime::MeasureUpEvidence(clip.skeleton, joints, clip.values,
+                                                                &b.up_evidence);
         !s.ok()) {
       out.status = Status::Error(path + ": " + s.message());
       return out;

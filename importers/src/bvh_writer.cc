@@ -239,29 +239,26 @@ ShortestDecimal ParseScientific(const char* p, const char* end) {
 }  // namespace
 
 size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
-  if (number.kind == BvhNumberFormat::Kind::kRepr) {
-    // The shortest digits of the float, or of the double it converts to (Python's float()).
-    char sci[48];
-    const auto rs =
-        number.exact_float
-            ? std::to_chars(sci, sci + sizeof(sci), double(value), std::chars_format::scientific)
-            : std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
-    const ShortestDecimal d = ParseScientific(sci, rs.ptr);
-    return static_cast<size_t>(LayOutRepr(d.negative, d.digits, d.k, d.e10, buffer) - buffer);
-  }
+  const bool repr = number.kind == BvhNumberFormat::Kind::kRepr;
   const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
                    : number.kind == BvhNumberFormat::Kind::kScientific
                        ? std::chars_format::scientific
                        : std::chars_format::general;
-  if (number.exact_float) {  // printf of the float as the double it converts to
+  if (number.exact_float && !repr) {  // printf of the float as the double it converts to
     const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, double(value), fmt,
                                  static_cast<int>(number.digits));
     return static_cast<size_t>(r.ptr - buffer);
   }
-  // The shortest decimal that reads back as `value`...
+  // The shortest decimal that reads back as `value` (repr of the float's own value: the shortest
+  // that reads back as the double it converts to, as Python's float() has it)...
   char sci[48];
-  const auto rs = std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
+  const auto rs =
+      repr && number.exact_float
+          ? std::to_chars(sci, sci + sizeof(sci), double(value), std::chars_format::scientific)
+          : std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
   const ShortestDecimal d = ParseScientific(sci, rs.ptr);
+  if (repr)
+    return static_cast<size_t>(LayOutRepr(d.negative, d.digits, d.k, d.e10, buffer) - buffer);
   const int k = d.k, e10 = d.e10;
   // ...printed as printf would print it. When the decimal fits the format no rounding happens
   // and the digits are laid out directly; otherwise printf semantics through to_chars.

@@ -17,11 +17,20 @@ namespace {
 
 constexpr int L = kFeatureLanes;
 
-// The features of one pose from the positions of the feature root, the two hips and the five
-// effectors: one order of float operations, shared by FrameFeatures and FeatureJob. Positions are
-// in a frame whose y is up (PoseFeatures turns model space into it).
-void UpPoseFeatures(const float* origin, const float* left_hip, const float* right_hip,
-                    const float* const* effectors, float* out) {
+// The features of one pose, `position(joint, k)` giving component k of a joint's model-space
+// position: one order of float operations, shared by FrameFeatures and FeatureJob. Positions are
+// read into a frame whose y is the up axis, the two other axes following it in cyclic order (x, y,
+// z for +Y; y, z, x for +Z) so that the frame stays right-handed, x and y turned around for a
+// downward axis; multiplying by 1 is exact, so a +Y skeleton gets the bits it got before the axis.
+template <class Position>
+void PoseFeatures(const FeatureJoints& f, Position position, float* out) {
+  const int y = int(f.up) % 3, x = (y + 2) % 3, z = (y + 1) % 3;
+  const float sign = int(f.up) < 3 ? 1.0f : -1.0f;
+  const auto at = [&](int joint, float* q) {
+    q[0] = sign * position(joint, x), q[1] = sign * position(joint, y), q[2] = position(joint, z);
+  };
+  float origin[3], left_hip[3], right_hip[3];
+  at(f.root, origin), at(f.left_hip, left_hip), at(f.right_hip, right_hip);
   float lx = left_hip[0] - right_hip[0], lz = left_hip[2] - right_hip[2];
   const float norm = std::sqrt(lx * lx + lz * lz);
   if (norm < 1e-6f) {  // hips stacked: keep world axes
@@ -31,29 +40,14 @@ void UpPoseFeatures(const float* origin, const float* left_hip, const float* rig
   }
   // x: the body's left (hips projected on the ground), y up, z = x cross y forward.
   for (int e = 0; e < kEndEffectorCount; ++e) {
-    const float dx = effectors[e][0] - origin[0], dy = effectors[e][1] - origin[1],
-                dz = effectors[e][2] - origin[2];
+    float effector[3];
+    at(f.effectors[e], effector);
+    const float dx = effector[0] - origin[0], dy = effector[1] - origin[1],
+                dz = effector[2] - origin[2];
     out[3 * e + 0] = dx * lx + dy * 0.0f + dz * lz;
     out[3 * e + 1] = dy;
     out[3 * e + 2] = dx * -lz + dy * 0.0f + dz * lx;
   }
-}
-
-// Model space to a frame whose y is the up axis: the two other axes follow it in cyclic order
-// (x, y, z for +Y; y, z, x for +Z), so the frame stays right-handed, and a downward axis turns x
-// and y around. Multiplying by 1 is exact: a +Y skeleton gets the same bits as without this.
-void PoseFeatures(UpAxis up, const float* origin, const float* left_hip, const float* right_hip,
-                  const float* const* effectors, float* out) {
-  const int y = int(up) % 3, x = (y + 2) % 3, z = (y + 1) % 3;
-  const float sign = int(up) < 3 ? 1.0f : -1.0f;
-  const auto to_up = [&](const float* p, float* q) {
-    q[0] = sign * p[x], q[1] = sign * p[y], q[2] = p[z];
-  };
-  float o[3], l[3], r[3], e[kEndEffectorCount][3];
-  const float* ep[kEndEffectorCount];
-  to_up(origin, o), to_up(left_hip, l), to_up(right_hip, r);
-  for (int k = 0; k < kEndEffectorCount; ++k) to_up(effectors[k], e[k]), ep[k] = e[k];
-  UpPoseFeatures(o, l, r, ep, out);
 }
 
 // The angle is reduced exactly in degrees (a multiple of 90 off, exact below 2^22), then
@@ -231,15 +225,8 @@ void ApplyRecipe(const Skeleton& sk, const JointRecipe& r, const float* const* f
 
 void LaneFeatures(std::span<const FeatureLanes> scratch, const FeatureJoints& f, int lane,
                   float* out) {
-  const auto at = [&](int joint, float* xyz) {
-    for (int k = 0; k < 3; ++k) xyz[k] = scratch[size_t(joint)].translation[k][lane];
-  };
-  float origin[3], left[3], right[3], effector[kEndEffectorCount][3];
-  const float* effectors[kEndEffectorCount];
-  at(f.root, origin), at(f.left_hip, left), at(f.right_hip, right);
-  for (int e = 0; e < kEndEffectorCount; ++e)
-    at(f.effectors[e], effector[e]), effectors[e] = effector[e];
-  PoseFeatures(f.up, origin, left, right, effectors, out);
+  PoseFeatures(
+      f, [&](int joint, int k) { return scratch[size_t(joint)].translation[k][lane]; }, out);
 }
 
 }  // namespace
@@ -250,13 +237,8 @@ void SinCosDegrees(const float* degrees, float* sines, float* cosines) {
 
 void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
                    float* out) {
-  const float* effectors[kEndEffectorCount];
-  for (int e = 0; e < kEndEffectorCount; ++e) {
-    effectors[e] = globals[joints.effectors[e]].translation().data();
-  }
-  PoseFeatures(joints.up, globals[joints.root].translation().data(),
-               globals[joints.left_hip].translation().data(),
-               globals[joints.right_hip].translation().data(), effectors, out);
+  PoseFeatures(
+      joints, [&](int joint, int k) { return globals[size_t(joint)].translation()[k]; }, out);
 }
 
 Status FeatureJob::Run() const {
