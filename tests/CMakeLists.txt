@@ -86,7 +86,7 @@ endif()
 add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 
 add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/damage_test.cc
-  baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc baker/up_axis_test.cc)
+  baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc baker/feature_frame_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
                       mocapdb_warnings)
@@ -109,7 +109,7 @@ set_tests_properties(cli.info_json PROPERTIES FIXTURES_REQUIRED cli_db
   PASS_REGULAR_EXPRESSION "\"clips\": 24")
 add_test(NAME cli.info_feature_joints COMMAND mocapdb info ${DB})
 set_tests_properties(cli.info_feature_joints PROPERTIES FIXTURES_REQUIRED cli_db
-  PASS_REGULAR_EXPRESSION "features on left_hand 'LeftHand' right_hand 'RightHand' left_foot 'LeftFoot' right_foot 'RightFoot' head 'Head', up \\+y")
+  PASS_REGULAR_EXPRESSION "features on left_hand 'LeftHand' right_hand 'RightHand' left_foot 'LeftFoot' right_foot 'RightFoot' head 'Head', up \\+y, legs 94\\.8167")
 add_test(NAME cli.bake_bad_up_axis
   COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/never.mocapdb ${PROJECT_SOURCE_DIR}/assets/bvh --up-axis w)
 set_tests_properties(cli.bake_bad_up_axis PROPERTIES

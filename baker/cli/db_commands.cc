@@ -71,6 +71,7 @@ int RunInfo(const std::string& path, bool json) {
       row[kEffectorKeys[e]] = sk.joint_names[db->feature_joints()[k].effectors[e]];
     }
     row["up"] = runtime::UpAxisName(db->feature_joints()[k].up);
+    row["leg_length"] = db->feature_joints()[k].leg_length;
     skeletons.push_back(row);
   }
   j["feature_joints"] = skeletons;
@@ -94,7 +95,8 @@ int RunInfo(const std::string& path, bool json) {
     for (const char* key : kEffectorKeys) {
       std::printf(" %s '%s'", key, sk[key].get<std::string>().c_str());
     }
-    std::printf(", up %s\n", sk["up"].get<std::string>().c_str());
+    std::printf(", up %s, legs %g\n", sk["up"].get<std::string>().c_str(),
+                sk["leg_length"].get<double>());
   }
   for (const runtime::DatabaseSection& s : db->sections()) {
     std::printf("  section %s %12llu bytes\n", TagName(s.tag).c_str(),

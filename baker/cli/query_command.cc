@@ -62,7 +62,9 @@ runtime::Status PrepareQueryArgument(
                               db.parameters(), out);
   }
   if (!s.ok()) return runtime::Status::Error(query + ": " + s.message());
-  *described += std::string(", up ") + runtime::UpAxisName(joints.up);
+  char legs[32];
+  std::snprintf(legs, sizeof legs, ", legs %g", joints.leg_length);
+  *described += std::string(", up ") + runtime::UpAxisName(joints.up) + legs;
   return runtime::Status::Ok();
 }
 
@@ -206,7 +208,7 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
       const runtime::SearchHit& h = hits[i];
       const runtime::DatabaseClip& c = db->clips()[h.clip];
       const std::string* content = runtime::FindLabel(c.labels, "content");
-      std::printf("%4zu  %-40s %-22s %7.3f %10.2f %6u:%-6u\n", i + 1, c.name.c_str(),
+      std::printf("%4zu  %-40s %-22s %7.3f %10.4g %6u:%-6u\n", i + 1, c.name.c_str(),
                   content != nullptr ? content->c_str() : "", h.score, h.dtw, h.start_frame,
                   h.end_frame);
     }

@@ -73,6 +73,7 @@ Status Database::Parse(const std::string& path) {
     return bad("database format version " + std::to_string(version) + ", this build reads " +
                std::to_string(kOldestReadableVersion) + " to " + std::to_string(kVersion));
   }
+  format_version_ = version;
   const uint16_t flags = header.Get<uint16_t>();
   const uint32_t count = header.Get<uint32_t>();
   const uint32_t reserved = header.Get<uint32_t>();

@@ -1,5 +1,7 @@
 #include "mocapdb/runtime/database_format.h"
 
+#include <cmath>
+
 #include "mocapdb/runtime/database.h"
 
 namespace mocapdb::runtime::dbformat {
@@ -71,6 +73,7 @@ void WriteFeatureJoints(ByteWriter& w, const FeatureJoints& f) {
   w.Put<int32_t>(f.left_hip);
   w.Put<int32_t>(f.right_hip);
   w.Put<uint8_t>(uint8_t(f.up));
+  w.Put<float>(f.leg_length);
 }
 
 bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, FeatureJoints* f) {
@@ -83,6 +86,11 @@ bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, Feature
     const uint8_t up = r.Get<uint8_t>();
     if (up >= kUpAxisCount) return false;
     f->up = UpAxis(up);
+  }
+  f->leg_length = 1.0f;
+  if (version >= 4) {
+    f->leg_length = r.Get<float>();
+    if (!(f->leg_length > 0) || !std::isfinite(1.0f / f->leg_length)) return false;
   }
   const auto in_range = [&](int j) { return j >= 0 && j < joint_count; };
   for (int e : f->effectors) {

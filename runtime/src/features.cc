@@ -21,11 +21,13 @@ constexpr int L = kFeatureLanes;
 // position: one order of float operations, shared by FrameFeatures and FeatureJob. Positions are
 // read into a frame whose y is the up axis, the two other axes following it in cyclic order (x, y,
 // z for +Y; y, z, x for +Z) so that the frame stays right-handed, x and y turned around for a
-// downward axis; multiplying by 1 is exact, so a +Y skeleton gets the bits it got before the axis.
+// downward axis; multiplying by 1 is exact, so a +Y skeleton gets the bits it got before the axis
+// (and a leg length of 1, the skeleton's own units, those it got before the unit).
 template <class Position>
 void PoseFeatures(const FeatureJoints& f, Position position, float* out) {
   const int y = int(f.up) % 3, x = (y + 2) % 3, z = (y + 1) % 3;
   const float sign = int(f.up) < 3 ? 1.0f : -1.0f;
+  const float unit = 1.0f / f.leg_length;
   const auto at = [&](int joint, float* q) {
     q[0] = sign * position(joint, x), q[1] = sign * position(joint, y), q[2] = position(joint, z);
   };
@@ -44,9 +46,9 @@ void PoseFeatures(const FeatureJoints& f, Position position, float* out) {
     at(f.effectors[e], effector);
     const float dx = effector[0] - origin[0], dy = effector[1] - origin[1],
                 dz = effector[2] - origin[2];
-    out[3 * e + 0] = dx * lx + dy * 0.0f + dz * lz;
-    out[3 * e + 1] = dy;
-    out[3 * e + 2] = dx * -lz + dy * 0.0f + dz * lx;
+    out[3 * e + 0] = (dx * lx + dy * 0.0f + dz * lz) * unit;
+    out[3 * e + 1] = dy * unit;
+    out[3 * e + 2] = (dx * -lz + dy * 0.0f + dz * lx) * unit;
   }
 }
 

@@ -118,6 +118,20 @@ std::array<int, 2> LeftRight(const Skeleton& sk, const std::vector<Eigen::Vector
   return a_right ? std::array<int, 2>{ends[1], ends[0]} : std::array<int, 2>{ends[0], ends[1]};
 }
 
+// Every joint's model-space position in the rest pose.
+Status RestPositions(const Skeleton& sk, std::vector<Eigen::Vector3f>* pos) {
+  const int n = sk.joint_count();
+  std::vector<JointTransform> rest(n);
+  for (int j = 0; j < n; ++j) {
+    rest[j] = {sk.rest_translations[j], sk.rest_rotations[j], sk.rest_scales[j]};
+  }
+  std::vector<Eigen::Affine3f> model(n);
+  if (Status s = LocalToModelJob{&sk, rest, model}.Run(); !s.ok()) return s;
+  pos->resize(n);
+  for (int j = 0; j < n; ++j) (*pos)[j] = model[j].translation();
+  return Status::Ok();
+}
+
 // Where the names say nothing ("joint_7", "leg_joint_L_5"): a humanoid's tree splits into three or
 // more branches twice, at the hips (the legs and the spine) and at the chest (the arms and the
 // neck). The limbs are the pairs of branches with as many joints each (a tail or a neck has a
@@ -148,14 +162,8 @@ Status FindByStructure(const Skeleton& sk, FeatureJoints* out) {
     if (chest < 0 || size[j] > size[chest]) chest = j;
   }
   if (chest < 0) return Status::Error("no two joints where three branches meet (hips, chest)");
-  std::vector<JointTransform> rest(n);
-  for (int j = 0; j < n; ++j) {
-    rest[j] = {sk.rest_translations[j], sk.rest_rotations[j], sk.rest_scales[j]};
-  }
-  std::vector<Eigen::Affine3f> model(n);
-  if (Status s = LocalToModelJob{&sk, rest, model}.Run(); !s.ok()) return s;
-  std::vector<Eigen::Vector3f> pos(n);
-  for (int j = 0; j < n; ++j) pos[j] = model[j].translation();
+  std::vector<Eigen::Vector3f> pos;
+  if (Status s = RestPositions(sk, &pos); !s.ok()) return s;
   Eigen::Vector3f up = pos[chest] - pos[hips];
   if (!(up.norm() > 0)) return Status::Error("the chest is where the hips are in the rest pose");
   up.normalize();
@@ -263,8 +271,27 @@ Status FindFeatureJoints(const Skeleton& sk,
   if (f.left_hip < 0 || f.right_hip < 0 || f.left_hip == f.right_hip) {
     return Status::Error("feature joints: the feet do not hang from two separate leg chains");
   }
+  f.leg_length = RestLegLength(sk, f);
   *out = f;
   return Status::Ok();
+}
+
+float RestLegLength(const Skeleton& sk, const FeatureJoints& joints) {
+  std::vector<Eigen::Vector3f> pos;
+  if (!RestPositions(sk, &pos).ok()) return 1.0f;
+  const auto in_range = [&](int j) { return j >= 0 && j < sk.joint_count(); };
+  if (!in_range(joints.root)) return 1.0f;
+  double sum = 0;
+  for (const int foot : {joints.effectors[kLeftFoot], joints.effectors[kRightFoot]}) {
+    if (!in_range(foot)) return 1.0f;
+    int j = foot;
+    for (; j != joints.root && sk.parents[j] >= 0; j = sk.parents[j]) {
+      sum += (pos[j] - pos[sk.parents[j]]).cast<double>().norm();
+    }
+    if (j != joints.root) return 1.0f;  // the foot is not below the root
+  }
+  const float length = float(sum / 2);
+  return length > 0 && std::isfinite(length) && std::isfinite(1.0f / length) ? length : 1.0f;
 }
 
 std::vector<uint32_t> SimplifyCurve(std::span<const float> curve, int dims, double ratio) {

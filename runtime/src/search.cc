@@ -81,9 +81,12 @@ Status QueryFeatureJoints(const Database& db, const Clip& clip,
     return Status::Error("the database cannot match this skeleton: " + s.message());
   }
   const std::vector<Skeleton>& skeletons = db.skeletons();
-  if (const auto same = std::find(skeletons.begin(), skeletons.end(), clip.skeleton);
-      !up && same != skeletons.end()) {
-    up = db.feature_joints()[size_t(same - skeletons.begin())].up;
+  const auto same = std::find(skeletons.begin(), skeletons.end(), clip.skeleton);
+  if (same != skeletons.end()) {
+    out->leg_length = db.feature_joints()[size_t(same - skeletons.begin())].leg_length;
+    if (!up) up = db.feature_joints()[size_t(same - skeletons.begin())].up;
+  } else if (!db.features_in_leg_lengths()) {
+    out->leg_length = 1.0f;  // the database's features are in its skeletons' own units
   }
   if (!up) {
     UpEvidence evidence;

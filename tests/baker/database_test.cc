@@ -9,6 +9,7 @@
 
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/database.h"
 #include "mocapdb/runtime/database_format.h"
 #include "mocapdb/runtime/feature_bounds.h"
@@ -541,31 +542,58 @@ TEST(Database, FeatureBoundsAreOptionalAndCheckedAgainstTheClips) {
 
 // Version 2 had no up axis in SKEL: such a file still opens, its skeletons +Y (what its features
 // were measured with).
-TEST(Database, Version2FilesOpenWithUpPlusY) {
+// Older versions open with what their features were measured with: version 3 lacks the leg
+// length (the skeleton's own units, 1), version 2 also the up axis (+Y). A query on another
+// skeleton is then measured in its own units too.
+TEST(Database, OlderVersionsOpenWithWhatTheirFeaturesAssumed) {
   namespace fmt = runtime::dbformat;
   BakeOptions z_up;
   z_up.up_axis = runtime::UpAxis::kPosZ;
   BakeStats stats;
-  const std::string path = Temp("v3.mocapdb"), old = Temp("v2.mocapdb");
+  const std::string path = Temp("v4.mocapdb"), old = Temp("v_old.mocapdb");
   ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, z_up, &stats).ok());
   std::unique_ptr<Database> db;
   ASSERT_TRUE(Database::Open(path, {}, &db).ok());
   ASSERT_EQ(db->feature_joints().size(), 1u);
   EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosZ);
-  // Version 2's bytes: the one skeleton's up axis, SKEL's last byte, becomes padding.
+  const float legs = db->feature_joints()[0].leg_length;
+  EXPECT_NE(legs, 1.0f);
+  EXPECT_TRUE(db->features_in_leg_lengths());
+  // SKEL ends with the one skeleton's up axis and leg length; dropping them (they become padding)
+  // gives the older versions' bytes.
   std::string file = Bytes(path);
   SectionEntry skel = FindEntry(file, fmt::kSkeletons);
-  ASSERT_GT(skel.size, 0u);
-  ASSERT_EQ(file[skel.offset + skel.size - 1], char(runtime::UpAxis::kPosZ));
-  --skel.size;
-  file[skel.offset + skel.size] = 0;
-  std::memcpy(&file[skel.at + 16], &skel.size, 8);
-  file[4] = 2;
-  FixHashes(&file, skel.entry);
-  Overwrite(old, file);
-  const runtime::Status s = Database::Open(old, {}, &db);
+  ASSERT_GT(skel.size, 5u);
+  float stored = 0;
+  std::memcpy(&stored, &file[skel.offset + skel.size - 4], 4);
+  ASSERT_EQ(stored, legs);
+  ASSERT_EQ(file[skel.offset + skel.size - 5], char(runtime::UpAxis::kPosZ));
+  const auto drop_tail = [&](uint64_t bytes, char version) {
+    skel.size -= bytes;
+    for (uint64_t k = 0; k < bytes; ++k) file[skel.offset + skel.size + k] = 0;
+    std::memcpy(&file[skel.at + 16], &skel.size, 8);
+    file[4] = version;
+    FixHashes(&file, skel.entry);
+    Overwrite(old, file);
+  };
+
+  drop_tail(4, 3);
+  runtime::Status s = Database::Open(old, {}, &db);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosZ);
+  EXPECT_EQ(db->feature_joints()[0].leg_length, 1.0f);
+  EXPECT_FALSE(db->features_in_leg_lengths());
+  std::vector<importers::ImportedClip> other;
+  ASSERT_TRUE(importers::ImportFile(testing::Assets("gltf/wave_004.gltf"), {}, &other).ok());
+  runtime::FeatureJoints joints;
+  ASSERT_TRUE(runtime::QueryFeatureJoints(*db, other[0].clip, {}, std::nullopt, &joints).ok());
+  EXPECT_EQ(joints.leg_length, 1.0f);
+
+  drop_tail(1, 2);
+  s = Database::Open(old, {}, &db);
   ASSERT_TRUE(s.ok()) << s.message();
   EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosY);
+  EXPECT_EQ(db->feature_joints()[0].leg_length, 1.0f);
   file[4] = 1;
   FixHashes(&file, 0);
   Overwrite(old, file);

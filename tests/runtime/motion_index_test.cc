@@ -192,13 +192,52 @@ TEST(Features, SameMotionWhereverAndWhicheverWayItGoes) {
   ASSERT_TRUE((FeatureJob{&sk, &joints, a, fa, scratch, {}}).Run().ok());
   ASSERT_TRUE((FeatureJob{&sk, &joints, b, fb, scratch, {}}).Run().ok());
   for (int k = 0; k < kFeatureDims; ++k) EXPECT_NEAR(fa[k], fb[k], 1e-3) << k;
-  // In the rest pose the left hand is to the left (+x), the head up, the feet down.
+  // In the rest pose the left hand is to the left (+x), the head up, the feet down, in leg
+  // lengths.
   std::vector<float> rest(sk.channel_count(), 0.0f);
   ASSERT_TRUE((FeatureJob{&sk, &joints, rest, fa, scratch, {}}).Run().ok());
-  EXPECT_NEAR(fa[3 * kLeftHand + 0], 45, 1e-4);
-  EXPECT_NEAR(fa[3 * kRightHand + 0], -45, 1e-4);
-  EXPECT_NEAR(fa[3 * kHead + 1], 60, 1e-4);
-  EXPECT_NEAR(fa[3 * kLeftFoot + 1], -85, 1e-4);
+  const float legs = joints.leg_length;
+  EXPECT_NEAR(fa[3 * kLeftHand + 0], 45 / legs, 1e-6);
+  EXPECT_NEAR(fa[3 * kRightHand + 0], -45 / legs, 1e-6);
+  EXPECT_NEAR(fa[3 * kHead + 1], 60 / legs, 1e-6);
+  EXPECT_NEAR(fa[3 * kLeftFoot + 1], -85 / legs, 1e-6);
+}
+
+// The unit is the legs' length in the rest pose (hip offset and thigh-to-foot bone: sqrt(125) +
+// 80), so the same body in metres, or scaled by a node above it, has the same features; a rest pose
+// without lengths keeps the skeleton's units.
+TEST(Features, InLegLengthsWhateverTheUnits) {
+  const Skeleton cm = Humanoid(kMixamoNames);
+  const FeatureJoints joints = JointsOf(cm);
+  EXPECT_FLOAT_EQ(joints.leg_length, std::sqrt(125.0f) + 80);
+  EXPECT_EQ(RestLegLength(cm, joints), joints.leg_length);
+  Skeleton m = cm;
+  for (Eigen::Vector3f& t : m.rest_translations) t *= 0.01f;
+  const FeatureJoints mj = JointsOf(m);
+  EXPECT_FLOAT_EQ(mj.leg_length, 0.01f * joints.leg_length);
+  std::vector<float> a = RandomFrames(cm, 3, -40, 40, 11);
+  std::vector<float> b = a;
+  for (size_t f = 0; f < 3; ++f) {  // the root's translation channels come first
+    for (int k = 0; k < 3; ++k) b[f * cm.channel_count() + k] *= 0.01f;
+  }
+  std::vector<float> fa(3 * kFeatureDims), fb(3 * kFeatureDims);
+  std::vector<FeatureLanes> scratch(cm.joint_count());
+  ASSERT_TRUE((FeatureJob{&cm, &joints, a, fa, scratch, {}}).Run().ok());
+  ASSERT_TRUE((FeatureJob{&m, &mj, b, fb, scratch, {}}).Run().ok());
+  float largest = 0;
+  for (size_t k = 0; k < fa.size(); ++k) {
+    EXPECT_NEAR(fa[k], fb[k], 1e-5) << k;
+    largest = std::max(largest, std::fabs(fa[k]));
+  }
+  EXPECT_GT(largest, 0.3f);  // body-sized numbers, not centimetres
+  EXPECT_LT(largest, 3.0f);
+  // A scale above the legs shortens them as it shortens the motion.
+  Skeleton scaled = cm;
+  scaled.rest_scales[0] = Eigen::Vector3f::Constant(0.5f);
+  EXPECT_FLOAT_EQ(JointsOf(scaled).leg_length, 0.5f * joints.leg_length);
+  Skeleton flat = cm;
+  for (Eigen::Vector3f& t : flat.rest_translations) t.setZero();
+  EXPECT_EQ(JointsOf(flat).leg_length, 1.0f);
 }
 
 // Skeletons with more joints than FeatureJob plans for on the stack compute every joint: the

@@ -107,7 +107,7 @@ typedef struct mocapdb_search_options {
 typedef struct mocapdb_search_hit {
   uint32_t clip;
   double score; /* EigenDis */
-  double dtw;   /* DTW cost per compared frame; NaN for MOCAPDB_METHOD_NODTW */
+  double dtw;   /* per compared frame, squared leg lengths; NaN for MOCAPDB_METHOD_NODTW */
   uint32_t start_frame, end_frame;
 } mocapdb_search_hit;
 

@@ -73,6 +73,9 @@ class Database {
   const std::vector<DatabaseGroup>& groups() const { return groups_; }
   const std::vector<DatabaseSection>& sections() const { return sections_; }
   uint64_t file_size() const { return file_size_; }
+  uint16_t format_version() const { return format_version_; }
+  // Whether the features are in leg lengths (format version 4 on), as a query's must then be.
+  bool features_in_leg_lengths() const { return format_version_ >= 4; }
   int FindClip(const std::string& name) const;
   // The clip's feature boxes as stored (DecodeFeatureBoxes reads them; `samples` of the curve at
   // bound_period() seconds apart, bound_segment() per box), or false when the database has none
@@ -124,6 +127,7 @@ class Database {
   int fd_ = -1;
   std::string path_;
   uint64_t file_size_ = 0;
+  uint16_t format_version_ = 0;
   Options options_;
   DatabaseParameters parameters_;
   std::vector<DatabaseSection> sections_;

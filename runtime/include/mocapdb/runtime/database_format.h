@@ -14,9 +14,11 @@
 
 namespace mocapdb::runtime::dbformat {
 
-constexpr uint32_t kMagic = 0x4244434Du;        // "MCDB"
-constexpr uint16_t kVersion = 3;                // 2: feature joints in SKEL; 3: their up axis
-constexpr uint16_t kOldestReadableVersion = 2;  // read with up +Y, what their features assumed
+constexpr uint32_t kMagic = 0x4244434Du;  // "MCDB"
+// 2: feature joints in SKEL; 3: their up axis; 4: their leg length (the features' unit).
+constexpr uint16_t kVersion = 4;
+// Older versions are read with what their features assumed: up +Y (2), the skeleton's own units.
+constexpr uint16_t kOldestReadableVersion = 2;
 constexpr size_t kHeaderBytes = 32;
 constexpr size_t kSectionEntryBytes = 32;
 constexpr uint32_t kMaxSections = 64;

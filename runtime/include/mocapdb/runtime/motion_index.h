@@ -32,6 +32,10 @@ struct FeatureJoints {
   int left_hip = -1;          // the feet chains' first joints below their common ancestor: their
   int right_hip = -1;         // difference gives the body's left direction, hence its heading
   UpAxis up = UpAxis::kPosY;  // heights are measured along it, headings about it
+  // The unit of the features: the legs' length (root to foot, in the rest pose), so motions of
+  // skeletons of other sizes or units (cm, m, inches) compare by their shape. 1 keeps the
+  // skeleton's own units: where the rest pose has no legs, and in databases before version 4.
+  float leg_length = 1.0f;
 };
 
 // Finds the joints from their names (case-insensitive): hand or wrist, foot or ankle (toe as a
@@ -40,10 +44,15 @@ struct FeatureJoints {
 // Where the names do not give all five, the skeleton's shape gives them (a humanoid's tree splits
 // at the hips and at the chest; docs/motion_index.md), from the skeleton alone, so every clip of
 // one skeleton gets the same joints. Non-empty override names replace either joint by joint. A
-// joint that neither finds is an error that names it.
+// joint that neither finds is an error that names it. `leg_length` is measured too (RestLegLength).
 Status FindFeatureJoints(const Skeleton& skeleton,
                          const std::array<std::string, kEndEffectorCount>& overrides,
                          FeatureJoints* out);
+
+// The mean length of the two leg chains, from the feature root to each foot, in the skeleton's
+// rest pose (a sum of the model-space distances between consecutive joints: no posture changes
+// it); 1 where that is not a positive finite length with a finite inverse (every offset zero).
+float RestLegLength(const Skeleton& skeleton, const FeatureJoints& joints);
 
 // What a motion says about its up axis: the feature root's offset from the feet's midpoint (the
 // pelvis stands above the feet, a quadruped's too, whose head is as much ahead), over frames
@@ -82,9 +91,9 @@ void SinCosDegrees(const float* degrees, float* sines, float* cosines);
 
 // Features of a range of frames: for each frame, the five positions relative to the root joint,
 // in a frame whose y is up (`joints->up`) and whose x points to the body's left (from right hip
-// to left hip, projected on the ground), so a motion has the same features wherever it
-// happens and whichever way it faces. Output: 15 floats per frame computed. Scratch: joint_count
-// FeatureLanes.
+// to left hip, projected on the ground), in leg lengths (`joints->leg_length`), so a motion has
+// the same features wherever it happens, whichever way it faces and whatever the body's size.
+// Output: 15 floats per frame computed. Scratch: joint_count FeatureLanes.
 struct FeatureJob {
   const Skeleton* skeleton = nullptr;
   const FeatureJoints* joints = nullptr;

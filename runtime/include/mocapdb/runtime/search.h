@@ -46,8 +46,9 @@ Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
 // FindFeatureJoints (a non-empty name in end_effectors overrides the heuristic), and its up axis:
 // `up` if given; else that of the database's skeleton if the clip's skeleton is one of them; else
 // the clip's own motion's (DecideUpAxis) if decisive; else the one most of the database's clips
-// have. The error says so when the clip's skeleton lacks what the features need (the database
-// cannot match it).
+// have. Its unit is its own leg length (the database skeleton's if it is one; 1 for a database
+// of a version before the unit). The error says so when the clip's skeleton lacks what the
+// features need (the database cannot match it).
 Status QueryFeatureJoints(const Database& db, const Clip& clip,
                           const std::array<std::string, kEndEffectorCount>& end_effectors,
                           std::optional<UpAxis> up, FeatureJoints* out);

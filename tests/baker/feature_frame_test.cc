@@ -1,5 +1,7 @@
-// The world's up axis: decided from the motion per skeleton at bake time, stored with the
-// skeleton, and used by queries, so a motion recorded Z-up is indexed and found as its Y-up twin.
+// The frame the features are measured in. The world's up axis: decided from the motion per
+// skeleton at bake time, stored with the skeleton, and used by queries, so a motion recorded Z-up
+// is indexed and found as its Y-up twin. The unit, the legs' length: a motion in metres, inches or
+// millimetres is found as its twin in centimetres.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -128,10 +130,10 @@ TEST(UpAxis, FeaturesOfATurnedWorldAreTheSameAlongItsUp) {
                        Turn{'Z', "90", UpAxis::kNegX}, Turn{'Y', "37", UpAxis::kPosY}}) {
     SCOPED_TRACE(std::string(1, t.axis) + t.degrees);
     const runtime::Clip turned = ReadText(TurnedBvh(text, t.axis, t.degrees));
-    EXPECT_LT(MaxDifference(Features(turned, t.up), reference), 1e-3f);
+    EXPECT_LT(MaxDifference(Features(turned, t.up), reference), 1e-5f);
     EXPECT_EQ(Decide(turned), t.up);
     if (t.up != UpAxis::kPosY) {
-      EXPECT_GT(MaxDifference(Features(turned, UpAxis::kPosY), reference), 10.0f);
+      EXPECT_GT(MaxDifference(Features(turned, UpAxis::kPosY), reference), 0.5f);  // half a leg
     }
   }
   EXPECT_EQ(Decide(original), UpAxis::kPosY);
@@ -231,12 +233,12 @@ TEST(UpAxis, AZUpLibraryIsSearchedAsItsYUpTwin) {
     runtime::Query qy, qz;
     ASSERT_TRUE(runtime::PrepareQuery(*y, c, {}, &qy).ok());
     ASSERT_TRUE(runtime::PrepareQuery(*z, c, {}, &qz).ok());
-    EXPECT_LT(MaxDifference(qz.features, qy.features), 1e-3f);
+    EXPECT_LT(MaxDifference(qz.features, qy.features), 1e-5f);
     const auto hy = Search(*y, qy), hz = Search(*z, qz);
     ASSERT_EQ(hz.size(), hy.size());
     for (size_t i = 0; i < hz.size(); ++i) {
       EXPECT_EQ(hz[i].clip, hy[i].clip) << i;
-      EXPECT_NEAR(hz[i].dtw, hy[i].dtw, 1e-3 * (1 + hy[i].dtw)) << i;
+      EXPECT_NEAR(hz[i].dtw, hy[i].dtw, 1e-7 + 1e-4 * hy[i].dtw) << i;
     }
   }
 
@@ -253,10 +255,10 @@ TEST(UpAxis, AZUpLibraryIsSearchedAsItsYUpTwin) {
   auto hits = Search(*z, q);
   ASSERT_FALSE(hits.empty());
   EXPECT_EQ(z->clips()[hits[0].clip].name, "walk_001");
-  EXPECT_LT(hits[0].dtw, 1e-3);
+  EXPECT_LT(hits[0].dtw, 1e-7);
   ASSERT_TRUE(runtime::PrepareQuery(*z, walk[0].clip, {}, {}, &q, UpAxis::kPosZ).ok());
   hits = Search(*z, q);
-  EXPECT_TRUE(hits.empty() || hits[0].dtw > 1.0);
+  EXPECT_TRUE(hits.empty() || hits[0].dtw > 1e-3);
   // The turned file itself has the database's skeleton: the database's axis.
   const runtime::Clip turned = ReadText(Bytes(folder + "/walk_001.bvh"));
   ASSERT_TRUE(runtime::QueryFeatureJoints(*z, turned, {}, std::nullopt, &joints).ok());
@@ -285,7 +287,7 @@ TEST(UpAxis, EachSkeletonHasItsOwnAxisUnlessOneIsGiven) {
                                   both->clips()[hits[1].clip].name};
   std::sort(top.begin(), top.end());
   EXPECT_EQ(top, (std::vector<std::string>{"walk_001", "walk_001#2"}));
-  EXPECT_LT(std::max(hits[0].dtw, hits[1].dtw), 1e-3);
+  EXPECT_LT(std::max(hits[0].dtw, hits[1].dtw), 1e-7);
 
   BakeOptions given;
   given.up_axis = UpAxis::kPosY;
@@ -293,6 +295,46 @@ TEST(UpAxis, EachSkeletonHasItsOwnAxisUnlessOneIsGiven) {
   ASSERT_TRUE(forced);
   EXPECT_EQ(stats.files_rebaked, 0u);
   EXPECT_EQ(forced->feature_joints()[0].up, UpAxis::kPosY);
+}
+
+// The same walk in other units has legs as much shorter or longer, and finds its twin in the
+// centimetres database at no cost; measured in its own units (the features before the unit
+// existed), the walk in millimetres is nothing like it.
+TEST(LegLength, AMotionInOtherUnitsFindsItsTwin) {
+  BakeStats stats;
+  const auto db = BakeAndOpen({testing::Assets("bvh")}, Temp("cm.mocapdb"), {}, &stats);
+  ASSERT_TRUE(db);
+  const int twin = db->FindClip("walk_001");
+  ASSERT_GE(twin, 0);
+  const float legs = db->feature_joints()[db->clips()[size_t(twin)].skeleton].leg_length;
+  EXPECT_GT(legs, 50.0f);  // a human in centimetres
+  std::vector<importers::ImportedClip> walk;
+  ASSERT_TRUE(importers::ImportFile(testing::Assets("bvh/walk_001.bvh"), {}, &walk).ok());
+  for (const float factor : {0.01f, 1 / 2.54f, 10.0f}) {
+    SCOPED_TRACE(factor);
+    runtime::Clip other = walk[0].clip;
+    for (Eigen::Vector3f& t : other.skeleton.rest_translations) t *= factor;
+    const size_t channels = other.skeleton.channel_count();
+    for (size_t i = 0; i < other.values.size(); ++i) {
+      if (runtime::IsTranslation(other.skeleton.channels[i % channels])) other.values[i] *= factor;
+    }
+    runtime::FeatureJoints joints;
+    ASSERT_TRUE(runtime::QueryFeatureJoints(*db, other, {}, std::nullopt, &joints).ok());
+    EXPECT_NEAR(joints.leg_length, factor * legs, 1e-5 * factor * legs);
+    runtime::Query q;
+    ASSERT_TRUE(runtime::PrepareQuery(*db, other, {}, {}, &q).ok());
+    auto hits = Search(*db, q);
+    ASSERT_FALSE(hits.empty());
+    EXPECT_EQ(hits[0].clip, uint32_t(twin));
+    EXPECT_LT(hits[0].dtw, 1e-7);
+    if (factor != 10.0f) continue;
+    joints.leg_length = 1.0f;
+    ASSERT_TRUE(runtime::PrepareQuery(other.skeleton, joints, other.values, other.frame_time, {},
+                                      db->parameters(), &q)
+                    .ok());
+    hits = Search(*db, q);
+    EXPECT_TRUE(hits.empty() || hits[0].dtw > 1.0);
+  }
 }
 
 }  // namespace
