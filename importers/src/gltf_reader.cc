@@ -359,10 +359,10 @@ Status BuildSkeleton(const Importer& im, const std::vector<int>& node_parents, S
     return animated[node][0] || animated[node][1] || animated[node][2];
   };
   std::vector<bool> in_set(n, false);
-  auto mark_ancestors = [&](int node, bool only_animated) {
-    for (int p = node_parents[node]; p != -1; p = node_parents[p]) {
-      if (!only_animated || is_animated(p)) in_set[p] = true;
-    }
+  // A joint's pose is the product of every node above it (glTF's rule), animated or not: the
+  // ancestors are joints too, without channels where nothing animates them.
+  auto mark_ancestors = [&](int node) {
+    for (int p = node_parents[node]; p != -1; p = node_parents[p]) in_set[p] = true;
   };
   if (!m.skins.empty()) {
     // The skin that holds most animated joints (the first on a tie).
@@ -380,12 +380,12 @@ Status BuildSkeleton(const Importer& im, const std::vector<int>& node_parents, S
       if (count > best_count) best = s, best_count = count;
     }
     for (int j : m.skins[best].joints) in_set[j] = true;
-    for (int j : m.skins[best].joints) mark_ancestors(j, /*only_animated=*/true);
+    for (int j : m.skins[best].joints) mark_ancestors(j);
   } else {
     for (int i = 0; i < n; ++i) {
       if (is_animated(i)) {
         in_set[i] = true;
-        mark_ancestors(i, /*only_animated=*/false);
+        mark_ancestors(i);
       }
     }
   }

@@ -157,9 +157,9 @@ TEST(UpAxis, EvidenceThatSaysNothingDecidesNothing) {
 }
 
 // No clip of the shared data gives a wrong axis. Nearly every Bandai clip decides +Y on its own
-// (sprints and bows lean too far), each set as a whole does; RiggedFigure decides +Z: its joints
-// are Z-up below a node (Z_UP) that turns the scene and is no joint. The Fox's hind feet trail its
-// pelvis: its clips say nothing, and the bake keeps +Y.
+// (sprints and bows lean too far), each set as a whole does; so does RiggedFigure, whose joints are
+// Z-up below a node (Z_UP) that turns the scene upright (the importer applies it). The Fox's hind
+// feet trail its pelvis: its clips say nothing, and the bake keeps +Y.
 TEST(UpAxis, TheSharedDataDecidesRightOrNothing) {
   MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
   for (const char* set : {"bandai1", "bandai2-normal", "gltf"}) {
@@ -176,9 +176,7 @@ TEST(UpAxis, TheSharedDataDecidesRightOrNothing) {
         runtime::UpEvidence e;
         ASSERT_TRUE(runtime::MeasureUpEvidence(c.clip.skeleton, joints, c.clip.values, &e).ok());
         const std::optional<UpAxis> up = runtime::DecideUpAxis(e);
-        const UpAxis right =
-            f.find("RiggedFigure") != std::string::npos ? UpAxis::kPosZ : UpAxis::kPosY;
-        EXPECT_EQ(up.value_or(right), right) << f << " " << c.clip.name;
+        EXPECT_EQ(up.value_or(UpAxis::kPosY), UpAxis::kPosY) << f << " " << c.clip.name;
         if (f.find("Fox") != std::string::npos) continue;
         EXPECT_TRUE(up || std::string(set) != "gltf") << c.clip.name;
         ++clips_seen, decisive += up.has_value();

@@ -8,6 +8,7 @@
 #include "gltf_test_util.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/gltf.h"
+#include "mocapdb/runtime/kinematics.h"
 #include "test_data.h"
 
 namespace mocapdb::importers {
@@ -33,7 +34,7 @@ TEST(GltfSharedData, FoxAnimationsJointsAndDurations) {
   EXPECT_EQ(clips[0].name, "Survey");
   EXPECT_EQ(clips[1].name, "Walk");
   EXPECT_EQ(clips[2].name, "Run");
-  for (const Clip& c : clips) EXPECT_EQ(c.skeleton.joint_count(), 24);
+  for (const Clip& c : clips) EXPECT_EQ(c.skeleton.joint_count(), 25);  // 24 and their root node
   EXPECT_TRUE(clips[0].skeleton == clips[2].skeleton);
   // Survey and Walk: uniform 24 fps keys, imported as they are.
   EXPECT_EQ(clips[0].frame_count, 83);
@@ -91,7 +92,7 @@ TEST(GltfSharedData, RiggedSimpleAndFigure) {
   std::vector<Clip> clips;
   ASSERT_TRUE(ReadGltfFile(testing::SharedData("gltf/RiggedSimple.gltf"), {}, &clips).ok());
   ASSERT_EQ(clips.size(), 1u);
-  EXPECT_EQ(clips[0].skeleton.joint_count(), 2);
+  EXPECT_EQ(clips[0].skeleton.joint_count(), 4);  // Z_UP and Armature, then the skin's 2
   EXPECT_EQ(clips[0].frame_count, 50);
   ASSERT_NE(clips[0].FindLabel("gltf_start_time"), nullptr);  // keys start at 1/24 s
   EXPECT_NEAR(std::stod(*clips[0].FindLabel("gltf_start_time")), 0.0416666, 1e-5);
@@ -107,7 +108,8 @@ TEST(GltfSharedData, RiggedSimpleAndFigure) {
 
   ASSERT_TRUE(ReadGltfFile(testing::SharedData("gltf/RiggedFigure.gltf"), {}, &clips).ok());
   ASSERT_EQ(clips.size(), 1u);
-  EXPECT_EQ(clips[0].skeleton.joint_count(), 19);
+  EXPECT_EQ(clips[0].skeleton.joint_count(), 21);  // Z_UP and Armature, then the skin's 19
+  EXPECT_EQ(clips[0].skeleton.joint_names[0], "Z_UP");
   EXPECT_NEAR(clips[0].duration(), 1.25, 1e-6);
 }
 
@@ -149,6 +151,37 @@ TEST(Gltf, NonUniformKeysAreResampledWithEachInterpolation) {
     EXPECT_EQ(c.frame(60)[1], 10.0f);
     EXPECT_EQ(c.frame(30)[0], 0.0f);  // x stays at its keys' value
   }
+}
+
+// A skin's joints hang below nodes that are no joints (a Blender "Armature" turning a Z-up scene
+// and scaling centimetres to metres): those nodes become joints without channels, so the joints'
+// poses are the scene's, as glTF defines them.
+TEST(Gltf, NodesAboveASkinAreJointsWithoutChannels) {
+  GltfBuilder b;
+  const float h = std::sqrt(0.5f);
+  b.AddNode("Armature");  // 90 degrees about x: the skin's +y goes to +z; and centimetres
+  b.j["nodes"][0]["rotation"] = {h, 0, 0, h};
+  b.j["nodes"][0]["scale"] = {0.01, 0.01, 0.01};
+  b.j["nodes"][0]["children"] = {1};
+  b.AddNode("hips");
+  b.j["nodes"][1]["translation"] = {0, 90, 0};
+  b.j["nodes"][1]["children"] = {2};
+  b.AddNode("foot");
+  b.j["nodes"][2]["translation"] = {0, -80, 0};
+  b.j["skins"] = {{{"joints", {1, 2}}}};
+  b.AddAnimation("a", {{1, "rotation", {0.0f, 1.0f}, {0, 0, 0, 1, 0, 0, 0, 1}}});
+  std::vector<Clip> clips;
+  const Status s = ReadGltf(b.Gltf(), "mem.gltf", {}, &clips);
+  ASSERT_TRUE(s.ok()) << s.message();
+  const runtime::Skeleton& sk = clips[0].skeleton;
+  ASSERT_EQ(sk.joint_count(), 3);
+  EXPECT_EQ(sk.joint_names[0], "Armature");
+  EXPECT_EQ(sk.channel_begin[1], 0u);  // no channels
+  EXPECT_EQ(sk.parents[1], 0);
+  std::vector<Eigen::Affine3f> globals(size_t(clips[0].frame_count) * 3);
+  ASSERT_TRUE((runtime::GlobalTransformsJob{&sk, clips[0].values, globals}).Run().ok());
+  EXPECT_TRUE(globals[1].translation().isApprox(Eigen::Vector3f(0, 0, 0.9f), 1e-5f));
+  EXPECT_TRUE(globals[2].translation().isApprox(Eigen::Vector3f(0, 0, 0.1f), 1e-5f));
 }
 
 TEST(Gltf, RotationsSlerpAndUnanimatedPropertiesKeepRest) {
