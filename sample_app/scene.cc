@@ -115,11 +115,20 @@ Status Scene::FindBones(size_t i) {
       longest[j] = std::max(longest[j], d);
     }
   }
+  // Joints without channels above every animated one are scene nodes (a glTF Armature, Z_UP):
+  // they place the figure, no bone joins them to it.
+  const runtime::Skeleton& sk = *k.skeleton;
+  std::vector<uint8_t> scene_node(n, 0);
+  for (size_t j = 0; j < n; ++j) {
+    scene_node[j] = sk.channel_begin[j] == sk.channel_begin[j + 1] &&
+                    (parents[j] < 0 || scene_node[size_t(parents[j])]);
+  }
   Placement& place = placements_[i];
   place.bones.assign(n, 0);
   place.anchor = n;
   for (size_t j = 0; j < n; ++j) {
-    place.bones[j] = parents[j] >= 0 && longest[j] - shortest[j] <= 0.01f * longest[j];
+    place.bones[j] = parents[j] >= 0 && !scene_node[size_t(parents[j])] &&
+                     longest[j] - shortest[j] <= 0.01f * longest[j];
     if (place.bones[j]) place.anchor = std::min(place.anchor, size_t(parents[j]));
   }
   if (place.anchor == n) place.anchor = 0;
