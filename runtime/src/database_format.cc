@@ -90,7 +90,8 @@ bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, Feature
   f->leg_length = 1.0f;
   if (version >= 4) {
     f->leg_length = r.Get<float>();
-    if (!(f->leg_length > 0) || !std::isfinite(1.0f / f->leg_length)) return false;
+    const float legs = f->leg_length;  // what RestLegLength gives: positive, finite both ways
+    if (!(legs > 0) || !std::isfinite(legs) || !std::isfinite(1.0f / legs)) return false;
   }
   const auto in_range = [&](int j) { return j >= 0 && j < joint_count; };
   for (int e : f->effectors) {

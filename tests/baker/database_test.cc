@@ -568,6 +568,14 @@ TEST(Database, OlderVersionsOpenWithWhatTheirFeaturesAssumed) {
   std::memcpy(&stored, &file[skel.offset + skel.size - 4], 4);
   ASSERT_EQ(stored, legs);
   ASSERT_EQ(file[skel.offset + skel.size - 5], char(runtime::UpAxis::kPosZ));
+  for (const float bad : {0.0f, -1.0f, INFINITY, NAN, 1e-40f}) {  // 1e-40: its inverse overflows
+    std::string damaged = file;
+    std::memcpy(&damaged[skel.offset + skel.size - 4], &bad, 4);
+    FixHashes(&damaged, skel.entry);
+    Overwrite(old, damaged);
+    EXPECT_NE(Database::Open(old, {}, &db).message().find("bad skeleton 0"), std::string::npos)
+        << bad;
+  }
   const auto drop_tail = [&](uint64_t bytes, char version) {
     skel.size -= bytes;
     for (uint64_t k = 0; k < bytes; ++k) file[skel.offset + skel.size + k] = 0;
