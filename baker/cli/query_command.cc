@@ -54,14 +54,13 @@ runtime::Status PrepareQueryArgument(
   *described = query + (clips.size() > 1 ? " (first of " + std::to_string(clips.size()) +
                                                " animations: " + clip.name + ")"
                                          : "");
-  // The up axis is said: when the file's skeleton is not the database's it is a guess.
+  // The up axis and unit are said: when the file's skeleton is not the database's, they are the
+  // file's own (the axis a guess from its motion).
   runtime::FeatureJoints joints;
-  runtime::Status s = runtime::QueryFeatureJoints(db, clip, end_effectors, up, &joints);
-  if (s.ok()) {
-    s = runtime::PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, range,
-                              db.parameters(), out);
+  if (runtime::Status s = runtime::PrepareQuery(db, clip, end_effectors, range, out, up, &joints);
+      !s.ok()) {
+    return runtime::Status::Error(query + ": " + s.message());
   }
-  if (!s.ok()) return runtime::Status::Error(query + ": " + s.message());
   char legs[32];
   std::snprintf(legs, sizeof legs, ", legs %g", joints.leg_length);
   *described += std::string(", up ") + runtime::UpAxisName(joints.up) + legs;

@@ -110,10 +110,11 @@ Status QueryFeatureJoints(const Database& db, const Clip& clip,
 
 Status PrepareQuery(const Database& db, const Clip& clip,
                     const std::array<std::string, kEndEffectorCount>& end_effectors,
-                    FrameRange range, Query* out, std::optional<UpAxis> up) {
-  FeatureJoints joints;
-  if (Status s = QueryFeatureJoints(db, clip, end_effectors, up, &joints); !s.ok()) return s;
-  return PrepareQuery(clip.skeleton, joints, clip.values, clip.frame_time, range, db.parameters(),
+                    FrameRange range, Query* out, std::optional<UpAxis> up, FeatureJoints* joints) {
+  FeatureJoints measured;
+  if (Status s = QueryFeatureJoints(db, clip, end_effectors, up, &measured); !s.ok()) return s;
+  if (joints != nullptr) *joints = measured;
+  return PrepareQuery(clip.skeleton, measured, clip.values, clip.frame_time, range, db.parameters(),
                       out);
 }
 

@@ -52,10 +52,12 @@ Status PrepareQuery(const Skeleton& skeleton, const FeatureJoints& joints,
 Status QueryFeatureJoints(const Database& db, const Clip& clip,
                           const std::array<std::string, kEndEffectorCount>& end_effectors,
                           std::optional<UpAxis> up, FeatureJoints* out);
-// From a clip of any importer: its joints from QueryFeatureJoints, then as above.
+// From a clip of any importer: its joints from QueryFeatureJoints, then as above; `joints`, if
+// given, gets them (which up axis and unit the query was measured with).
 Status PrepareQuery(const Database& db, const Clip& clip,
                     const std::array<std::string, kEndEffectorCount>& end_effectors,
-                    FrameRange range, Query* out, std::optional<UpAxis> up = std::nullopt);
+                    FrameRange range, Query* out, std::optional<UpAxis> up = std::nullopt,
+                    FeatureJoints* joints = nullptr);
 // From a clip of the database (decoded through its cache).
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out);
 
