@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "database_bytes.h"
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/importers/file_io.h"
@@ -20,7 +21,7 @@ namespace {
 using runtime::Database;
 using runtime::Status;
 
-std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+using testing::Temp;
 
 // What each operation gave: its result serialized, or nullopt for an error.
 struct Outcome {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "database_bytes.h"
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/importers/file_io.h"
@@ -23,13 +24,9 @@ namespace {
 using runtime::Database;
 using runtime::UpAxis;
 
-std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+using testing::Temp;
 
-std::string Bytes(const std::string& path) {
-  std::string s;
-  EXPECT_TRUE(importers::ReadFile(path, 1u << 30, &s).ok()) << path;
-  return s;
-}
+using testing::Bytes;
 
 // The BVH text of a motion in a world turned by `degrees` about `axis` ('X', 'Y' or 'Z'): a new
 // root joint above the old one with one rotation channel, the angle in every frame.

@@ -11,6 +11,7 @@
 #include <limits>
 #include <thread>
 
+#include "database_bytes.h"
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/runtime/database_format.h"
@@ -20,7 +21,7 @@
 namespace mocapdb::runtime {
 namespace {
 
-std::string Temp(const std::string& name) { return ::testing::TempDir() + "/" + name; }
+using testing::Temp;
 
 std::unique_ptr<Database> OpenDb(const std::string& path, size_t cache = size_t{64} << 20) {
   std::unique_ptr<Database> db;

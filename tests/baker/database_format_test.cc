@@ -1,0 +1,283 @@
+// The database file's bytes: limits the reader and the bake agree on, the optional bounds section,
+// and older format versions.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <thread>
+
+#include "database_bytes.h"
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/import.h"
+#include "mocapdb/runtime/database.h"
+#include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/feature_bounds.h"
+#include "mocapdb/runtime/search.h"
+#include "test_data.h"
+
+namespace mocapdb::baker {
+namespace {
+
+using runtime::Database;
+using testing::Bytes;
+using testing::FindEntry;
+using testing::FixHashes;
+using testing::Overwrite;
+using testing::SectionEntry;
+using testing::Temp;
+
+// docs/limits.md: a string the reader would refuse (over kMaxStringBytes) is refused by the bake,
+// naming the file, and nothing is written; one at the limit bakes and reads back.
+TEST(DatabaseLimits, StringsAtAndPastTheLimit) {
+  const std::string dir = Temp("long_label");
+  std::filesystem::create_directories(dir);
+  std::string bvh;
+  ASSERT_TRUE(importers::ReadFile(testing::Assets("bvh/walk_001.bvh"), 1u << 30, &bvh).ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/walk.bvh", bvh).ok());
+  for (const size_t length : {size_t{runtime::dbformat::kMaxStringBytes},
+                              size_t{runtime::dbformat::kMaxStringBytes} + 1}) {
+    ASSERT_TRUE(importers::WriteFileAtomic(dir + "/labels.csv",
+                                           "file,note\nwalk.bvh," + std::string(length, 'a') + "\n")
+                    .ok());
+    const std::string out = Temp("long_label.mocapdb");
+    std::filesystem::remove(out);
+    BakeStats stats;
+    const runtime::Status s = Bake({dir}, out, {}, &stats);
+    if (length <= runtime::dbformat::kMaxStringBytes) {
+      ASSERT_TRUE(s.ok()) << s.message();
+      std::unique_ptr<Database> db;
+      ASSERT_TRUE(Database::Open(out, {}, &db).ok());
+      const std::string* note = runtime::FindLabel(db->clips()[0].labels, "note");
+      ASSERT_NE(note, nullptr);
+      EXPECT_EQ(note->size(), length);
+    } else {
+      EXPECT_NE(s.message().find("walk.bvh: a label value is"), std::string::npos) << s.message();
+      EXPECT_FALSE(std::filesystem::exists(out));
+    }
+  }
+}
+
+// A copy of a database with `extra` empty sections of unknown tags (a newer writer's, say)
+// added to its table.
+std::string WithExtraSections(const std::string& good, uint32_t extra) {
+  namespace fmt = runtime::dbformat;
+  uint32_t count;
+  std::memcpy(&count, good.data() + 8, 4);
+  const size_t shift = size_t(extra) * fmt::kSectionEntryBytes;
+  const size_t body = fmt::kHeaderBytes + size_t(count) * fmt::kSectionEntryBytes;
+  std::string table = good.substr(fmt::kHeaderBytes, body - fmt::kHeaderBytes);
+  for (uint32_t i = 0; i < count; ++i) {  // the sections move down by the longer table
+    uint64_t offset;
+    std::memcpy(&offset, &table[i * fmt::kSectionEntryBytes + 8], 8);
+    offset += shift;
+    std::memcpy(&table[i * fmt::kSectionEntryBytes + 8], &offset, 8);
+  }
+  const uint64_t size = good.size() + shift;
+  const uint64_t empty_hash = fmt::Hash64({});
+  for (uint32_t i = 0; i < extra; ++i) {
+    char entry[fmt::kSectionEntryBytes] = {};
+    const uint32_t tag = fmt::Tag("XT00") + (i << 24);
+    std::memcpy(entry, &tag, 4);
+    std::memcpy(entry + 8, &size, 8);  // offset: the end of the file; size 0
+    std::memcpy(entry + 24, &empty_hash, 8);
+    table.append(entry, sizeof(entry));
+  }
+  std::string header = good.substr(0, 24);
+  const uint32_t new_count = count + extra;
+  std::memcpy(&header[8], &new_count, 4);
+  std::memcpy(&header[16], &size, 8);
+  const std::string covered = header + table;
+  const uint64_t hash =
+      fmt::Hash64({reinterpret_cast<const uint8_t*>(covered.data()), covered.size()});
+  header.append(reinterpret_cast<const char*>(&hash), 8);
+  return header + table + good.substr(body);
+}
+
+TEST(DatabaseLimits, SectionsAtAndPastTheLimit) {
+  BakeStats stats;
+  const std::string path = Temp("sections.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
+  const std::string good = Bytes(path);
+  uint32_t count;
+  std::memcpy(&count, good.data() + 8, 4);
+  const std::string other = Temp("sections_more.mocapdb");
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(importers::WriteFileAtomic(
+                  other, WithExtraSections(good, runtime::dbformat::kMaxSections - count))
+                  .ok());
+  runtime::Status s = Database::Open(other, {}, &db);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(db->sections().size(), runtime::dbformat::kMaxSections);
+  EXPECT_TRUE(db->VerifySections().ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(
+                  other, WithExtraSections(good, runtime::dbformat::kMaxSections - count + 1))
+                  .ok());
+  s = Database::Open(other, {}, &db);
+  EXPECT_NE(s.message().find("bad section count"), std::string::npos) << s.message();
+}
+
+TEST(DatabaseLimits, SkeletonJointsAtAndPastTheLimit) {
+  namespace fmt = runtime::dbformat;
+  for (const uint32_t joints : {fmt::kMaxSkeletonJoints, fmt::kMaxSkeletonJoints + 1}) {
+    runtime::Skeleton sk;
+    for (uint32_t j = 0; j < joints; ++j) {
+      const runtime::ChannelType x = runtime::ChannelType::kRotationX;
+      sk.AddJoint("j", int(j) - 1, Eigen::Vector3f::Zero(), {&x, 1});
+    }
+    fmt::ByteWriter w;
+    fmt::WriteSkeleton(w, sk);
+    fmt::ByteReader r(w.bytes());
+    runtime::Skeleton back;
+    EXPECT_EQ(fmt::ReadSkeleton(r, &back), joints <= fmt::kMaxSkeletonJoints) << joints;
+    if (joints <= fmt::kMaxSkeletonJoints) {
+      EXPECT_TRUE(back == sk);
+    }
+  }
+}
+
+// Parameters outside [0, 1] (NaN included) are refused by the bake, and by the reader as damage
+// (found by fuzz_database: a NaN simplification ratio reached a float-to-int conversion).
+TEST(DatabaseLimits, ParametersAreFractions) {
+  for (const double bad : {-0.1, 1.5, std::nan("")}) {
+    BakeOptions options;
+    options.parameters.simplify_ratio = bad;
+    BakeStats stats;
+    const runtime::Status s =
+        Bake({testing::Assets("bvh/kick_001.bvh")}, Temp("p.mocapdb"), options, &stats);
+    EXPECT_NE(s.message().find("must be in [0, 1]"), std::string::npos) << s.message();
+  }
+}
+
+TEST(Database, FeatureBoundsAreOptionalAndCheckedAgainstTheClips) {
+  namespace fmt = runtime::dbformat;
+  BakeOptions without;
+  without.feature_bounds = false;
+  BakeStats stats;
+  const std::string plain = Temp("no_bounds.mocapdb"), bounded = Temp("bounds.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh")}, plain, without, &stats).ok());
+  EXPECT_EQ(stats.bound_bytes, 0u);
+  ASSERT_TRUE(Bake({testing::Assets("bvh")}, bounded, {}, &stats).ok());
+  EXPECT_GT(stats.bound_bytes, 0u);
+  std::unique_ptr<Database> a, b;
+  ASSERT_TRUE(Database::Open(plain, {}, &a).ok());
+  ASSERT_TRUE(Database::Open(bounded, {}, &b).ok());
+  EXPECT_EQ(a->FindSection(fmt::kFeatureBounds), nullptr);
+  std::span<const uint8_t> bytes;
+  uint32_t samples = 0;
+  EXPECT_FALSE(a->FeatureBoundsOf(0, &bytes, &samples));
+  ASSERT_TRUE(b->FeatureBoundsOf(0, &bytes, &samples));
+  // The same search on both: the same hits; only the database with bounds skips candidates.
+  runtime::Query q;
+  ASSERT_TRUE(runtime::PrepareQuery(*a, 0, {}, &q).ok());
+  runtime::SearchOptions o;
+  o.top_k = 2;
+  o.group_threshold = 0, o.clip_threshold = 0;  // every clip a candidate
+  std::vector<runtime::SearchHit> hits_a, hits_b;
+  runtime::SearchStats st_a, st_b;
+  runtime::Searcher sa(*a), sb(*b);
+  ASSERT_TRUE(sa.Search(q, o, &hits_a, &st_a).ok());
+  ASSERT_TRUE(sb.Search(q, o, &hits_b, &st_b).ok());
+  EXPECT_EQ(st_a.clips_bounded, 0u);
+  EXPECT_GT(st_b.clips_bounded, 0u);
+  ASSERT_EQ(hits_a.size(), hits_b.size());
+  for (size_t i = 0; i < hits_a.size(); ++i) {
+    EXPECT_EQ(hits_a[i].clip, hits_b[i].clip);
+    EXPECT_EQ(hits_a[i].dtw, hits_b[i].dtw);
+  }
+
+  // A bound section whose sample count disagrees with its clip's frames (checksums fixed up, as
+  // a buggy writer would leave it) is refused, saying which clip.
+  std::string file = Bytes(bounded);
+  const SectionEntry fbnd = FindEntry(file, fmt::kFeatureBounds);
+  // Clip 0's sample count (after segment, period and clip count), one less: while the box count
+  // stays, the section still parses and only the frame check can catch it.
+  const size_t at = fbnd.offset + 4 + 8 + 4;
+  uint32_t n;
+  std::memcpy(&n, &file[at], 4);
+  ASSERT_EQ(n, samples);
+  const uint32_t fewer = n % runtime::kBoundSegment == 1 ? n + 1 : n - 1;
+  std::memcpy(&file[at], &fewer, 4);
+  FixHashes(&file, fbnd.entry);
+  const std::string broken = Temp("bounds_broken.mocapdb");
+  Overwrite(broken, file);
+  std::unique_ptr<Database> c;
+  const runtime::Status s = Database::Open(broken, {}, &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("feature bounds of clip 0"), std::string::npos) << s.message();
+}
+
+// Version 2 had no up axis in SKEL: such a file still opens, its skeletons +Y (what its features
+// were measured with).
+// Older versions open with what their features were measured with: version 3 lacks the leg
+// length (the skeleton's own units, 1), version 2 also the up axis (+Y). A query on another
+// skeleton is then measured in its own units too.
+TEST(Database, OlderVersionsOpenWithWhatTheirFeaturesAssumed) {
+  namespace fmt = runtime::dbformat;
+  BakeOptions z_up;
+  z_up.up_axis = runtime::UpAxis::kPosZ;
+  BakeStats stats;
+  const std::string path = Temp("v4.mocapdb"), old = Temp("v_old.mocapdb");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, z_up, &stats).ok());
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(path, {}, &db).ok());
+  ASSERT_EQ(db->feature_joints().size(), 1u);
+  EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosZ);
+  const float legs = db->feature_joints()[0].leg_length;
+  EXPECT_NE(legs, 1.0f);
+  EXPECT_TRUE(db->features_in_leg_lengths());
+  // SKEL ends with the one skeleton's up axis and leg length; dropping them (they become padding)
+  // gives the older versions' bytes.
+  std::string file = Bytes(path);
+  SectionEntry skel = FindEntry(file, fmt::kSkeletons);
+  ASSERT_GT(skel.size, 5u);
+  float stored = 0;
+  std::memcpy(&stored, &file[skel.offset + skel.size - 4], 4);
+  ASSERT_EQ(stored, legs);
+  ASSERT_EQ(file[skel.offset + skel.size - 5], char(runtime::UpAxis::kPosZ));
+  for (const float bad : {0.0f, -1.0f, INFINITY, NAN, 1e-40f}) {  // 1e-40: its inverse overflows
+    std::string damaged = file;
+    std::memcpy(&damaged[skel.offset + skel.size - 4], &bad, 4);
+    FixHashes(&damaged, skel.entry);
+    Overwrite(old, damaged);
+    EXPECT_NE(Database::Open(old, {}, &db).message().find("bad skeleton 0"), std::string::npos)
+        << bad;
+  }
+  const auto drop_tail = [&](uint64_t bytes, char version) {
+    skel.size -= bytes;
+    for (uint64_t k = 0; k < bytes; ++k) file[skel.offset + skel.size + k] = 0;
+    std::memcpy(&file[skel.at + 16], &skel.size, 8);
+    file[4] = version;
+    FixHashes(&file, skel.entry);
+    Overwrite(old, file);
+  };
+
+  drop_tail(4, 3);
+  runtime::Status s = Database::Open(old, {}, &db);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosZ);
+  EXPECT_EQ(db->feature_joints()[0].leg_length, 1.0f);
+  EXPECT_FALSE(db->features_in_leg_lengths());
+  std::vector<importers::ImportedClip> other;
+  ASSERT_TRUE(importers::ImportFile(testing::Assets("gltf/wave_004.gltf"), {}, &other).ok());
+  runtime::FeatureJoints joints;
+  ASSERT_TRUE(runtime::QueryFeatureJoints(*db, other[0].clip, {}, std::nullopt, &joints).ok());
+  EXPECT_EQ(joints.leg_length, 1.0f);
+
+  drop_tail(1, 2);
+  s = Database::Open(old, {}, &db);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(db->feature_joints()[0].up, runtime::UpAxis::kPosY);
+  EXPECT_EQ(db->feature_joints()[0].leg_length, 1.0f);
+  file[4] = 1;
+  FixHashes(&file, 0);
+  Overwrite(old, file);
+  EXPECT_NE(Database::Open(old, {}, &db).message().find("format version 1, this build reads 2 to"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace mocapdb::baker
