@@ -20,7 +20,6 @@ namespace {
 
 using runtime::Database;
 using runtime::Status;
-
 using testing::Temp;
 
 // What each operation gave: its result serialized, or nullopt for an error.

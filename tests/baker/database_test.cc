@@ -21,7 +21,6 @@ namespace mocapdb::baker {
 namespace {
 
 using runtime::Database;
-
 using testing::Bytes;
 using testing::Overwrite;
 using testing::Temp;

@@ -23,10 +23,8 @@ namespace {
 
 using runtime::Database;
 using runtime::UpAxis;
-
-using testing::Temp;
-
 using testing::Bytes;
+using testing::Temp;
 
 // The BVH text of a motion in a world turned by `degrees` about `axis` ('X', 'Y' or 'Z'): a new
 // root joint above the old one with one rotation channel, the angle in every frame.
