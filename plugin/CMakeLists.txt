@@ -1,5 +1,5 @@
 # The engine plugin: a shared library with a C interface (include/mocapdb/mocapdb.h).
-add_library(mocapdb_plugin SHARED src/plugin.cc src/allocator.cc)
+add_library(mocapdb_plugin SHARED src/plugin.cc src/matcher_api.cc src/allocator.cc)
 set_target_properties(mocapdb_plugin PROPERTIES
   OUTPUT_NAME mocapdb
   VERSION 0.1.0

@@ -1,0 +1,134 @@
+// The C interface's motion matching: matchers on an open database, fed the character's poses.
+
+#include "plugin_internal.h"
+
+using namespace mocapdb::plugin;  // NOLINT: the plugin's internal namespace
+
+namespace {
+void ToC(const rt::MatchResult& r, mocapdb_match* out) {
+  *out = {r.found ? 1 : 0, r.clip, r.frame, r.cost, r.search_ms, r.sequence};
+}
+}  // namespace
+
+extern "C" {
+
+mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher_options* options,
+                                      mocapdb_matcher** matcher) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(d != nullptr && options != nullptr && matcher != nullptr,
+                    "matcher_create: database, options or matcher is null");
+    MOCAPDB_REQUIRE(
+        options->struct_size >= sizeof(mocapdb_matcher_options) && ValidOptions(&options->search),
+        "matcher_create: bad options (struct_size, search)");
+    MOCAPDB_REQUIRE(options->search.method != MOCAPDB_METHOD_NODTW,
+                    "matcher_create: the matcher ranks by DTW (method proposed or nofilter)");
+    *matcher = nullptr;
+    rt::MatcherOptions mo;
+    mo.skeleton = options->skeleton;
+    mo.window_seconds = options->window_seconds;
+    mo.current_clip_bias = options->current_clip_bias;
+    mo.search = ToRuntime(&options->search);
+    {
+      std::lock_guard<std::mutex> lock(d->mutex);
+      if (d->features == nullptr) {  // the feature curves of every clip, once per database
+        auto store = std::make_unique<rt::FeatureStore>();
+        if (rt::Status s = rt::FeatureStore::Build(*d->db, store.get()); !s.ok()) {
+          return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+        }
+        d->features = std::move(store);
+      }
+    }
+    auto m = std::make_unique<mocapdb_matcher>();
+    m->database = d;
+    m->matcher = std::make_unique<rt::Matcher>(*d->db, *d->features, mo);
+    if (rt::Status s = m->matcher->Validate(); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+    }
+    if (options->label_key != nullptr && options->label_value != nullptr) {
+      m->eligible.assign(d->db->clips().size(), 0);
+      for (size_t c = 0; c < m->eligible.size(); ++c) {
+        const std::string* value = rt::FindLabel(d->db->clips()[c].labels, options->label_key);
+        m->eligible[c] = value != nullptr && *value == options->label_value;
+      }
+      m->matcher->SetEligible(m->eligible);
+    }
+    m->pose.resize(size_t(d->db->skeletons()[options->skeleton].joint_count()));
+    m->interval = options->interval_frames;
+    m->worker = options->use_worker != 0;
+    *matcher = m.release();
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_destroy(mocapdb_matcher* m) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr, "matcher_destroy: matcher is null");
+    delete m;
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* m, const mocapdb_transform* pose,
+                                         uint32_t joint_count, double dt) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && pose != nullptr, "matcher_push_pose: matcher or pose is null");
+    MOCAPDB_REQUIRE(joint_count == m->pose.size(),
+                    "matcher_push_pose: the pose has " + std::to_string(joint_count) +
+                        " joints, the skeleton " + std::to_string(m->pose.size()));
+    for (uint32_t j = 0; j < joint_count; ++j) ToRuntime(pose[j], &m->pose[j]);
+    if (rt::Status s = m->matcher->PushPose(m->pose, dt); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+    }
+    ++m->pushed;
+    if (m->interval == 0 || m->pushed % m->interval != 0 || m->matcher->pose_count() < 2) {
+      return MOCAPDB_OK;
+    }
+    const rt::Status s = m->worker ? m->matcher->RequestLookup() : m->matcher->Lookup(&m->last);
+    return s.ok() ? MOCAPDB_OK : Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+  });
+}
+
+mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* m, int32_t clip, int32_t frame) {
+  MOCAPDB_REQUIRE(m != nullptr, "matcher_set_current: matcher is null");
+  MOCAPDB_REQUIRE(clip < int32_t(m->database->db->clips().size()),
+                  "matcher_set_current: no such clip");
+  m->matcher->SetCurrent(clip, clip >= 0 ? frame : -1);
+  return MOCAPDB_OK;
+}
+
+mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* m, mocapdb_match* result) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && result != nullptr, "matcher_lookup: matcher or result is null");
+    if (rt::Status s = m->matcher->Lookup(&m->last); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_STATE, s.message());
+    }
+    ToC(m->last, result);
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_request(mocapdb_matcher* m) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr, "matcher_request: matcher is null");
+    if (!m->worker) return Fail(MOCAPDB_ERROR_STATE, "matcher_request: the matcher has no worker");
+    if (rt::Status s = m->matcher->RequestLookup(); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_STATE, s.message());
+    }
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_result(mocapdb_matcher* m, mocapdb_match* result) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && result != nullptr, "matcher_result: matcher or result is null");
+    if (m->worker) {
+      if (rt::Status s = m->matcher->Poll(&m->last); !s.ok()) {
+        return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+      }
+    }
+    ToC(m->last, result);
+    return MOCAPDB_OK;
+  });
+}
+
+}  // extern "C"

@@ -1,0 +1,117 @@
+// What the C interface's translation units share: error reporting (mocapdb_last_error), the
+// objects behind the handles, and the conversions of the C structs.
+#pragma once
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "mocapdb/mocapdb.h"
+#include "mocapdb/runtime/matcher.h"
+#include "mocapdb/runtime/search.h"
+
+namespace rt = mocapdb::runtime;
+
+namespace mocapdb::plugin {
+
+// A fixed buffer per thread: no allocation and no destructor to register.
+inline thread_local char g_error[1024];
+
+inline mocapdb_status Fail(mocapdb_status code, const std::string& message) {
+  std::snprintf(g_error, sizeof g_error, "%s", message.c_str());
+  return code;
+}
+inline mocapdb_status Fail(mocapdb_status code, const char* message) {
+  std::snprintf(g_error, sizeof g_error, "%s", message);
+  return code;
+}
+
+template <typename F>
+mocapdb_status Guard(F&& body) {
+  try {
+    return body();
+  } catch (const std::bad_alloc&) {
+    return Fail(MOCAPDB_ERROR_OUT_OF_MEMORY, "out of memory (the allocator returned null)");
+  } catch (...) {
+    return Fail(MOCAPDB_ERROR_INTERNAL, "internal error");
+  }
+}
+
+#define MOCAPDB_REQUIRE(condition, message) \
+  if (!(condition)) return ::mocapdb::plugin::Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, message)
+
+// Per-call working memory, pooled per database so that steady-state calls allocate nothing.
+struct Workspace {
+  explicit Workspace(const rt::Database& db) : searcher(db) {}
+  rt::Searcher searcher;
+  rt::Query query;
+  std::vector<rt::SearchHit> hits;
+  std::vector<rt::JointTransform> transforms;
+  std::vector<float> values;
+};
+
+}  // namespace mocapdb::plugin
+
+struct mocapdb_database {
+  std::unique_ptr<rt::Database> db;
+  std::vector<std::vector<mocapdb_label>> labels;  // point into db's strings
+  std::mutex mutex;                                // guards the pool and the feature store
+  std::vector<std::unique_ptr<mocapdb::plugin::Workspace>> pool;
+  std::unique_ptr<rt::FeatureStore> features;
+
+  std::unique_ptr<mocapdb::plugin::Workspace> Acquire() {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (pool.empty()) return std::make_unique<mocapdb::plugin::Workspace>(*db);
+    std::unique_ptr<mocapdb::plugin::Workspace> w = std::move(pool.back());
+    pool.pop_back();
+    return w;
+  }
+  void Release(std::unique_ptr<mocapdb::plugin::Workspace> w) {
+    std::lock_guard<std::mutex> lock(mutex);
+    pool.push_back(std::move(w));
+  }
+};
+
+struct mocapdb_matcher {
+  mocapdb_database* database = nullptr;
+  std::unique_ptr<rt::Matcher> matcher;
+  std::vector<uint8_t> eligible;
+  std::vector<rt::JointTransform> pose;
+  uint32_t interval = 0, pushed = 0;
+  bool worker = false;
+  rt::MatchResult last;
+};
+
+namespace mocapdb::plugin {
+
+inline void ToRuntime(const mocapdb_transform& t, rt::JointTransform* out) {
+  out->translation = Eigen::Vector3f(t.translation[0], t.translation[1], t.translation[2]);
+  out->rotation = Eigen::Quaternionf(t.rotation[3], t.rotation[0], t.rotation[1], t.rotation[2]);
+  out->scale = Eigen::Vector3f::Ones();
+}
+
+inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
+  rt::SearchOptions s;
+  if (o == nullptr) return s;
+  s.method = o->method == MOCAPDB_METHOD_NOFILTER ? rt::SearchMethod::kNoFilter
+             : o->method == MOCAPDB_METHOD_NODTW  ? rt::SearchMethod::kNoDtw
+                                                  : rt::SearchMethod::kProposed;
+  s.group_threshold = o->group_threshold;
+  s.clip_threshold = o->clip_threshold;
+  s.top_k = int(o->top_k);
+  s.band = o->band;
+  s.exclude_clip = o->exclude_clip;
+  return s;
+}
+
+inline bool ValidOptions(const mocapdb_search_options* o) {
+  return o == nullptr || (o->struct_size >= sizeof(mocapdb_search_options) && o->top_k >= 1 &&
+                          o->method <= MOCAPDB_METHOD_NODTW && o->band >= 0 &&
+                          std::isfinite(o->group_threshold) && std::isfinite(o->clip_threshold));
+}
+
+}  // namespace mocapdb::plugin
