@@ -2,7 +2,7 @@
 add_library(mocapdb_plugin SHARED src/plugin.cc src/matcher_api.cc src/allocator.cc)
 set_target_properties(mocapdb_plugin PROPERTIES
   OUTPUT_NAME mocapdb
-  VERSION 0.1.0
+  VERSION 0.2.0
   SOVERSION 0
   C_VISIBILITY_PRESET hidden
   CXX_VISIBILITY_PRESET hidden

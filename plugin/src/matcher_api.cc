@@ -1,5 +1,7 @@
 // The C interface's motion matching: matchers on an open database, fed the character's poses.
 
+#include <array>
+
 #include "plugin_internal.h"
 
 using namespace mocapdb::plugin;  // NOLINT: the plugin's internal namespace
@@ -8,6 +10,17 @@ namespace {
 void ToC(const rt::MatchResult& r, mocapdb_match* out) {
   *out = {r.found ? 1 : 0, r.clip, r.frame, r.cost, r.search_ms, r.sequence};
 }
+// After a pose went in: every `interval` poses, a lookup (on the worker, if it has one).
+mocapdb_status Pushed(mocapdb_matcher* m, const rt::Status& pushed) {
+  if (!pushed.ok()) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, pushed.message());
+  ++m->pushed;
+  if (m->interval == 0 || m->pushed % m->interval != 0 || m->matcher->pose_count() < 2) {
+    return MOCAPDB_OK;
+  }
+  const rt::Status s = m->worker ? m->matcher->RequestLookup() : m->matcher->Lookup(&m->last);
+  return s.ok() ? MOCAPDB_OK : Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+}
+
 }  // namespace
 
 extern "C" {
@@ -76,15 +89,22 @@ mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* m, const mocapdb_trans
                     "matcher_push_pose: the pose has " + std::to_string(joint_count) +
                         " joints, the skeleton " + std::to_string(m->pose.size()));
     for (uint32_t j = 0; j < joint_count; ++j) ToRuntime(pose[j], &m->pose[j]);
-    if (rt::Status s = m->matcher->PushPose(m->pose, dt); !s.ok()) {
-      return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+    return Pushed(m, m->matcher->PushPose(m->pose, dt));
+  });
+}
+
+mocapdb_status mocapdb_matcher_push_points(mocapdb_matcher* m, const float* points,
+                                           float leg_length, int32_t up_axis, double dt) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && points != nullptr,
+                    "matcher_push_points: matcher or points is null");
+    MOCAPDB_REQUIRE(up_axis >= 0 && up_axis < rt::kUpAxisCount,
+                    "matcher_push_points: no such up axis");
+    std::array<Eigen::Vector3f, rt::Matcher::kFeaturePoints> p;
+    for (size_t k = 0; k < p.size(); ++k) {
+      p[k] = Eigen::Vector3f(points[3 * k], points[3 * k + 1], points[3 * k + 2]);
     }
-    ++m->pushed;
-    if (m->interval == 0 || m->pushed % m->interval != 0 || m->matcher->pose_count() < 2) {
-      return MOCAPDB_OK;
-    }
-    const rt::Status s = m->worker ? m->matcher->RequestLookup() : m->matcher->Lookup(&m->last);
-    return s.ok() ? MOCAPDB_OK : Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+    return Pushed(m, m->matcher->PushPoints(p, leg_length, rt::UpAxis(up_axis), dt));
   });
 }
 

@@ -198,6 +198,22 @@ mocapdb_status mocapdb_get_joint_info(const mocapdb_database* d, uint32_t skelet
   return MOCAPDB_OK;
 }
 
+static_assert(rt::Matcher::kFeaturePoints == 8 && rt::kEndEffectorCount == 5);
+static_assert(int(rt::UpAxis::kPosY) == MOCAPDB_UP_POS_Y &&
+              int(rt::UpAxis::kNegZ) == MOCAPDB_UP_NEG_Z);
+
+mocapdb_status mocapdb_get_feature_joints(const mocapdb_database* d, uint32_t skeleton,
+                                          mocapdb_feature_joints* out) {
+  MOCAPDB_REQUIRE(d != nullptr && out != nullptr, "feature_joints: database or output is null");
+  MOCAPDB_REQUIRE(skeleton < d->db->skeletons().size(), "feature_joints: no such skeleton");
+  const rt::FeatureJoints& f = d->db->feature_joints()[skeleton];
+  for (int e = 0; e < rt::kEndEffectorCount; ++e) out->joints[e] = f.effectors[size_t(e)];
+  out->joints[5] = f.root, out->joints[6] = f.left_hip, out->joints[7] = f.right_hip;
+  out->up_axis = int32_t(f.up);
+  out->leg_length = f.leg_length;
+  return MOCAPDB_OK;
+}
+
 mocapdb_status mocapdb_sample_clip(mocapdb_database* d, uint32_t clip, double time,
                                    mocapdb_transform* out, uint32_t capacity) {
   return Guard([&] {
@@ -338,7 +354,9 @@ mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
                                     mocapdb_matcher_set_current,
                                     mocapdb_matcher_lookup,
                                     mocapdb_matcher_request,
-                                    mocapdb_matcher_result};
+                                    mocapdb_matcher_result,
+                                    mocapdb_get_feature_joints,
+                                    mocapdb_matcher_push_points};
   if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
   *api = nullptr;
   const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;

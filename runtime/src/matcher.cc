@@ -1,6 +1,7 @@
 #include "mocapdb/runtime/matcher.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -60,7 +61,6 @@ Status Matcher::PushPose(std::span<const JointTransform> locals, double dt) {
     return Status::Error("matcher: a pose has " + std::to_string(locals.size()) +
                          " joints, the skeleton " + std::to_string(skeleton.joint_count()));
   }
-  if (!(dt >= 0) || !std::isfinite(dt)) return Status::Error("matcher: dt must be >= 0");
   for (size_t j = 0; j < locals.size(); ++j) {
     const JointTransform& t = locals[j];
     Eigen::Affine3f local =
@@ -68,9 +68,39 @@ Status Matcher::PushPose(std::span<const JointTransform> locals, double dt) {
     const int parent = skeleton.parents[j];
     globals_[j] = parent < 0 ? local : globals_[size_t(parent)] * local;
   }
+  return Push(globals_, db_.feature_joints()[options_.skeleton], dt);
+}
+
+Status Matcher::PushPoints(std::span<const Eigen::Vector3f> points, float leg_length, UpAxis up,
+                           double dt) {
+  if (points.size() != size_t(kFeaturePoints)) {
+    return Status::Error("matcher: " + std::to_string(points.size()) + " feature points, not " +
+                         std::to_string(kFeaturePoints));
+  }
+  if (!(leg_length > 0) || !std::isfinite(leg_length) || !std::isfinite(1.0f / leg_length)) {
+    return Status::Error("matcher: the leg length must be positive and finite");
+  }
+  if (uint8_t(up) >= kUpAxisCount) return Status::Error("matcher: no such up axis");
+  // The points as the joints of a rig of their own: effectors 0-4, pelvis 5, hips 6 and 7.
+  FeatureJoints joints;
+  for (int e = 0; e < kEndEffectorCount; ++e) joints.effectors[size_t(e)] = e;
+  joints.root = kEndEffectorCount, joints.left_hip = kEndEffectorCount + 1;
+  joints.right_hip = kEndEffectorCount + 2;
+  joints.up = up;
+  joints.leg_length = leg_length;
+  std::array<Eigen::Affine3f, kFeaturePoints> globals;
+  for (size_t k = 0; k < globals.size(); ++k) {
+    globals[k] = Eigen::Affine3f(Eigen::Translation3f(points[k]));
+  }
+  return Push(globals, joints, dt);
+}
+
+Status Matcher::Push(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
+                     double dt) {
+  if (!(dt >= 0) || !std::isfinite(dt)) return Status::Error("matcher: dt must be >= 0");
   const size_t capacity = times_.size();
   const size_t slot = count_ == 0 ? 0 : (head_ + 1) % capacity;
-  FrameFeatures(globals_, db_.feature_joints()[options_.skeleton], &features_[slot * kFeatureDims]);
+  FrameFeatures(globals, joints, &features_[slot * kFeatureDims]);
   now_ += count_ == 0 ? 0 : dt;
   times_[slot] = now_;
   head_ = slot;

@@ -68,13 +68,16 @@ TEST(PluginApi, VersionTableAndMismatches) {
   EXPECT_EQ(api->version >> 16, uint32_t(MOCAPDB_VERSION_MAJOR));
   EXPECT_EQ(api->open, &mocapdb_open);
   EXPECT_EQ(api->matcher_result, &mocapdb_matcher_result);
+  EXPECT_EQ(api->matcher_push_points, &mocapdb_matcher_push_points);  // API 0.2's, at the end
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + (1 << 16), &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(api, nullptr);
-  EXPECT_NE(std::string(mocapdb_last_error()).find("wants API 1.1"), std::string::npos)
+  EXPECT_NE(std::string(mocapdb_last_error()).find("wants API 1.2"), std::string::npos)
       << mocapdb_last_error();
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + 1, &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
-  // An older minor of the same major is served (none exists below 0.1 yet, 0.0 is older).
+  // An older minor of the same major is served: a host built for 0.1 gets the table, whose
+  // first part is 0.1's.
+  EXPECT_EQ(mocapdb_get_api((MOCAPDB_VERSION_MAJOR << 16) | 1, &api), MOCAPDB_OK);
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_VERSION_MAJOR << 16, &api), MOCAPDB_OK);
 }
 
@@ -387,6 +390,92 @@ TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
   EXPECT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(m, nullptr);
   EXPECT_EQ(mocapdb_matcher_destroy(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+// A character on a rig of its own gives the matcher its eight feature points: here the playing
+// clip's own joints, in metres instead of centimetres, and in a Z-up world. The lookups find what
+// the poses on the database skeleton find, at the same cost.
+TEST_F(Plugin, MatcherTakesTheFeaturePointsOfAnyRig) {
+  mocapdb_feature_joints f{};
+  ASSERT_EQ(mocapdb_get_feature_joints(db_, info_.skeleton, &f), MOCAPDB_OK);
+  std::vector<int32_t> parents(joints_);
+  for (uint32_t j = 0; j < joints_; ++j) {
+    mocapdb_joint_info ji{};
+    ASSERT_EQ(mocapdb_get_joint_info(db_, info_.skeleton, j, &ji), MOCAPDB_OK);
+    parents[j] = ji.parent;
+  }
+  const char* names[8] = {"LeftHand", "RightHand", "LeftFoot",  "RightFoot",
+                          "Head",     "Hips",      "LeftUpLeg", "RightUpLeg"};
+  for (int k = 0; k < 8; ++k) {
+    mocapdb_joint_info ji{};
+    ASSERT_EQ(mocapdb_get_joint_info(db_, info_.skeleton, uint32_t(f.joints[k]), &ji), MOCAPDB_OK);
+    EXPECT_STREQ(ji.name, names[k]);
+  }
+  EXPECT_EQ(f.up_axis, MOCAPDB_UP_POS_Y);
+  EXPECT_GT(f.leg_length, 50.0f);  // centimetres
+
+  mocapdb_matcher_options o;
+  mocapdb_default_matcher_options(&o);
+  o.skeleton = info_.skeleton;
+  mocapdb_matcher *by_pose = nullptr, *in_metres = nullptr, *z_up = nullptr;
+  ASSERT_EQ(mocapdb_matcher_create(db_, &o, &by_pose), MOCAPDB_OK);
+  ASSERT_EQ(mocapdb_matcher_create(db_, &o, &in_metres), MOCAPDB_OK);
+  ASSERT_EQ(mocapdb_matcher_create(db_, &o, &z_up), MOCAPDB_OK);
+  const double dt = 1.0 / 60;
+  std::vector<Eigen::Affine3f> model(joints_);
+  for (int i = 0; i <= 90; ++i) {
+    const auto pose = Pose(i * dt);
+    ASSERT_EQ(mocapdb_matcher_push_pose(by_pose, pose.data(), joints_, i ? dt : 0), MOCAPDB_OK);
+    for (uint32_t j = 0; j < joints_; ++j) {
+      const mocapdb_transform& t = pose[j];
+      const Eigen::Affine3f local =
+          Eigen::Translation3f(t.translation[0], t.translation[1], t.translation[2]) *
+          Eigen::Quaternionf(t.rotation[3], t.rotation[0], t.rotation[1], t.rotation[2]);
+      model[j] = parents[j] < 0 ? local : model[size_t(parents[j])] * local;
+    }
+    float metres[24], turned[24];
+    for (int k = 0; k < 8; ++k) {
+      const Eigen::Vector3f p = model[size_t(f.joints[k])].translation() * 0.01f;
+      for (int c = 0; c < 3; ++c) metres[3 * k + c] = p[c];
+      turned[3 * k] = p.x(), turned[3 * k + 1] = -p.z(), turned[3 * k + 2] = p.y();  // y to z
+    }
+    ASSERT_EQ(mocapdb_matcher_push_points(in_metres, metres, 0.01f * f.leg_length, MOCAPDB_UP_POS_Y,
+                                          i ? dt : 0),
+              MOCAPDB_OK)
+        << mocapdb_last_error();
+    ASSERT_EQ(mocapdb_matcher_push_points(z_up, turned, 0.01f * f.leg_length, MOCAPDB_UP_POS_Z,
+                                          i ? dt : 0),
+              MOCAPDB_OK);
+  }
+  mocapdb_match want{}, got{};
+  ASSERT_EQ(mocapdb_matcher_lookup(by_pose, &want), MOCAPDB_OK);
+  EXPECT_EQ(want.found, 1);
+  EXPECT_EQ(want.clip, clip_);
+  for (mocapdb_matcher* m : {in_metres, z_up}) {
+    ASSERT_EQ(mocapdb_matcher_lookup(m, &got), MOCAPDB_OK);
+    EXPECT_EQ(got.clip, want.clip);
+    EXPECT_EQ(got.frame, want.frame);
+    EXPECT_NEAR(got.cost, want.cost, 1e-6 + 1e-3 * want.cost);
+  }
+  // Errors.
+  float points[24] = {};
+  EXPECT_EQ(mocapdb_matcher_push_points(z_up, nullptr, 1, MOCAPDB_UP_POS_Y, dt),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_push_points(nullptr, points, 1, MOCAPDB_UP_POS_Y, dt),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  for (const float legs : {0.0f, -1.0f, INFINITY, NAN}) {
+    EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, legs, MOCAPDB_UP_POS_Y, dt),
+              MOCAPDB_ERROR_INVALID_ARGUMENT);
+  }
+  EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, 1, 6, dt), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, 1, -1, dt), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, 1, MOCAPDB_UP_POS_Y, -1),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_feature_joints(db_, 99, &f), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_feature_joints(nullptr, 0, &f), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_feature_joints(db_, 0, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  for (mocapdb_matcher* m : {by_pose, in_metres, z_up})
+    EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
 }
 
 TEST(PluginDamage, ADamagedClipIsAnErrorNotACrash) {

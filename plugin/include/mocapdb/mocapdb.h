@@ -19,7 +19,7 @@ extern "C" {
 #endif
 
 #define MOCAPDB_VERSION_MAJOR 0
-#define MOCAPDB_VERSION_MINOR 1
+#define MOCAPDB_VERSION_MINOR 2 /* 2: feature joints, matcher_push_points */
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -81,6 +81,26 @@ typedef struct mocapdb_joint_info {
   float rest_translation[3];
   float rest_rotation[4]; /* quaternion x, y, z, w */
 } mocapdb_joint_info;
+
+/* The world's up direction in a skeleton's model space. */
+typedef enum mocapdb_up_axis {
+  MOCAPDB_UP_POS_X = 0,
+  MOCAPDB_UP_POS_Y = 1,
+  MOCAPDB_UP_POS_Z = 2,
+  MOCAPDB_UP_NEG_X = 3,
+  MOCAPDB_UP_NEG_Y = 4,
+  MOCAPDB_UP_NEG_Z = 5
+} mocapdb_up_axis;
+
+/* What a database skeleton's features are measured on (docs/motion_index.md): its joints (indices)
+ * left hand, right hand, left foot, right foot, head, pelvis (the features' origin), left hip and
+ * right hip, in that order; its up axis (mocapdb_up_axis); its leg length, the features' unit
+ * (pelvis to foot along the bones, in the skeleton's units). */
+typedef struct mocapdb_feature_joints {
+  int32_t joints[8];
+  int32_t up_axis;
+  float leg_length;
+} mocapdb_feature_joints;
 
 /* A joint's local transform: translation and unit quaternion (x, y, z, w). */
 typedef struct mocapdb_transform {
@@ -162,6 +182,9 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_joint_count(const mocapdb_database* databa
 MOCAPDB_EXPORT mocapdb_status mocapdb_get_joint_info(const mocapdb_database* database,
                                                      uint32_t skeleton, uint32_t joint,
                                                      mocapdb_joint_info* info);
+MOCAPDB_EXPORT mocapdb_status mocapdb_get_feature_joints(const mocapdb_database* database,
+                                                         uint32_t skeleton,
+                                                         mocapdb_feature_joints* joints);
 
 /* Streaming playback: the pose at `time` seconds, interpolated, decoding only the blocks that
  * hold it (through the cache); `capacity` transforms at `out`, at least the joint count. */
@@ -201,6 +224,13 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_destroy(mocapdb_matcher* matcher);
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* matcher,
                                                         const mocapdb_transform* pose,
                                                         uint32_t joint_count, double dt);
+/* A pose of a character on a rig of its own, with no retargeting to the database skeleton: the
+ * model-space positions (x, y, z: 24 floats) of its eight points in mocapdb_feature_joints'
+ * order, its leg length in the same units and its up axis. The features are in leg lengths, so
+ * the rig, its size and its units need not be the database's. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_push_points(mocapdb_matcher* matcher,
+                                                          const float* points, float leg_length,
+                                                          int32_t up_axis, double dt);
 /* The clip playing (-1: none) and its frame now (-1: unknown): the bias goes to that clip, and
  * the window ending at that frame is matched first, which bounds every other match early. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* matcher, int32_t clip,
@@ -248,6 +278,9 @@ typedef struct mocapdb_api {
   mocapdb_status (*matcher_lookup)(mocapdb_matcher*, mocapdb_match*);
   mocapdb_status (*matcher_request)(mocapdb_matcher*);
   mocapdb_status (*matcher_result)(mocapdb_matcher*, mocapdb_match*);
+  /* API 0.2 */
+  mocapdb_status (*feature_joints)(const mocapdb_database*, uint32_t, mocapdb_feature_joints*);
+  mocapdb_status (*matcher_push_points)(mocapdb_matcher*, const float*, float, int32_t, double);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library

@@ -44,6 +44,14 @@ class Matcher {
 
   // Local transforms of the skeleton's joints, `dt` seconds after the previous pose.
   Status PushPose(std::span<const JointTransform> locals, double dt);
+  // The same pose as a character on a rig of its own sees it, with no retargeting: the
+  // model-space positions of its five end effectors (EndEffector order), its pelvis (the
+  // features' origin) and its left and right hips (their line gives its heading), its leg length
+  // in the same units (pelvis to foot along the bones) and its up axis. The features are in leg
+  // lengths, so the rig, its size and its units need not be the database's.
+  static constexpr int kFeaturePoints = kEndEffectorCount + 3;
+  Status PushPoints(std::span<const Eigen::Vector3f> points, float leg_length, UpAxis up,
+                    double dt);
   // The clip playing and, if known, its frame now (-1: unknown): the bias goes to the clip, and
   // the window ending at that frame is matched first.
   void SetCurrent(int clip, int64_t frame = -1) { current_clip_ = clip, current_frame_ = frame; }
@@ -64,6 +72,8 @@ class Matcher {
   Status Run(const Query& query, const SearchOptions& options, int current, int64_t frame,
              Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const;
   void WorkerLoop();
+  // Appends one pose's features, computed from its joints' model-space transforms.
+  Status Push(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints, double dt);
 
   const Database& db_;
   const FeatureStore& store_;
