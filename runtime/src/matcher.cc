@@ -81,6 +81,9 @@ Status Matcher::PushPoints(std::span<const Eigen::Vector3f> points, float leg_le
     return Status::Error("matcher: the leg length must be positive and finite");
   }
   if (uint8_t(up) >= kUpAxisCount) return Status::Error("matcher: no such up axis");
+  for (const Eigen::Vector3f& p : points) {
+    if (!p.allFinite()) return Status::Error("matcher: a feature point is not finite");
+  }
   // The points as the joints of a rig of their own: effectors 0-4, pelvis 5, hips 6 and 7.
   FeatureJoints joints;
   for (int e = 0; e < kEndEffectorCount; ++e) joints.effectors[size_t(e)] = e;

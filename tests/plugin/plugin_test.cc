@@ -467,6 +467,11 @@ TEST_F(Plugin, MatcherTakesTheFeaturePointsOfAnyRig) {
     EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, legs, MOCAPDB_UP_POS_Y, dt),
               MOCAPDB_ERROR_INVALID_ARGUMENT);
   }
+  points[7] = NAN;
+  EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, 1, MOCAPDB_UP_POS_Y, dt),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("not finite"), std::string::npos);
+  points[7] = 0;
   EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, 1, 6, dt), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, 1, -1, dt), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_push_points(z_up, points, 1, MOCAPDB_UP_POS_Y, -1),

@@ -227,7 +227,7 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_push_pose(mocapdb_matcher* matcher
 /* A pose of a character on a rig of its own, with no retargeting to the database skeleton: the
  * model-space positions (x, y, z: 24 floats) of its eight points in mocapdb_feature_joints'
  * order, its leg length in the same units and its up axis. The features are in leg lengths, so
- * the rig, its size and its units need not be the database's. */
+ * the rig, its size and its units need not be the database's. Non-finite points are an error. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_push_points(mocapdb_matcher* matcher,
                                                           const float* points, float leg_length,
                                                           int32_t up_axis, double dt);

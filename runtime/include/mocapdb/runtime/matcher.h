@@ -47,8 +47,9 @@ class Matcher {
   // The same pose as a character on a rig of its own sees it, with no retargeting: the
   // model-space positions of its five end effectors (EndEffector order), its pelvis (the
   // features' origin) and its left and right hips (their line gives its heading), its leg length
-  // in the same units (pelvis to foot along the bones) and its up axis. The features are in leg
-  // lengths, so the rig, its size and its units need not be the database's.
+  // in the same units (pelvis to foot along the bones) and its up axis (non-finite points are an
+  // error). The features are in leg lengths, so the rig, its size and its units need not be the
+  // database's.
   static constexpr int kFeaturePoints = kEndEffectorCount + 3;
   Status PushPoints(std::span<const Eigen::Vector3f> points, float leg_length, UpAxis up,
                     double dt);
