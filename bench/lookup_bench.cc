@@ -1,7 +1,8 @@
 // Gameplay lookup through the engine plugin's C interface: every clip (or every n-th) is played
 // at 60 Hz, its poses fed to a matcher, and a lookup made every 10 frames once a window of
 // motion is in. Prints the lookup time distribution (the budget is a game frame) with the time of
-// the per-frame calls, and how often the lookup finds the clip being played.
+// the per-frame calls, and how often the lookup finds the clip being played. With --points the
+// poses go in as a rig of its own would give them: eight feature points, in metres.
 
 #include <unistd.h>
 
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
+#include <Eigen/Geometry>
 
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/file_io.h"
@@ -47,6 +49,10 @@ int main(int argc, char** argv) {
   bool no_frame_hint = false;
   app.add_flag("--no-frame-hint", no_frame_hint,
                "Tell the matcher the clip playing but not its frame");
+  bool points = false;
+  app.add_flag("--points", points,
+               "Push each pose as its eight feature points in metres (matcher_push_points), "
+               "as a character on a rig of its own would");
   CLI11_PARSE(app, argc, argv);
 
   const std::string db_path = (std::filesystem::temp_directory_path() /
@@ -95,6 +101,18 @@ int main(int argc, char** argv) {
     uint32_t joints = 0;
     mocapdb_joint_count(db, info.skeleton, &joints);
     pose.resize(joints);
+    // For --points: the skeleton's parents and feature joints, the poses' model-space positions.
+    std::vector<int32_t> parents(joints);
+    for (uint32_t j = 0; j < joints; ++j) {
+      mocapdb_joint_info ji;
+      mocapdb_get_joint_info(db, info.skeleton, j, &ji);
+      parents[j] = ji.parent;
+    }
+    mocapdb_feature_joints feature;
+    mocapdb_get_feature_joints(db, info.skeleton, &feature);
+    std::vector<Eigen::Vector3f> at(joints);
+    std::vector<Eigen::Quaternionf> turn(joints);
+    float xyz[24];
     const int steps = int(std::floor(info.duration / dt));
     for (int i = 0; i <= steps; ++i) {
       const double t = i * dt;
@@ -103,9 +121,29 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
         return 1;
       }
+      if (points) {  // the host's own kinematics, in metres, not timed
+        for (uint32_t j = 0; j < joints; ++j) {
+          const float* r = pose[j].rotation;
+          const Eigen::Quaternionf q(r[3], r[0], r[1], r[2]);
+          const Eigen::Vector3f local = Eigen::Vector3f::Map(pose[j].translation);
+          const int32_t p = parents[j];
+          turn[j] = p < 0 ? q : turn[size_t(p)] * q;
+          at[j] = p < 0 ? local : at[size_t(p)] + turn[size_t(p)] * local;
+        }
+        for (int k = 0; k < 8; ++k) {
+          Eigen::Vector3f::Map(xyz + 3 * k) = at[size_t(feature.joints[k])] * 0.01f;
+        }
+      }
       auto t1 = Clock::now();
-      mocapdb_matcher_push_pose(matcher, pose.data(), joints, i == 0 ? 0.0 : dt);
+      const mocapdb_status pushed =
+          points ? mocapdb_matcher_push_points(matcher, xyz, 0.01f * feature.leg_length,
+                                               feature.up_axis, i == 0 ? 0.0 : dt)
+                 : mocapdb_matcher_push_pose(matcher, pose.data(), joints, i == 0 ? 0.0 : dt);
       auto t2 = Clock::now();
+      if (pushed != MOCAPDB_OK) {
+        std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
+        return 1;
+      }
       sample_us.push_back(Us(t0, t1));
       push_us.push_back(Us(t1, t2));
       if (t < window || i % 10 != 0) continue;
@@ -141,10 +179,10 @@ int main(int argc, char** argv) {
       "found the clip being played in %.1f%% of lookups; frame error p50 %.1f, p90 %.1f "
       "frames\n",
       100 * found, Percentile(frame_error, 0.5), Percentile(frame_error, 0.9));
-  std::printf(
-      "per frame: sample_clip p50 %.2f us, p99 %.2f us; push_pose p50 %.2f us, p99 %.2f us\n",
-      Percentile(sample_us, 0.5), Percentile(sample_us, 0.99), Percentile(push_us, 0.5),
-      Percentile(push_us, 0.99));
+  std::printf("per frame: sample_clip p50 %.2f us, p99 %.2f us; %s p50 %.2f us, p99 %.2f us\n",
+              Percentile(sample_us, 0.5), Percentile(sample_us, 0.99),
+              points ? "push_points (metres)" : "push_pose", Percentile(push_us, 0.5),
+              Percentile(push_us, 0.99));
   if (!json_path.empty()) {
     const nlohmann::json j = {
         {"clips", clips},
@@ -161,7 +199,8 @@ int main(int argc, char** argv) {
          {{"p50", Percentile(frame_error, 0.5)}, {"p90", Percentile(frame_error, 0.9)}}},
         {"sample_clip_us",
          {{"p50", Percentile(sample_us, 0.5)}, {"p99", Percentile(sample_us, 0.99)}}},
-        {"push_pose_us", {{"p50", Percentile(push_us, 0.5)}, {"p99", Percentile(push_us, 0.99)}}},
+        {points ? "push_points_us" : "push_pose_us",
+         {{"p50", Percentile(push_us, 0.5)}, {"p99", Percentile(push_us, 0.99)}}},
         {"feature_store_ms", create_ms}};
     if (auto s = mocapdb::importers::WriteFileAtomic(json_path, j.dump(2) + "\n"); !s.ok()) {
       std::fprintf(stderr, "error: %s\n", s.message().c_str());

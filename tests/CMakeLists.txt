@@ -80,6 +80,12 @@ if(MOCAPDB_BUILD_BENCH)
   add_test(NAME bench.bake_bench_assets COMMAND bake_bench ${PROJECT_SOURCE_DIR}/assets
     --out ${CMAKE_CURRENT_BINARY_DIR}/bake_bench.mocapdb)
   set_tests_properties(bench.bake_bench_assets PROPERTIES PASS_REGULAR_EXPRESSION "paper DB1")
+  # Poses given as a rig's own feature points in metres find the clip playing (the bundled set
+  # has BVH and glTF twins of each take, which a lookup may take for it).
+  add_test(NAME bench.lookup_bench_points_assets
+    COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets --points)
+  set_tests_properties(bench.lookup_bench_points_assets PROPERTIES PASS_REGULAR_EXPRESSION
+    "found the clip being played in (9[0-9]|100)\\.[0-9]% of lookups.*push_points")
 endif()
 
 # The sources follow .clang-format.
