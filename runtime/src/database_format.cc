@@ -1,7 +1,5 @@
 #include "mocapdb/runtime/database_format.h"
 
-#include <cmath>
-
 #include "mocapdb/runtime/database.h"
 
 namespace mocapdb::runtime::dbformat {
@@ -90,8 +88,7 @@ bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, Feature
   f->leg_length = 1.0f;
   if (version >= 4) {
     f->leg_length = r.Get<float>();
-    const float legs = f->leg_length;  // what RestLegLength gives: positive, finite both ways
-    if (!(legs > 0) || !std::isfinite(legs) || !std::isfinite(1.0f / legs)) return false;
+    if (!ValidLegLength(f->leg_length)) return false;  // RestLegLength gives no other
   }
   const auto in_range = [&](int j) { return j >= 0 && j < joint_count; };
   for (int e : f->effectors) {

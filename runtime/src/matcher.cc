@@ -77,7 +77,7 @@ Status Matcher::PushPoints(std::span<const Eigen::Vector3f> points, float leg_le
     return Status::Error("matcher: " + std::to_string(points.size()) + " feature points, not " +
                          std::to_string(kFeaturePoints));
   }
-  if (!(leg_length > 0) || !std::isfinite(leg_length) || !std::isfinite(1.0f / leg_length)) {
+  if (!ValidLegLength(leg_length)) {
     return Status::Error("matcher: the leg length must be positive and finite");
   }
   if (uint8_t(up) >= kUpAxisCount) return Status::Error("matcher: no such up axis");

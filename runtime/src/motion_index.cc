@@ -291,7 +291,7 @@ float RestLegLength(const Skeleton& sk, const FeatureJoints& joints) {
     if (j != joints.root) return 1.0f;  // the foot is not below the root
   }
   const float length = float(sum / 2);
-  return length > 0 && std::isfinite(length) && std::isfinite(1.0f / length) ? length : 1.0f;
+  return ValidLegLength(length) ? length : 1.0f;
 }
 
 std::vector<uint32_t> SimplifyCurve(std::span<const float> curve, int dims, double ratio) {

@@ -83,8 +83,9 @@ Status QueryFeatureJoints(const Database& db, const Clip& clip,
   const std::vector<Skeleton>& skeletons = db.skeletons();
   const auto same = std::find(skeletons.begin(), skeletons.end(), clip.skeleton);
   if (same != skeletons.end()) {
-    out->leg_length = db.feature_joints()[size_t(same - skeletons.begin())].leg_length;
-    if (!up) up = db.feature_joints()[size_t(same - skeletons.begin())].up;
+    const FeatureJoints& stored = db.feature_joints()[size_t(same - skeletons.begin())];
+    out->leg_length = stored.leg_length;
+    if (!up) up = stored.up;
   } else if (!db.features_in_leg_lengths()) {
     out->leg_length = 1.0f;  // the database's features are in its skeletons' own units
   }

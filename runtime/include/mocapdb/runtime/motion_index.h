@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -53,6 +54,11 @@ Status FindFeatureJoints(const Skeleton& skeleton,
 // rest pose (a sum of the model-space distances between consecutive joints: no posture changes
 // it); 1 where that is not a positive finite length with a finite inverse (every offset zero).
 float RestLegLength(const Skeleton& skeleton, const FeatureJoints& joints);
+// What a leg length must be to divide features by: positive and finite, with a finite inverse.
+inline bool ValidLegLength(float length) {
+  return length > 0 && length <= std::numeric_limits<float>::max() &&
+         1.0f / length <= std::numeric_limits<float>::max();
+}
 
 // What a motion says about its up axis: the feature root's offset from the feet's midpoint (the
 // pelvis stands above the feet, a quadruped's too, whose head is as much ahead), over frames
