@@ -5,7 +5,8 @@
 // compressors the original float32 bits; mocapdb must return both the bits and, through its BVH
 // format records, the original file byte for byte. Sizes count everything needed for that:
 // mocapdb and the float peers are charged the format records and one header template per
-// skeleton (what a database stores); text compressors compress each file on its own.
+// skeleton (what a database stores; mocapdb's records leave out the exceptions its blobs carry,
+// the digits of text written from doubles); text compressors compress each file on its own.
 
 #include <algorithm>
 #include <chrono>
@@ -44,7 +45,8 @@ struct Dataset {
   std::string name;
   std::vector<File> files;
   size_t bvh_bytes = 0, values = 0, varying_values = 0;
-  size_t format_bytes = 0;  // records + unique header templates
+  size_t format_bytes = 0;    // records + unique header templates
+  size_t template_bytes = 0;  // the templates alone
 };
 
 struct Result {
@@ -55,7 +57,33 @@ struct Result {
   bool exact = true;
 };
 
-runtime::Status Load(const std::string& folder, Dataset* d) {
+// The file as Blender's BVH exporter would write its motion (an example of text written from
+// doubles): rotations kept as float32 radians and printed as degrees computed in double,
+// positions as float32, each with "%.6f". The hierarchy stays as it is.
+runtime::Status DoublePrinted(std::string* text, const std::string& path) {
+  runtime::Clip clip;
+  importers::BvhFormat format;
+  if (runtime::Status s = importers::ReadBvh(*text, path, &clip, &format); !s.ok()) return s;
+  constexpr double kPi = 3.14159265358979323846;
+  std::string out = format.header;
+  const int C = clip.channel_count();
+  for (int f = 0; f < clip.frame_count; ++f) {
+    for (int c = 0; c < C; ++c) {
+      double v = clip.values[size_t(f) * C + c];
+      if (runtime::IsEulerRotation(clip.skeleton.channels[c])) {
+        v = double(static_cast<float>(v * (kPi / 180.0))) * (180.0 / kPi);
+      }
+      char token[64];
+      std::snprintf(token, sizeof(token), c > 0 ? " %.6f" : "%.6f", v);
+      out += token;
+    }
+    out += '\n';
+  }
+  *text = std::move(out);
+  return runtime::Status::Ok();
+}
+
+runtime::Status Load(const std::string& folder, bool double_printed, Dataset* d) {
   std::vector<std::string> paths;
   if (runtime::Status s = importers::FindMotionFiles(folder, &paths); !s.ok()) return s;
   std::set<std::string> templates;
@@ -66,6 +94,9 @@ runtime::Status Load(const std::string& folder, Dataset* d) {
     if (runtime::Status s = importers::ReadFile(p, importers::BvhLimits::kMaxFileBytes, &f.text);
         !s.ok()) {
       return s;
+    }
+    if (double_printed) {
+      if (runtime::Status s = DoublePrinted(&f.text, p); !s.ok()) return s;
     }
     if (runtime::Status s = importers::ReadBvh(f.text, p, &f.clip, &f.format); !s.ok()) return s;
     f.record = importers::SerializeBvhFormat(f.format);
@@ -83,7 +114,8 @@ runtime::Status Load(const std::string& folder, Dataset* d) {
     }
     d->files.push_back(std::move(f));
   }
-  for (const std::string& t : templates) d->format_bytes += t.size();
+  for (const std::string& t : templates) d->template_bytes += t.size();
+  d->format_bytes += d->template_bytes;
   if (d->files.empty()) return runtime::Status::Error(folder + ": no BVH files");
   return runtime::Status::Ok();
 }
@@ -112,6 +144,7 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
   Result r{name};
   std::vector<std::vector<uint8_t>> blobs(d.files.size());
   std::vector<runtime::CodecStats> clip_stats(d.files.size());
+  std::vector<importers::SerializedBvhFormat> records(d.files.size());
   r.encode_s = BestTime([&] {
     for (size_t i = 0; i < d.files.size(); ++i) {
       runtime::Clip clip;
@@ -125,9 +158,16 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
       if (split && runtime::FindFeatureJoints(clip.skeleton, {}, &joints).ok()) {
         lead = runtime::FeatureChannels(clip.skeleton, joints);
       }
-      if (!runtime::EncodeClip(clip, options, &blobs[i], &clip_stats[i], lead).ok())
+      // The digits of text written from doubles travel in the blob, as the baker has it.
+      const std::vector<runtime::ValueDecimal> decimals =
+          importers::BvhExceptionDecimals(format, clip);
+      std::vector<uint64_t> carried;
+      if (!runtime::EncodeClip(clip, options, &blobs[i], &clip_stats[i], lead, decimals, &carried)
+               .ok()) {
         r.exact = false;
-      (void)importers::SerializeBvhFormat(format);
+      }
+      importers::DropCarriedExceptions(carried, &format);
+      records[i] = importers::SerializeBvhFormat(format);
     }
   });
   if (stats != nullptr) {
@@ -155,17 +195,23 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
   // the ones checked below.
   r.feature_decode_s = BestTime([&] { decode_all(true); });
   r.decode_s = BestTime([&] { decode_all(false); });
-  r.bytes = d.format_bytes;
+  // Its own records (without what the blobs carry) and the header templates.
+  r.bytes = d.template_bytes;
   for (size_t i = 0; i < d.files.size(); ++i) {
     const File& f = d.files[i];
-    r.bytes += blobs[i].size();
+    r.bytes += blobs[i].size() + records[i].record.size();
     runtime::Clip clip = f.clip;
     clip.values = decoded[i];
     importers::BvhFormat format;
+    std::vector<float> values;
+    std::vector<runtime::ValueDecimal> decimals;
     std::string text;
     r.exact =
         r.exact && runtime::SameBits(decoded[i], f.clip.values) &&
-        importers::DeserializeBvhFormat(f.record.header_template, f.record.record, &format).ok() &&
+        importers::DeserializeBvhFormat(records[i].header_template, records[i].record, &format)
+            .ok() &&
+        runtime::DecodeClipDecimals(blobs[i], &values, &decimals).ok() &&
+        importers::RestoreCarriedExceptions(decimals, &format).ok() &&
         importers::WriteBvh(clip, format, &text).ok() && text == f.text;
   }
   if (blobs_out != nullptr) *blobs_out = std::move(blobs);
@@ -345,6 +391,10 @@ int main(int argc, char** argv) {
   app.add_option("folders", folders, "Folders of BVH files")->required();
   app.add_option("--json", json_path, "Write the results as JSON here");
   app.add_flag("!--no-ablation", ablation, "Skip the table of the codec's ideas one by one");
+  bool double_printed = false;
+  app.add_flag("--double-printed", double_printed,
+               "Re-print every file first as Blender's exporter writes BVH (\"%.6f\" of doubles: "
+               "more digits than float32 keeps), in memory");
   app.add_option("--repeats", g_repeats, "Timed passes per method; the fastest is reported")
       ->check(CLI::Range(1, 100));
   CLI11_PARSE(app, argc, argv);
@@ -352,8 +402,8 @@ int main(int argc, char** argv) {
   nlohmann::json all = nlohmann::json::object();
   for (const std::string& folder : folders) {
     Dataset d;
-    d.name = folder;
-    if (runtime::Status s = Load(folder, &d); !s.ok()) {
+    d.name = double_printed ? folder + " re-printed from doubles" : folder;
+    if (runtime::Status s = Load(folder, double_printed, &d); !s.ok()) {
       std::fprintf(stderr, "error: %s\n", s.message().c_str());
       return 1;
     }

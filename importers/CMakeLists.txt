@@ -2,6 +2,7 @@
 add_library(mocapdb_importers
   src/bvh_reader.cc
   src/bvh_format_record.cc
+  src/bvh_number.cc
   src/bvh_writer.cc
   src/file_io.cc
   src/gltf_reader.cc

@@ -10,7 +10,7 @@ target_compile_definitions(mocapdb_test_support INTERFACE
 
 add_executable(runtime_tests runtime/codec_test.cc runtime/kinematics_test.cc
   runtime/motion_index_test.cc runtime/skeleton_test.cc runtime/dtw_test.cc
-  runtime/feature_bounds_test.cc runtime/entropy_coder_test.cc)
+  runtime/feature_bounds_test.cc runtime/entropy_coder_test.cc runtime/codec_decimals_test.cc)
 target_link_libraries(runtime_tests PRIVATE mocapdb::runtime mocapdb_test_support GTest::gtest_main
                       mocapdb_warnings)
 # The entropy coder's own test reaches into the runtime's sources.
@@ -19,6 +19,7 @@ gtest_discover_tests(runtime_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(importers_tests
   importers/bvh_test.cc
+  importers/bvh_decimals_test.cc
   importers/bvh_errors_test.cc
   importers/bvh_shared_data_test.cc
   importers/codec_shared_data_test.cc
@@ -76,6 +77,13 @@ if(MOCAPDB_BUILD_BENCH)
     COMMAND codec_bench ${PROJECT_SOURCE_DIR}/assets/bvh --no-ablation)
   set_tests_properties(bench.codec_bench_assets PROPERTIES
     PASS_REGULAR_EXPRESSION "mocapdb \\(best\\) .* yes"
+    FAIL_REGULAR_EXPRESSION " NO\n")
+  # The same files printed from doubles (more digits than float32 keeps): every method, mocapdb
+  # with the digits its blobs carry, still gives them back exactly.
+  add_test(NAME bench.codec_bench_double_printed_assets
+    COMMAND codec_bench ${PROJECT_SOURCE_DIR}/assets/bvh --double-printed --no-ablation)
+  set_tests_properties(bench.codec_bench_double_printed_assets PROPERTIES
+    PASS_REGULAR_EXPRESSION "re-printed from doubles.*mocapdb \\(best\\) .* yes"
     FAIL_REGULAR_EXPRESSION " NO\n")
   add_test(NAME bench.bake_bench_assets COMMAND bake_bench ${PROJECT_SOURCE_DIR}/assets
     --out ${CMAKE_CURRENT_BINARY_DIR}/bake_bench.mocapdb)

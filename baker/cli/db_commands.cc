@@ -120,11 +120,8 @@ int RunVerify(const std::string& path) {
     std::shared_ptr<const std::vector<float>> values;
     runtime::Status s = db->DecodedClip(i, &values);
     if (s.ok() && db->clips()[i].format_template != UINT32_MAX) {
-      std::string tpl;
-      std::vector<uint8_t> record;
       importers::BvhFormat format;
-      s = db->ReadFormatRecord(i, &tpl, &record);
-      if (s.ok()) s = importers::DeserializeBvhFormat(tpl, record, &format);
+      s = baker::ReadBvhFormat(*db, i, &format);
     }
     if (!s.ok()) {
       std::cerr << "error: " << s.message() << "\n";
@@ -174,12 +171,8 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
       gltf_files[c.source_path].push_back(std::move(clip));
       continue;
     }
-    std::string tpl;
-    std::vector<uint8_t> record;
     importers::BvhFormat format;
-    if (runtime::Status s = db->ReadFormatRecord(i, &tpl, &record); !s.ok()) return Fail(s);
-    if (runtime::Status s = importers::DeserializeBvhFormat(tpl, record, &format); !s.ok())
-      return Fail(s);
+    if (runtime::Status s = baker::ReadBvhFormat(*db, i, &format); !s.ok()) return Fail(s);
     const std::string file = (std::filesystem::path(out_dir) / (c.name + ".bvh")).string();
     if (runtime::Status s = importers::WriteBvhFile(clip, format, file); !s.ok()) return Fail(s);
     ++written;

@@ -119,15 +119,22 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     out.index_seconds += Seconds(t0);
 
     t0 = Clock::now();
-    // The channels the features read go first in each block: a search decodes only them.
+    // The channels the features read go first in each block: a search decodes only them. The
+    // digits of BVH text beyond its floats go into the blob where the codec can take them.
+    const bool bvh = ic.format == importers::SourceFormat::kBvh;
+    const std::vector<runtime::ValueDecimal> decimals =
+        bvh ? importers::BvhExceptionDecimals(ic.bvh, clip) : std::vector<runtime::ValueDecimal>{};
+    std::vector<uint64_t> carried;
     if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob, nullptr,
-                                       runtime::FeatureChannels(clip.skeleton, joints));
+                                       runtime::FeatureChannels(clip.skeleton, joints), decimals,
+                                       &carried);
         !s.ok()) {
       out.status = Status::Error(path + ": " + s.message());
       return out;
     }
     out.compress_seconds += Seconds(t0);
-    if (ic.format == importers::SourceFormat::kBvh) {
+    if (bvh) {
+      importers::DropCarriedExceptions(carried, &ic.bvh);
       b.has_record = true;
       b.record = importers::SerializeBvhFormat(ic.bvh);
     }
@@ -395,6 +402,28 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   stats->compressed_bytes = data.bytes().size();
   stats->format_bytes = tpl.bytes().size() + records.bytes().size();
   stats->total_seconds = Seconds(t_start);
+  return Status::Ok();
+}
+
+Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhFormat* format) {
+  std::string tpl;
+  std::vector<uint8_t> record;
+  if (Status s = db.ReadFormatRecord(clip, &tpl, &record); !s.ok()) return s;
+  const std::string& name = db.clips()[clip].name;
+  if (Status s = importers::DeserializeBvhFormat(tpl, record, format); !s.ok()) {
+    return Status::Error("clip '" + name + "': " + s.message());
+  }
+  if (!format->exceptions_in_clip) return Status::Ok();
+  std::vector<uint8_t> blob;
+  std::vector<float> values;
+  std::vector<runtime::ValueDecimal> decimals;
+  if (Status s = db.ReadClipBlob(clip, &blob); !s.ok()) return s;
+  if (Status s = runtime::DecodeClipDecimals(blob, &values, &decimals); !s.ok()) {
+    return Status::Error("clip '" + name + "': " + s.message());
+  }
+  if (Status s = importers::RestoreCarriedExceptions(decimals, format); !s.ok()) {
+    return Status::Error("clip '" + name + "': " + s.message());
+  }
   return Status::Ok();
 }
 

@@ -1,3 +1,7 @@
+#include <cmath>
+#include <cstring>
+
+#include "bvh_text.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/runtime/database_format.h"
 
@@ -8,7 +12,10 @@ using runtime::dbformat::ByteWriter;
 
 namespace {
 
+// Version 2: exceptions carried by the clip (flag 64); a record without them stays version 1, so
+// that older readers still read it and refuse the others by version.
 constexpr uint8_t kRecordVersion = 1;
+constexpr uint8_t kRecordVersionCarried = 2;
 
 // Where the Frames: count's digits sit in the header, if they are its canonical decimal.
 bool FindFramesDigits(const std::string& header, int32_t frames, size_t* pos, size_t* len) {
@@ -33,10 +40,11 @@ SerializedBvhFormat SerializeBvhFormat(const BvhFormat& f) {
   const bool split = FindFramesDigits(f.header, f.header_frames, &pos, &len);
   out.header_template = split ? f.header.substr(0, pos) + f.header.substr(pos + len) : f.header;
   ByteWriter w;
-  w.Put<uint8_t>(kRecordVersion);
-  w.Put<uint8_t>(static_cast<uint8_t>(
-      (split ? 1 : 0) | (f.motion_verbatim ? 2 : 0) | (f.last_line_terminated ? 4 : 0) |
-      static_cast<int>(f.number.kind) << 3 | (f.number.exact_float ? 32 : 0)));
+  w.Put<uint8_t>(f.exceptions_in_clip ? kRecordVersionCarried : kRecordVersion);
+  w.Put<uint8_t>(
+      static_cast<uint8_t>((split ? 1 : 0) | (f.motion_verbatim ? 2 : 0) |
+                           (f.last_line_terminated ? 4 : 0) | static_cast<int>(f.number.kind) << 3 |
+                           (f.number.exact_float ? 32 : 0) | (f.exceptions_in_clip ? 64 : 0)));
   w.Put<uint8_t>(f.number.digits);
   w.PutVarint(split ? pos + 1 : 0);
   w.PutVarint(static_cast<uint64_t>(f.header_frames));
@@ -61,7 +69,8 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   ByteReader in(record);
   BvhFormat f;
   const auto bad = [] { return Status::Error("BVH format record is damaged"); };
-  if (in.Get<uint8_t>() != kRecordVersion || !in.ok()) {
+  const uint8_t version = in.Get<uint8_t>();
+  if ((version != kRecordVersion && version != kRecordVersionCarried) || !in.ok()) {
     return Status::Error("BVH format record: unknown version");
   }
   const uint8_t flags = in.Get<uint8_t>();
@@ -70,7 +79,8 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   const uint64_t frames = in.GetVarint();
   const uint64_t channels = in.GetVarint();
   if (!in.ok() || frames > uint64_t{BvhLimits::kMaxFrames} || channels > (1u << 20) ||
-      pos > header_template.size() + 1 || flags >= 64) {
+      pos > header_template.size() + 1 || flags >= 128 ||
+      ((flags & 64) != 0) != (version == kRecordVersionCarried)) {
     return bad();
   }
   for (std::string* s :
@@ -94,6 +104,7 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   f.header_channels = static_cast<int32_t>(channels);
   f.motion_verbatim = flags & 2;
   f.last_line_terminated = flags & 4;
+  f.exceptions_in_clip = flags & 64;
   // Bits 3-4: the number format's kind (0 general, 1 fixed, 2 scientific, 3 repr).
   f.number = {static_cast<BvhNumberFormat::Kind>((flags >> 3) & 3), digits, (flags & 32) != 0};
   if (flags & 1) {
@@ -104,6 +115,62 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
     f.header = std::string(header_template);
   }
   *format = std::move(f);
+  return Status::Ok();
+}
+
+std::vector<runtime::ValueDecimal> BvhExceptionDecimals(const BvhFormat& format, const Clip& clip) {
+  std::vector<runtime::ValueDecimal> out;
+  for (const BvhTokenException& e : format.exceptions) {
+    runtime::ValueDecimal d;
+    float parsed = 0;
+    if (e.index >= clip.values.size() || !TokenDecimal(e.text, format.number, &d)) continue;
+    // Only the value the token was read as (not an edited one), and only normal floats and
+    // zeros: a decimal that underflowed is no decimal of its float.
+    const float value = clip.values[e.index];
+    if (!ParseBvhFloat(e.text, &parsed).ok() || std::memcmp(&parsed, &value, 4) != 0 ||
+        !(std::isnormal(value) || (value == 0 && d.digits == 0))) {
+      continue;
+    }
+    d.value = e.index;
+    out.push_back(d);
+  }
+  return out;
+}
+
+void DropCarriedExceptions(std::span<const uint64_t> carried, BvhFormat* format) {
+  if (carried.empty()) return;
+  std::vector<BvhTokenException> kept;
+  size_t i = 0;
+  for (BvhTokenException& e : format->exceptions) {
+    while (i < carried.size() && carried[i] < e.index) ++i;
+    if (i < carried.size() && carried[i] == e.index) continue;
+    kept.push_back(std::move(e));
+  }
+  format->exceptions = std::move(kept);
+  format->exceptions_in_clip = true;
+}
+
+Status RestoreCarriedExceptions(std::span<const runtime::ValueDecimal> decimals,
+                                BvhFormat* format) {
+  std::vector<BvhTokenException> merged;
+  merged.reserve(format->exceptions.size() + decimals.size());
+  size_t i = 0;
+  char buffer[kNumberBuffer];
+  for (const runtime::ValueDecimal& d : decimals) {
+    while (i < format->exceptions.size() && format->exceptions[i].index < d.value) {
+      merged.push_back(std::move(format->exceptions[i++]));
+    }
+    const size_t n = FormatBvhDecimal(d, format->number, buffer);
+    if (n == 0 || (i < format->exceptions.size() && format->exceptions[i].index == d.value) ||
+        (!merged.empty() && merged.back().index >= d.value)) {
+      return Status::Error("BVH format record: the decimal of value " + std::to_string(d.value) +
+                           " carried by the clip does not fit the record (damaged data)");
+    }
+    merged.push_back({d.value, std::string(buffer, n)});
+  }
+  while (i < format->exceptions.size()) merged.push_back(std::move(format->exceptions[i++]));
+  format->exceptions = std::move(merged);
+  format->exceptions_in_clip = false;
   return Status::Ok();
 }
 

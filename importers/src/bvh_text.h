@@ -6,8 +6,23 @@
 #include <string_view>
 
 #include "mocapdb/importers/bvh.h"
+#include "mocapdb/runtime/clip_codec.h"
 
 namespace mocapdb::importers {
+
+// Room for any number FormatBvhNumber or FormatBvhDecimal writes.
+constexpr size_t kNumberBuffer = 96;
+
+// True if FormatBvhNumber(value, number) would print exactly `token` (which parsed to value).
+bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer);
+
+// The decimal a token spells ("-92.4693984" -> -924693984e-7), if the number format lays that
+// decimal out as exactly this token (so that the decimal alone gives the token back), with no
+// trailing zeros in its digits.
+bool TokenDecimal(std::string_view token, BvhNumberFormat number, runtime::ValueDecimal* out);
+// The token `number` lays a decimal out as, without rounding it (exact_float aside, which is
+// about floats); 0 where the format would have to round (more digits than it prints).
+size_t FormatBvhDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat number, char* buffer);
 
 // Parses one BVH number as a correctly rounded float32: finite values only, a leading '+'
 // allowed, underflow rounds to a signed zero. The message names the token, not the position.

@@ -16,7 +16,6 @@ using runtime::Skeleton;
 
 namespace {
 
-constexpr size_t kNumberBuffer = 96;
 constexpr int kMaxGeneralDigits = 9;  // float32 round-trips at 9 significant digits
 constexpr int kMaxFixedDecimals = 20;
 constexpr int kMaxScientificDecimals = 20;  // numpy's savetxt writes %.18e
@@ -137,228 +136,6 @@ void AppendIndent(std::string* out, int depth) { out->append(static_cast<size_t>
 
 }  // namespace
 
-namespace {
-
-// printf's exponent: "e", its sign, at least two digits.
-char* LayOutExponent(int e10, char* out) {
-  *out++ = 'e';
-  *out++ = e10 < 0 ? '-' : '+';
-  const int x = e10 < 0 ? -e10 : e10;
-  if (x < 10) *out++ = '0';
-  return std::to_chars(out, out + 8, x).ptr;
-}
-
-// Lays out a decimal (digits d[0..k), value d.ddd x 10^e10) as printf's %.Pg would print it,
-// given k <= P, so that no rounding is involved. Returns the end of the output.
-char* LayOutGeneral(bool negative, const char* d, int k, int e10, int precision, char* out) {
-  if (negative) *out++ = '-';
-  if (e10 < -4 || e10 >= precision) {
-    *out++ = d[0];
-    if (k > 1) {
-      *out++ = '.';
-      out = std::copy(d + 1, d + k, out);
-    }
-    return LayOutExponent(e10, out);
-  }
-  if (e10 < 0) {
-    *out++ = '0';
-    *out++ = '.';
-    out = std::fill_n(out, -e10 - 1, '0');
-    return std::copy(d, d + k, out);
-  }
-  for (int i = 0; i <= e10; ++i) *out++ = i < k ? d[i] : '0';
-  if (k > e10 + 1) {
-    *out++ = '.';
-    out = std::copy(d + e10 + 1, d + k, out);
-  }
-  return out;
-}
-
-// Same for %.Df, given the decimal has at most D decimals.
-char* LayOutFixed(bool negative, const char* d, int k, int e10, int decimals, char* out) {
-  if (negative) *out++ = '-';
-  if (e10 < 0) {
-    *out++ = '0';
-  } else {
-    for (int i = 0; i <= e10; ++i) *out++ = i < k ? d[i] : '0';
-  }
-  if (decimals == 0) return out;
-  *out++ = '.';
-  for (int j = 1; j <= decimals; ++j) {  // digit at 10^-j
-    const int i = e10 + j;
-    *out++ = i >= 0 && i < k ? d[i] : '0';
-  }
-  return out;
-}
-
-// Same for %.De, given k <= D + 1.
-char* LayOutScientific(bool negative, const char* d, int k, int e10, int decimals, char* out) {
-  if (negative) *out++ = '-';
-  *out++ = d[0];
-  if (decimals > 0) {
-    *out++ = '.';
-    for (int i = 1; i <= decimals; ++i) *out++ = i < k ? d[i] : '0';
-  }
-  return LayOutExponent(e10, out);
-}
-
-// Same for Python's repr of the shortest decimal: positional for 1e-4 <= |x| < 1e16 with at
-// least one decimal, else d.ddde-05.
-char* LayOutRepr(bool negative, const char* d, int k, int e10, char* out) {
-  if (e10 < -4 || e10 >= 16) {
-    if (negative) *out++ = '-';
-    *out++ = d[0];
-    if (k > 1) {
-      *out++ = '.';
-      out = std::copy(d + 1, d + k, out);
-    }
-    return LayOutExponent(e10, out);
-  }
-  return LayOutFixed(negative, d, k, e10, std::max(1, k - 1 - e10), out);
-}
-
-// The shortest decimal of a to_chars scientific form ("-9.241e+01"): sign, digits, exponent.
-struct ShortestDecimal {
-  bool negative = false, zero = false;
-  char digits[24];
-  int k = 0, e10 = 0;
-};
-ShortestDecimal ParseScientific(const char* p, const char* end) {
-  ShortestDecimal s;
-  s.negative = p < end && *p == '-';
-  if (s.negative) ++p;
-  for (; p < end && *p != 'e' && s.k < 24; ++p) {
-    if (*p != '.') s.digits[s.k++] = *p;
-  }
-  if (p < end && *p == 'e') std::from_chars(p + 1 + (p[1] == '+'), end, s.e10);
-  s.zero = s.k == 1 && s.digits[0] == '0';
-  if (s.zero) s.e10 = 0;
-  return s;
-}
-
-}  // namespace
-
-size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
-  const bool repr = number.kind == BvhNumberFormat::Kind::kRepr;
-  const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
-                   : number.kind == BvhNumberFormat::Kind::kScientific
-                       ? std::chars_format::scientific
-                       : std::chars_format::general;
-  if (number.exact_float && !repr) {  // printf of the float as the double it converts to
-    const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, double(value), fmt,
-                                 static_cast<int>(number.digits));
-    return static_cast<size_t>(r.ptr - buffer);
-  }
-  // The shortest decimal that reads back as `value` (repr of the float's own value: the shortest
-  // that reads back as the double it converts to, as Python's float() has it)...
-  char sci[48];
-  const auto rs =
-      repr && number.exact_float
-          ? std::to_chars(sci, sci + sizeof(sci), double(value), std::chars_format::scientific)
-          : std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
-  const ShortestDecimal d = ParseScientific(sci, rs.ptr);
-  if (repr)
-    return static_cast<size_t>(LayOutRepr(d.negative, d.digits, d.k, d.e10, buffer) - buffer);
-  const int k = d.k, e10 = d.e10;
-  // ...printed as printf would print it. When the decimal fits the format no rounding happens
-  // and the digits are laid out directly; otherwise printf semantics through to_chars.
-  char* out = nullptr;
-  if (number.kind == BvhNumberFormat::Kind::kGeneral && k <= number.digits && number.digits > 0) {
-    out = LayOutGeneral(d.negative, d.digits, k, e10, number.digits, buffer);
-  }
-  // (Fixed: only while the double of the decimal is within half a unit of the last decimal, so
-  // printf's rounding gives back the decimal itself.)
-  if (number.kind == BvhNumberFormat::Kind::kFixed && (d.zero || k - 1 - e10 <= number.digits) &&
-      e10 + number.digits < 15) {
-    out = LayOutFixed(d.negative, d.digits, k, e10, number.digits, buffer);
-  }
-  // (Scientific: while at most 15 significant digits are printed, which a double's rounding
-  // error does not reach.)
-  if (number.kind == BvhNumberFormat::Kind::kScientific && k <= number.digits + 1 &&
-      number.digits < 15) {
-    out = LayOutScientific(d.negative, d.digits, k, e10, number.digits, buffer);
-  }
-  if (out != nullptr) return static_cast<size_t>(out - buffer);
-  double decimal = 0;
-  std::from_chars(sci, rs.ptr, decimal);
-  const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, decimal, fmt,
-                               static_cast<int>(number.digits));
-  return static_cast<size_t>(r.ptr - buffer);
-}
-
-namespace {
-
-// True if FormatBvhNumber(value, number) would print exactly `token` (which parsed to value).
-// A token of at most 6 significant digits is the shortest decimal of its normal float (6 digits
-// always round-trip through float32's normal range, and a shorter decimal cannot fall in the
-// float's rounding interval), so its own digits are laid out and compared: no float-to-text
-// conversion. Others take the general path, and so do tokens that became a denormal (fewer
-// digits) or underflowed to zero ("1e-81" reads as 0, which prints as "0").
-bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
-  if (number.exact_float || number.kind == BvhNumberFormat::Kind::kRepr) {
-    return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
-  }
-  const char* p = token.data();
-  const char* end = p + token.size();
-  const bool negative = p < end && *p == '-';
-  if (negative) ++p;
-  char digits[16];
-  int k = 0, int_len = 0, first = -1, last = -1, count = 0;
-  bool point = false;
-  for (; p < end && *p != 'e' && *p != 'E'; ++p) {
-    if (*p == '.') {
-      if (point) return false;
-      point = true;
-      continue;
-    }
-    if (*p < '0' || *p > '9') return false;  // '+', '.5'-style or junk: printf never writes it
-    if (!point) ++int_len;
-    if (*p != '0') {
-      if (first < 0) first = count;
-      last = count;
-    }
-    if (first >= 0 && k < 16) digits[k++] = *p;
-    ++count;
-  }
-  int exp = 0;
-  if (p < end) {
-    const char* e = p + 1 + (p + 1 < end && p[1] == '+');
-    if (std::from_chars(e, end, exp).ptr != end) return false;
-  }
-  const int significant = first < 0 ? 1 : last - first + 1;
-  if (significant > 6 || (first >= 0 && !std::isnormal(value))) {
-    return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
-  }
-  int e10 = 0;
-  if (first < 0) {
-    digits[0] = '0';
-  } else {
-    e10 = int_len - 1 - first + exp;
-  }
-  k = significant;
-  // More digits than the format keeps: printf would round to another decimal, not the token.
-  char* out = nullptr;
-  if (number.kind == BvhNumberFormat::Kind::kGeneral) {
-    if (k > number.digits) return false;
-    out = LayOutGeneral(negative, digits, k, e10, number.digits, buffer);
-  } else if (number.kind == BvhNumberFormat::Kind::kScientific) {
-    if (k > number.digits + 1) return false;
-    if (number.digits >= 15) {
-      return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
-    }
-    out = LayOutScientific(negative, digits, k, e10, number.digits, buffer);
-  } else {
-    if (first >= 0 && k - 1 - e10 > number.digits) return false;
-    if (e10 + number.digits >= 15) {
-      return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
-    }
-    out = LayOutFixed(negative, digits, k, e10, number.digits, buffer);
-  }
-  return std::string_view(buffer, static_cast<size_t>(out - buffer)) == token;
-}
-
-}  // namespace
-
 void AppendFrameLine(std::span<const float> frame, uint64_t first_index, const BvhFormat& format,
                      size_t* next_exception, std::string* out) {
   char buffer[kNumberBuffer];
@@ -456,16 +233,46 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
   format->number = candidates[best];
   // Text written from float32 variables: the same candidates printing the float's own value,
   // tried only when the shortest decimals miss (they cost a conversion per token), and taken
-  // only when they miss less.
-  for (size_t c = 0; c < candidates.size() && best_misses > 0; ++c) {
-    BvhNumberFormat exact = candidates[c];
-    exact.exact_float = true;
-    const size_t misses = misses_of(exact, sample.size(), best_misses - 1);
-    if (misses < best_misses) format->number = exact, best_misses = misses;
+  // only when they cost less. A database's codec carries a token that is the format's layout of
+  // a decimal other than its float's shortest (text printed from doubles: codec.md idea 6) at
+  // next to no cost; any other miss costs a record entry. So the format with the fewest misses
+  // of the other kind wins, then the one with the fewest misses: every miss of the shortest
+  // decimals' format is carried where it is a layout, an exact format's only where the
+  // shortest's would miss too (text mixing floats printed as floats with doubles, as Blender's
+  // exporter writes positions and rotations, takes the shortest decimals).
+  if (best_misses > 0) {
+    const BvhNumberFormat shortest = format->number;
+    const size_t uncarried_cost = sample.size() + 1;
+    runtime::ValueDecimal decimal;
+    const auto cost_of = [&](BvhNumberFormat number, size_t stop) {
+      size_t cost = 0;
+      for (size_t i = 0; i < sample.size() && cost <= stop; ++i) {
+        const float value = clip.values[i];
+        if (TokenMatches(sample[i], value, number, buffer)) continue;
+        const bool carried =
+            TokenDecimal(sample[i], number, &decimal) &&
+            (!number.exact_float || !TokenMatches(sample[i], value, shortest, buffer));
+        cost += carried ? 1 : uncarried_cost;
+      }
+      return cost;
+    };
+    size_t best_cost = cost_of(shortest, SIZE_MAX);
+    for (size_t c = 0; c < candidates.size() && best_cost > 0; ++c) {
+      BvhNumberFormat exact = candidates[c];
+      exact.exact_float = true;
+      const size_t cost = cost_of(exact, best_cost - 1);
+      if (cost < best_cost) format->number = exact, best_cost = cost;
+    }
   }
 
-  // Every line must follow the layout; tokens the format misses become exceptions.
+  // Every line must follow the layout; tokens the format misses become exceptions. Past a
+  // quarter of the tokens the text is kept verbatim, unless they are tokens of the format with
+  // more digits than float32 keeps (the format's layout of their own decimal), which a database
+  // stores in the compressed clip: text written from doubles ("%.6f" of 123.456789) is mostly
+  // such tokens.
   const size_t max_exceptions = clip.values.size() / 4;
+  size_t other_exceptions = 0;
+  runtime::ValueDecimal decimal;
   auto starts_with = [&](size_t pos, std::string_view s) {
     return motion.compare(pos, s.size(), s) == 0;
   };
@@ -489,7 +296,8 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
       const std::string_view token = motion.substr(pos, end - pos);
       if (token.empty()) return MarkVerbatim(motion, format);
       if (!TokenMatches(token, frame[c], format->number, buffer)) {
-        if (format->exceptions.size() >= max_exceptions) return MarkVerbatim(motion, format);
+        if (!TokenDecimal(token, format->number, &decimal) && ++other_exceptions > max_exceptions)
+          return MarkVerbatim(motion, format);
         format->exceptions.push_back({static_cast<uint64_t>(f) * channels + c, std::string(token)});
       }
       pos = end;
@@ -509,6 +317,11 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
 
 Status WriteBvh(const Clip& clip, const BvhFormat& format, std::string* out) {
   if (Status s = CheckFits(clip, format); !s.ok()) return s;
+  if (format.exceptions_in_clip) {
+    return Status::Error("clip '" + clip.name +
+                         "': its BVH format still lacks the exceptions its compressed clip "
+                         "carries (RestoreCarriedExceptions)");
+  }
   out->clear();
   if (format.motion_verbatim) {
     // Verbatim text only stands for the values it was parsed to: refuse to write stale text.

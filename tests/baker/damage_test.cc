@@ -54,13 +54,11 @@ Outcome RunAll(const std::string& path) {
     std::string bits;
     if (s.ok()) bits.assign(reinterpret_cast<const char*>(values->data()), values->size() * 4);
     o.results.push_back(Keep(s, bits, &o));
-    std::string tpl, text = "not a BVH source";
-    std::vector<uint8_t> record;
+    std::string text = "not a BVH source";
     importers::BvhFormat format;
     const bool bvh = db->clips()[c].format_template != UINT32_MAX;
     if (values == nullptr) s = Status::Error("clip not decoded");  // re-export needs the values
-    if (bvh && s.ok()) s = db->ReadFormatRecord(c, &tpl, &record);
-    if (bvh && s.ok()) s = importers::DeserializeBvhFormat(tpl, record, &format);
+    if (bvh && s.ok()) s = baker::ReadBvhFormat(*db, c, &format);
     if (bvh && s.ok()) {
       runtime::Clip clip;
       clip.skeleton = db->skeletons()[db->clips()[c].skeleton];
@@ -113,7 +111,8 @@ void ExpectNoWrongData(const Outcome& good, const Outcome& bad, const std::strin
 class DamagedDatabase : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    // Two short clips (the first 20 frames of two bundled ones) keep the sweep quick.
+    // Two short clips (the first 20 frames of two bundled ones) keep the sweep quick; the second
+    // printed from doubles, so that its clip carries the digits its record leaves out.
     const std::string dir = Temp("damage_inputs");
     std::filesystem::create_directories(dir);
     for (const char* name : {"walk_001", "wave_002"}) {
@@ -128,13 +127,24 @@ class DamagedDatabase : public ::testing::Test {
       const std::string head = text.substr(0, frames) + "Frames: 20\n";
       const std::string time_line =
           text.substr(text.find("Frame Time:", frames), motion - text.find("Frame Time:", frames));
-      Write(dir + "/" + name + ".bvh", head + time_line + text.substr(motion, end - motion));
+      const std::string clip = head + time_line + text.substr(motion, end - motion);
+      Write(dir + "/" + name + ".bvh",
+            std::string(name) == "wave_002" ? testing::DoublePrinted(clip, 7.3000001) : clip);
     }
     path_ = Temp("damage_base.mocapdb");
     BakeStats stats;
     const Status s = Bake({dir}, path_, {}, &stats);
     ASSERT_TRUE(s.ok()) << s.message();
     ASSERT_TRUE(importers::ReadFile(path_, 1u << 30, &bytes_).ok());
+    std::unique_ptr<Database> db;
+    ASSERT_TRUE(Database::Open(path_, {0}, &db).ok());
+    importers::BvhFormat format;
+    ASSERT_TRUE(ReadBvhFormat(*db, 1, &format).ok());
+    std::string tpl;
+    std::vector<uint8_t> record;
+    ASSERT_TRUE(db->ReadFormatRecord(1, &tpl, &record).ok());
+    ASSERT_EQ(db->clips()[1].name, "wave_002");
+    ASSERT_EQ(record[0], 2);  // the record leaves out carried exceptions
     good_ = RunAll(path_);
     ASSERT_TRUE(good_.opened && good_.verified);
     for (const auto& r : good_.results) ASSERT_TRUE(r.has_value());

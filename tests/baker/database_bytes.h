@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -19,6 +20,31 @@ inline std::string Bytes(const std::string& path) {
   std::string s;
   EXPECT_TRUE(importers::ReadFile(path, 1u << 30, &s).ok()) << path;
   return s;
+}
+
+// BVH text with its motion values scaled in double precision and printed with "%.6f", as a
+// program that keeps doubles writes them (Blender's exporter): above 16 such a token has more
+// digits than its float keeps. The scale makes more values large.
+inline std::string DoublePrinted(const std::string& source, double scale) {
+  const size_t motion = source.find('\n', source.find("Frame Time:")) + 1;
+  std::string text = source.substr(0, motion);
+  for (size_t p = motion; p < source.size();) {
+    size_t end = source.find('\n', p);
+    if (end == std::string::npos) end = source.size();
+    const std::string line = source.substr(p, end - p);
+    const char* at = line.c_str();
+    char* next = nullptr;
+    std::string out;
+    for (double v = std::strtod(at, &next); next != at; v = std::strtod(at, &next)) {
+      char token[64];
+      std::snprintf(token, sizeof(token), "%s%.6f", out.empty() ? "" : " ", v * scale);
+      out += token;
+      at = next;
+    }
+    text += out + "\n";
+    p = end + 1;
+  }
+  return text;
 }
 
 // A plain overwrite (no fsync): the flip tests write thousands of variants.

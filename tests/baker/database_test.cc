@@ -9,6 +9,7 @@
 
 #include "database_bytes.h"
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/bvh.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/database.h"
@@ -77,11 +78,9 @@ TEST_F(AssetsDatabase, DecodesToTheImportedValuesAndReExportsBvhByteExact) {
     ASSERT_EQ(values->size(), imported[0].clip.values.size());
     EXPECT_TRUE(runtime::SameBits(*values, imported[0].clip.values));
     if (c.source_format != 0) continue;
-    std::string tpl, text;
-    std::vector<uint8_t> record;
+    std::string text;
     importers::BvhFormat format;
-    ASSERT_TRUE(db->ReadFormatRecord(i, &tpl, &record).ok());
-    ASSERT_TRUE(importers::DeserializeBvhFormat(tpl, record, &format).ok());
+    ASSERT_TRUE(ReadBvhFormat(*db, i, &format).ok());
     runtime::Clip clip = imported[0].clip;
     clip.values = *values;
     ASSERT_TRUE(importers::WriteBvh(clip, format, &text).ok());
@@ -305,6 +304,44 @@ TEST(Database, EndEffectorOverridesReachTheIndex) {
   ASSERT_TRUE(Database::Open(path, {}, &swapped).ok());
   ASSERT_TRUE(Database::Open(Temp("plain.mocapdb"), {}, &plain).ok());
   EXPECT_NE(swapped->clip_indexes()[0].eigenvectors, plain->clip_indexes()[0].eigenvectors);
+}
+
+// BVH written from doubles, "%.6f" of values with more digits than float32 keeps (as Blender's
+// exporter writes it): most tokens are exceptions to the number format. The bake carries their
+// digits in the compressed clip, so the record stays small, and the file comes back byte for
+// byte.
+TEST(DoublePrintedBvh, BakesSmallAndComesBackByteForByte) {
+  // The bundled walk, printed so (most of its values are small: scaled by 7.3 more are large).
+  const std::string text =
+      testing::DoublePrinted(Bytes(testing::Assets("bvh/walk_001.bvh")), 7.3000001);
+  std::filesystem::create_directories(Temp("double_printed"));
+  const std::string file = Temp("double_printed/walk.bvh");
+  Overwrite(file, text);
+  runtime::Clip clip;
+  importers::BvhFormat format;
+  ASSERT_TRUE(importers::ReadBvh(text, file, &clip, &format).ok());
+  ASSERT_GT(format.exceptions.size(), clip.values.size() / 8);
+
+  const std::string path = Temp("double_printed.mocapdb");
+  BakeStats stats;
+  ASSERT_TRUE(Bake({Temp("double_printed")}, path, {}, &stats).ok());
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(path, {size_t{16} << 20}, &db).ok());
+  ASSERT_EQ(db->clips().size(), 1u);
+  // As text the exceptions take about 10 bytes each; the record keeps only the few whose
+  // decimal is the float's own shortest one (a format that prints floats' binary values, as
+  // this one does, misses those too), less than a byte per exception in all.
+  EXPECT_LT(db->FindSection(runtime::dbformat::kFormatRecords)->size, format.exceptions.size());
+  importers::BvhFormat stored;
+  const runtime::Status s = ReadBvhFormat(*db, 0, &stored);
+  ASSERT_TRUE(s.ok()) << s.message();
+  EXPECT_EQ(stored, format);
+  std::shared_ptr<const std::vector<float>> values;
+  ASSERT_TRUE(db->DecodedClip(0, &values).ok());
+  clip.values = *values;
+  std::string back;
+  ASSERT_TRUE(importers::WriteBvh(clip, stored, &back).ok());
+  EXPECT_EQ(back, text);
 }
 
 }  // namespace

@@ -3,7 +3,10 @@
 // outside the blob. Even first byte: the rest is float32 values (any bits: NaN payloads, -0,
 // denormals) that must encode and decode bit for bit, whole and by window.
 #include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -34,6 +37,46 @@ void DecodeBlob(std::vector<uint8_t> blob) {
       (void)job.Run();  // an error or values; the sanitizers watch the memory
     }
   }
+  if (uint64_t{F} * C <= (1u << 20)) {
+    std::vector<float> values;
+    std::vector<ValueDecimal> decimals;
+    (void)DecodeClipDecimals(blob, &values, &decimals);
+  }
+}
+
+// Decimals of the values with one more digit than their shortest ("%.6f" of doubles), where
+// that still reads as the value: `digit` is the one appended.
+std::vector<ValueDecimal> LongerDecimals(const std::vector<float>& values, int digit) {
+  std::vector<ValueDecimal> out;
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (!std::isnormal(values[i])) continue;
+    char text[64];
+    const auto r =
+        std::to_chars(text, text + sizeof(text), values[i], std::chars_format::scientific);
+    ValueDecimal d{i, 0, 0, text[0] == '-'};
+    const char* p = text + d.negative;
+    int decimals = 0;
+    for (bool point = false; p < r.ptr && *p != 'e'; ++p) {
+      if (*p == '.') {
+        point = true;
+      } else {
+        d.digits = d.digits * 10 + (*p - '0');
+        decimals += point;
+      }
+    }
+    int exp = 0;
+    std::from_chars(p + 1 + (p[1] == '+'), r.ptr, exp);
+    d.digits = d.digits * 10 + digit;
+    d.exp = exp - decimals - 1;
+    const int n = std::snprintf(text, sizeof(text), "%s%llde%d", d.negative ? "-" : "",
+                                static_cast<long long>(d.digits), d.exp);
+    float back = 0;
+    if (std::from_chars(text, text + n, back).ec == std::errc() &&
+        std::memcmp(&back, &values[i], 4) == 0) {
+      out.push_back(d);
+    }
+  }
+  return out;
 }
 
 void RoundTrip(const uint8_t* data, size_t size) {
@@ -69,6 +112,24 @@ void RoundTrip(const uint8_t* data, size_t size) {
       !SameBits(window, std::span<const float>(values).subspan(size_t(a) * C, window.size()))) {
     __builtin_trap();
   }
+  // The text's decimals: every one the encoder says it carried comes back, nothing else.
+  const std::vector<ValueDecimal> decimals = LongerDecimals(values, 1 + data[0] % 9);
+  std::vector<uint64_t> carried;
+  std::vector<ValueDecimal> decoded;
+  if (!EncodeClipValues(values, F, links, options, &blob, nullptr, decimals, &carried).ok() ||
+      !DecodeClipDecimals(blob, &back, &decoded).ok() || !SameBits(values, back) ||
+      decoded.size() != carried.size()) {
+    __builtin_trap();
+  }
+  for (size_t i = 0, j = 0; i < decoded.size(); ++i) {
+    while (j < decimals.size() && decimals[j].value < carried[i]) ++j;
+    if (decoded[i].value != carried[i] || j == decimals.size() ||
+        decoded[i].digits != decimals[j].digits || decoded[i].exp != decimals[j].exp ||
+        decoded[i].negative != decimals[j].negative) {
+      __builtin_trap();
+    }
+  }
+  if (!EncodeClipValues(values, F, links, options, &blob).ok()) __builtin_trap();
   // Lead only: at least the channels asked for are the source's.
   std::fill(window.begin(), window.end(), 0.0f);
   if (!DecodeFramesJob{blob, a, n, window, scratch, true}.Run().ok()) __builtin_trap();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <vector>
 
 #include "blob_format.h"
 #include "mocapdb/runtime/clip_codec.h"
@@ -48,11 +49,23 @@ struct BlockFrames {
   float* base;
   size_t stride;
   uint32_t first, count, value_end;
+  int64_t* indices;  // DecodeClipDecimals: each value's index, laid out as base (else null)
   float& at(uint32_t f, uint32_t c) const { return base[size_t{f - first} * stride + c]; }
+  int64_t& index_at(uint32_t f, uint32_t c) const {
+    return indices[size_t{f - first} * stride + c];
+  }
+};
+
+// What DecodeClipDecimals wants besides the floats: every value's index and each channel's
+// number system.
+struct IndexSink {
+  std::vector<int64_t> indices;
+  std::vector<NumberSystem> systems;
 };
 
 // One varying channel through one block: its stream is contiguous (channel-major), its parent
 // and sibling, lower channels, are already decoded.
+template <bool kIndices>
 Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, const StaticModel& restart,
                      uint32_t c, const BlockFrames& out, RansDecoder& rc_io, BitReader& bits_io) {
   // Local copies keep the coder states in registers (the stores into `out` would otherwise make
@@ -95,6 +108,7 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, const StaticMo
       if (!IndexToFloat(h.ns, i1, &floats, &out.at(f, c), &k1)) {
         return Corrupt("value out of range", f);
       }
+      if constexpr (kIndices) out.index_at(f, c) = i1;
       i2 = i1, k2 = k1;  // the second frame sees the first as both previous frames
       ++f;
     }
@@ -121,6 +135,7 @@ Status DecodeChannel(const BlobLayout& L, const ChannelHeader& h, const StaticMo
       if (!IndexToFloat(h.ns, index, &floats, &out.at(f, c), &k)) {
         return Corrupt("value out of range", f);
       }
+      if constexpr (kIndices) out.index_at(f, c) = index;
       i2 = i1, k2 = k1, i1 = index, k1 = k;
     }
     for (; f < cluster_end; ++f) {
@@ -187,9 +202,10 @@ Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* tabl
   return Status::Ok();
 }
 
-}  // namespace
-
-Status DecodeFramesJob::Run() const {
+// DecodeFramesJob::Run, and with a sink the indices too (whole clips only: every block is then
+// decoded in place).
+Status RunDecode(const DecodeFramesJob& job, IndexSink* sink) {
+  const auto& [blob, first_frame, frame_count, output, scratch, lead_only] = job;
   BlobLayout L;
   if (Status s = ParseLayout(blob, &L); !s.ok()) return s;
   const uint32_t C = L.info.channel_count, F = L.info.frame_count, B = L.info.block_frames;
@@ -201,6 +217,9 @@ Status DecodeFramesJob::Run() const {
   if (output.size() < size_t{frame_count} * C) return Status::Error("decode: output too small");
   if (scratch.size() < L.info.scratch_bytes) return Status::Error("decode: scratch too small");
   if (frame_count == 0 || C == 0) return Status::Ok();  // nothing to write (output may be empty)
+  if (sink != nullptr && (first_frame != 0 || frame_count != F || lead_only)) {
+    return Status::Error("decode: indices only for whole clips");
+  }
 
   // Carve the scratch memory: what it was last parsed from, headers, channel order (varying
   // first, then constant), one block.
@@ -214,6 +233,11 @@ Status DecodeFramesJob::Run() const {
   float* block = reinterpret_cast<float*>(order + C);
   if (!parsed->Holds(L)) {
     if (Status s = ParseChannelTable(L, parsed, table_copy, headers, order); !s.ok()) return s;
+  }
+  if (sink != nullptr) {
+    sink->indices.assign(size_t{F} * C, 0);
+    sink->systems.resize(C);
+    for (uint32_t c = 0; c < C; ++c) sink->systems[c] = headers[c].ns;
   }
   const uint32_t varying_count = parsed->varying_count;
   const uint32_t constant_count = C - varying_count;
@@ -229,8 +253,12 @@ Status DecodeFramesJob::Run() const {
     // A block inside the window is decoded in place; one that sticks out goes through scratch.
     const uint32_t f0 = b * B, f1 = std::min(F, f0 + B);
     const bool inside = f0 >= first_frame && f1 <= last;
-    const BlockFrames frames{inside ? output.data() + size_t{f0 - first_frame} * C : block, C, f0,
-                             f1 - f0, std::min(f1, last)};
+    const BlockFrames frames{inside ? output.data() + size_t{f0 - first_frame} * C : block,
+                             C,
+                             f0,
+                             f1 - f0,
+                             std::min(f1, last),
+                             sink != nullptr ? sink->indices.data() + size_t{f0} * C : nullptr};
     for (uint32_t i = 0; i < constant_count; ++i) {
       const uint32_t c = order[C - 1 - i];
       const uint32_t bits_of_value = static_cast<uint32_t>(headers[c].ref);
@@ -239,8 +267,11 @@ Status DecodeFramesJob::Run() const {
     // The lead channels come first in each block's streams: a lead-only job stops after them.
     for (uint32_t i = 0; i < decoded_count; ++i) {
       const uint32_t c = order[i];
-      if (Status s = DecodeChannel(L, headers[c], parsed->restart, c, frames, rc, bits); !s.ok())
-        return s;
+      const Status s =
+          sink != nullptr
+              ? DecodeChannel<true>(L, headers[c], parsed->restart, c, frames, rc, bits)
+              : DecodeChannel<false>(L, headers[c], parsed->restart, c, frames, rc, bits);
+      if (!s.ok()) return s;
     }
     if (!inside) {
       const uint32_t from = std::max(f0, first_frame), to = std::min(f1, last);
@@ -257,6 +288,10 @@ Status DecodeFramesJob::Run() const {
   }
   return Status::Ok();
 }
+
+}  // namespace
+
+Status DecodeFramesJob::Run() const { return RunDecode(*this, nullptr); }
 
 Status ReadCodecInfo(std::span<const uint8_t> blob, CodecInfo* info) {
   BlobLayout layout;
@@ -278,6 +313,30 @@ Status DecodeClipValues(std::span<const uint8_t> blob, std::vector<float>* value
   DecodeFramesJob job{blob, 0, local.frame_count, *values, scratch, lead_only};
   if (Status s = job.Run(); !s.ok()) return s;
   if (info != nullptr) *info = local;
+  return Status::Ok();
+}
+
+Status DecodeClipDecimals(std::span<const uint8_t> blob, std::vector<float>* values,
+                          std::vector<ValueDecimal>* decimals) {
+  CodecInfo info;
+  if (Status s = ReadCodecInfo(blob, &info); !s.ok()) return s;
+  std::vector<uint8_t> scratch(info.scratch_bytes);
+  values->assign(size_t{info.frame_count} * info.channel_count, 0.0f);
+  IndexSink sink;
+  if (Status s = RunDecode({blob, 0, info.frame_count, *values, scratch, false}, &sink); !s.ok())
+    return s;
+  // A decimal channel's values are coded by their shortest decimals, except where the encoder
+  // was given the text's: those are the ones that differ.
+  decimals->clear();
+  const uint32_t C = info.channel_count;
+  for (size_t i = 0; i < values->size(); ++i) {
+    const NumberSystem ns = sink.systems[i % C];
+    if (ns.system != System::kGeneral && ns.system != System::kFixed) continue;
+    const Decimal d = IndexDecimal(ns, sink.indices[i]);
+    if (!d.finite) return Status::Error("compressed clip is damaged: a decimal out of range");
+    if (SameDecimal(d, ShortestDecimal((*values)[i]))) continue;
+    decimals->push_back({i, d.digits, d.exp, d.negative});
+  }
   return Status::Ok();
 }
 

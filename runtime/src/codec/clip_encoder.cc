@@ -3,7 +3,10 @@
 // decoder's, but it stays a few linear passes over the values.
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 
 #include "blob_format.h"
 #include "mocapdb/runtime/clip_codec.h"
@@ -55,6 +58,10 @@ struct Encoder {
   uint32_t block_frames = 0;
   float alphas[kAlphaCount] = {};
 
+  std::span<const ValueDecimal> text_decimals;  // the caller's, sorted by value
+  std::vector<std::vector<uint32_t>> text_of;   // per channel: its entries of text_decimals
+  std::vector<uint64_t> carried;                // values whose text decimals the blob codes
+
   std::vector<ChannelHeader> headers;
   std::vector<int64_t> index;     // frames x channels: exact index of every value
   std::vector<float> inv_step;    // frames x channels: 1 / precision step (cost estimates)
@@ -95,6 +102,13 @@ struct Encoder {
     for (uint32_t f = 1; f < frames && constant; ++f) {
       constant = std::memcmp(&values[size_t{f} * channels + c], &values[c], 4) == 0;
     }
+    // A constant whose text has digits its float lacks is coded as varying, to carry them: a
+    // residual of 0 per frame costs a fraction of a bit, the digits as text ten bytes a frame.
+    for (size_t k = 0; k < text_of[c].size() && constant && options.decimal_values; ++k) {
+      const ValueDecimal& t = text_decimals[text_of[c][k]];
+      constant =
+          SameDecimal(NormalDecimal(t.digits, t.exp, t.negative), ShortestDecimal(values[t.value]));
+    }
     if (constant) {
       h.ns.system = System::kConstant;
       uint32_t bits;
@@ -103,13 +117,42 @@ struct Encoder {
       return;
     }
     std::vector<Decimal> decimals(frames);
-    int max_count = 0, max_decimals = 0;
     for (uint32_t f = 0; f < frames; ++f) {
       decimals[f] = options.decimal_values ? ShortestDecimal(v(f, c)) : Decimal{};
+    }
+    // The text's decimals where given: kept if a decimal system codes them, else the channel is
+    // chosen again without them (their digits then stay the caller's to keep).
+    if (options.decimal_values && !text_of[c].empty()) {
+      std::vector<Decimal> text = decimals;
+      for (const uint32_t i : text_of[c]) {
+        const ValueDecimal& t = text_decimals[i];
+        text[t.value / channels] = NormalDecimal(t.digits, t.exp, t.negative);
+      }
+      if (ChooseDecimals(c, text, /*decimal_only=*/true)) {
+        for (const uint32_t i : text_of[c]) {
+          const uint64_t value = text_decimals[i].value;
+          if (!SameDecimal(text[value / channels], decimals[value / channels])) {
+            carried.push_back(value);
+          }
+        }
+        return;
+      }
+    }
+    ChooseDecimals(c, decimals, false);
+  }
+
+  // Picks channel c's system for these decimals of its values and fills its indices; true if a
+  // decimal system took them. `decimal_only`: not float bits, even where its steps are coarser
+  // (values in [16, 32) at 6 decimals), since they would lose the text's digits.
+  bool ChooseDecimals(uint32_t c, const std::vector<Decimal>& decimals, bool decimal_only) {
+    ChannelHeader& h = headers[c];
+    int max_count = 0, max_decimals = 0;
+    for (uint32_t f = 0; f < frames; ++f) {
       max_count = std::max<int>(max_count, decimals[f].count);
       max_decimals = std::max<int>(max_decimals, -decimals[f].exp);
     }
-    std::vector<NumberSystem> candidates = {{System::kFloatBits, 0}};
+    std::vector<NumberSystem> candidates;
+    if (!decimal_only) candidates.push_back({System::kFloatBits, 0});
     if (options.decimal_values) {
       if (max_count <= kMaxGeneralDigits) {
         candidates.push_back({System::kGeneral, static_cast<uint8_t>(std::max(max_count, 1))});
@@ -131,11 +174,13 @@ struct Encoder {
         cost += BitLength(ZigZag(ix[f] - 2 * ix[f - 1] + ix[f - 2]));
       if (best_ix.empty() || cost < best_cost) best_cost = cost, best_ix = ix, h.ns = ns;
     }
+    if (best_ix.empty()) return false;  // decimal_only, and no decimal system fits
     for (uint32_t f = 0; f < frames; ++f) {
       index[size_t{f} * channels + c] = best_ix[f];
       inv_step[size_t{f} * channels + c] = static_cast<float>(1.0 / StepNear(h.ns, v(f, c)));
     }
     h.ref = best_ix[0];
+    return h.ns.system != System::kFloatBits;
   }
 
   std::vector<int> Candidates(uint32_t c) const {
@@ -479,9 +524,24 @@ struct Encoder {
 
 }  // namespace
 
+namespace {
+
+// The float a decimal reads as (correctly rounded, as a text parser gives it); false for one
+// NormalDecimal refuses.
+bool DecimalValue(const ValueDecimal& d, float* out) {
+  if (!NormalDecimal(d.digits, d.exp, d.negative).finite) return false;
+  char text[48];
+  const int n = std::snprintf(text, sizeof(text), "%s%llde%d", d.negative ? "-" : "",
+                              static_cast<long long>(d.digits), static_cast<int>(d.exp));
+  return n > 0 && std::from_chars(text, text + n, *out).ec == std::errc();
+}
+
+}  // namespace
+
 Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
                         const ChannelLinks& links, const CodecOptions& options,
-                        std::vector<uint8_t>* blob, CodecStats* stats) {
+                        std::vector<uint8_t>* blob, CodecStats* stats,
+                        std::span<const ValueDecimal> decimals, std::vector<uint64_t>* carried) {
   const size_t channels = links.parent.size();
   if (links.sibling.size() != channels || (!links.lead.empty() && links.lead.size() != channels)) {
     return Status::Error("codec: link arrays differ in size");
@@ -504,7 +564,25 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
       return Status::Error("codec: channel links must point to earlier channels");
     }
   }
+  for (size_t i = 0; i < decimals.size(); ++i) {
+    const ValueDecimal& d = decimals[i];
+    float value = 0;
+    if (d.value >= values.size() || (i > 0 && d.value <= decimals[i - 1].value)) {
+      return Status::Error("codec: text decimals must name values in increasing order (value " +
+                           std::to_string(d.value) + ")");
+    }
+    if (!DecimalValue(d, &value) || std::memcmp(&value, &values[d.value], 4) != 0) {
+      return Status::Error("codec: the text decimal of value " + std::to_string(d.value) + " (" +
+                           (d.negative ? "-" : "") + std::to_string(d.digits) + "e" +
+                           std::to_string(d.exp) + ") does not read back as the value");
+    }
+  }
   Encoder e;
+  e.text_decimals = decimals;
+  e.text_of.resize(channels);
+  for (size_t i = 0; i < decimals.size(); ++i) {
+    e.text_of[decimals[i].value % channels].push_back(static_cast<uint32_t>(i));
+  }
   e.values = values;
   e.frames = frame_count;
   e.channels = static_cast<uint32_t>(channels);
@@ -581,6 +659,10 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
     for (bool shared : e.uses_shared) e.stats.shared_length_channels += shared;
     *stats = e.stats;
   }
+  if (carried != nullptr) {
+    std::sort(e.carried.begin(), e.carried.end());
+    *carried = std::move(e.carried);
+  }
   return Status::Ok();
 }
 
@@ -598,12 +680,13 @@ void CodecStats::Add(const CodecStats& o) {
 }
 
 Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,
-                  CodecStats* stats, std::span<const uint8_t> lead) {
+                  CodecStats* stats, std::span<const uint8_t> lead,
+                  std::span<const ValueDecimal> decimals, std::vector<uint64_t>* carried) {
   if (Status s = clip.Validate(); !s.ok()) return s;
   ChannelLinks links = ChannelLinks::FromSkeleton(clip.skeleton);
   links.lead.assign(lead.begin(), lead.end());
   return EncodeClipValues(clip.values, static_cast<uint32_t>(clip.frame_count), links, options,
-                          blob, stats);
+                          blob, stats, decimals, carried);
 }
 
 }  // namespace mocapdb::runtime

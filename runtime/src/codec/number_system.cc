@@ -34,6 +34,31 @@ Decimal ShortestDecimal(float value) {
   return d;
 }
 
+Decimal NormalDecimal(int64_t digits, int exp, bool negative) {
+  Decimal d;
+  if (digits < 0 || digits >= 1'000'000'000'000'000'000 || exp < -80 || exp > 80) return d;
+  if (digits == 0) exp = 0;
+  while (digits != 0 && digits % 10 == 0) digits /= 10, ++exp;
+  d.digits = digits;
+  d.exp = static_cast<int16_t>(exp);
+  d.negative = negative;
+  d.count = 1;
+  for (int64_t m = digits; m >= 10; m /= 10) ++d.count;
+  d.finite = true;
+  return d;
+}
+
+Decimal IndexDecimal(NumberSystem ns, int64_t index) {
+  const bool negative = index < 0;
+  const int64_t magnitude = negative ? -(index + 1) : index;
+  if (ns.system == System::kFixed) return NormalDecimal(magnitude, -ns.digits, negative);
+  if (ns.system != System::kGeneral) return Decimal{};
+  if (magnitude == 0) return NormalDecimal(0, 0, negative);
+  int64_t k = 0, offset = 0;
+  SplitClass(ns.digits, magnitude - 1, &k, &offset);
+  return NormalDecimal(offset + kPow10i[ns.digits - 1], static_cast<int>(k) + kMinExp10, negative);
+}
+
 bool ExactIndex(NumberSystem ns, float value, const Decimal& decimal, int64_t* index) {
   if (ns.system == System::kFloatBits) {
     *index = FloatBitsIndex(value);

@@ -36,6 +36,14 @@ struct Decimal {
   bool finite = false;
 };
 Decimal ShortestDecimal(float value);
+// digits * 10^exp without trailing zeros (as ShortestDecimal gives them: zero is 0, count 1, exp
+// 0); not finite for more than 18 digits or an exponent beyond float32's decimals.
+Decimal NormalDecimal(int64_t digits, int exp, bool negative);
+// The decimal an index of a decimal system stands for (not finite for other systems).
+Decimal IndexDecimal(NumberSystem ns, int64_t index);
+inline bool SameDecimal(const Decimal& a, const Decimal& b) {
+  return a.finite && b.finite && a.digits == b.digits && a.exp == b.exp && a.negative == b.negative;
+}
 
 // Index of a float in the system. For the decimal systems the value's shortest round-trip
 // decimal (given, as computed by ShortestDecimal) is used; returns false if it does not fit the

@@ -51,4 +51,10 @@ struct BakeStats {
 runtime::Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
                      const BakeOptions& options, BakeStats* stats);
 
+// What writing clip `clip` of `db` back as its BVH source, byte for byte, needs: the clip's
+// format record, with the exceptions its compressed clip carries (the digits of text written
+// from doubles) put back. Damage in either is an error naming the clip.
+runtime::Status ReadBvhFormat(const runtime::Database& db, uint32_t clip,
+                              importers::BvhFormat* format);
+
 }  // namespace mocapdb::baker

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "mocapdb/runtime/clip.h"
+#include "mocapdb/runtime/clip_codec.h"
 #include "mocapdb/runtime/status.h"
 
 namespace mocapdb::importers {
@@ -64,15 +65,21 @@ struct BvhFormat {
 
   BvhNumberFormat number;
   std::vector<BvhTokenException> exceptions;  // sorted by index
-  std::string line_prefix;                    // before the first value of a frame line
-  std::string separator = " ";                // between values
-  std::string line_suffix;  // after the last value (the Bandai files end lines with a blank)
+  // Some exceptions are left out because a compressed clip carries their decimals (a database's
+  // records): RestoreCarriedExceptions puts them back before the format can be written.
+  bool exceptions_in_clip = false;
+  std::string line_prefix;      // before the first value of a frame line
+  std::string separator = " ";  // between values
+  std::string line_suffix;      // after the last value (the Bandai files end lines with a blank)
   std::string line_end = "\n";
   bool last_line_terminated = true;
   std::string trailer;  // bytes after the last frame line
 
   bool operator==(const BvhFormat&) const = default;
 };
+
+// (A motion section whose exceptions are mostly tokens with more digits than float32 keeps, as
+// "%.6f" of doubles writes them, is not verbatim: a database's codec carries those digits.)
 
 // Parses BVH text. `file_name` names the source in error messages ("file:line: ...") and becomes
 // the clip's source_path; the clip name is the file's stem. `format` (optional) receives what
@@ -112,5 +119,16 @@ struct SerializedBvhFormat {
 SerializedBvhFormat SerializeBvhFormat(const BvhFormat& format);
 Status DeserializeBvhFormat(std::string_view header_template, std::span<const uint8_t> record,
                             BvhFormat* format);
+
+// Text written from doubles ("%.6f" of 123.456789) has more digits than its floats keep, and each
+// such token is an exception. Those whose token is the number format's own layout of their
+// decimal can travel in the compressed clip instead of the record (runtime::EncodeClip's
+// `decimals`, for which this gives them; its `carried` says which it took)...
+std::vector<runtime::ValueDecimal> BvhExceptionDecimals(const BvhFormat& format, const Clip& clip);
+// ...which then leaves them out of the format (marking it exceptions_in_clip)...
+void DropCarriedExceptions(std::span<const uint64_t> carried, BvhFormat* format);
+// ...and puts them back from runtime::DecodeClipDecimals' decimals. An error if a decimal has no
+// token in the format or names a value that has an exception already (damaged data).
+Status RestoreCarriedExceptions(std::span<const runtime::ValueDecimal> decimals, BvhFormat* format);
 
 }  // namespace mocapdb::importers

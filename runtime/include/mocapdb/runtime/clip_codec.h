@@ -70,14 +70,40 @@ struct CodecStats {
   void Add(const CodecStats& o);
 };
 
+// The decimal a value was written as, digits * 10^exp (negative: with a minus sign, "-0" too),
+// where its text has more digits than its float32 keeps: "%.6f" of a double such as
+// "123.456789" reads as the float 123.45679, whose own shortest decimal is that. The value is the
+// float nearest the decimal.
+struct ValueDecimal {
+  uint64_t value = 0;  // frame * channel_count + channel
+  int64_t digits = 0;  // at most 18 decimal digits
+  int32_t exp = 0;
+  bool negative = false;
+  bool operator==(const ValueDecimal&) const = default;
+};
+
 // Compresses frame-major values (frame_count x links.parent.size()). Deterministic: the same
 // input and options give the same bytes.
+//
+// `decimals` (sorted by value, optional): the source text's decimals where it has more digits
+// than the floats. A channel coded in decimal steps then codes those decimals instead of the
+// floats' shortest ones (the same cost: its steps are as fine either way), so the blob holds the
+// text's digits too and DecodeClipDecimals gives them back (a constant channel with such digits
+// is coded as varying). A channel whose decimals fit no decimal system (more than 12 decimals, 18
+// digits) is coded without them. `carried`
+// (optional) receives the values whose decimals the blob holds, sorted: the given ones on
+// decimal-coded channels that differ from the float's shortest decimal (the others need
+// nothing). A decimal that does not read back as its value is an error.
 Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
                         const ChannelLinks& links, const CodecOptions& options,
-                        std::vector<uint8_t>* blob, CodecStats* stats = nullptr);
+                        std::vector<uint8_t>* blob, CodecStats* stats = nullptr,
+                        std::span<const ValueDecimal> decimals = {},
+                        std::vector<uint64_t>* carried = nullptr);
 // `lead`: ChannelLinks::lead (empty: no split).
 Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,
-                  CodecStats* stats = nullptr, std::span<const uint8_t> lead = {});
+                  CodecStats* stats = nullptr, std::span<const uint8_t> lead = {},
+                  std::span<const ValueDecimal> decimals = {},
+                  std::vector<uint64_t>* carried = nullptr);
 
 // Checks tag, version, sizes and hash, and reads the header.
 Status ReadCodecInfo(std::span<const uint8_t> blob, CodecInfo* info);
@@ -108,5 +134,11 @@ struct DecodeFramesJob {
 // DecodeFramesJob, the other channels 0).
 Status DecodeClipValues(std::span<const uint8_t> blob, std::vector<float>* values,
                         CodecInfo* info = nullptr, bool lead_only = false);
+
+// Validates and decodes a whole blob, and gives back the decimals it carries (EncodeClipValues'
+// `decimals`, those it reported as carried), sorted by value, with no trailing zeros in `digits`
+// (a zero has exp 0). A tool's path (re-export), not a player's: it allocates.
+Status DecodeClipDecimals(std::span<const uint8_t> blob, std::vector<float>* values,
+                          std::vector<ValueDecimal>* decimals);
 
 }  // namespace mocapdb::runtime
