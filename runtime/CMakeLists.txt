@@ -6,6 +6,7 @@ add_library(mocapdb_runtime
   src/dtw.cc
   src/feature_bounds.cc
   src/codec/blob_format.cc
+  src/codec/clip_codec.cc
   src/codec/clip_decoder.cc
   src/codec/clip_encoder.cc
   src/codec/number_system.cc

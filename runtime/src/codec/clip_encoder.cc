@@ -3,9 +3,7 @@
 // decoder's, but it stays a few linear passes over the values.
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 
 #include "blob_format.h"
@@ -14,32 +12,6 @@
 namespace mocapdb::runtime {
 
 using namespace codec;  // NOLINT: internal namespace of this module
-
-ChannelLinks ChannelLinks::FromSkeleton(const Skeleton& sk) {
-  ChannelLinks links;
-  links.parent.assign(sk.channel_count(), -1);
-  links.sibling.assign(sk.channel_count(), -1);
-  auto group = [](ChannelType t) {
-    return IsTranslation(t) ? 0 : IsEulerRotation(t) ? 1 : IsQuaternion(t) ? 2 : 3;
-  };
-  for (int j = 0; j < sk.joint_count(); ++j) {
-    const int parent = sk.parents[j];
-    int previous = -1;
-    for (uint32_t c = sk.channel_begin[j]; c < sk.channel_begin[j + 1]; ++c) {
-      const ChannelType t = sk.channels[c];
-      if (parent >= 0) {
-        // The parent's channel of the same kind (its Zrotation for a Zrotation); a parent
-        // without that kind leaves the channel to the time predictors.
-        for (uint32_t pc = sk.channel_begin[parent]; pc < sk.channel_begin[parent + 1]; ++pc) {
-          if (sk.channels[pc] == t) links.parent[c] = static_cast<int32_t>(pc);
-        }
-      }
-      if (previous >= 0 && group(sk.channels[previous]) == group(t)) links.sibling[c] = previous;
-      previous = static_cast<int>(c);
-    }
-  }
-  return links;
-}
 
 namespace {
 
@@ -146,40 +118,16 @@ struct Encoder {
   // (values in [16, 32) at 6 decimals), since they would lose the text's digits.
   bool ChooseDecimals(uint32_t c, const std::vector<Decimal>& decimals, bool decimal_only) {
     ChannelHeader& h = headers[c];
-    int max_count = 0, max_decimals = 0;
+    std::vector<int64_t> ix;
+    if (!ChooseNumberSystem(values.subspan(c), channels, frames, decimals, options.decimal_values,
+                            decimal_only, &h.ns, &ix)) {
+      return false;
+    }
     for (uint32_t f = 0; f < frames; ++f) {
-      max_count = std::max<int>(max_count, decimals[f].count);
-      max_decimals = std::max<int>(max_decimals, -decimals[f].exp);
-    }
-    std::vector<NumberSystem> candidates;
-    if (!decimal_only) candidates.push_back({System::kFloatBits, 0});
-    if (options.decimal_values) {
-      if (max_count <= kMaxGeneralDigits) {
-        candidates.push_back({System::kGeneral, static_cast<uint8_t>(std::max(max_count, 1))});
-      }
-      if (max_decimals >= 0 && max_decimals <= kMaxFixedDecimals) {
-        candidates.push_back({System::kFixed, static_cast<uint8_t>(max_decimals)});
-      }
-    }
-    // The candidate whose indices extrapolate best in time (a proxy for the coded size).
-    std::vector<int64_t> ix(frames), best_ix;
-    double best_cost = 0;
-    for (const NumberSystem& ns : candidates) {
-      bool exact = true;
-      for (uint32_t f = 0; f < frames && exact; ++f)
-        exact = ExactIndex(ns, v(f, c), decimals[f], &ix[f]);
-      if (!exact) continue;
-      double cost = 0;
-      for (uint32_t f = 2; f < frames; ++f)
-        cost += BitLength(ZigZag(ix[f] - 2 * ix[f - 1] + ix[f - 2]));
-      if (best_ix.empty() || cost < best_cost) best_cost = cost, best_ix = ix, h.ns = ns;
-    }
-    if (best_ix.empty()) return false;  // decimal_only, and no decimal system fits
-    for (uint32_t f = 0; f < frames; ++f) {
-      index[size_t{f} * channels + c] = best_ix[f];
+      index[size_t{f} * channels + c] = ix[f];
       inv_step[size_t{f} * channels + c] = static_cast<float>(1.0 / StepNear(h.ns, v(f, c)));
     }
-    h.ref = best_ix[0];
+    h.ref = ix[0];
     return h.ns.system != System::kFloatBits;
   }
 
@@ -524,20 +472,6 @@ struct Encoder {
 
 }  // namespace
 
-namespace {
-
-// The float a decimal reads as (correctly rounded, as a text parser gives it); false for one
-// NormalDecimal refuses.
-bool DecimalValue(const ValueDecimal& d, float* out) {
-  if (!NormalDecimal(d.digits, d.exp, d.negative).finite) return false;
-  char text[48];
-  const int n = std::snprintf(text, sizeof(text), "%s%llde%d", d.negative ? "-" : "",
-                              static_cast<long long>(d.digits), static_cast<int>(d.exp));
-  return n > 0 && std::from_chars(text, text + n, *out).ec == std::errc();
-}
-
-}  // namespace
-
 Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
                         const ChannelLinks& links, const CodecOptions& options,
                         std::vector<uint8_t>* blob, CodecStats* stats,
@@ -571,7 +505,8 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
       return Status::Error("codec: text decimals must name values in increasing order (value " +
                            std::to_string(d.value) + ")");
     }
-    if (!DecimalValue(d, &value) || std::memcmp(&value, &values[d.value], 4) != 0) {
+    if (!DecimalReadsAs(d.digits, d.exp, d.negative, &value) ||
+        std::memcmp(&value, &values[d.value], 4) != 0) {
       return Status::Error("codec: the text decimal of value " + std::to_string(d.value) + " (" +
                            (d.negative ? "-" : "") + std::to_string(d.digits) + "e" +
                            std::to_string(d.exp) + ") does not read back as the value");
@@ -664,29 +599,6 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
     *carried = std::move(e.carried);
   }
   return Status::Ok();
-}
-
-void CodecStats::Add(const CodecStats& o) {
-  header_bytes += o.header_bytes;
-  entropy_coded_bytes += o.entropy_coded_bytes;
-  mantissa_bits += o.mantissa_bits;
-  restart_bits += o.restart_bits;
-  choice_bits += o.choice_bits;
-  constant_channels += o.constant_channels;
-  float_channels += o.float_channels;
-  general_channels += o.general_channels;
-  fixed_channels += o.fixed_channels;
-  shared_length_channels += o.shared_length_channels;
-}
-
-Status EncodeClip(const Clip& clip, const CodecOptions& options, std::vector<uint8_t>* blob,
-                  CodecStats* stats, std::span<const uint8_t> lead,
-                  std::span<const ValueDecimal> decimals, std::vector<uint64_t>* carried) {
-  if (Status s = clip.Validate(); !s.ok()) return s;
-  ChannelLinks links = ChannelLinks::FromSkeleton(clip.skeleton);
-  links.lead.assign(lead.begin(), lead.end());
-  return EncodeClipValues(clip.values, static_cast<uint32_t>(clip.frame_count), links, options,
-                          blob, stats, decimals, carried);
 }
 
 }  // namespace mocapdb::runtime

@@ -1,7 +1,11 @@
 #include "number_system.h"
 
+#include "blob_format.h"  // ZigZag, BitLength
+
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
@@ -93,6 +97,49 @@ bool ExactIndex(NumberSystem ns, float value, const Decimal& decimal, int64_t* i
   float back = 0;
   if (!IndexToFloat(ns, *index, &back)) return false;
   return std::memcmp(&back, &value, 4) == 0;
+}
+
+bool DecimalReadsAs(int64_t digits, int exp, bool negative, float* value) {
+  if (!NormalDecimal(digits, exp, negative).finite) return false;
+  char text[48];
+  const int n = std::snprintf(text, sizeof(text), "%s%llde%d", negative ? "-" : "",
+                              static_cast<long long>(digits), exp);
+  return n > 0 && std::from_chars(text, text + n, *value).ec == std::errc();
+}
+
+bool ChooseNumberSystem(std::span<const float> values, size_t stride, uint32_t frames,
+                        const std::vector<Decimal>& decimals, bool use_decimals, bool decimal_only,
+                        NumberSystem* ns, std::vector<int64_t>* index) {
+  const auto v = [&](uint32_t f) { return values[size_t{f} * stride]; };
+  int max_count = 0, max_decimals = 0;
+  for (uint32_t f = 0; f < frames; ++f) {
+    max_count = std::max<int>(max_count, decimals[f].count);
+    max_decimals = std::max<int>(max_decimals, -decimals[f].exp);
+  }
+  std::vector<NumberSystem> candidates;
+  if (!decimal_only) candidates.push_back({System::kFloatBits, 0});
+  if (use_decimals) {
+    if (max_count <= kMaxGeneralDigits) {
+      candidates.push_back({System::kGeneral, static_cast<uint8_t>(std::max(max_count, 1))});
+    }
+    if (max_decimals >= 0 && max_decimals <= kMaxFixedDecimals) {
+      candidates.push_back({System::kFixed, static_cast<uint8_t>(max_decimals)});
+    }
+  }
+  std::vector<int64_t> ix(frames);
+  double best_cost = 0;
+  index->clear();
+  for (const NumberSystem& candidate : candidates) {
+    bool exact = true;
+    for (uint32_t f = 0; f < frames && exact; ++f)
+      exact = ExactIndex(candidate, v(f), decimals[f], &ix[f]);
+    if (!exact) continue;
+    double cost = 0;
+    for (uint32_t f = 2; f < frames; ++f)
+      cost += BitLength(ZigZag(ix[f] - 2 * ix[f - 1] + ix[f - 2]));
+    if (index->empty() || cost < best_cost) best_cost = cost, *index = ix, *ns = candidate;
+  }
+  return !index->empty();
 }
 
 double StepNear(NumberSystem ns, float value) {

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <span>
+#include <vector>
 
 namespace mocapdb::runtime::codec {
 
@@ -49,6 +51,19 @@ inline bool SameDecimal(const Decimal& a, const Decimal& b) {
 // decimal (given, as computed by ShortestDecimal) is used; returns false if it does not fit the
 // system or does not decode back to the same bits (the encoder then picks another system).
 bool ExactIndex(NumberSystem ns, float value, const Decimal& decimal, int64_t* index);
+
+// The float a decimal reads as, correctly rounded as a text parser reads it; false for one
+// NormalDecimal refuses.
+bool DecimalReadsAs(int64_t digits, int exp, bool negative, float* value);
+
+// The encoder's choice for one channel: float bits (unless decimal_only) or a decimal system
+// that its values' decimals (`decimals`, one per frame; with use_decimals) fit exactly, the one
+// whose indices extrapolate best in time (a proxy for the coded size). The values are
+// values[f * stride]; `index` receives each one's index. False if no candidate fits (only
+// possible with decimal_only).
+bool ChooseNumberSystem(std::span<const float> values, size_t stride, uint32_t frames,
+                        const std::vector<Decimal>& decimals, bool use_decimals, bool decimal_only,
+                        NumberSystem* ns, std::vector<int64_t>* index);
 
 // Precision step near |value| (for the encoder's cost estimates), in value units.
 double StepNear(NumberSystem ns, float value);
