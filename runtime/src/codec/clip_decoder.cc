@@ -202,8 +202,12 @@ Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* tabl
   return Status::Ok();
 }
 
-// DecodeFramesJob::Run, and with a sink the indices too (whole clips only: every block is then
-// decoded in place).
+// DecodeFramesJob::Run, and with kIndices the indices too, into `sink` (whole clips only: every
+// block is then decoded in place). One instantiation per caller, each with one DecodeChannel:
+// with both in one function the compiler inlined neither, nor IndexToFloat in them (under
+// callgrind, 3000 random 1-second windows of bandai1 took 2.09 billion instructions against
+// 1.90 before the indices existed; 1.93 now, with IndexToFloat's class cache always inlined).
+template <bool kIndices>
 Status RunDecode(const DecodeFramesJob& job, IndexSink* sink) {
   const auto& [blob, first_frame, frame_count, output, scratch, lead_only] = job;
   BlobLayout L;
@@ -217,7 +221,7 @@ Status RunDecode(const DecodeFramesJob& job, IndexSink* sink) {
   if (output.size() < size_t{frame_count} * C) return Status::Error("decode: output too small");
   if (scratch.size() < L.info.scratch_bytes) return Status::Error("decode: scratch too small");
   if (frame_count == 0 || C == 0) return Status::Ok();  // nothing to write (output may be empty)
-  if (sink != nullptr && (first_frame != 0 || frame_count != F || lead_only)) {
+  if (kIndices && (first_frame != 0 || frame_count != F || lead_only)) {
     return Status::Error("decode: indices only for whole clips");
   }
 
@@ -234,7 +238,7 @@ Status RunDecode(const DecodeFramesJob& job, IndexSink* sink) {
   if (!parsed->Holds(L)) {
     if (Status s = ParseChannelTable(L, parsed, table_copy, headers, order); !s.ok()) return s;
   }
-  if (sink != nullptr) {
+  if constexpr (kIndices) {
     sink->indices.assign(size_t{F} * C, 0);
     sink->systems.resize(C);
     for (uint32_t c = 0; c < C; ++c) sink->systems[c] = headers[c].ns;
@@ -258,7 +262,7 @@ Status RunDecode(const DecodeFramesJob& job, IndexSink* sink) {
                              f0,
                              f1 - f0,
                              std::min(f1, last),
-                             sink != nullptr ? sink->indices.data() + size_t{f0} * C : nullptr};
+                             kIndices ? sink->indices.data() + size_t{f0} * C : nullptr};
     for (uint32_t i = 0; i < constant_count; ++i) {
       const uint32_t c = order[C - 1 - i];
       const uint32_t bits_of_value = static_cast<uint32_t>(headers[c].ref);
@@ -267,11 +271,9 @@ Status RunDecode(const DecodeFramesJob& job, IndexSink* sink) {
     // The lead channels come first in each block's streams: a lead-only job stops after them.
     for (uint32_t i = 0; i < decoded_count; ++i) {
       const uint32_t c = order[i];
-      const Status s =
-          sink != nullptr
-              ? DecodeChannel<true>(L, headers[c], parsed->restart, c, frames, rc, bits)
-              : DecodeChannel<false>(L, headers[c], parsed->restart, c, frames, rc, bits);
-      if (!s.ok()) return s;
+      if (Status s = DecodeChannel<kIndices>(L, headers[c], parsed->restart, c, frames, rc, bits);
+          !s.ok())
+        return s;
     }
     if (!inside) {
       const uint32_t from = std::max(f0, first_frame), to = std::min(f1, last);
@@ -291,7 +293,7 @@ Status RunDecode(const DecodeFramesJob& job, IndexSink* sink) {
 
 }  // namespace
 
-Status DecodeFramesJob::Run() const { return RunDecode(*this, nullptr); }
+Status DecodeFramesJob::Run() const { return RunDecode<false>(*this, nullptr); }
 
 Status ReadCodecInfo(std::span<const uint8_t> blob, CodecInfo* info) {
   BlobLayout layout;
@@ -323,7 +325,8 @@ Status DecodeClipDecimals(std::span<const uint8_t> blob, std::vector<float>* val
   std::vector<uint8_t> scratch(info.scratch_bytes);
   values->assign(size_t{info.frame_count} * info.channel_count, 0.0f);
   IndexSink sink;
-  if (Status s = RunDecode({blob, 0, info.frame_count, *values, scratch, false}, &sink); !s.ok())
+  if (Status s = RunDecode<true>({blob, 0, info.frame_count, *values, scratch, false}, &sink);
+      !s.ok())
     return s;
   // A decimal channel's values are coded by their shortest decimals, except where the encoder
   // was given the text's: those are the ones that differ.
