@@ -6,6 +6,7 @@ add_library(mocapdb_importers
   src/bvh_writer.cc
   src/file_io.cc
   src/gltf_reader.cc
+  src/gltf_skeleton.cc
   src/gltf_writer.cc
   src/import.cc
   src/labels.cc

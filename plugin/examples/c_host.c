@@ -132,6 +132,17 @@ int main(int argc, char** argv) {
   DONE();
   printf("playing %s: %u frames, %.3f s, %u joints\n", info.name, info.frame_count, info.duration,
          joints);
+  /* Which joints the database measures motion on (a rig of the engine's own hands its points
+   * to matcher_push_points in this order, in leg lengths of its own). */
+  mocapdb_feature_joints features;
+  CHECK(CALL(api->feature_joints(db, info.skeleton, &features)) == MOCAPDB_OK,
+        "get_feature_joints");
+  DONE();
+  CHECK(features.leg_length > 0 && features.joints[0] >= 0 && (uint32_t)features.joints[0] < joints,
+        "feature joints: leg length %g, first joint %d", features.leg_length, features.joints[0]);
+  printf("feature joints: hands %d %d, feet %d %d, head %d; up axis %d, legs %g\n",
+         features.joints[0], features.joints[1], features.joints[2], features.joints[3],
+         features.joints[4], features.up_axis, features.leg_length);
   mocapdb_transform* pose = (mocapdb_transform*)HostMalloc(sizeof(mocapdb_transform) * joints);
 
   mocapdb_matcher_options options;
