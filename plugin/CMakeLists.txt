@@ -1,8 +1,9 @@
 # The engine plugin: a shared library with a C interface (include/mocapdb/mocapdb.h).
-add_library(mocapdb_plugin SHARED src/plugin.cc src/matcher_api.cc src/allocator.cc)
+add_library(mocapdb_plugin SHARED src/plugin.cc src/database_api.cc src/matcher_api.cc
+  src/allocator.cc)
 set_target_properties(mocapdb_plugin PROPERTIES
   OUTPUT_NAME mocapdb
-  VERSION 0.2.0
+  VERSION 0.3.0
   SOVERSION 0
   C_VISIBILITY_PRESET hidden
   CXX_VISIBILITY_PRESET hidden

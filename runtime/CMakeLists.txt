@@ -3,6 +3,7 @@ add_library(mocapdb_runtime
   src/clip.cc
   src/database.cc
   src/database_format.cc
+  src/database_source.cc
   src/dtw.cc
   src/feature_bounds.cc
   src/codec/blob_format.cc

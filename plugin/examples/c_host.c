@@ -3,7 +3,8 @@
  * for its whole duration, feeds every pose to a matcher and checks that the lookups find the clip
  * being played near the frame being played. It also checks that the library allocates only
  * through the allocator (malloc is interposed below), nothing at all in the per-frame calls once
- * warm, and gives back everything it took.
+ * warm, and gives back everything it took. Last, it opens the same database through a reader of
+ * its own (as an engine's pak file system would serve it) and checks that it plays the same.
  *
  * usage: mocapdb_c_host LIBRARY DATABASE CLIP */
 #define _POSIX_C_SOURCE 200112L /* posix_memalign */
@@ -70,6 +71,38 @@ static void EngineFree(void* user, void* pointer) {
   (void)user;
   if (pointer != NULL) ++g_frees;
   HostFree(pointer);
+}
+
+/* The engine's file system, reduced to a buffer it loaded: the library calls this from any thread
+ * that uses the database, so it must not keep a file position of its own. */
+typedef struct EngineFile {
+  unsigned char* bytes;
+  size_t size;
+} EngineFile;
+static int EngineRead(void* user, uint64_t offset, uint64_t count, void* out) {
+  const EngineFile* file = (const EngineFile*)user;
+  if (offset > file->size || count > file->size - offset) return 1;
+  memcpy(out, file->bytes + offset, (size_t)count);
+  return 0;
+}
+static int g_releases = 0;
+static void EngineRelease(void* user) {
+  (void)user;
+  ++g_releases;
+}
+static int LoadFile(const char* path, EngineFile* file) {
+  FILE* f = fopen(path, "rb");
+  long size;
+  if (f == NULL) return 0;
+  if (fseek(f, 0, SEEK_END) != 0 || (size = ftell(f)) < 0 || fseek(f, 0, SEEK_SET) != 0) {
+    fclose(f);
+    return 0;
+  }
+  file->size = (size_t)size;
+  file->bytes = (unsigned char*)HostMalloc(file->size + 1);
+  const int ok = file->bytes != NULL && fread(file->bytes, 1, file->size, f) == file->size;
+  fclose(f);
+  return ok;
 }
 
 static const mocapdb_api* api;
@@ -204,6 +237,30 @@ int main(int argc, char** argv) {
   CHECK(api->set_allocator(&allocator) == MOCAPDB_ERROR_STATE, "allocator swapped while in use");
 
   CHECK(CALL(api->matcher_destroy(matcher)) == MOCAPDB_OK, "matcher_destroy");
+  DONE();
+
+  /* The same database through the engine's reader (API 0.3) plays the same pose. */
+  EngineFile file = {NULL, 0};
+  CHECK(LoadFile(argv[2], &file), "load %s", argv[2]);
+  const mocapdb_reader reader = {file.size, EngineRead, EngineRelease, &file};
+  mocapdb_database* served = NULL;
+  CHECK(CALL(api->open_reader(&reader, NULL, &served)) == MOCAPDB_OK, "open_reader");
+  DONE();
+  if (served != NULL) {
+    mocapdb_transform* again = (mocapdb_transform*)HostMalloc(joints * sizeof(mocapdb_transform));
+    CHECK(CALL(api->sample_clip(db, clip, info.duration / 2, pose, joints)) == MOCAPDB_OK &&
+              CALL(api->sample_clip(served, clip, info.duration / 2, again, joints)) == MOCAPDB_OK,
+          "sample through the reader");
+    DONE();
+    CHECK(memcmp(pose, again, joints * sizeof(mocapdb_transform)) == 0,
+          "the reader's database plays another pose");
+    CHECK(CALL(api->close(served)) == MOCAPDB_OK && g_releases == 1, "close the reader's");
+    DONE();
+    HostFree(again);
+  }
+  HostFree(file.bytes);
+  printf("reader: the same pose at %.2f s, released %d time(s)\n", info.duration / 2, g_releases);
+
   CHECK(CALL(api->close(db)) == MOCAPDB_OK, "close");
   DONE();
   printf("allocator: %ld allocations, %ld frees; %ld direct malloc calls from the library\n",

@@ -18,7 +18,7 @@ mocapdb_status Pushed(mocapdb_matcher* m, const rt::Status& pushed) {
     return MOCAPDB_OK;
   }
   const rt::Status s = m->worker ? m->matcher->RequestLookup() : m->matcher->Lookup(&m->last);
-  return s.ok() ? MOCAPDB_OK : Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+  return s.ok() ? MOCAPDB_OK : RuntimeFailure(s);
 }
 
 }  // namespace
@@ -46,7 +46,7 @@ mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher
       if (d->features == nullptr) {  // the feature curves of every clip, once per database
         auto store = std::make_unique<rt::FeatureStore>();
         if (rt::Status s = rt::FeatureStore::Build(*d->db, store.get()); !s.ok()) {
-          return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+          return RuntimeFailure(s);
         }
         d->features = std::move(store);
       }
@@ -143,7 +143,7 @@ mocapdb_status mocapdb_matcher_result(mocapdb_matcher* m, mocapdb_match* result)
     MOCAPDB_REQUIRE(m != nullptr && result != nullptr, "matcher_result: matcher or result is null");
     if (m->worker) {
       if (rt::Status s = m->matcher->Poll(&m->last); !s.ok()) {
-        return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+        return RuntimeFailure(s);
       }
     }
     ToC(m->last, result);

@@ -1,10 +1,6 @@
 // The C interface over the runtime. Every entry point validates its arguments, runs inside
 // Guard (no exception escapes), and records its error message for mocapdb_last_error.
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <cerrno>
 #include <cstring>
 
 #include "allocator.h"
@@ -22,7 +18,7 @@ mocapdb_status Search(Workspace& w, const mocapdb_search_options* options, mocap
   rt::SearchStats st;
   const rt::SearchOptions o = ToRuntime(options);
   if (rt::Status s = w.searcher.Search(w.query, o, &w.hits, &st); !s.ok()) {
-    return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+    return RuntimeFailure(s);
   }
   if (w.hits.size() > capacity) {
     *count = uint32_t(w.hits.size());
@@ -101,40 +97,6 @@ void mocapdb_default_matcher_options(mocapdb_matcher_options* o) {
   o->interval_frames = 0;
   o->current_clip_bias = m.current_clip_bias;
   mocapdb_default_search_options(&o->search);
-}
-
-mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* options,
-                            mocapdb_database** database) {
-  return Guard([&] {
-    MOCAPDB_REQUIRE(path != nullptr && database != nullptr, "open: path or database is null");
-    *database = nullptr;
-    if (const int fd = ::open(path, O_RDONLY | O_CLOEXEC); fd >= 0) {  // (fopen would malloc)
-      ::close(fd);
-    } else {
-      return Fail(MOCAPDB_ERROR_IO, std::string(path) + ": cannot open: " + std::strerror(errno));
-    }
-    rt::Database::Options o;
-    if (options != nullptr && options->cache_bytes != 0) o.cache_bytes = options->cache_bytes;
-    auto d = std::make_unique<mocapdb_database>();
-    if (rt::Status s = rt::Database::Open(path, o, &d->db); !s.ok()) {
-      return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
-    }
-    for (const rt::DatabaseClip& c : d->db->clips()) {
-      d->labels.emplace_back();
-      for (const rt::Label& l : c.labels)
-        d->labels.back().push_back({l.key.c_str(), l.value.c_str()});
-    }
-    *database = d.release();
-    return MOCAPDB_OK;
-  });
-}
-
-mocapdb_status mocapdb_close(mocapdb_database* database) {
-  return Guard([&] {
-    MOCAPDB_REQUIRE(database != nullptr, "close: database is null");
-    delete database;
-    return MOCAPDB_OK;
-  });
 }
 
 mocapdb_status mocapdb_clip_count(const mocapdb_database* d, uint32_t* count) {
@@ -239,7 +201,7 @@ mocapdb_status mocapdb_sample_clip(mocapdb_database* d, uint32_t clip, double ti
       }
     }
     d->Release(std::move(w));
-    return s.ok() ? MOCAPDB_OK : Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+    return s.ok() ? MOCAPDB_OK : RuntimeFailure(s);
   });
 }
 
@@ -248,7 +210,7 @@ mocapdb_status mocapdb_prefetch(mocapdb_database* d, uint32_t clip, double time,
     MOCAPDB_REQUIRE(d != nullptr, "prefetch: database is null");
     MOCAPDB_REQUIRE(clip < d->db->clips().size(), "prefetch: no such clip");
     if (rt::Status s = rt::PrefetchClip(*d->db, clip, time, seconds); !s.ok()) {
-      return Fail(MOCAPDB_ERROR_DAMAGED, s.message());
+      return RuntimeFailure(s);
     }
     return MOCAPDB_OK;
   });
@@ -264,7 +226,7 @@ mocapdb_status mocapdb_search_clip(mocapdb_database* d, uint32_t clip, uint32_t 
       const rt::FrameRange range{first_frame,
                                  end_frame == 0 ? rt::FrameRange::kAllFrames : end_frame};
       if (rt::Status s = rt::PrepareQuery(*d->db, clip, range, &w.query); !s.ok()) {
-        return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+        return RuntimeFailure(s, MOCAPDB_ERROR_INVALID_ARGUMENT);
       }
       return MOCAPDB_OK;
     });
@@ -356,7 +318,9 @@ mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
                                     mocapdb_matcher_request,
                                     mocapdb_matcher_result,
                                     mocapdb_get_feature_joints,
-                                    mocapdb_matcher_push_points};
+                                    mocapdb_matcher_push_points,
+                                    mocapdb_open_memory,
+                                    mocapdb_open_reader};
   if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
   *api = nullptr;
   const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;

@@ -30,8 +30,20 @@ inline mocapdb_status Fail(mocapdb_status code, const char* message) {
   return code;
 }
 
+// Set by a database source whose read failed on this thread during the current call: the call
+// then fails with MOCAPDB_ERROR_IO rather than MOCAPDB_ERROR_DAMAGED.
+inline thread_local bool g_read_failed = false;
+
+// A runtime error of the call: I/O when a read failed, else `otherwise` (the database failed a
+// check, or the input did).
+inline mocapdb_status RuntimeFailure(const rt::Status& s,
+                                     mocapdb_status otherwise = MOCAPDB_ERROR_DAMAGED) {
+  return Fail(g_read_failed ? MOCAPDB_ERROR_IO : otherwise, s.message());
+}
+
 template <typename F>
 mocapdb_status Guard(F&& body) {
+  g_read_failed = false;
   try {
     return body();
   } catch (const std::bad_alloc&) {

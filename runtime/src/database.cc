@@ -1,11 +1,6 @@
 #include "mocapdb/runtime/database.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
 #include <cstring>
 
 #include "mocapdb/runtime/database_format.h"
@@ -16,16 +11,24 @@ namespace mocapdb::runtime {
 
 using namespace dbformat;  // NOLINT: this file implements that format
 
-Database::~Database() {
-  if (fd_ >= 0) ::close(fd_);
-}
+Database::~Database() = default;
 
 Status Database::Open(const std::string& path, const Options& options,
                       std::unique_ptr<Database>* out) {
+  std::unique_ptr<DatabaseSource> source;
+  if (Status s = OpenFileSource(path, &source); !s.ok()) return s;
+  return Open(std::move(source), options, out);
+}
+
+Status Database::Open(std::unique_ptr<DatabaseSource> source, const Options& options,
+                      std::unique_ptr<Database>* out) {
+  if (source == nullptr) return Status::Error("database: no source");
   std::unique_ptr<Database> db(new Database());
   db->options_ = options;
-  db->path_ = path;
-  if (Status s = db->Parse(path); !s.ok()) return s;
+  db->path_ = source->name();
+  db->file_size_ = source->size();
+  db->source_ = std::move(source);
+  if (Status s = db->Parse(); !s.ok()) return s;
   *out = std::move(db);
   return Status::Ok();
 }
@@ -35,15 +38,7 @@ Status Database::ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* ou
     return Status::Error(path_ + ": read past the end of the file (damaged database)");
   }
   out->resize(size);
-  size_t done = 0;
-  while (done < size) {
-    const ssize_t n =
-        ::pread(fd_, out->data() + done, size - done, static_cast<off_t>(offset + done));
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return Status::Error(path_ + ": read failed: " + std::strerror(errno));
-    done += static_cast<size_t>(n);
-  }
-  return Status::Ok();
+  return source_->Read(offset, size, out->data());
 }
 
 const DatabaseSection* Database::FindSection(uint32_t tag) const {
@@ -53,15 +48,8 @@ const DatabaseSection* Database::FindSection(uint32_t tag) const {
   return nullptr;
 }
 
-Status Database::Parse(const std::string& path) {
-  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd_ < 0) return Status::Error(path + ": cannot open: " + std::strerror(errno));
-  struct stat file_stat {};
-  if (::fstat(fd_, &file_stat) != 0 || !S_ISREG(file_stat.st_mode)) {
-    return Status::Error(path + ": not a regular file");
-  }
-  file_size_ = static_cast<uint64_t>(file_stat.st_size);
-  const auto bad = [&](const std::string& what) { return Status::Error(path + ": " + what); };
+Status Database::Parse() {
+  const auto bad = [&](const std::string& what) { return Status::Error(path_ + ": " + what); };
 
   std::vector<uint8_t> bytes;
   if (file_size_ < kHeaderBytes) return bad("too short to be a mocapdb database");

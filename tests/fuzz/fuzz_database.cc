@@ -3,9 +3,6 @@
 // reached; then open, verify, decode every clip and search: errors or results, never a crash,
 // hang or unbounded memory. (Clip data and format records keep their own hashes: damage there is
 // the damage sweep's part, tests/baker/damage_test.cc.)
-#include <sys/mman.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -54,32 +51,26 @@ void FixChecksums(std::vector<uint8_t>* b) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<uint8_t> bytes(data, data + size);
   FixChecksums(&bytes);
-  // The reader takes a path: an anonymous in-memory file stands in for one.
-  const int fd = memfd_create("fuzz.mocapdb", 0);
-  if (fd < 0) return 0;
-  if (write(fd, bytes.data(), bytes.size()) == ssize_t(bytes.size())) {
-    std::unique_ptr<Database> db;
-    if (Database::Open("/proc/self/fd/" + std::to_string(fd), {size_t{1} << 20}, &db).ok()) {
-      (void)db->VerifySections();
-      const uint32_t clips = std::min<uint32_t>(uint32_t(db->clips().size()), 16);
-      for (uint32_t c = 0; c < clips; ++c) {
-        std::shared_ptr<const std::vector<float>> values;
-        (void)db->DecodedClip(c, &values);
-        std::string tpl;
-        std::vector<uint8_t> record;
-        (void)db->ReadFormatRecord(c, &tpl, &record);
-      }
-      Query query;
-      if (clips > 0 && PrepareQuery(*db, 0, {}, &query).ok()) {
-        Searcher searcher(*db);
-        std::vector<SearchHit> hits;
-        SearchStats stats;
-        SearchOptions options;
-        options.top_k = 1;  // a threshold after one hit: the stored bounds of the others are used
-        (void)searcher.Search(query, options, &hits, &stats);
-      }
+  std::unique_ptr<Database> db;
+  if (Database::Open(MemorySource(bytes, "fuzz.mocapdb"), {size_t{1} << 20}, &db).ok()) {
+    (void)db->VerifySections();
+    const uint32_t clips = std::min<uint32_t>(uint32_t(db->clips().size()), 16);
+    for (uint32_t c = 0; c < clips; ++c) {
+      std::shared_ptr<const std::vector<float>> values;
+      (void)db->DecodedClip(c, &values);
+      std::string tpl;
+      std::vector<uint8_t> record;
+      (void)db->ReadFormatRecord(c, &tpl, &record);
+    }
+    Query query;
+    if (clips > 0 && PrepareQuery(*db, 0, {}, &query).ok()) {
+      Searcher searcher(*db);
+      std::vector<SearchHit> hits;
+      SearchStats stats;
+      SearchOptions options;
+      options.top_k = 1;  // a threshold after one hit: the stored bounds of the others are used
+      (void)searcher.Search(query, options, &hits, &stats);
     }
   }
-  close(fd);
   return 0;
 }

@@ -68,10 +68,12 @@ TEST(PluginApi, VersionTableAndMismatches) {
   EXPECT_EQ(api->version >> 16, uint32_t(MOCAPDB_VERSION_MAJOR));
   EXPECT_EQ(api->open, &mocapdb_open);
   EXPECT_EQ(api->matcher_result, &mocapdb_matcher_result);
-  EXPECT_EQ(api->matcher_push_points, &mocapdb_matcher_push_points);  // API 0.2's, at the end
+  EXPECT_EQ(api->matcher_push_points, &mocapdb_matcher_push_points);  // API 0.2's
+  EXPECT_EQ(api->open_memory, &mocapdb_open_memory);                  // API 0.3's, at the end
+  EXPECT_EQ(api->open_reader, &mocapdb_open_reader);
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + (1 << 16), &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(api, nullptr);
-  EXPECT_NE(std::string(mocapdb_last_error()).find("wants API 1.2"), std::string::npos)
+  EXPECT_NE(std::string(mocapdb_last_error()).find("wants API 1.3"), std::string::npos)
       << mocapdb_last_error();
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + 1, &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
@@ -143,6 +145,129 @@ TEST(PluginApi, OpenRejectsMissingForeignAndDamagedFiles) {
   EXPECT_EQ(mocapdb_open(Temp("half.mocapdb").c_str(), nullptr, &db), MOCAPDB_ERROR_DAMAGED);
   EXPECT_NE(std::string(mocapdb_last_error()).find("half.mocapdb"), std::string::npos);
   EXPECT_EQ(db, nullptr);
+}
+
+// The engine's reader for the tests: a buffer, a count of reads and releases, and a read from
+// which on every read fails.
+struct TestReader {
+  std::string bytes;
+  std::atomic<int> reads{0}, releases{0};
+  int fail_from = -1;  // the read (0-based) from which on reads fail; -1: never
+  static int Read(void* user, uint64_t offset, uint64_t count, void* out) {
+    auto* r = static_cast<TestReader*>(user);
+    const int n = r->reads++;
+    if (r->fail_from >= 0 && n >= r->fail_from) return 5;
+    if (offset > r->bytes.size() || count > r->bytes.size() - offset) return 7;  // never asked
+    std::memcpy(out, r->bytes.data() + offset, count);
+    return 0;
+  }
+  static void Release(void* user) { ++static_cast<TestReader*>(user)->releases; }
+  mocapdb_reader Reader() {
+    return {uint64_t(bytes.size()), &TestReader::Read, &TestReader::Release, this};
+  }
+};
+
+// What every way of opening gives: the clip count and names, a pose, and the hits of a search.
+std::string Summary(mocapdb_database* db) {
+  std::string out;
+  uint32_t clips = 0;
+  EXPECT_EQ(mocapdb_clip_count(db, &clips), MOCAPDB_OK);
+  for (uint32_t c = 0; c < clips; ++c) {
+    mocapdb_clip_info info{};
+    EXPECT_EQ(mocapdb_get_clip_info(db, c, &info), MOCAPDB_OK);
+    out += std::string(info.name) + ";";
+  }
+  std::vector<mocapdb_transform> pose(64);
+  EXPECT_EQ(mocapdb_sample_clip(db, 0, 0.25, pose.data(), 64), MOCAPDB_OK) << mocapdb_last_error();
+  for (int k = 0; k < 4; ++k) out += std::to_string(pose[1].rotation[k]) + ",";
+  std::vector<mocapdb_search_hit> hits(10);
+  uint32_t count = 0;
+  EXPECT_EQ(mocapdb_search_clip(db, 0, 0, 0, nullptr, hits.data(), 10, &count, nullptr), MOCAPDB_OK)
+      << mocapdb_last_error();
+  for (uint32_t i = 0; i < count; ++i) out += ";" + std::to_string(hits[i].clip);
+  return out;
+}
+
+TEST(PluginApi, MemoryAndReaderOpenTheDatabaseAsItsFile) {
+  mocapdb_database* db = nullptr;
+  ASSERT_EQ(mocapdb_open(AssetsDb().c_str(), nullptr, &db), MOCAPDB_OK);
+  const std::string expected = Summary(db);
+  ASSERT_EQ(mocapdb_close(db), MOCAPDB_OK);
+  ASSERT_NE(expected.find(';'), std::string::npos);
+
+  std::string bytes;
+  ASSERT_TRUE(mocapdb::importers::ReadFile(AssetsDb(), 1 << 30, &bytes).ok());
+  ASSERT_EQ(mocapdb_open_memory(bytes.data(), bytes.size(), nullptr, &db), MOCAPDB_OK)
+      << mocapdb_last_error();
+  EXPECT_EQ(Summary(db), expected);
+  EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
+
+  TestReader r;
+  r.bytes = bytes;
+  const mocapdb_reader reader = r.Reader();
+  ASSERT_EQ(mocapdb_open_reader(&reader, nullptr, &db), MOCAPDB_OK) << mocapdb_last_error();
+  const int at_open = r.reads.load();
+  EXPECT_GT(at_open, 0);
+  EXPECT_EQ(Summary(db), expected);
+  EXPECT_GT(r.reads.load(), at_open);  // clips are read when they are decoded
+  EXPECT_EQ(r.releases.load(), 0);
+  EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
+  EXPECT_EQ(r.releases.load(), 1);
+}
+
+TEST(PluginApi, ReaderFailuresAreIoErrorsAndTheReaderIsReleasedOnce) {
+  std::string bytes;
+  ASSERT_TRUE(mocapdb::importers::ReadFile(AssetsDb(), 1 << 30, &bytes).ok());
+  mocapdb_database* db = nullptr;
+  {  // fails while opening
+    TestReader r;
+    r.bytes = bytes;
+    r.fail_from = 1;
+    const mocapdb_reader reader = r.Reader();
+    EXPECT_EQ(mocapdb_open_reader(&reader, nullptr, &db), MOCAPDB_ERROR_IO);
+    EXPECT_NE(std::string(mocapdb_last_error()).find("the reader returned 5"), std::string::npos)
+        << mocapdb_last_error();
+    EXPECT_EQ(db, nullptr);
+    EXPECT_EQ(r.releases.load(), 1);
+  }
+  {  // fails once open: the calls that need clip data fail, the index still answers
+    TestReader r;
+    r.bytes = bytes;
+    mocapdb_reader reader = r.Reader();
+    ASSERT_EQ(mocapdb_open_reader(&reader, nullptr, &db), MOCAPDB_OK);
+    r.fail_from = r.reads.load();
+    std::vector<mocapdb_transform> pose(64);
+    EXPECT_EQ(mocapdb_sample_clip(db, 0, 0.1, pose.data(), 64), MOCAPDB_ERROR_IO);
+    uint32_t count = 0;
+    std::vector<mocapdb_search_hit> hits(10);
+    EXPECT_EQ(mocapdb_search_clip(db, 0, 0, 0, nullptr, hits.data(), 10, &count, nullptr),
+              MOCAPDB_ERROR_IO);
+    EXPECT_EQ(mocapdb_clip_count(db, &count), MOCAPDB_OK);
+    EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
+    EXPECT_EQ(r.releases.load(), 1);
+  }
+  {  // damaged bytes are damaged, not I/O, whatever their source
+    std::string cut = bytes.substr(0, bytes.size() / 2);
+    EXPECT_EQ(mocapdb_open_memory(cut.data(), cut.size(), nullptr, &db), MOCAPDB_ERROR_DAMAGED);
+    EXPECT_EQ(mocapdb_open_memory(nullptr, 0, nullptr, &db), MOCAPDB_ERROR_DAMAGED);
+    TestReader r;
+    r.bytes = cut;
+    const mocapdb_reader reader = r.Reader();
+    EXPECT_EQ(mocapdb_open_reader(&reader, nullptr, &db), MOCAPDB_ERROR_DAMAGED);
+    EXPECT_EQ(r.releases.load(), 1);
+    EXPECT_EQ(db, nullptr);
+  }
+  {  // bad arguments
+    TestReader r;
+    mocapdb_reader reader = r.Reader();
+    reader.read = nullptr;
+    EXPECT_EQ(mocapdb_open_reader(&reader, nullptr, &db), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(r.releases.load(), 1);
+    EXPECT_EQ(mocapdb_open_reader(nullptr, nullptr, &db), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_open_memory(nullptr, 10, nullptr, &db), MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(mocapdb_open_memory(bytes.data(), bytes.size(), nullptr, nullptr),
+              MOCAPDB_ERROR_INVALID_ARGUMENT);
+  }
 }
 
 TEST_F(Plugin, ClipsSkeletonsAndJoints) {

@@ -19,7 +19,8 @@ extern "C" {
 #endif
 
 #define MOCAPDB_VERSION_MAJOR 0
-#define MOCAPDB_VERSION_MINOR 2 /* 2: feature joints, matcher_push_points */
+#define MOCAPDB_VERSION_MINOR \
+  3 /* 2: feature joints, matcher_push_points; 3: open_memory, open_reader */
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -59,6 +60,20 @@ typedef struct mocapdb_matcher mocapdb_matcher;
 typedef struct mocapdb_open_options {
   size_t cache_bytes; /* decoded-clip cache budget; 0: 64 MiB */
 } mocapdb_open_options;
+
+/* A database behind the engine's own file system (API 0.3). The library reads the index when
+ * the database opens and a clip's compressed data when the clip is decoded, from every thread
+ * that uses the database and from matcher workers, at once: `read` must be thread-safe. Every
+ * byte read is checked against the database's hashes. */
+typedef struct mocapdb_reader {
+  uint64_t size; /* bytes of the database */
+  /* Copies `count` bytes at `offset` (always within `size`) to `out`; 0 on success, anything
+   * else fails the call that needed them with MOCAPDB_ERROR_IO. */
+  int (*read)(void* user, uint64_t offset, uint64_t count, void* out);
+  /* Called once, when the database is closed or its open fails (may be NULL). */
+  void (*release)(void* user);
+  void* user;
+} mocapdb_reader;
 
 typedef struct mocapdb_label {
   const char* key;
@@ -169,6 +184,16 @@ MOCAPDB_EXPORT void mocapdb_default_matcher_options(mocapdb_matcher_options* opt
 /* Databases */
 MOCAPDB_EXPORT mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* options,
                                            mocapdb_database** database);
+/* A database in memory (an asset the engine loaded or mapped): `data` must stay valid and
+ * unchanged until mocapdb_close; nothing is copied at open, each read copies its range (API 0.3).
+ */
+MOCAPDB_EXPORT mocapdb_status mocapdb_open_memory(const void* data, size_t size,
+                                                  const mocapdb_open_options* options,
+                                                  mocapdb_database** database);
+/* A database read through the engine's reader (API 0.3); `*reader` is copied. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_open_reader(const mocapdb_reader* reader,
+                                                  const mocapdb_open_options* options,
+                                                  mocapdb_database** database);
 MOCAPDB_EXPORT mocapdb_status mocapdb_close(mocapdb_database* database);
 MOCAPDB_EXPORT mocapdb_status mocapdb_clip_count(const mocapdb_database* database, uint32_t* count);
 MOCAPDB_EXPORT mocapdb_status mocapdb_get_clip_info(const mocapdb_database* database, uint32_t clip,
@@ -281,6 +306,11 @@ typedef struct mocapdb_api {
   /* API 0.2 */
   mocapdb_status (*feature_joints)(const mocapdb_database*, uint32_t, mocapdb_feature_joints*);
   mocapdb_status (*matcher_push_points)(mocapdb_matcher*, const float*, float, int32_t, double);
+  /* API 0.3 */
+  mocapdb_status (*open_memory)(const void*, size_t, const mocapdb_open_options*,
+                                mocapdb_database**);
+  mocapdb_status (*open_reader)(const mocapdb_reader*, const mocapdb_open_options*,
+                                mocapdb_database**);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library

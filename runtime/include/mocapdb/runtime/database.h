@@ -10,6 +10,7 @@
 
 #include "mocapdb/runtime/clip.h"
 #include "mocapdb/runtime/clip_codec.h"
+#include "mocapdb/runtime/database_source.h"
 #include "mocapdb/runtime/motion_index.h"
 #include "mocapdb/runtime/status.h"
 
@@ -58,7 +59,11 @@ class Database {
   struct Options {
     size_t cache_bytes = size_t{64} << 20;
   };
+  // A database file (OpenFileSource).
   static Status Open(const std::string& path, const Options& options,
+                     std::unique_ptr<Database>* out);
+  // Any source: memory the caller holds (MemorySource), the engine's own file system.
+  static Status Open(std::unique_ptr<DatabaseSource> source, const Options& options,
                      std::unique_ptr<Database>* out);
   ~Database();
   Database(const Database&) = delete;
@@ -73,6 +78,7 @@ class Database {
   const std::vector<DatabaseGroup>& groups() const { return groups_; }
   const std::vector<DatabaseSection>& sections() const { return sections_; }
   uint64_t file_size() const { return file_size_; }
+  const std::string& name() const { return path_; }  // the source's: what errors say
   uint16_t format_version() const { return format_version_; }
   // Whether the features are in leg lengths (format version 4 on), as a query's must then be.
   bool features_in_leg_lengths() const { return format_version_ >= 4; }
@@ -113,7 +119,7 @@ class Database {
  private:
   Database() = default;
   Status ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* out) const;
-  Status Parse(const std::string& path);
+  Status Parse();
   // Cache keys: clip in the low 32 bits, restart block + 1 above (0: the whole clip), the top
   // bit for the feature channels only.
   static constexpr uint64_t kFeatureChannelsKey = uint64_t{1} << 63;
@@ -124,7 +130,7 @@ class Database {
                    std::shared_ptr<const std::vector<float>>* values) const;
   Status CheckDecoded(uint32_t clip, const CodecInfo& info) const;
 
-  int fd_ = -1;
+  std::unique_ptr<DatabaseSource> source_;
   std::string path_;
   uint64_t file_size_ = 0;
   uint16_t format_version_ = 0;

@@ -1,0 +1,117 @@
+// Opening and closing databases: from a path, from memory, or through the engine's reader. Every
+// source is wrapped so that a failed read is told apart from a damaged database.
+
+#include <cstring>
+
+#include "mocapdb/runtime/database_source.h"
+#include "plugin_internal.h"
+
+using namespace mocapdb::plugin;  // NOLINT: the plugin's internal namespace
+
+namespace {
+
+// Forwards to the runtime's file or memory source, or to the engine's reader, and marks the
+// calling thread's call as failed by I/O when a read fails.
+class CheckedSource final : public rt::DatabaseSource {
+ public:
+  CheckedSource(std::unique_ptr<rt::DatabaseSource> inner) : inner_(std::move(inner)) {
+    name_ = inner_->name();
+    size_ = inner_->size();
+  }
+  CheckedSource(const mocapdb_reader& reader)
+      : reader_(reader), name_("reader"), size_(reader.size) {}
+  ~CheckedSource() override {
+    if (reader_.release != nullptr) reader_.release(reader_.user);
+  }
+  CheckedSource(const CheckedSource&) = delete;
+  CheckedSource& operator=(const CheckedSource&) = delete;
+
+  const std::string& name() const override { return name_; }
+  uint64_t size() const override { return size_; }
+  rt::Status Read(uint64_t offset, uint64_t count, uint8_t* out) const override {
+    rt::Status s = rt::Status::Ok();
+    if (inner_ != nullptr) {
+      s = inner_->Read(offset, count, out);
+    } else if (const int code = reader_.read(reader_.user, offset, count, out); code != 0) {
+      s = rt::Status::Error(name_ + ": read of " + std::to_string(count) + " bytes at offset " +
+                            std::to_string(offset) + " failed (the reader returned " +
+                            std::to_string(code) + ")");
+    }
+    if (!s.ok()) g_read_failed = true;
+    return s;
+  }
+
+ private:
+  std::unique_ptr<rt::DatabaseSource> inner_;
+  mocapdb_reader reader_{};
+  std::string name_;
+  uint64_t size_ = 0;
+};
+
+mocapdb_status Open(std::unique_ptr<rt::DatabaseSource> source, const mocapdb_open_options* options,
+                    mocapdb_database** database) {
+  rt::Database::Options o;
+  if (options != nullptr && options->cache_bytes != 0) o.cache_bytes = options->cache_bytes;
+  auto d = std::make_unique<mocapdb_database>();
+  if (rt::Status s = rt::Database::Open(std::move(source), o, &d->db); !s.ok()) {
+    return RuntimeFailure(s);
+  }
+  for (const rt::DatabaseClip& c : d->db->clips()) {
+    d->labels.emplace_back();
+    for (const rt::Label& l : c.labels)
+      d->labels.back().push_back({l.key.c_str(), l.value.c_str()});
+  }
+  *database = d.release();
+  return MOCAPDB_OK;
+}
+
+}  // namespace
+
+mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* options,
+                            mocapdb_database** database) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(path != nullptr && database != nullptr, "open: path or database is null");
+    *database = nullptr;
+    std::unique_ptr<rt::DatabaseSource> file;
+    if (rt::Status s = rt::OpenFileSource(path, &file); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_IO, s.message());
+    }
+    return Open(std::make_unique<CheckedSource>(std::move(file)), options, database);
+  });
+}
+
+mocapdb_status mocapdb_open_memory(const void* data, size_t size,
+                                   const mocapdb_open_options* options,
+                                   mocapdb_database** database) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(database != nullptr && (data != nullptr || size == 0),
+                    "open_memory: data or database is null");
+    *database = nullptr;
+    const std::span<const uint8_t> bytes(static_cast<const uint8_t*>(data), size);
+    return Open(std::make_unique<CheckedSource>(rt::MemorySource(bytes, "memory")), options,
+                database);
+  });
+}
+
+mocapdb_status mocapdb_open_reader(const mocapdb_reader* reader,
+                                   const mocapdb_open_options* options,
+                                   mocapdb_database** database) {
+  return Guard([&] {
+    // Whatever happens from here, the reader is released exactly once.
+    std::unique_ptr<CheckedSource> source;
+    if (reader != nullptr) source = std::make_unique<CheckedSource>(*reader);
+    MOCAPDB_REQUIRE(reader != nullptr && database != nullptr,
+                    "open_reader: reader or database is null");
+    *database = nullptr;
+    MOCAPDB_REQUIRE(reader->read != nullptr, "open_reader: the reader has no read function");
+    return Open(std::move(source), options, database);
+  });
+}
+
+mocapdb_status mocapdb_close(mocapdb_database* database) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(database != nullptr, "close: database is null");
+    delete database;
+    return MOCAPDB_OK;
+  });
+}

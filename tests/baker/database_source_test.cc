@@ -1,0 +1,164 @@
+// Databases opened from memory and from a caller's source: the same database as from its file,
+// the index read at open and each clip's data only when it is decoded, and failed or short
+// reads reported as errors that name the source.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <mutex>
+#include <vector>
+
+#include "database_bytes.h"
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/search.h"
+#include "test_data.h"
+
+namespace mocapdb::baker {
+namespace {
+
+using runtime::Database;
+using runtime::DatabaseSource;
+using runtime::MemorySource;
+using runtime::Status;
+
+const std::string& AssetsDatabase() {
+  static const std::string path = [] {
+    const std::string p = testing::Temp("source_assets.mocapdb");
+    BakeStats stats;
+    EXPECT_TRUE(Bake({testing::Assets("")}, p, {}, &stats).ok());
+    return p;
+  }();
+  return path;
+}
+
+std::span<const uint8_t> AsBytes(const std::string& s) {
+  return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
+}
+
+// Memory that records every range read, and can be told to fail from some read on.
+class RecordingSource final : public DatabaseSource {
+ public:
+  explicit RecordingSource(std::span<const uint8_t> bytes)
+      : inner_(MemorySource(bytes, "recorded")) {}
+  const std::string& name() const override { return inner_->name(); }
+  uint64_t size() const override { return inner_->size(); }
+  Status Read(uint64_t offset, uint64_t count, uint8_t* out) const override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reads_.push_back({offset, count});
+    if (fail_) return Status::Error("recorded: the disk is gone");
+    return inner_->Read(offset, count, out);
+  }
+  std::vector<std::pair<uint64_t, uint64_t>> TakeReads() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return std::exchange(reads_, {});
+  }
+  void Fail() { fail_ = true; }
+
+ private:
+  std::unique_ptr<DatabaseSource> inner_;
+  mutable std::mutex mutex_;
+  mutable std::vector<std::pair<uint64_t, uint64_t>> reads_;
+  std::atomic<bool> fail_{false};
+};
+
+TEST(DatabaseSource, MemoryOpensTheSameDatabaseAsItsFile) {
+  const std::string bytes = testing::Bytes(AssetsDatabase());
+  std::unique_ptr<Database> file, memory;
+  ASSERT_TRUE(Database::Open(AssetsDatabase(), {}, &file).ok());
+  ASSERT_TRUE(Database::Open(MemorySource(AsBytes(bytes), "assets in memory"), {}, &memory).ok());
+  EXPECT_EQ(memory->name(), "assets in memory");
+  EXPECT_EQ(memory->file_size(), bytes.size());
+  ASSERT_EQ(memory->clips().size(), file->clips().size());
+  ASSERT_GT(file->clips().size(), 2u);
+  EXPECT_TRUE(memory->VerifySections().ok());
+  for (uint32_t c = 0; c < file->clips().size(); ++c) {
+    EXPECT_EQ(memory->clips()[c].name, file->clips()[c].name);
+    std::shared_ptr<const std::vector<float>> a, b;
+    ASSERT_TRUE(file->DecodedClip(c, &a).ok());
+    ASSERT_TRUE(memory->DecodedClip(c, &b).ok());
+    EXPECT_EQ(0, std::memcmp(a->data(), b->data(), a->size() * sizeof(float)));
+    EXPECT_EQ(a->size(), b->size());
+  }
+  runtime::Query query;
+  ASSERT_TRUE(runtime::PrepareQuery(*memory, 0, {}, &query).ok());
+  std::vector<runtime::SearchHit> from_file, from_memory;
+  runtime::SearchStats stats;
+  runtime::SearchOptions options;
+  options.exclude_clip = 0;
+  ASSERT_TRUE(runtime::Searcher(*file).Search(query, options, &from_file, &stats).ok());
+  ASSERT_TRUE(runtime::Searcher(*memory).Search(query, options, &from_memory, &stats).ok());
+  ASSERT_FALSE(from_file.empty());
+  ASSERT_EQ(from_memory.size(), from_file.size());
+  for (size_t i = 0; i < from_file.size(); ++i) {
+    EXPECT_EQ(from_memory[i].clip, from_file[i].clip);
+    EXPECT_EQ(from_memory[i].dtw, from_file[i].dtw);
+  }
+}
+
+TEST(DatabaseSource, OpenReadsTheIndexAndDecodingReadsOnlyTheClip) {
+  const std::string bytes = testing::Bytes(AssetsDatabase());
+  auto owned = std::make_unique<RecordingSource>(AsBytes(bytes));
+  RecordingSource* source = owned.get();
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(std::move(owned), {}, &db).ok());
+  const runtime::DatabaseSection* data = db->FindSection(runtime::dbformat::kData);
+  ASSERT_NE(data, nullptr);
+  uint64_t at_open = 0;
+  for (const auto& [offset, count] : source->TakeReads()) {
+    at_open += count;
+    EXPECT_TRUE(offset + count <= data->offset || offset >= data->offset + data->size)
+        << "open read clip data at " << offset;
+  }
+  EXPECT_LT(at_open, bytes.size() - data->size + 1);
+  const uint32_t clip = uint32_t(db->clips().size() - 1);
+  const runtime::DatabaseClip& c = db->clips()[clip];
+  std::shared_ptr<const std::vector<float>> values;
+  ASSERT_TRUE(db->DecodedClip(clip, &values).ok());
+  const auto reads = source->TakeReads();
+  ASSERT_EQ(reads.size(), 1u);
+  EXPECT_EQ(reads[0].first, data->offset + c.data_offset);
+  EXPECT_EQ(reads[0].second, c.data_size);
+  ASSERT_TRUE(db->DecodedClip(clip, &values).ok());  // cached: no read
+  EXPECT_TRUE(source->TakeReads().empty());
+}
+
+TEST(DatabaseSource, FailedAndShortReadsAreErrorsThatNameTheSource) {
+  const std::string bytes = testing::Bytes(AssetsDatabase());
+  {
+    auto owned = std::make_unique<RecordingSource>(AsBytes(bytes));
+    owned->Fail();
+    std::unique_ptr<Database> db;
+    const Status s = Database::Open(std::move(owned), {}, &db);
+    EXPECT_FALSE(s.ok());
+    EXPECT_EQ(s.message(), "recorded: the disk is gone");
+    EXPECT_EQ(db, nullptr);
+  }
+  auto owned = std::make_unique<RecordingSource>(AsBytes(bytes));
+  RecordingSource* source = owned.get();
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(std::move(owned), {}, &db).ok());
+  source->Fail();
+  std::shared_ptr<const std::vector<float>> values;
+  Status s = db->DecodedClip(0, &values);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("the disk is gone"), std::string::npos) << s.message();
+  std::string header;
+  std::vector<uint8_t> record;
+  EXPECT_FALSE(db->ReadFormatRecord(0, &header, &record).ok());
+  EXPECT_FALSE(db->VerifySections().ok());
+  runtime::Query query;
+  EXPECT_FALSE(runtime::PrepareQuery(*db, 0, {}, &query).ok());
+
+  // Memory that ends early is a truncated database, whatever byte it ends at.
+  for (const size_t keep : {size_t{0}, size_t{10}, bytes.size() / 2, bytes.size() - 1}) {
+    std::unique_ptr<Database> cut;
+    s = Database::Open(MemorySource(AsBytes(bytes).first(keep), "cut"), {}, &cut);
+    ASSERT_FALSE(s.ok()) << keep;
+    EXPECT_EQ(s.message().rfind("cut: ", 0), 0u) << s.message();
+  }
+  std::unique_ptr<Database> none;
+  EXPECT_FALSE(Database::Open(std::unique_ptr<DatabaseSource>(), {}, &none).ok());
+}
+
+}  // namespace
+}  // namespace mocapdb::baker
