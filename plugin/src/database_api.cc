@@ -1,7 +1,7 @@
 // Opening and closing databases: from a path, from memory, or through the engine's reader. Every
 // source is wrapped so that a failed read is told apart from a damaged database.
 
-#include <cstring>
+#include <string>
 
 #include "mocapdb/runtime/database_source.h"
 #include "plugin_internal.h"
@@ -14,11 +14,11 @@ namespace {
 // calling thread's call as failed by I/O when a read fails.
 class CheckedSource final : public rt::DatabaseSource {
  public:
-  CheckedSource(std::unique_ptr<rt::DatabaseSource> inner) : inner_(std::move(inner)) {
+  explicit CheckedSource(std::unique_ptr<rt::DatabaseSource> inner) : inner_(std::move(inner)) {
     name_ = inner_->name();
     size_ = inner_->size();
   }
-  CheckedSource(const mocapdb_reader& reader)
+  explicit CheckedSource(const mocapdb_reader& reader)
       : reader_(reader), name_("reader"), size_(reader.size) {}
   ~CheckedSource() override {
     if (reader_.release != nullptr) reader_.release(reader_.user);

@@ -215,6 +215,31 @@ TEST(PluginApi, MemoryAndReaderOpenTheDatabaseAsItsFile) {
   EXPECT_EQ(r.releases.load(), 1);
 }
 
+// The reader is called from every thread that uses the database at once (ThreadSanitizer runs
+// this: the name holds "ManyThreads").
+TEST(PluginApi, ReaderServesManyThreadsAtOnce) {
+  mocapdb_database* db = nullptr;
+  ASSERT_EQ(mocapdb_open(AssetsDb().c_str(), nullptr, &db), MOCAPDB_OK);
+  const std::string expected = Summary(db);
+  ASSERT_EQ(mocapdb_close(db), MOCAPDB_OK);
+  TestReader r;
+  ASSERT_TRUE(mocapdb::importers::ReadFile(AssetsDb(), 1 << 30, &r.bytes).ok());
+  const mocapdb_reader reader = r.Reader();
+  mocapdb_open_options small{1};  // a one-byte cache: every call reads its clips again
+  ASSERT_EQ(mocapdb_open_reader(&reader, &small, &db), MOCAPDB_OK);
+  std::vector<std::string> seen(4);
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < seen.size(); ++t) {
+    threads.emplace_back([&, t] {
+      for (int k = 0; k < 3; ++k) seen[t] = Summary(db);
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (const std::string& s : seen) EXPECT_EQ(s, expected);
+  EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
+  EXPECT_EQ(r.releases.load(), 1);
+}
+
 TEST(PluginApi, ReaderFailuresAreIoErrorsAndTheReaderIsReleasedOnce) {
   std::string bytes;
   ASSERT_TRUE(mocapdb::importers::ReadFile(AssetsDb(), 1 << 30, &bytes).ok());
@@ -243,6 +268,10 @@ TEST(PluginApi, ReaderFailuresAreIoErrorsAndTheReaderIsReleasedOnce) {
     EXPECT_EQ(mocapdb_search_clip(db, 0, 0, 0, nullptr, hits.data(), 10, &count, nullptr),
               MOCAPDB_ERROR_IO);
     EXPECT_EQ(mocapdb_clip_count(db, &count), MOCAPDB_OK);
+    r.fail_from = -1;  // the reader is back: the same calls work
+    EXPECT_EQ(mocapdb_sample_clip(db, 0, 0.1, pose.data(), 64), MOCAPDB_OK) << mocapdb_last_error();
+    EXPECT_EQ(mocapdb_search_clip(db, 0, 0, 0, nullptr, hits.data(), 10, &count, nullptr),
+              MOCAPDB_OK);
     EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
     EXPECT_EQ(r.releases.load(), 1);
   }
