@@ -1,5 +1,5 @@
 # The library an engine links: Eigen and the C++ standard library only.
-add_library(mocapdb_runtime
+set(MOCAPDB_RUNTIME_SOURCES
   src/clip.cc
   src/database.cc
   src/database_format.cc
@@ -20,6 +20,7 @@ add_library(mocapdb_runtime
   src/skeleton.cc
   src/up_axis.cc
 )
+add_library(mocapdb_runtime ${MOCAPDB_RUNTIME_SOURCES})
 add_library(mocapdb::runtime ALIAS mocapdb_runtime)
 target_include_directories(mocapdb_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mocapdb_runtime PUBLIC Eigen3::Eigen PRIVATE mocapdb_warnings)
@@ -28,3 +29,15 @@ target_link_libraries(mocapdb_runtime PUBLIC Eigen3::Eigen PRIVATE mocapdb_warni
 target_compile_options(mocapdb_runtime PRIVATE -ffp-contract=off)
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 target_include_directories(mocapdb_runtime PRIVATE ${XXHASH_INCLUDE_DIR})
+
+# Engines often build without exceptions and RTTI, and the runtime reports errors by value so that
+# they can link it: the same sources compiled that way (not linked into anything), so that a change
+# that needs either fails the build here rather than in an engine's.
+if(NOT MOCAPDB_SANITIZE)
+  add_library(mocapdb_runtime_no_exceptions OBJECT ${MOCAPDB_RUNTIME_SOURCES})
+  target_include_directories(mocapdb_runtime_no_exceptions PRIVATE
+    ${CMAKE_CURRENT_SOURCE_DIR}/include ${XXHASH_INCLUDE_DIR})
+  target_link_libraries(mocapdb_runtime_no_exceptions PRIVATE Eigen3::Eigen mocapdb_warnings)
+  target_compile_options(mocapdb_runtime_no_exceptions PRIVATE -ffp-contract=off -fno-exceptions
+    -fno-rtti)
+endif()
