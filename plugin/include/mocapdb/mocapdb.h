@@ -19,8 +19,8 @@ extern "C" {
 #endif
 
 #define MOCAPDB_VERSION_MAJOR 0
-#define MOCAPDB_VERSION_MINOR \
-  3 /* 2: feature joints, matcher_push_points; 3: open_memory, open_reader */
+/* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader. */
+#define MOCAPDB_VERSION_MINOR 3
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -184,9 +184,8 @@ MOCAPDB_EXPORT void mocapdb_default_matcher_options(mocapdb_matcher_options* opt
 /* Databases */
 MOCAPDB_EXPORT mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* options,
                                            mocapdb_database** database);
-/* A database in memory (an asset the engine loaded or mapped): `data` must stay valid and
- * unchanged until mocapdb_close; nothing is copied at open, each read copies its range (API 0.3).
- */
+/* A database in memory, an asset the engine loaded or mapped (API 0.3): `data` must stay valid
+ * and unchanged until mocapdb_close; nothing is copied at open, each read copies its range. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_open_memory(const void* data, size_t size,
                                                   const mocapdb_open_options* options,
                                                   mocapdb_database** database);
