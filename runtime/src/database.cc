@@ -226,34 +226,70 @@ Status Database::ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const {
   return Status::Ok();
 }
 
-bool Database::CacheLookup(uint64_t key, std::shared_ptr<const std::vector<float>>* values) const {
+template <typename T>
+bool Database::CacheLookup(uint64_t key, std::shared_ptr<const T>* out) const {
   std::lock_guard<std::mutex> lock(cache_mutex_);
   const auto it = cache_.find(key);
   if (it == cache_.end()) return false;
   lru_.splice(lru_.begin(), lru_, it->second.position);
-  *values = it->second.values;
+  *out = std::static_pointer_cast<const T>(it->second.data);
   return true;
 }
 
-void Database::CacheInsert(uint64_t key, std::shared_ptr<const std::vector<float>> decoded,
-                           std::shared_ptr<const std::vector<float>>* values) const {
+template <typename T>
+void Database::CacheInsert(uint64_t key, std::shared_ptr<const T> data, size_t bytes,
+                           std::shared_ptr<const T>* out) const {
   std::lock_guard<std::mutex> lock(cache_mutex_);
   if (auto it = cache_.find(key); it != cache_.end()) {  // another thread was faster
-    *values = it->second.values;
+    *out = std::static_pointer_cast<const T>(it->second.data);
     return;
   }
-  const size_t bytes = decoded->size() * sizeof(float);
-  *values = decoded;
+  *out = data;
   if (bytes > options_.cache_bytes) return;  // too large to keep: the caller owns it
   while (cache_used_ + bytes > options_.cache_bytes && !lru_.empty()) {
     const uint64_t victim = lru_.back();
     lru_.pop_back();
-    cache_used_ -= cache_.at(victim).values->size() * sizeof(float);
+    cache_used_ -= cache_.at(victim).bytes;
     cache_.erase(victim);
   }
   lru_.push_front(key);
-  cache_[key] = {std::move(decoded), lru_.begin()};
+  cache_[key] = {std::move(data), bytes, lru_.begin()};
   cache_used_ += bytes;
+}
+
+Status Database::ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlob>* out) const {
+  if (CacheLookup(kCheckedBlobKey | clip, out)) return Status::Ok();
+  auto blob = std::make_shared<CheckedBlob>();
+  if (Status s = ReadClipBlob(clip, &blob->bytes); !s.ok()) return s;
+  if (Status s = ReadCodecInfo(blob->bytes, &blob->info); !s.ok()) {
+    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
+  }
+  if (Status s = CheckDecoded(clip, blob->info); !s.ok()) return s;
+  const size_t bytes = blob->bytes.size();
+  CacheInsert<CheckedBlob>(kCheckedBlobKey | clip, std::move(blob), bytes, out);
+  return Status::Ok();
+}
+
+std::vector<uint8_t> Database::TakeScratch(size_t bytes) const {
+  {
+    std::lock_guard<std::mutex> lock(scratch_mutex_);
+    for (size_t i = scratch_pool_.size(); i-- > 0;) {  // the most recent first: its table is
+      if (scratch_pool_[i].size() >= bytes) {          // likely the clip being streamed
+        std::vector<uint8_t> scratch = std::move(scratch_pool_[i]);
+        scratch_pool_.erase(scratch_pool_.begin() + static_cast<std::ptrdiff_t>(i));
+        return scratch;
+      }
+    }
+  }
+  return std::vector<uint8_t>(bytes);  // never resized: a fresh scratch has no table
+}
+
+void Database::ReturnScratch(std::vector<uint8_t> scratch) const {
+  // As many as decodes ran at once, a few more of other sizes; past that the oldest goes.
+  constexpr size_t kMaxPooled = 16;
+  std::lock_guard<std::mutex> lock(scratch_mutex_);
+  if (scratch_pool_.size() >= kMaxPooled) scratch_pool_.erase(scratch_pool_.begin());
+  scratch_pool_.push_back(std::move(scratch));
 }
 
 Status Database::CheckDecoded(uint32_t clip, const CodecInfo& info) const {
@@ -283,13 +319,29 @@ Status Database::DecodeWhole(uint32_t clip, bool lead_only,
   if (CacheLookup(whole, values) || (lead_only && CacheLookup(key, values))) return Status::Ok();
   std::vector<uint8_t> blob;
   if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
-  auto decoded = std::make_shared<std::vector<float>>();
   CodecInfo info;
-  if (Status s = DecodeClipValues(blob, decoded.get(), &info, lead_only); !s.ok()) {
+  if (Status s = ReadCodecInfo(blob, &info); !s.ok()) {
     return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
   }
   if (Status s = CheckDecoded(clip, info); !s.ok()) return s;
-  CacheInsert(key, std::move(decoded), values);
+  return DecodeAndCache(clip, key, blob, info, 0, info.frame_count, lead_only, values);
+}
+
+Status Database::DecodeAndCache(uint32_t clip, uint64_t key, std::span<const uint8_t> blob,
+                                const CodecInfo& info, uint32_t first, uint32_t count,
+                                bool lead_only,
+                                std::shared_ptr<const std::vector<float>>* values) const {
+  // Zeros where lead_only leaves channels out.
+  auto decoded = std::make_shared<std::vector<float>>(size_t{count} * info.channel_count);
+  std::vector<uint8_t> scratch = TakeScratch(info.scratch_bytes);
+  const DecodeFramesJob job{blob, first, count, *decoded, scratch, lead_only};
+  const Status decode = job.Run();
+  ReturnScratch(std::move(scratch));
+  if (!decode.ok()) {
+    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + decode.message());
+  }
+  const size_t bytes = decoded->size() * sizeof(float);
+  CacheInsert<std::vector<float>>(key, std::move(decoded), bytes, values);
   return Status::Ok();
 }
 
@@ -308,24 +360,15 @@ Status Database::DecodedBlock(uint32_t clip, uint32_t frame,
   *first_frame = block * block_frames;
   const uint64_t key = (uint64_t{block} + 1) << 32 | clip;
   if (CacheLookup(key, values)) return Status::Ok();
-  std::vector<uint8_t> blob;
-  if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
-  CodecInfo info;
-  if (Status s = ReadCodecInfo(blob, &info); !s.ok()) return s;
-  if (Status s = CheckDecoded(clip, info); !s.ok()) return s;
+  std::shared_ptr<const CheckedBlob> blob;
+  if (Status s = ReadCheckedBlob(clip, &blob); !s.ok()) return s;
+  const CodecInfo& info = blob->info;
   if (info.block_frames != block_frames) {
     return Status::Error(path_ + ": clip '" + clips_[clip].name +
                          "': restart interval differs from the database's");
   }
   const uint32_t count = std::min(block_frames, info.frame_count - *first_frame);
-  auto decoded = std::make_shared<std::vector<float>>(size_t(count) * info.channel_count);
-  std::vector<uint8_t> scratch(info.scratch_bytes);
-  const DecodeFramesJob job{blob, *first_frame, count, *decoded, scratch};
-  if (Status s = job.Run(); !s.ok()) {
-    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
-  }
-  CacheInsert(key, std::move(decoded), values);
-  return Status::Ok();
+  return DecodeAndCache(clip, key, blob->bytes, info, *first_frame, count, false, values);
 }
 
 Status Database::ReadFormatRecord(uint32_t clip, std::string* header_template,

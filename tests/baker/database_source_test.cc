@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstring>
 #include <mutex>
 #include <vector>
 
@@ -61,6 +62,14 @@ class RecordingSource final : public DatabaseSource {
   std::atomic<bool> fail_{false};
 };
 
+// The assets' database through a recording source (the source stays the database's).
+void OpenRecorded(const std::string& bytes, RecordingSource** source,
+                  std::unique_ptr<Database>* db) {
+  auto owned = std::make_unique<RecordingSource>(AsBytes(bytes));
+  *source = owned.get();
+  ASSERT_TRUE(Database::Open(std::move(owned), {}, db).ok());
+}
+
 TEST(DatabaseSource, MemoryOpensTheSameDatabaseAsItsFile) {
   const std::string bytes = testing::Bytes(AssetsDatabase());
   std::unique_ptr<Database> file, memory;
@@ -97,10 +106,9 @@ TEST(DatabaseSource, MemoryOpensTheSameDatabaseAsItsFile) {
 
 TEST(DatabaseSource, OpenReadsTheIndexAndDecodingReadsOnlyTheClip) {
   const std::string bytes = testing::Bytes(AssetsDatabase());
-  auto owned = std::make_unique<RecordingSource>(AsBytes(bytes));
-  RecordingSource* source = owned.get();
+  RecordingSource* source = nullptr;
   std::unique_ptr<Database> db;
-  ASSERT_TRUE(Database::Open(std::move(owned), {}, &db).ok());
+  ASSERT_NO_FATAL_FAILURE(OpenRecorded(bytes, &source, &db));
   const runtime::DatabaseSection* data = db->FindSection(runtime::dbformat::kData);
   ASSERT_NE(data, nullptr);
   uint64_t at_open = 0;
@@ -120,6 +128,50 @@ TEST(DatabaseSource, OpenReadsTheIndexAndDecodingReadsOnlyTheClip) {
   EXPECT_EQ(reads[0].second, c.data_size);
   ASSERT_TRUE(db->DecodedClip(clip, &values).ok());  // cached: no read
   EXPECT_TRUE(source->TakeReads().empty());
+}
+
+// Streaming playback decodes restart blocks: the clip's compressed data is read and checked once,
+// not once per block (a block costs a block, however long its clip), and the blocks give the
+// clip's frames.
+TEST(DatabaseSource, StreamingReadsAClipsDataOnceForAllItsBlocks) {
+  const std::string bytes = testing::Bytes(AssetsDatabase());
+  RecordingSource* source = nullptr;
+  std::unique_ptr<Database> db;
+  ASSERT_NO_FATAL_FAILURE(OpenRecorded(bytes, &source, &db));
+  const runtime::DatabaseSection* data = db->FindSection(runtime::dbformat::kData);
+  uint32_t clip = 0;  // the longest clip: the most blocks
+  for (uint32_t c = 0; c < db->clips().size(); ++c) {
+    if (db->clips()[c].frame_count > db->clips()[clip].frame_count) clip = c;
+  }
+  const runtime::DatabaseClip& c = db->clips()[clip];
+  std::shared_ptr<const std::vector<float>> whole;
+  {
+    std::unique_ptr<Database> file;
+    ASSERT_TRUE(Database::Open(AssetsDatabase(), {}, &file).ok());
+    ASSERT_TRUE(file->DecodedClip(clip, &whole).ok());
+  }
+  const size_t channels = whole->size() / c.frame_count;
+  for (int pass = 0; pass < 2; ++pass) {
+    (void)source->TakeReads();
+    uint32_t blocks = 0;
+    for (uint32_t frame = 0; frame < c.frame_count;) {
+      std::shared_ptr<const std::vector<float>> block;
+      uint32_t first = 0;
+      ASSERT_TRUE(db->DecodedBlock(clip, frame, &block, &first).ok());
+      ASSERT_EQ(first, frame);
+      ASSERT_EQ(0, std::memcmp(block->data(), whole->data() + size_t{first} * channels,
+                               block->size() * sizeof(float)));
+      frame += uint32_t(block->size() / channels);
+      ++blocks;
+    }
+    EXPECT_GT(blocks, 2u);
+    const auto reads = source->TakeReads();
+    ASSERT_EQ(reads.size(), 1u) << blocks << " blocks";
+    EXPECT_EQ(reads[0].first, data->offset + c.data_offset);
+    EXPECT_EQ(reads[0].second, c.data_size);
+    EXPECT_GT(db->cache_bytes_in_use(), c.data_size);  // the checked data is cached too
+    db->ClearCache();                                  // the next pass reads it again
+  }
 }
 
 TEST(DatabaseSource, FailedAndShortReadsAreErrorsThatNameTheSource) {

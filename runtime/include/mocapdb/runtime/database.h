@@ -4,6 +4,7 @@
 #include <list>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -121,13 +122,33 @@ class Database {
   Status ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* out) const;
   Status Parse();
   // Cache keys: clip in the low 32 bits, restart block + 1 above (0: the whole clip), the top
-  // bit for the feature channels only.
+  // bit for the feature channels only, the next one for the clip's checked compressed data.
   static constexpr uint64_t kFeatureChannelsKey = uint64_t{1} << 63;
+  static constexpr uint64_t kCheckedBlobKey = uint64_t{1} << 62;
+  // A clip's compressed data once its hashes and header have been checked: what streaming
+  // decodes its restart blocks from, so that each block costs a block, not a read and two
+  // hashes of the whole clip.
+  struct CheckedBlob {
+    std::vector<uint8_t> bytes;
+    CodecInfo info;
+  };
+  Status ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlob>* out) const;
   Status DecodeWhole(uint32_t clip, bool lead_only,
                      std::shared_ptr<const std::vector<float>>* values) const;
-  bool CacheLookup(uint64_t key, std::shared_ptr<const std::vector<float>>* values) const;
-  void CacheInsert(uint64_t key, std::shared_ptr<const std::vector<float>> decoded,
-                   std::shared_ptr<const std::vector<float>>* values) const;
+  // Decodes frames [first, first + count) of a checked blob and caches them under `key`.
+  Status DecodeAndCache(uint32_t clip, uint64_t key, std::span<const uint8_t> blob,
+                        const CodecInfo& info, uint32_t first, uint32_t count, bool lead_only,
+                        std::shared_ptr<const std::vector<float>>* values) const;
+  // Decoder scratch, pooled: a scratch keeps the channel table it parsed last (DecodeFramesJob),
+  // so the blocks of a clip being streamed skip the table and, once warm, allocate no scratch.
+  std::vector<uint8_t> TakeScratch(size_t bytes) const;
+  void ReturnScratch(std::vector<uint8_t> scratch) const;
+  // The cache holds decoded values (std::vector<float>) and checked blobs, by key.
+  template <typename T>
+  bool CacheLookup(uint64_t key, std::shared_ptr<const T>* out) const;
+  template <typename T>
+  void CacheInsert(uint64_t key, std::shared_ptr<const T> data, size_t bytes,
+                   std::shared_ptr<const T>* out) const;
   Status CheckDecoded(uint32_t clip, const CodecInfo& info) const;
 
   std::unique_ptr<DatabaseSource> source_;
@@ -151,11 +172,14 @@ class Database {
   mutable std::mutex cache_mutex_;
   mutable std::list<uint64_t> lru_;  // most recent first
   struct CacheEntry {
-    std::shared_ptr<const std::vector<float>> values;
+    std::shared_ptr<const void> data;  // of the type its key says
+    size_t bytes = 0;
     std::list<uint64_t>::iterator position;
   };
   mutable std::unordered_map<uint64_t, CacheEntry> cache_;
   mutable size_t cache_used_ = 0;
+  mutable std::mutex scratch_mutex_;
+  mutable std::vector<std::vector<uint8_t>> scratch_pool_;  // most recently returned last
 };
 
 }  // namespace mocapdb::runtime
