@@ -28,8 +28,8 @@ class DatabaseSource {
 // the descriptor is closed with the source.
 Status OpenFileSource(const std::string& path, std::unique_ptr<DatabaseSource>* out);
 
-// Bytes the caller keeps alive and unchanged while the database is open; nothing is copied at
-// open, each read copies its range (the index when the database opens, a clip's compressed
+// Bytes the caller keeps alive and unchanged while the database is open. They are not copied as
+// a whole: each read copies its range (the index when the database opens, a clip's compressed
 // data when it is decoded).
 std::unique_ptr<DatabaseSource> MemorySource(std::span<const uint8_t> bytes, std::string name);
 
