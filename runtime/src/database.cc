@@ -257,14 +257,18 @@ void Database::CacheInsert(uint64_t key, std::shared_ptr<const T> data, size_t b
   cache_used_ += bytes;
 }
 
+Status Database::CheckBlob(uint32_t clip, CheckedBlob* out) const {
+  if (Status s = ReadClipBlob(clip, &out->bytes); !s.ok()) return s;
+  if (Status s = ReadCodecInfo(out->bytes, &out->info); !s.ok()) {
+    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
+  }
+  return CheckDecoded(clip, out->info);
+}
+
 Status Database::ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlob>* out) const {
   if (CacheLookup(kCheckedBlobKey | clip, out)) return Status::Ok();
   auto blob = std::make_shared<CheckedBlob>();
-  if (Status s = ReadClipBlob(clip, &blob->bytes); !s.ok()) return s;
-  if (Status s = ReadCodecInfo(blob->bytes, &blob->info); !s.ok()) {
-    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
-  }
-  if (Status s = CheckDecoded(clip, blob->info); !s.ok()) return s;
+  if (Status s = CheckBlob(clip, blob.get()); !s.ok()) return s;
   const size_t bytes = blob->bytes.size();
   CacheInsert<CheckedBlob>(kCheckedBlobKey | clip, std::move(blob), bytes, out);
   return Status::Ok();
@@ -317,14 +321,18 @@ Status Database::DecodeWhole(uint32_t clip, bool lead_only,
   const uint64_t whole = clip;  // block field 0: the whole clip
   const uint64_t key = lead_only ? whole | kFeatureChannelsKey : whole;
   if (CacheLookup(whole, values) || (lead_only && CacheLookup(key, values))) return Status::Ok();
-  std::vector<uint8_t> blob;
-  if (Status s = ReadClipBlob(clip, &blob); !s.ok()) return s;
-  CodecInfo info;
-  if (Status s = ReadCodecInfo(blob, &info); !s.ok()) {
-    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
+  // A clip being streamed has its checked data cached already; else it is read and checked
+  // here, and not kept (the decoded values are).
+  std::shared_ptr<const CheckedBlob> cached;
+  CheckedBlob read;
+  const CheckedBlob* blob = &read;
+  if (CacheLookup(kCheckedBlobKey | clip, &cached)) {
+    blob = cached.get();
+  } else if (Status s = CheckBlob(clip, &read); !s.ok()) {
+    return s;
   }
-  if (Status s = CheckDecoded(clip, info); !s.ok()) return s;
-  return DecodeAndCache(clip, key, blob, info, 0, info.frame_count, lead_only, values);
+  return DecodeAndCache(clip, key, blob->bytes, blob->info, 0, blob->info.frame_count, lead_only,
+                        values);
 }
 
 Status Database::DecodeAndCache(uint32_t clip, uint64_t key, std::span<const uint8_t> blob,

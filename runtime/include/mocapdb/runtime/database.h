@@ -132,6 +132,7 @@ class Database {
     std::vector<uint8_t> bytes;
     CodecInfo info;
   };
+  Status CheckBlob(uint32_t clip, CheckedBlob* out) const;  // read and checked, not cached
   Status ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlob>* out) const;
   Status DecodeWhole(uint32_t clip, bool lead_only,
                      std::shared_ptr<const std::vector<float>>* values) const;
