@@ -59,7 +59,7 @@ runtime::Status PrepareQueryArgument(
   runtime::FeatureJoints joints;
   if (runtime::Status s = runtime::PrepareQuery(db, clip, end_effectors, range, out, up, &joints);
       !s.ok()) {
-    return runtime::Status::Error(query + ": " + s.message());
+    return s.Prefixed(query);
   }
   char legs[32];
   std::snprintf(legs, sizeof legs, ", legs %g", joints.leg_length);
@@ -189,7 +189,7 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
     std::vector<runtime::SearchHit> hits;
     runtime::SearchStats stats;
     if (runtime::Status s = searcher.Search(query, options, &hits, &stats); !s.ok()) {
-      *exit_code = Fail(runtime::Status::Error(a->db + ": " + s.message()));
+      *exit_code = Fail(s.Prefixed(a->db));
       return;
     }
     if (a->json) {

@@ -92,7 +92,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     runtime::FeatureJoints joints;
     if (Status s = runtime::FindFeatureJoints(clip.skeleton, options.end_effectors, &joints);
         !s.ok()) {
-      out.status = Status::Error(path + ": " + s.message());
+      out.status = s.Prefixed(path);
       return out;
     }
     joints.up = BakeUpAxis(options, decided, clip.skeleton);
@@ -100,7 +100,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
                                    : runtime::MeasureUpEvidence(clip.skeleton, joints, clip.values,
                                                                 &b.up_evidence);
         !s.ok()) {
-      out.status = Status::Error(path + ": " + s.message());
+      out.status = s.Prefixed(path);
       return out;
     }
     std::vector<float> features(size_t(clip.frame_count) * runtime::kFeatureDims);
@@ -108,7 +108,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     if (Status s =
             runtime::FeatureJob{&clip.skeleton, &joints, clip.values, features, scratch, {}}.Run();
         !s.ok()) {
-      out.status = Status::Error(path + ": " + s.message());
+      out.status = s.Prefixed(path);
       return out;
     }
     b.index = runtime::IndexFeatureCurve(features, options.parameters.simplify_ratio,
@@ -129,7 +129,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
                                        runtime::FeatureChannels(clip.skeleton, joints), decimals,
                                        &carried);
         !s.ok()) {
-      out.status = Status::Error(path + ": " + s.message());
+      out.status = s.Prefixed(path);
       return out;
     }
     out.compress_seconds += Seconds(t0);
@@ -411,7 +411,7 @@ Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhF
   if (Status s = db.ReadFormatRecord(clip, &tpl, &record); !s.ok()) return s;
   const std::string& name = db.clips()[clip].name;
   if (Status s = importers::DeserializeBvhFormat(tpl, record, format); !s.ok()) {
-    return Status::Error("clip '" + name + "': " + s.message());
+    return s.Prefixed("clip '" + name + "'");
   }
   if (!format->exceptions_in_clip) return Status::Ok();
   std::vector<uint8_t> blob;
@@ -419,10 +419,10 @@ Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhF
   std::vector<runtime::ValueDecimal> decimals;
   if (Status s = db.ReadClipBlob(clip, &blob); !s.ok()) return s;
   if (Status s = runtime::DecodeClipDecimals(blob, &values, &decimals); !s.ok()) {
-    return Status::Error("clip '" + name + "': " + s.message());
+    return s.Prefixed("clip '" + name + "'");
   }
   if (Status s = importers::RestoreCarriedExceptions(decimals, format); !s.ok()) {
-    return Status::Error("clip '" + name + "': " + s.message());
+    return s.Prefixed("clip '" + name + "'");
   }
   return Status::Ok();
 }

@@ -331,8 +331,7 @@ Status ReadBvh(std::string_view text, std::string_view file_name, Clip* clip, Bv
   if (Status s = ParseMotion(cursor, result.channel_count(), &result, &header_end); !s.ok()) {
     return s;
   }
-  if (Status s = result.Validate(); !s.ok())
-    return Status::Error(std::string(file_name) + ": " + s.message());
+  if (Status s = result.Validate(); !s.ok()) return s.Prefixed(std::string(file_name));
   if (format != nullptr) {
     *format = BvhFormat();
     format->header = std::string(text.substr(0, header_end));

@@ -350,8 +350,7 @@ Status WriteBvh(const Clip& clip, const BvhFormat& format, std::string* out) {
 
 Status WriteBvhFile(const Clip& clip, const BvhFormat& format, const std::string& path) {
   std::string text;
-  if (Status s = WriteBvh(clip, format, &text); !s.ok())
-    return Status::Error(path + ": " + s.message());
+  if (Status s = WriteBvh(clip, format, &text); !s.ok()) return s.Prefixed(path);
   return WriteFileAtomic(path, text);
 }
 

@@ -65,7 +65,7 @@ Status WriteGltfFile(const std::vector<Clip>& clips, const std::string& path) {
   if (clips.empty()) return Status::Error(path + ": no clips to write");
   const Skeleton& sk = clips.front().skeleton;
   for (const Clip& clip : clips) {
-    if (Status s = clip.Validate(); !s.ok()) return Status::Error(path + ": " + s.message());
+    if (Status s = clip.Validate(); !s.ok()) return s.Prefixed(path);
     if (!(clip.skeleton == sk)) {
       return Status::Error(path + ": clip '" + clip.name + "' has another skeleton");
     }

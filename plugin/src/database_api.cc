@@ -1,5 +1,4 @@
-// Opening and closing databases: from a path, from memory, or through the engine's reader. Every
-// source is wrapped so that a failed read is told apart from a damaged database.
+// Opening and closing databases: from a path, from memory, or through the engine's reader.
 
 #include <string>
 
@@ -10,42 +9,30 @@ using namespace mocapdb::plugin;  // NOLINT: the plugin's internal namespace
 
 namespace {
 
-// Forwards to the runtime's file or memory source, or to the engine's reader, and marks the
-// calling thread's call as failed by I/O when a read fails.
-class CheckedSource final : public rt::DatabaseSource {
+// The engine's reader as a database source; a failed read is an I/O error.
+class ReaderSource final : public rt::DatabaseSource {
  public:
-  explicit CheckedSource(std::unique_ptr<rt::DatabaseSource> inner) : inner_(std::move(inner)) {
-    name_ = inner_->name();
-    size_ = inner_->size();
-  }
-  explicit CheckedSource(const mocapdb_reader& reader)
-      : reader_(reader), name_("reader"), size_(reader.size) {}
-  ~CheckedSource() override {
+  explicit ReaderSource(const mocapdb_reader& reader) : reader_(reader) {}
+  ~ReaderSource() override {
     if (reader_.release != nullptr) reader_.release(reader_.user);
   }
-  CheckedSource(const CheckedSource&) = delete;
-  CheckedSource& operator=(const CheckedSource&) = delete;
+  ReaderSource(const ReaderSource&) = delete;
+  ReaderSource& operator=(const ReaderSource&) = delete;
 
   const std::string& name() const override { return name_; }
-  uint64_t size() const override { return size_; }
+  uint64_t size() const override { return reader_.size; }
   rt::Status Read(uint64_t offset, uint64_t count, uint8_t* out) const override {
-    rt::Status s = rt::Status::Ok();
-    if (inner_ != nullptr) {
-      s = inner_->Read(offset, count, out);
-    } else if (const int code = reader_.read(reader_.user, offset, count, out); code != 0) {
-      s = rt::Status::Error(name_ + ": read of " + std::to_string(count) + " bytes at offset " +
-                            std::to_string(offset) + " failed (the reader returned " +
-                            std::to_string(code) + ")");
+    if (const int code = reader_.read(reader_.user, offset, count, out); code != 0) {
+      return rt::Status::IoError(name_ + ": read of " + std::to_string(count) +
+                                 " bytes at offset " + std::to_string(offset) +
+                                 " failed (the reader returned " + std::to_string(code) + ")");
     }
-    if (!s.ok()) g_read_failed = true;
-    return s;
+    return rt::Status::Ok();
   }
 
  private:
-  std::unique_ptr<rt::DatabaseSource> inner_;
   mocapdb_reader reader_{};
-  std::string name_;
-  uint64_t size_ = 0;
+  std::string name_ = "reader";
 };
 
 mocapdb_status Open(std::unique_ptr<rt::DatabaseSource> source, const mocapdb_open_options* options,
@@ -74,9 +61,9 @@ mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* option
     *database = nullptr;
     std::unique_ptr<rt::DatabaseSource> file;
     if (rt::Status s = rt::OpenFileSource(path, &file); !s.ok()) {
-      return Fail(MOCAPDB_ERROR_IO, s.message());
+      return RuntimeFailure(s);  // I/O: the file cannot be opened
     }
-    return Open(std::make_unique<CheckedSource>(std::move(file)), options, database);
+    return Open(std::move(file), options, database);
   });
 }
 
@@ -88,8 +75,7 @@ mocapdb_status mocapdb_open_memory(const void* data, size_t size,
                     "open_memory: data or database is null");
     *database = nullptr;
     const std::span<const uint8_t> bytes(static_cast<const uint8_t*>(data), size);
-    return Open(std::make_unique<CheckedSource>(rt::MemorySource(bytes, "memory")), options,
-                database);
+    return Open(rt::MemorySource(bytes, "memory"), options, database);
   });
 }
 
@@ -98,8 +84,8 @@ mocapdb_status mocapdb_open_reader(const mocapdb_reader* reader,
                                    mocapdb_database** database) {
   return Guard([&] {
     // Whatever happens from here, the reader is released exactly once.
-    std::unique_ptr<CheckedSource> source;
-    if (reader != nullptr) source = std::make_unique<CheckedSource>(*reader);
+    std::unique_ptr<ReaderSource> source;
+    if (reader != nullptr) source = std::make_unique<ReaderSource>(*reader);
     MOCAPDB_REQUIRE(reader != nullptr && database != nullptr,
                     "open_reader: reader or database is null");
     *database = nullptr;

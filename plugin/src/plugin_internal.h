@@ -30,20 +30,16 @@ inline mocapdb_status Fail(mocapdb_status code, const char* message) {
   return code;
 }
 
-// Set by a database source whose read failed on this thread during the current call: the call
-// then fails with MOCAPDB_ERROR_IO rather than MOCAPDB_ERROR_DAMAGED.
-inline thread_local bool g_read_failed = false;
-
-// A runtime error of the call: I/O when a read failed, else `otherwise` (the database failed a
-// check, or the input did).
+// A runtime error of the call: I/O when a read of the database's source failed (the runtime
+// keeps that code through every layer), else `otherwise` (the database failed a check, or the
+// input did).
 inline mocapdb_status RuntimeFailure(const rt::Status& s,
                                      mocapdb_status otherwise = MOCAPDB_ERROR_DAMAGED) {
-  return Fail(g_read_failed ? MOCAPDB_ERROR_IO : otherwise, s.message());
+  return Fail(s.code() == rt::StatusCode::kIo ? MOCAPDB_ERROR_IO : otherwise, s.message());
 }
 
 template <typename F>
 mocapdb_status Guard(F&& body) {
-  g_read_failed = false;
   try {
     return body();
   } catch (const std::bad_alloc&) {

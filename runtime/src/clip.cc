@@ -27,8 +27,7 @@ void Clip::SetLabel(std::string_view key, std::string_view value) {
 }
 
 Status Clip::Validate() const {
-  if (Status s = skeleton.Validate(); !s.ok())
-    return Status::Error("clip '" + name + "': " + s.message());
+  if (Status s = skeleton.Validate(); !s.ok()) return s.Prefixed("clip '" + name + "'");
   if (frame_count < 0) return Status::Error("clip '" + name + "': negative frame count");
   if (!(std::isfinite(frame_time) && frame_time > 0)) {
     return Status::Error("clip '" + name + "': frame time must be positive and finite");

@@ -260,7 +260,7 @@ void Database::CacheInsert(uint64_t key, std::shared_ptr<const T> data, size_t b
 Status Database::CheckBlob(uint32_t clip, CheckedBlob* out) const {
   if (Status s = ReadClipBlob(clip, &out->bytes); !s.ok()) return s;
   if (Status s = ReadCodecInfo(out->bytes, &out->info); !s.ok()) {
-    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + s.message());
+    return s.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
   }
   return CheckDecoded(clip, out->info);
 }
@@ -346,7 +346,7 @@ Status Database::DecodeAndCache(uint32_t clip, uint64_t key, std::span<const uin
   const Status decode = job.Run();
   ReturnScratch(std::move(scratch));
   if (!decode.ok()) {
-    return Status::Error(path_ + ": clip '" + clips_[clip].name + "': " + decode.message());
+    return decode.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
   }
   const size_t bytes = decoded->size() * sizeof(float);
   CacheInsert<std::vector<float>>(key, std::move(decoded), bytes, values);

@@ -22,10 +22,10 @@ class FileSource final : public DatabaseSource {
 
   Status Open() {
     fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd_ < 0) return Status::Error(path_ + ": cannot open: " + std::strerror(errno));
+    if (fd_ < 0) return Status::IoError(path_ + ": cannot open: " + std::strerror(errno));
     struct stat file_stat {};
     if (::fstat(fd_, &file_stat) != 0 || !S_ISREG(file_stat.st_mode)) {
-      return Status::Error(path_ + ": not a regular file");
+      return Status::IoError(path_ + ": not a regular file");
     }
     size_ = static_cast<uint64_t>(file_stat.st_size);
     return Status::Ok();
@@ -38,8 +38,8 @@ class FileSource final : public DatabaseSource {
     while (done < count) {
       const ssize_t n = ::pread(fd_, out + done, count - done, static_cast<off_t>(offset + done));
       if (n < 0 && errno == EINTR) continue;
-      if (n < 0) return Status::Error(path_ + ": read failed: " + std::strerror(errno));
-      if (n == 0) return Status::Error(path_ + ": read failed: the file got shorter");
+      if (n < 0) return Status::IoError(path_ + ": read failed: " + std::strerror(errno));
+      if (n == 0) return Status::IoError(path_ + ": read failed: the file got shorter");
       done += static_cast<uint64_t>(n);
     }
     return Status::Ok();

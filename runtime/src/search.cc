@@ -78,7 +78,7 @@ Status QueryFeatureJoints(const Database& db, const Clip& clip,
                           const std::array<std::string, kEndEffectorCount>& end_effectors,
                           std::optional<UpAxis> up, FeatureJoints* out) {
   if (Status s = FindFeatureJoints(clip.skeleton, end_effectors, out); !s.ok()) {
-    return Status::Error("the database cannot match this skeleton: " + s.message());
+    return s.Prefixed("the database cannot match this skeleton");
   }
   const std::vector<Skeleton>& skeletons = db.skeletons();
   const auto same = std::find(skeletons.begin(), skeletons.end(), clip.skeleton);
@@ -135,7 +135,7 @@ Status DecodedStore::Load(const Database& db, DecodedStore* out) {
   for (uint32_t c = 0; c < db.clips().size(); ++c) {
     if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;
     if (Status s = DecodeClipValues(blob, &out->values_[c], nullptr); !s.ok()) {
-      return Status::Error(db.clips()[c].name + ": " + s.message());
+      return s.Prefixed(db.clips()[c].name);
     }
   }
   return Status::Ok();
@@ -271,7 +271,7 @@ Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options, 
           SampledFeatures(skeleton, db_.feature_joints()[clip.skeleton], values, clip.frame_time,
                           reference_frame_time_, transforms_, &features_, step);
       !s.ok()) {
-    return Status::Error(clip.name + ": " + s.message());
+    return s.Prefixed(clip.name);
   }
   *curve = features_;
   CurveBox(features_, kFeatureDims, box_, box_ + kFeatureDims);
@@ -574,14 +574,14 @@ Status FeatureStore::Build(const Database& db, FeatureStore* out) {
     const DatabaseClip& clip = db.clips()[c];
     if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;
     if (Status s = DecodeClipValues(blob, &values, nullptr, /*lead_only=*/true); !s.ok()) {
-      return Status::Error(clip.name + ": " + s.message());
+      return s.Prefixed(clip.name);
     }
     const Skeleton& skeleton = db.skeletons()[clip.skeleton];
     scratch.resize(size_t(skeleton.joint_count()));
     if (Status s = SampledFeatures(skeleton, db.feature_joints()[clip.skeleton], values,
                                    clip.frame_time, out->period_, scratch, &out->curves_[c]);
         !s.ok()) {
-      return Status::Error(clip.name + ": " + s.message());
+      return s.Prefixed(clip.name);
     }
     float* box = &out->boxes_[size_t(c) * 2 * kFeatureDims];
     CurveBox(out->curves_[c], kFeatureDims, box, box + kFeatureDims);

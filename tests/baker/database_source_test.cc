@@ -46,7 +46,7 @@ class RecordingSource final : public DatabaseSource {
   Status Read(uint64_t offset, uint64_t count, uint8_t* out) const override {
     std::lock_guard<std::mutex> lock(mutex_);
     reads_.push_back({offset, count});
-    if (fail_) return Status::Error("recorded: the disk is gone");
+    if (fail_) return Status::IoError("recorded: the disk is gone");
     return inner_->Read(offset, count, out);
   }
   std::vector<std::pair<uint64_t, uint64_t>> TakeReads() const {
@@ -189,23 +189,39 @@ TEST(DatabaseSource, FailedAndShortReadsAreErrorsThatNameTheSource) {
   RecordingSource* source = owned.get();
   std::unique_ptr<Database> db;
   ASSERT_TRUE(Database::Open(std::move(owned), {}, &db).ok());
+  runtime::Query query;
+  ASSERT_TRUE(runtime::PrepareQuery(*db, 0, {}, &query).ok());
+  db->ClearCache();
   source->Fail();
+  // A failed read stays an I/O failure through every layer that adds its context, so that a
+  // caller can tell it from damage (the plugin returns MOCAPDB_ERROR_IO for it).
+  const auto expect_io = [](const Status& st) {
+    EXPECT_FALSE(st.ok());
+    EXPECT_EQ(st.code(), runtime::StatusCode::kIo) << st.message();
+    EXPECT_NE(st.message().find("the disk is gone"), std::string::npos) << st.message();
+  };
   std::shared_ptr<const std::vector<float>> values;
   Status s = db->DecodedClip(0, &values);
-  EXPECT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("the disk is gone"), std::string::npos) << s.message();
+  expect_io(s);
   std::string header;
   std::vector<uint8_t> record;
-  EXPECT_FALSE(db->ReadFormatRecord(0, &header, &record).ok());
-  EXPECT_FALSE(db->VerifySections().ok());
-  runtime::Query query;
-  EXPECT_FALSE(runtime::PrepareQuery(*db, 0, {}, &query).ok());
+  expect_io(db->ReadFormatRecord(0, &header, &record));
+  expect_io(db->VerifySections());
+  runtime::Query other;
+  expect_io(runtime::PrepareQuery(*db, 0, {}, &other));
+  runtime::Searcher searcher(*db);
+  std::vector<runtime::SearchHit> hits;
+  runtime::SearchOptions search;
+  search.method = runtime::SearchMethod::kNoFilter;  // decodes every clip
+  runtime::SearchStats stats;
+  expect_io(searcher.Search(query, search, &hits, &stats));
 
   // Memory that ends early is a truncated database, whatever byte it ends at.
   for (const size_t keep : {size_t{0}, size_t{10}, bytes.size() / 2, bytes.size() - 1}) {
     std::unique_ptr<Database> cut;
     s = Database::Open(MemorySource(AsBytes(bytes).first(keep), "cut"), {}, &cut);
     ASSERT_FALSE(s.ok()) << keep;
+    EXPECT_EQ(s.code(), runtime::StatusCode::kError) << s.message();  // damage, not I/O
     EXPECT_EQ(s.message().rfind("cut: ", 0), 0u) << s.message();
   }
   std::unique_ptr<Database> none;

@@ -267,11 +267,19 @@ TEST(PluginApi, ReaderFailuresAreIoErrorsAndTheReaderIsReleasedOnce) {
     std::vector<mocapdb_search_hit> hits(10);
     EXPECT_EQ(mocapdb_search_clip(db, 0, 0, 0, nullptr, hits.data(), 10, &count, nullptr),
               MOCAPDB_ERROR_IO);
+    EXPECT_EQ(mocapdb_prefetch(db, 1, 0.0, 1.0), MOCAPDB_ERROR_IO);
+    mocapdb_matcher_options mo;  // its feature store decodes every clip
+    mocapdb_default_matcher_options(&mo);
+    mocapdb_matcher* matcher = nullptr;
+    EXPECT_EQ(mocapdb_matcher_create(db, &mo, &matcher), MOCAPDB_ERROR_IO);
+    EXPECT_EQ(matcher, nullptr);
     EXPECT_EQ(mocapdb_clip_count(db, &count), MOCAPDB_OK);
     r.fail_from = -1;  // the reader is back: the same calls work
     EXPECT_EQ(mocapdb_sample_clip(db, 0, 0.1, pose.data(), 64), MOCAPDB_OK) << mocapdb_last_error();
     EXPECT_EQ(mocapdb_search_clip(db, 0, 0, 0, nullptr, hits.data(), 10, &count, nullptr),
               MOCAPDB_OK);
+    ASSERT_EQ(mocapdb_matcher_create(db, &mo, &matcher), MOCAPDB_OK) << mocapdb_last_error();
+    EXPECT_EQ(mocapdb_matcher_destroy(matcher), MOCAPDB_OK);
     EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
     EXPECT_EQ(r.releases.load(), 1);
   }
