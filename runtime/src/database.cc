@@ -215,14 +215,26 @@ int Database::FindClip(const std::string& name) const {
   return -1;
 }
 
-Status Database::ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const {
+Status Database::ClipBytes(uint32_t clip, std::vector<uint8_t>* storage,
+                           std::span<const uint8_t>* bytes) const {
   if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
   const DatabaseClip& c = clips_[clip];
-  if (Status s = ReadAt(FindSection(kData)->offset + c.data_offset, c.data_size, blob); !s.ok())
-    return s;
-  if (Hash64(*blob) != c.data_hash) {
+  const uint64_t offset = FindSection(kData)->offset + c.data_offset;
+  *bytes = source_->View(offset, c.data_size);
+  if (bytes->size() != c.data_size) {
+    if (Status s = ReadAt(offset, c.data_size, storage); !s.ok()) return s;
+    *bytes = *storage;
+  }
+  if (Hash64(*bytes) != c.data_hash) {
     return Status::Error(path_ + ": clip '" + c.name + "': data checksum mismatch (damaged)");
   }
+  return Status::Ok();
+}
+
+Status Database::ReadClipBlob(uint32_t clip, std::vector<uint8_t>* blob) const {
+  std::span<const uint8_t> bytes;
+  if (Status s = ClipBytes(clip, blob, &bytes); !s.ok()) return s;
+  if (bytes.data() != blob->data()) blob->assign(bytes.begin(), bytes.end());
   return Status::Ok();
 }
 
@@ -258,7 +270,7 @@ void Database::CacheInsert(uint64_t key, std::shared_ptr<const T> data, size_t b
 }
 
 Status Database::CheckBlob(uint32_t clip, CheckedBlob* out) const {
-  if (Status s = ReadClipBlob(clip, &out->bytes); !s.ok()) return s;
+  if (Status s = ClipBytes(clip, &out->storage, &out->bytes); !s.ok()) return s;
   if (Status s = ReadCodecInfo(out->bytes, &out->info); !s.ok()) {
     return s.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
   }
@@ -269,7 +281,7 @@ Status Database::ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlo
   if (CacheLookup(kCheckedBlobKey | clip, out)) return Status::Ok();
   auto blob = std::make_shared<CheckedBlob>();
   if (Status s = CheckBlob(clip, blob.get()); !s.ok()) return s;
-  const size_t bytes = blob->bytes.size();
+  const size_t bytes = sizeof(CheckedBlob) + blob->storage.size();  // a view costs its header
   CacheInsert<CheckedBlob>(kCheckedBlobKey | clip, std::move(blob), bytes, out);
   return Status::Ok();
 }

@@ -64,6 +64,10 @@ class MemoryBytes final : public DatabaseSource {
     if (count != 0) std::memcpy(out, bytes_.data() + offset, count);
     return Status::Ok();
   }
+  std::span<const uint8_t> View(uint64_t offset, uint64_t count) const override {
+    if (offset > bytes_.size() || count > bytes_.size() - offset) return {};
+    return bytes_.subspan(offset, count);
+  }
 
  private:
   std::span<const uint8_t> bytes_;

@@ -36,11 +36,12 @@ std::span<const uint8_t> AsBytes(const std::string& s) {
   return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
 }
 
-// Memory that records every range read, and can be told to fail from some read on.
+// Memory that records every range read (and, when it offers views, every range viewed), and
+// can be told to fail from some read on.
 class RecordingSource final : public DatabaseSource {
  public:
-  explicit RecordingSource(std::span<const uint8_t> bytes)
-      : inner_(MemorySource(bytes, "recorded")) {}
+  explicit RecordingSource(std::span<const uint8_t> bytes, bool views = false)
+      : inner_(MemorySource(bytes, "recorded")), views_(views) {}
   const std::string& name() const override { return inner_->name(); }
   uint64_t size() const override { return inner_->size(); }
   Status Read(uint64_t offset, uint64_t count, uint8_t* out) const override {
@@ -49,16 +50,27 @@ class RecordingSource final : public DatabaseSource {
     if (fail_) return Status::IoError("recorded: the disk is gone");
     return inner_->Read(offset, count, out);
   }
+  std::span<const uint8_t> View(uint64_t offset, uint64_t count) const override {
+    if (!views_) return {};
+    std::lock_guard<std::mutex> lock(mutex_);
+    views_seen_.push_back({offset, count});
+    return inner_->View(offset, count);
+  }
   std::vector<std::pair<uint64_t, uint64_t>> TakeReads() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return std::exchange(reads_, {});
+  }
+  std::vector<std::pair<uint64_t, uint64_t>> TakeViews() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return std::exchange(views_seen_, {});
   }
   void Fail() { fail_ = true; }
 
  private:
   std::unique_ptr<DatabaseSource> inner_;
+  bool views_ = false;
   mutable std::mutex mutex_;
-  mutable std::vector<std::pair<uint64_t, uint64_t>> reads_;
+  mutable std::vector<std::pair<uint64_t, uint64_t>> reads_, views_seen_;
   std::atomic<bool> fail_{false};
 };
 
@@ -128,6 +140,53 @@ TEST(DatabaseSource, OpenReadsTheIndexAndDecodingReadsOnlyTheClip) {
   EXPECT_EQ(reads[0].second, c.data_size);
   ASSERT_TRUE(db->DecodedClip(clip, &values).ok());  // cached: no read
   EXPECT_TRUE(source->TakeReads().empty());
+}
+
+// A source that holds the bytes in memory (MemorySource) is decoded from in place: no clip data
+// is copied, and the data is still checked against its hash before it is decoded.
+TEST(DatabaseSource, MemoryIsDecodedInPlaceAndStillChecked) {
+  const std::string bytes = testing::Bytes(AssetsDatabase());
+  std::unique_ptr<Database> file;
+  ASSERT_TRUE(Database::Open(AssetsDatabase(), {}, &file).ok());
+  auto owned = std::make_unique<RecordingSource>(AsBytes(bytes), /*views=*/true);
+  RecordingSource* source = owned.get();
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(std::move(owned), {}, &db).ok());
+  source->TakeReads();
+  const uint32_t clip = uint32_t(db->clips().size() - 1);
+  const runtime::DatabaseClip& c = db->clips()[clip];
+  const uint64_t at = db->FindSection(runtime::dbformat::kData)->offset + c.data_offset;
+  std::shared_ptr<const std::vector<float>> values, expected, block;
+  ASSERT_TRUE(db->DecodedClip(clip, &values).ok());
+  ASSERT_TRUE(file->DecodedClip(clip, &expected).ok());
+  ASSERT_EQ(values->size(), expected->size());
+  EXPECT_EQ(0, std::memcmp(values->data(), expected->data(), values->size() * sizeof(float)));
+  uint32_t first = 0;
+  ASSERT_TRUE(db->DecodedBlock(clip, c.frame_count - 1, &block, &first).ok());
+  const size_t channels = values->size() / c.frame_count;
+  EXPECT_EQ(0, std::memcmp(block->data(), values->data() + size_t(first) * channels,
+                           block->size() * sizeof(float)));
+  EXPECT_TRUE(source->TakeReads().empty());
+  const auto views = source->TakeViews();
+  ASSERT_EQ(views.size(), 2u);  // the whole clip, then its checked data for the blocks
+  for (const auto& [offset, count] : views) {
+    EXPECT_EQ(offset, at);
+    EXPECT_EQ(count, c.data_size);
+  }
+  std::vector<uint8_t> copy;  // the public read still hands out a copy of its own
+  ASSERT_TRUE(db->ReadClipBlob(clip, &copy).ok());
+  ASSERT_EQ(copy.size(), c.data_size);
+  EXPECT_EQ(0, std::memcmp(copy.data(), bytes.data() + at, copy.size()));
+
+  std::string damaged = bytes;  // one byte of the clip's data flipped
+  damaged[at + c.data_size / 2] ^= 0x10;
+  std::unique_ptr<Database> bad;
+  ASSERT_TRUE(Database::Open(MemorySource(AsBytes(damaged), "damaged"), {}, &bad).ok());
+  Status s = bad->DecodedClip(clip, &values);
+  EXPECT_NE(s.message().find("data checksum mismatch"), std::string::npos) << s.message();
+  s = bad->DecodedBlock(clip, 0, &block, &first);
+  EXPECT_NE(s.message().find("data checksum mismatch"), std::string::npos) << s.message();
+  EXPECT_TRUE(bad->DecodedClip(0, &values).ok());  // the other clips are intact
 }
 
 // Streaming playback decodes restart blocks: the clip's compressed data is read and checked once,

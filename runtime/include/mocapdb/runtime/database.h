@@ -129,9 +129,17 @@ class Database {
   // decodes its restart blocks from, so that each block costs a block, not a read and two
   // hashes of the whole clip.
   struct CheckedBlob {
-    std::vector<uint8_t> bytes;
+    CheckedBlob() = default;
+    CheckedBlob(const CheckedBlob&) = delete;  // `bytes` may point into `storage`
+    CheckedBlob& operator=(const CheckedBlob&) = delete;
+    std::vector<uint8_t> storage;    // the bytes read, unless the source holds them in memory
+    std::span<const uint8_t> bytes;  // into storage, or into the source's memory (View)
     CodecInfo info;
   };
+  // The clip's compressed data checked against the clip table's hash: viewed in the source's
+  // memory where it has them, else read into `storage`.
+  Status ClipBytes(uint32_t clip, std::vector<uint8_t>* storage,
+                   std::span<const uint8_t>* bytes) const;
   Status CheckBlob(uint32_t clip, CheckedBlob* out) const;  // read and checked, not cached
   Status ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlob>* out) const;
   Status DecodeWhole(uint32_t clip, bool lead_only,

@@ -22,15 +22,21 @@ class DatabaseSource {
   virtual uint64_t size() const = 0;
   // Exactly `count` bytes at `offset` into `out`; the caller keeps the range within size().
   virtual Status Read(uint64_t offset, uint64_t count, uint8_t* out) const = 0;
+  // The same range where the source already holds it in memory that stays valid and unchanged
+  // while the source lives, else empty (the default): the database then decodes a clip straight
+  // from it, without a copy (it still checks its hash first).
+  virtual std::span<const uint8_t> View(uint64_t offset, uint64_t count) const {
+    (void)offset, (void)count;
+    return {};
+  }
 };
 
 // A regular file, read with pread (no file position, so reads from threads do not interfere);
 // the descriptor is closed with the source.
 Status OpenFileSource(const std::string& path, std::unique_ptr<DatabaseSource>* out);
 
-// Bytes the caller keeps alive and unchanged while the database is open. They are not copied as
-// a whole: each read copies its range (the index when the database opens, a clip's compressed
-// data when it is decoded).
+// Bytes the caller keeps alive and unchanged while the database is open. They are not copied:
+// opening copies the index out of them, and clips are decoded from them in place (View).
 std::unique_ptr<DatabaseSource> MemorySource(std::span<const uint8_t> bytes, std::string name);
 
 }  // namespace mocapdb::runtime
