@@ -185,8 +185,8 @@ MOCAPDB_EXPORT void mocapdb_default_matcher_options(mocapdb_matcher_options* opt
 MOCAPDB_EXPORT mocapdb_status mocapdb_open(const char* path, const mocapdb_open_options* options,
                                            mocapdb_database** database);
 /* A database in memory, an asset the engine loaded or mapped (API 0.3): `data` must stay valid
- * and unchanged until mocapdb_close. They are not copied as a whole: opening copies the index,
- * a decode its clip's compressed data. */
+ * and unchanged until mocapdb_close. They are not copied: opening copies the index out of them,
+ * clips are decoded from them in place (after their hashes are checked). */
 MOCAPDB_EXPORT mocapdb_status mocapdb_open_memory(const void* data, size_t size,
                                                   const mocapdb_open_options* options,
                                                   mocapdb_database** database);
