@@ -261,6 +261,26 @@ int main(int argc, char** argv) {
   HostFree(file.bytes);
   printf("reader: the same pose at %.2f s, released %d time(s)\n", info.duration / 2, g_releases);
 
+  /* The counters an engine shows in its memory and I/O overlay (API 0.4); under memory
+   * pressure the cache is trimmed. */
+  mocapdb_database_stats stats;
+  memset(&stats, 0, sizeof stats);
+  stats.struct_size = sizeof stats;
+  CHECK(CALL(api->get_stats(db, &stats)) == MOCAPDB_OK, "get_stats");
+  CHECK(stats.decodes > 0 && stats.cache_bytes > 0 && stats.cache_bytes <= stats.cache_budget &&
+            stats.feature_bytes > 0,
+        "stats: %llu decodes, %llu cache bytes, %llu feature bytes",
+        (unsigned long long)stats.decodes, (unsigned long long)stats.cache_bytes,
+        (unsigned long long)stats.feature_bytes);
+  printf(
+      "stats: %llu reads (%llu bytes), %llu decodes, %llu cache hits, cache %llu of %llu bytes\n",
+      (unsigned long long)stats.reads, (unsigned long long)stats.bytes_read,
+      (unsigned long long)stats.decodes, (unsigned long long)stats.cache_hits,
+      (unsigned long long)stats.cache_bytes, (unsigned long long)stats.cache_budget);
+  CHECK(CALL(api->trim_cache(db, 0)) == MOCAPDB_OK &&
+            CALL(api->get_stats(db, &stats)) == MOCAPDB_OK && stats.cache_bytes == 0,
+        "trim_cache left %llu bytes", (unsigned long long)stats.cache_bytes);
+
   CHECK(CALL(api->close(db)) == MOCAPDB_OK, "close");
   DONE();
   printf("allocator: %ld allocations, %ld frees; %ld direct malloc calls from the library\n",

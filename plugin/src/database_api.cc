@@ -1,5 +1,9 @@
-// Opening and closing databases: from a path, from memory, or through the engine's reader.
+// Opening and closing databases (from a path, from memory, or through the engine's reader), and
+// what an open one reports about its memory and I/O.
 
+#include <algorithm>
+#include <cstddef>
+#include <cstring>
 #include <string>
 
 #include "mocapdb/runtime/database_source.h"
@@ -98,6 +102,42 @@ mocapdb_status mocapdb_close(mocapdb_database* database) {
   return Guard([&] {
     MOCAPDB_REQUIRE(database != nullptr, "close: database is null");
     delete database;
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_get_stats(const mocapdb_database* database, mocapdb_database_stats* stats) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(database != nullptr && stats != nullptr,
+                    "get_stats: database or stats is null");
+    MOCAPDB_REQUIRE(stats->struct_size >= offsetof(mocapdb_database_stats, reads),
+                    "get_stats: struct_size is too small");
+    const rt::Database::Stats s = database->db->stats();
+    mocapdb_database_stats out{};
+    out.struct_size = stats->struct_size;
+    out.reads = s.reads;
+    out.bytes_read = s.bytes_read;
+    out.decodes = s.decodes;
+    out.values_decoded = s.values_decoded;
+    out.cache_hits = s.cache_hits;
+    out.evictions = s.evictions;
+    out.cache_bytes = s.cache_bytes;
+    out.cache_entries = s.cache_entries;
+    out.cache_budget = s.cache_budget;
+    {
+      std::lock_guard<std::mutex> lock(database->mutex);
+      out.feature_bytes = database->features != nullptr ? database->features->bytes() : 0;
+    }
+    // A caller built against an older header has a shorter struct: only what fits is written.
+    std::memcpy(stats, &out, std::min<size_t>(stats->struct_size, sizeof out));
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_trim_cache(mocapdb_database* database, size_t max_bytes) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(database != nullptr, "trim_cache: database is null");
+    database->db->TrimCache(max_bytes);
     return MOCAPDB_OK;
   });
 }

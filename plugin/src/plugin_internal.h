@@ -67,7 +67,7 @@ struct Workspace {
 struct mocapdb_database {
   std::unique_ptr<rt::Database> db;
   std::vector<std::vector<mocapdb_label>> labels;  // point into db's strings
-  std::mutex mutex;                                // guards the pool and the feature store
+  mutable std::mutex mutex;                        // guards the pool and the feature store
   std::vector<std::unique_ptr<mocapdb::plugin::Workspace>> pool;
   std::unique_ptr<rt::FeatureStore> features;
 

@@ -38,7 +38,10 @@ Status Database::ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* ou
     return Status::Error(path_ + ": read past the end of the file (damaged database)");
   }
   out->resize(size);
-  return source_->Read(offset, size, out->data());
+  reads_.fetch_add(1, std::memory_order_relaxed);
+  if (Status s = source_->Read(offset, size, out->data()); !s.ok()) return s;
+  bytes_read_.fetch_add(size, std::memory_order_relaxed);
+  return Status::Ok();
 }
 
 const DatabaseSection* Database::FindSection(uint32_t tag) const {
@@ -258,12 +261,7 @@ void Database::CacheInsert(uint64_t key, std::shared_ptr<const T> data, size_t b
   }
   *out = data;
   if (bytes > options_.cache_bytes) return;  // too large to keep: the caller owns it
-  while (cache_used_ + bytes > options_.cache_bytes && !lru_.empty()) {
-    const uint64_t victim = lru_.back();
-    lru_.pop_back();
-    cache_used_ -= cache_.at(victim).bytes;
-    cache_.erase(victim);
-  }
+  EvictTo(options_.cache_bytes - bytes);
   lru_.push_front(key);
   cache_[key] = {std::move(data), bytes, lru_.begin()};
   cache_used_ += bytes;
@@ -275,6 +273,16 @@ Status Database::CheckBlob(uint32_t clip, CheckedBlob* out) const {
     return s.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
   }
   return CheckDecoded(clip, out->info);
+}
+
+void Database::EvictTo(size_t bytes) const {
+  while (cache_used_ > bytes && !lru_.empty()) {
+    const uint64_t victim = lru_.back();
+    lru_.pop_back();
+    cache_used_ -= cache_.at(victim).bytes;
+    cache_.erase(victim);  // clips still held by callers stay alive through their shared_ptr
+    evictions_.fetch_add(1, std::memory_order_relaxed);
+  }
 }
 
 Status Database::ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlob>* out) const {
@@ -332,7 +340,10 @@ Status Database::DecodeWhole(uint32_t clip, bool lead_only,
   if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
   const uint64_t whole = clip;  // block field 0: the whole clip
   const uint64_t key = lead_only ? whole | kFeatureChannelsKey : whole;
-  if (CacheLookup(whole, values) || (lead_only && CacheLookup(key, values))) return Status::Ok();
+  if (CacheLookup(whole, values) || (lead_only && CacheLookup(key, values))) {
+    cache_hits_.fetch_add(1, std::memory_order_relaxed);
+    return Status::Ok();
+  }
   // A clip being streamed has its checked data cached already; else it is read and checked
   // here, and not kept (the decoded values are).
   std::shared_ptr<const CheckedBlob> cached;
@@ -360,6 +371,8 @@ Status Database::DecodeAndCache(uint32_t clip, uint64_t key, std::span<const uin
   if (!decode.ok()) {
     return decode.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
   }
+  decodes_.fetch_add(1, std::memory_order_relaxed);
+  values_decoded_.fetch_add(decoded->size(), std::memory_order_relaxed);
   const size_t bytes = decoded->size() * sizeof(float);
   CacheInsert<std::vector<float>>(key, std::move(decoded), bytes, values);
   return Status::Ok();
@@ -379,7 +392,10 @@ Status Database::DecodedBlock(uint32_t clip, uint32_t frame,
   const uint32_t block = frame / block_frames;
   *first_frame = block * block_frames;
   const uint64_t key = (uint64_t{block} + 1) << 32 | clip;
-  if (CacheLookup(key, values)) return Status::Ok();
+  if (CacheLookup(key, values)) {
+    cache_hits_.fetch_add(1, std::memory_order_relaxed);
+    return Status::Ok();
+  }
   std::shared_ptr<const CheckedBlob> blob;
   if (Status s = ReadCheckedBlob(clip, &blob); !s.ok()) return s;
   const CodecInfo& info = blob->info;
@@ -439,11 +455,24 @@ size_t Database::cache_bytes_in_use() const {
   return cache_used_;
 }
 
-void Database::ClearCache() const {
+void Database::TrimCache(size_t bytes) const {
   std::lock_guard<std::mutex> lock(cache_mutex_);
-  cache_.clear();  // clips still held by callers stay alive through their shared_ptr
-  lru_.clear();
-  cache_used_ = 0;
+  EvictTo(bytes);
+}
+
+Database::Stats Database::stats() const {
+  Stats s;
+  s.reads = reads_.load(std::memory_order_relaxed);
+  s.bytes_read = bytes_read_.load(std::memory_order_relaxed);
+  s.decodes = decodes_.load(std::memory_order_relaxed);
+  s.values_decoded = values_decoded_.load(std::memory_order_relaxed);
+  s.cache_hits = cache_hits_.load(std::memory_order_relaxed);
+  s.evictions = evictions_.load(std::memory_order_relaxed);
+  s.cache_budget = options_.cache_bytes;
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  s.cache_bytes = cache_used_;
+  s.cache_entries = cache_.size();
+  return s;
 }
 
 }  // namespace mocapdb::runtime

@@ -189,6 +189,74 @@ TEST(DatabaseSource, MemoryIsDecodedInPlaceAndStillChecked) {
   EXPECT_TRUE(bad->DecodedClip(0, &values).ok());  // the other clips are intact
 }
 
+// The counters an engine reads for its memory and I/O budgets count what happened, and TrimCache
+// evicts least recently used entries first.
+TEST(DatabaseSource, StatsCountReadsDecodesHitsAndEvictions) {
+  const std::string bytes = testing::Bytes(AssetsDatabase());
+  RecordingSource* source = nullptr;
+  std::unique_ptr<Database> db;
+  ASSERT_NO_FATAL_FAILURE(OpenRecorded(bytes, &source, &db));
+  const auto read_bytes = [](const std::vector<std::pair<uint64_t, uint64_t>>& reads) {
+    uint64_t n = 0;
+    for (const auto& r : reads) n += r.second;
+    return n;
+  };
+  const auto at_open = source->TakeReads();
+  Database::Stats s = db->stats();
+  EXPECT_EQ(s.reads, at_open.size());
+  EXPECT_EQ(s.bytes_read, read_bytes(at_open));
+  EXPECT_EQ(s.decodes, 0u);
+  EXPECT_EQ(s.cache_entries, 0u);
+  EXPECT_EQ(s.cache_budget, Database::Options().cache_bytes);
+
+  const uint32_t clip = uint32_t(db->clips().size() - 1);
+  const runtime::DatabaseClip& c = db->clips()[clip];
+  const size_t channels = size_t(db->skeletons()[c.skeleton].channel_count());
+  std::shared_ptr<const std::vector<float>> values, block;
+  ASSERT_TRUE(db->DecodedClip(clip, &values).ok());
+  s = db->stats();
+  EXPECT_EQ(s.reads, at_open.size() + 1);
+  EXPECT_EQ(s.bytes_read, read_bytes(at_open) + c.data_size);
+  EXPECT_EQ(s.decodes, 1u);
+  EXPECT_EQ(s.values_decoded, c.frame_count * channels);
+  EXPECT_EQ(s.cache_entries, 1u);
+  EXPECT_EQ(s.cache_bytes, c.frame_count * channels * sizeof(float));
+  ASSERT_TRUE(db->DecodedClip(clip, &values).ok());
+  ASSERT_TRUE(db->DecodedFeatureChannels(clip, &values).ok());  // the whole clip serves
+  s = db->stats();
+  EXPECT_EQ(s.cache_hits, 2u);
+  EXPECT_EQ(s.decodes, 1u);
+  EXPECT_EQ(s.reads, at_open.size() + 1);
+
+  uint32_t first = 0;  // a block: its clip's checked data is read and kept beside it
+  ASSERT_TRUE(db->DecodedBlock(clip, 0, &block, &first).ok());
+  s = db->stats();
+  EXPECT_EQ(s.decodes, 2u);
+  EXPECT_EQ(s.values_decoded, c.frame_count * channels + block->size());
+  EXPECT_EQ(s.reads, at_open.size() + 2);
+  EXPECT_EQ(s.cache_entries, 3u);
+  const uint64_t whole_bytes = values->size() * sizeof(float);
+  db->TrimCache(s.cache_bytes - 1);  // the least recently used goes: the whole clip
+  s = db->stats();
+  EXPECT_EQ(s.evictions, 1u);
+  EXPECT_EQ(s.cache_entries, 2u);
+  EXPECT_EQ(db->cache_bytes_in_use(), s.cache_bytes);
+  ASSERT_TRUE(db->DecodedBlock(clip, 0, &block, &first).ok());  // still there
+  EXPECT_EQ(db->stats().cache_hits, 3u);
+  ASSERT_TRUE(db->DecodedClip(clip, &values).ok());  // gone: decoded again, from the kept data
+  s = db->stats();
+  EXPECT_EQ(s.decodes, 3u);
+  EXPECT_EQ(s.reads, at_open.size() + 2);
+  EXPECT_EQ(s.cache_entries, 3u);
+  EXPECT_GE(s.cache_bytes, whole_bytes);
+  db->ClearCache();
+  s = db->stats();
+  EXPECT_EQ(s.evictions, 4u);
+  EXPECT_EQ(s.cache_entries, 0u);
+  EXPECT_EQ(s.cache_bytes, 0u);
+  EXPECT_EQ(values->size(), c.frame_count * channels);  // what callers hold stays valid
+}
+
 // Streaming playback decodes restart blocks: the clip's compressed data is read and checked once,
 // not once per block (a block costs a block, however long its clip), and the blocks give the
 // clip's frames.

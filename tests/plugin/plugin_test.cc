@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <thread>
@@ -69,11 +70,16 @@ TEST(PluginApi, VersionTableAndMismatches) {
   EXPECT_EQ(api->open, &mocapdb_open);
   EXPECT_EQ(api->matcher_result, &mocapdb_matcher_result);
   EXPECT_EQ(api->matcher_push_points, &mocapdb_matcher_push_points);  // API 0.2's
-  EXPECT_EQ(api->open_memory, &mocapdb_open_memory);                  // API 0.3's, at the end
+  EXPECT_EQ(api->open_memory, &mocapdb_open_memory);                  // API 0.3's
   EXPECT_EQ(api->open_reader, &mocapdb_open_reader);
+  EXPECT_EQ(api->get_stats, &mocapdb_get_stats);  // API 0.4's, at the end
+  EXPECT_EQ(api->trim_cache, &mocapdb_trim_cache);
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + (1 << 16), &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(api, nullptr);
-  EXPECT_NE(std::string(mocapdb_last_error()).find("wants API 1.3"), std::string::npos)
+  EXPECT_NE(std::string(mocapdb_last_error())
+                .find("wants API " + std::to_string(MOCAPDB_VERSION_MAJOR + 1) + "." +
+                      std::to_string(MOCAPDB_VERSION_MINOR)),
+            std::string::npos)
       << mocapdb_last_error();
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + 1, &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
@@ -238,6 +244,68 @@ TEST(PluginApi, ReaderServesManyThreadsAtOnce) {
   for (const std::string& s : seen) EXPECT_EQ(s, expected);
   EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
   EXPECT_EQ(r.releases.load(), 1);
+}
+
+// The counters reach the C struct (only as much of it as the caller's struct_size says), and
+// trim_cache empties the cache without touching the budget.
+TEST(PluginApi, StatsAndTrimCache) {
+  mocapdb_database* db = nullptr;
+  ASSERT_EQ(mocapdb_open(AssetsDb().c_str(), nullptr, &db), MOCAPDB_OK);
+  mocapdb_database_stats s{};
+  s.struct_size = sizeof s;
+  ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);
+  EXPECT_EQ(s.struct_size, sizeof s);
+  EXPECT_GT(s.reads, 0u);  // the index
+  EXPECT_GT(s.bytes_read, 0u);
+  EXPECT_EQ(s.decodes, 0u);
+  EXPECT_EQ(s.cache_bytes, 0u);
+  EXPECT_EQ(s.cache_budget, uint64_t{64} << 20);
+  EXPECT_EQ(s.feature_bytes, 0u);
+  const uint64_t reads_at_open = s.reads;
+  std::vector<mocapdb_transform> pose(64);
+  ASSERT_EQ(mocapdb_sample_clip(db, 0, 0.0, pose.data(), 64), MOCAPDB_OK);
+  ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);
+  EXPECT_EQ(s.reads, reads_at_open + 1);  // the clip's data, once
+  EXPECT_EQ(s.decodes, 1u);               // the block that holds frames 0 and 1
+  EXPECT_GT(s.values_decoded, 0u);
+  EXPECT_EQ(s.cache_entries, 2u);  // the block and the clip's checked data
+  EXPECT_GT(s.cache_bytes, 0u);
+  const uint64_t hits = s.cache_hits;
+  ASSERT_EQ(mocapdb_sample_clip(db, 0, 0.0, pose.data(), 64), MOCAPDB_OK);
+  ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);
+  EXPECT_GT(s.cache_hits, hits);
+  EXPECT_EQ(s.decodes, 1u);
+  ASSERT_EQ(mocapdb_trim_cache(db, 0), MOCAPDB_OK);
+  ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);
+  EXPECT_EQ(s.cache_bytes, 0u);
+  EXPECT_EQ(s.cache_entries, 0u);
+  EXPECT_EQ(s.evictions, 2u);
+  EXPECT_EQ(s.cache_budget, uint64_t{64} << 20);
+  ASSERT_EQ(mocapdb_sample_clip(db, 0, 0.0, pose.data(), 64), MOCAPDB_OK);
+  ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);
+  EXPECT_EQ(s.reads, reads_at_open + 2);
+  EXPECT_EQ(s.decodes, 2u);
+  mocapdb_matcher_options mo;
+  mocapdb_default_matcher_options(&mo);
+  mocapdb_matcher* matcher = nullptr;
+  ASSERT_EQ(mocapdb_matcher_create(db, &mo, &matcher), MOCAPDB_OK) << mocapdb_last_error();
+  ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);
+  EXPECT_GT(s.feature_bytes, 0u);
+  EXPECT_EQ(mocapdb_matcher_destroy(matcher), MOCAPDB_OK);
+
+  // A caller built against a header that ended after `reads` gets that much written, no more.
+  mocapdb_database_stats old;
+  std::memset(&old, 0xAB, sizeof old);
+  old.struct_size = uint32_t(offsetof(mocapdb_database_stats, bytes_read));
+  ASSERT_EQ(mocapdb_get_stats(db, &old), MOCAPDB_OK);
+  EXPECT_EQ(old.reads, s.reads);
+  EXPECT_EQ(old.bytes_read, 0xABABABABABABABABu);
+  old.struct_size = 4;
+  EXPECT_EQ(mocapdb_get_stats(db, &old), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_stats(db, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_get_stats(nullptr, &s), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_trim_cache(nullptr, 0), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
 }
 
 TEST(PluginApi, ReaderFailuresAreIoErrorsAndTheReaderIsReleasedOnce) {

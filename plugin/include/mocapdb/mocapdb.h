@@ -19,8 +19,9 @@ extern "C" {
 #endif
 
 #define MOCAPDB_VERSION_MAJOR 0
-/* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader. */
-#define MOCAPDB_VERSION_MINOR 3
+/* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
+ * trim_cache. */
+#define MOCAPDB_VERSION_MINOR 4
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -219,6 +220,33 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_sample_clip(mocapdb_database* database, ui
 MOCAPDB_EXPORT mocapdb_status mocapdb_prefetch(mocapdb_database* database, uint32_t clip,
                                                double time, double seconds);
 
+/* What an open database has done since it opened and what it holds (API 0.4), for an engine's
+ * memory and I/O counters. Set struct_size to sizeof(mocapdb_database_stats): a later library
+ * appends fields and writes only those that fit. Each counter is exact; read while other
+ * threads use the database, they are read one after the other, not as one snapshot. */
+typedef struct mocapdb_database_stats {
+  uint32_t struct_size;
+  uint32_t reserved;       /* written as 0 */
+  uint64_t reads;          /* calls to the file or reader (index, clip data, format records);
+                              open_memory's clips are decoded in place, not read */
+  uint64_t bytes_read;     /* what those calls returned */
+  uint64_t decodes;        /* whole clips, search channels and restart blocks decoded into
+                              the cache (the matchers' feature curves, decoded once from every
+                              clip, show in reads and feature_bytes) */
+  uint64_t values_decoded; /* the floats those decodes wrote */
+  uint64_t cache_hits;     /* decoded values served from the cache instead */
+  uint64_t evictions;      /* cache entries pushed out by the budget or trim_cache */
+  uint64_t cache_bytes;    /* the cache's use now: decoded values and checked clip data */
+  uint64_t cache_entries;
+  uint64_t cache_budget;  /* mocapdb_open_options.cache_bytes */
+  uint64_t feature_bytes; /* the matchers' feature curves (built by the first matcher_create) */
+} mocapdb_database_stats;
+MOCAPDB_EXPORT mocapdb_status mocapdb_get_stats(const mocapdb_database* database,
+                                                mocapdb_database_stats* stats);
+/* Evicts the least recently used cache entries until at most `max_bytes` are in use (0: all),
+ * for memory pressure; the budget stays. What was already returned is not affected. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_trim_cache(mocapdb_database* database, size_t max_bytes);
+
 /* Search (the three-step query). Results: at most `capacity` hits at `hits`, `*count` written;
  * `stats` may be NULL. The query is frames [first_frame, end_frame) of a database clip
  * (end_frame 0: to its end), a motion file (BVH; its feature joints and up axis found as
@@ -311,6 +339,9 @@ typedef struct mocapdb_api {
                                 mocapdb_database**);
   mocapdb_status (*open_reader)(const mocapdb_reader*, const mocapdb_open_options*,
                                 mocapdb_database**);
+  /* API 0.4 */
+  mocapdb_status (*get_stats)(const mocapdb_database*, mocapdb_database_stats*);
+  mocapdb_status (*trim_cache)(mocapdb_database*, size_t);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <list>
 #include <memory>
@@ -114,8 +115,29 @@ class Database {
   // Checks every section's hash, including the data (reads the whole file).
   Status VerifySections() const;
   size_t cache_bytes_in_use() const;
-  // Drops every decoded clip from the cache (cold-cache measurements, memory pressure).
-  void ClearCache() const;
+  // Evicts the least recently used entries until at most `bytes` are in use; the budget stays.
+  // What an engine calls under memory pressure. Clips held by callers stay alive.
+  void TrimCache(size_t bytes) const;
+  // Drops every decoded clip from the cache (cold-cache measurements): TrimCache(0).
+  void ClearCache() const { TrimCache(0); }
+
+  // What the database has done since it opened, for an engine's memory and I/O counters. Each
+  // field is exact; taken from many threads at once they are read one by one, not as a snapshot.
+  struct Stats {
+    uint64_t reads = 0;           // Read calls (the index, clip data, format records; clips a
+                                  // source holds in memory are viewed, not read)
+    uint64_t bytes_read = 0;      // what they returned
+    uint64_t decodes = 0;         // whole clips, feature channels and restart blocks decoded
+                                  // into the cache (a FeatureStore's or DecodedStore's one
+                                  // pass over every clip shows in the reads, not here)
+    uint64_t values_decoded = 0;  // the floats those decodes wrote
+    uint64_t cache_hits = 0;      // decoded values served from the cache instead
+    uint64_t evictions = 0;       // entries the budget or TrimCache pushed out
+    uint64_t cache_bytes = 0;     // in use now (decoded values and checked clip data)
+    uint64_t cache_entries = 0;
+    uint64_t cache_budget = 0;  // Options::cache_bytes
+  };
+  Stats stats() const;
 
  private:
   Database() = default;
@@ -158,6 +180,7 @@ class Database {
   template <typename T>
   void CacheInsert(uint64_t key, std::shared_ptr<const T> data, size_t bytes,
                    std::shared_ptr<const T>* out) const;
+  void EvictTo(size_t bytes) const;  // with cache_mutex_ held
   Status CheckDecoded(uint32_t clip, const CodecInfo& info) const;
 
   std::unique_ptr<DatabaseSource> source_;
@@ -187,6 +210,9 @@ class Database {
   };
   mutable std::unordered_map<uint64_t, CacheEntry> cache_;
   mutable size_t cache_used_ = 0;
+  // Counters of stats() (relaxed: each is exact, none orders anything).
+  mutable std::atomic<uint64_t> reads_{0}, bytes_read_{0}, decodes_{0}, values_decoded_{0},
+      cache_hits_{0}, evictions_{0};
   mutable std::mutex scratch_mutex_;
   mutable std::vector<std::vector<uint8_t>> scratch_pool_;  // most recently returned last
 };
