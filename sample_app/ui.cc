@@ -241,8 +241,15 @@ void StatsSection(const App& app) {
                 Megabytes(db->file_size()).c_str(),
                 original ? 100.0 * double(db->file_size()) / double(original) : 0.0);
     ImGui::Text("Compressed clips %s", Megabytes(compressed).c_str());
-    ImGui::Text("Decoded-clip cache %s of %s", Megabytes(db->cache_bytes_in_use()).c_str(),
-                Megabytes(app.cache_budget()).c_str());
+    const runtime::Database::Stats io = db->stats();
+    ImGui::Text("Decoded-clip cache %s of %s", Megabytes(io.cache_bytes).c_str(),
+                Megabytes(io.cache_budget).c_str());
+    ImGui::Text("  %llu decodes, %llu cache hits, %llu evictions",
+                static_cast<unsigned long long>(io.decodes),
+                static_cast<unsigned long long>(io.cache_hits),
+                static_cast<unsigned long long>(io.evictions));
+    ImGui::Text("  %llu reads, %s read", static_cast<unsigned long long>(io.reads),
+                Megabytes(io.bytes_read).c_str());
   }
   ImGui::Text("%.1f ms per frame, %zu skeletons",
               1000.0f / std::max(ImGui::GetIO().Framerate, 1e-3f), app.scene_track_count());
