@@ -117,12 +117,13 @@ int RunVerify(const std::string& path) {
   if (runtime::Status s = db->VerifySections(); !s.ok()) return Fail(s);
   size_t bad = 0;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    // A BVH clip's format may need its decimals decoded: one decode checks both.
     std::shared_ptr<const std::vector<float>> values;
-    runtime::Status s = db->DecodedClip(i, &values);
-    if (s.ok() && db->clips()[i].format_template != UINT32_MAX) {
-      importers::BvhFormat format;
-      s = baker::ReadBvhFormat(*db, i, &format);
-    }
+    std::vector<float> bvh_values;
+    importers::BvhFormat format;
+    const runtime::Status s = db->clips()[i].format_template != UINT32_MAX
+                                  ? baker::ReadBvhFormat(*db, i, &format, &bvh_values)
+                                  : db->DecodedClip(i, &values);
     if (!s.ok()) {
       std::cerr << "error: " << s.message() << "\n";
       ++bad;
@@ -164,15 +165,18 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     const runtime::DatabaseClip& c = db->clips()[i];
     if (!only.empty() && c.name != only) continue;
-    std::shared_ptr<const std::vector<float>> values;
-    if (runtime::Status s = db->DecodedClip(i, &values); !s.ok()) return Fail(s);
-    runtime::Clip clip = ClipFromDatabase(*db, i, *values);
+    std::vector<float> values;
     if (c.source_format != 0) {
-      gltf_files[c.source_path].push_back(std::move(clip));
+      std::shared_ptr<const std::vector<float>> decoded;
+      if (runtime::Status s = db->DecodedClip(i, &decoded); !s.ok()) return Fail(s);
+      gltf_files[c.source_path].push_back(ClipFromDatabase(*db, i, *decoded));
       continue;
     }
-    importers::BvhFormat format;
-    if (runtime::Status s = baker::ReadBvhFormat(*db, i, &format); !s.ok()) return Fail(s);
+    importers::BvhFormat format;  // one decode gives the values and the carried decimals
+    if (runtime::Status s = baker::ReadBvhFormat(*db, i, &format, &values); !s.ok()) {
+      return Fail(s);
+    }
+    const runtime::Clip clip = ClipFromDatabase(*db, i, std::move(values));
     const std::string file = (std::filesystem::path(out_dir) / (c.name + ".bvh")).string();
     if (runtime::Status s = importers::WriteBvhFile(clip, format, file); !s.ok()) return Fail(s);
     ++written;

@@ -405,24 +405,38 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   return Status::Ok();
 }
 
-Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhFormat* format) {
+Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhFormat* format,
+                     std::vector<float>* values) {
   std::string tpl;
   std::vector<uint8_t> record;
   if (Status s = db.ReadFormatRecord(clip, &tpl, &record); !s.ok()) return s;
-  const std::string& name = db.clips()[clip].name;
+  const runtime::DatabaseClip& c = db.clips()[clip];
+  const std::string context = "clip '" + c.name + "'";
   if (Status s = importers::DeserializeBvhFormat(tpl, record, format); !s.ok()) {
-    return s.Prefixed("clip '" + name + "'");
+    return s.Prefixed(context);
   }
-  if (!format->exceptions_in_clip) return Status::Ok();
+  if (!format->exceptions_in_clip) {
+    if (values == nullptr) return Status::Ok();
+    std::shared_ptr<const std::vector<float>> decoded;
+    if (Status s = db.DecodedClip(clip, &decoded); !s.ok()) return s;
+    *values = *decoded;
+    return Status::Ok();
+  }
   std::vector<uint8_t> blob;
-  std::vector<float> values;
+  std::vector<float> own;
+  std::vector<float>& decoded = values != nullptr ? *values : own;
   std::vector<runtime::ValueDecimal> decimals;
   if (Status s = db.ReadClipBlob(clip, &blob); !s.ok()) return s;
-  if (Status s = runtime::DecodeClipDecimals(blob, &values, &decimals); !s.ok()) {
-    return s.Prefixed("clip '" + name + "'");
+  if (Status s = runtime::DecodeClipDecimals(blob, &decoded, &decimals); !s.ok()) {
+    return s.Prefixed(context);
+  }
+  // The clip table's frame count and skeleton are what the values are written against (the
+  // cache's decodes check the same).
+  if (decoded.size() != size_t{c.frame_count} * db.skeletons()[c.skeleton].channel_count()) {
+    return Status::Error(db.name() + ": " + context + ": data does not fit its skeleton");
   }
   if (Status s = importers::RestoreCarriedExceptions(decimals, format); !s.ok()) {
-    return s.Prefixed("clip '" + name + "'");
+    return s.Prefixed(context);
   }
   return Status::Ok();
 }

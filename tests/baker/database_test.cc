@@ -80,7 +80,9 @@ TEST_F(AssetsDatabase, DecodesToTheImportedValuesAndReExportsBvhByteExact) {
     if (c.source_format != 0) continue;
     std::string text;
     importers::BvhFormat format;
-    ASSERT_TRUE(ReadBvhFormat(*db, i, &format).ok());
+    std::vector<float> with_format;  // the values handed out beside the format are the same
+    ASSERT_TRUE(ReadBvhFormat(*db, i, &format, &with_format).ok());
+    EXPECT_TRUE(runtime::SameBits(with_format, *values)) << c.name;
     runtime::Clip clip = imported[0].clip;
     clip.values = *values;
     ASSERT_TRUE(importers::WriteBvh(clip, format, &text).ok());
@@ -342,6 +344,14 @@ TEST(DoublePrintedBvh, BakesSmallAndComesBackByteForByte) {
   std::string back;
   ASSERT_TRUE(importers::WriteBvh(clip, stored, &back).ok());
   EXPECT_EQ(back, text);
+
+  // What extract does: the values from the same decode as the carried digits.
+  importers::BvhFormat with_values;
+  std::vector<float> decoded;
+  ASSERT_TRUE(ReadBvhFormat(*db, 0, &with_values, &decoded).ok());
+  EXPECT_EQ(with_values, format);
+  ASSERT_EQ(decoded.size(), values->size());
+  EXPECT_EQ(0, std::memcmp(decoded.data(), values->data(), decoded.size() * sizeof(float)));
 }
 
 }  // namespace
