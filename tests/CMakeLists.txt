@@ -123,6 +123,12 @@ set_tests_properties(cli.bake_skip_failed PROPERTIES
 add_test(NAME cli.info_json COMMAND mocapdb info ${DB} --json)
 set_tests_properties(cli.info_json PROPERTIES FIXTURES_REQUIRED cli_db
   PASS_REGULAR_EXPRESSION "\"clips\": 24")
+add_test(NAME cli.info_clips COMMAND mocapdb info ${DB} --clips)
+set_tests_properties(cli.info_clips PROPERTIES FIXTURES_REQUIRED cli_db
+  PASS_REGULAR_EXPRESSION "jump_001 +[0-9]+ +[0-9]+ +61 +30\\.00 +[1-9][0-9]* +[1-9][0-9]* +[0-9]+ +[0-9.]+%  content=jump take=001")
+add_test(NAME cli.info_clips_json COMMAND mocapdb info ${DB} --clips --json)
+set_tests_properties(cli.info_clips_json PROPERTIES FIXTURES_REQUIRED cli_db
+  PASS_REGULAR_EXPRESSION "\"clip_table\".*\"name\": \"wave_004\",[ \n]*\"original_bytes\": [1-9]")
 add_test(NAME cli.info_feature_joints COMMAND mocapdb info ${DB})
 set_tests_properties(cli.info_feature_joints PROPERTIES FIXTURES_REQUIRED cli_db
   PASS_REGULAR_EXPRESSION "features on left_hand 'LeftHand' right_hand 'RightHand' left_foot 'LeftFoot' right_foot 'RightFoot' head 'Head', up \\+y, legs 94\\.8167")

@@ -4,6 +4,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "mocapdb/runtime/search.h"
 
@@ -17,6 +18,9 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code);
 
 // Prints "error: <message>" on stderr; returns the exit code 1.
 int Fail(const runtime::Status& s);
+
+// "content=walk take=001": labels as the text tables print them.
+std::string JoinLabels(const std::vector<runtime::Label>& labels);
 
 // "LHand,RHand,,," into the five end-effector names (an empty name: the name heuristic).
 runtime::Status ParseEndEffectors(const std::string& text,

@@ -30,7 +30,47 @@ uint64_t SectionBytes(const runtime::Database& db, uint32_t tag) {
   return s != nullptr ? s->size : 0;
 }
 
-int RunInfo(const std::string& path, bool json) {
+// One row per clip: where its bytes went and which group holds it, for finding the clips that
+// compress worst or the groups a library's takes fell into.
+nlohmann::json ClipTable(const runtime::Database& db) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const runtime::DatabaseClip& c : db.clips()) {
+    nlohmann::json labels = nlohmann::json::object();
+    for (const runtime::Label& l : c.labels) labels[l.key] = l.value;
+    const uint64_t stored = c.data_size + c.record_size;
+    rows.push_back(
+        {{"name", c.name},
+         {"source", c.source_path},
+         {"format", c.source_format == 0 ? "bvh" : "gltf"},
+         {"skeleton", c.skeleton},
+         {"group", c.group},
+         {"frames", c.frame_count},
+         {"fps", c.frame_time > 0 ? 1.0 / c.frame_time : 0.0},
+         {"original_bytes", c.original_bytes},
+         {"data_bytes", c.data_size},
+         {"record_bytes", c.record_size},
+         {"percent", c.original_bytes ? 100.0 * double(stored) / double(c.original_bytes) : 0.0},
+         {"labels", labels}});
+  }
+  return rows;
+}
+
+void PrintClipTable(const runtime::Database& db, const nlohmann::json& rows) {
+  std::printf("%-32s %5s %4s %7s %7s %11s %9s %7s %7s  %s\n", "clip", "group", "skel", "frames",
+              "fps", "original", "data", "record", "%", "labels");
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const nlohmann::json& r = rows[i];
+    std::printf("%-32s %5u %4u %7u %7.2f %11llu %9llu %7llu %6.2f%%  %s\n",
+                r["name"].get<std::string>().c_str(), r["group"].get<unsigned>(),
+                r["skeleton"].get<unsigned>(), r["frames"].get<unsigned>(), r["fps"].get<double>(),
+                static_cast<unsigned long long>(r["original_bytes"].get<uint64_t>()),
+                static_cast<unsigned long long>(r["data_bytes"].get<uint64_t>()),
+                static_cast<unsigned long long>(r["record_bytes"].get<uint64_t>()),
+                r["percent"].get<double>(), JoinLabels(db.clips()[i].labels).c_str());
+  }
+}
+
+int RunInfo(const std::string& path, bool json, bool clips) {
   std::unique_ptr<runtime::Database> db;
   if (runtime::Status s = runtime::Database::Open(path, {}, &db); !s.ok()) return Fail(s);
   uint64_t frames = 0, original = 0;
@@ -75,6 +115,7 @@ int RunInfo(const std::string& path, bool json) {
     skeletons.push_back(row);
   }
   j["feature_joints"] = skeletons;
+  if (clips) j["clip_table"] = ClipTable(*db);
   if (json) {
     std::cout << j.dump(2) << "\n";
     return 0;
@@ -108,6 +149,7 @@ int RunInfo(const std::string& path, bool json) {
       p.acc_threshold, p.join_threshold, p.simplify_ratio,
       p.codec.mode == runtime::CodecMode::kPaper ? "paper" : "best", p.codec.cluster_frames,
       p.codec.restart_clusters);
+  if (clips) PrintClipTable(*db, j["clip_table"]);
   return 0;
 }
 
@@ -196,6 +238,15 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
 int Fail(const runtime::Status& s) {
   std::cerr << "error: " << s.message() << "\n";
   return 1;
+}
+
+std::string JoinLabels(const std::vector<runtime::Label>& labels) {
+  std::string out;
+  for (const runtime::Label& l : labels) {
+    if (!out.empty()) out += ' ';
+    out += l.key + "=" + l.value;
+  }
+  return out;
 }
 
 runtime::Status ParseEndEffectors(const std::string& text,
@@ -295,11 +346,17 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
     *exit_code = 0;
   });
 
-  auto info = std::make_shared<std::pair<std::string, bool>>();
+  struct InfoArgs {
+    std::string db;
+    bool json = false, clips = false;
+  };
+  auto info = std::make_shared<InfoArgs>();
   CLI::App* i = app.add_subcommand("info", "Describe a database");
-  i->add_option("db", info->first, "Database file")->required();
-  i->add_flag("--json", info->second, "Print JSON");
-  i->callback([info, exit_code] { *exit_code = RunInfo(info->first, info->second); });
+  i->add_option("db", info->db, "Database file")->required();
+  i->add_flag("--json", info->json, "Print JSON");
+  i->add_flag("--clips", info->clips,
+              "Also one row per clip: group, frames, source and stored bytes, labels");
+  i->callback([info, exit_code] { *exit_code = RunInfo(info->db, info->json, info->clips); });
 
   auto verify = std::make_shared<std::string>();
   CLI::App* v = app.add_subcommand("verify", "Check every checksum and decode every clip");

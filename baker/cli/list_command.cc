@@ -21,15 +21,6 @@ struct ListOptions {
   double resample_fps = 30.0;
 };
 
-std::string JoinLabels(const runtime::Clip& clip) {
-  std::string out;
-  for (const runtime::Label& l : clip.labels) {
-    if (!out.empty()) out += ' ';
-    out += l.key + "=" + l.value;
-  }
-  return out;
-}
-
 int RunList(const ListOptions& o) {
   importers::ImportOptions import_options;
   import_options.gltf.resample_fps = o.resample_fps;
@@ -89,7 +80,7 @@ int RunList(const ListOptions& o) {
           std::printf("%-40s %6d %8d %7d %7.2f %8.3fs  %-6s %s\n", clip.name.c_str(),
                       clip.skeleton.joint_count_excluding_end_sites(), clip.channel_count(),
                       clip.frame_count, clip.fps(), clip.duration(), format,
-                      JoinLabels(clip).c_str());
+                      JoinLabels(clip.labels).c_str());
         }
       }
     }
