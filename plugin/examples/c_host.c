@@ -273,12 +273,15 @@ int main(int argc, char** argv) {
         (unsigned long long)stats.decodes, (unsigned long long)stats.cache_bytes,
         (unsigned long long)stats.feature_bytes);
   printf(
-      "stats: %llu reads (%llu bytes), %llu decodes, %llu cache hits, cache %llu of %llu bytes\n",
+      "stats: %llu reads (%llu bytes), %llu decodes, %llu cache hits, cache %llu of %llu bytes, "
+      "scratch %llu bytes\n",
       (unsigned long long)stats.reads, (unsigned long long)stats.bytes_read,
       (unsigned long long)stats.decodes, (unsigned long long)stats.cache_hits,
-      (unsigned long long)stats.cache_bytes, (unsigned long long)stats.cache_budget);
+      (unsigned long long)stats.cache_bytes, (unsigned long long)stats.cache_budget,
+      (unsigned long long)stats.scratch_bytes);
   CHECK(CALL(api->trim_cache(db, 0)) == MOCAPDB_OK &&
-            CALL(api->get_stats(db, &stats)) == MOCAPDB_OK && stats.cache_bytes == 0,
+            CALL(api->get_stats(db, &stats)) == MOCAPDB_OK && stats.cache_bytes == 0 &&
+            stats.scratch_bytes == 0,
         "trim_cache left %llu bytes", (unsigned long long)stats.cache_bytes);
 
   CHECK(CALL(api->close(db)) == MOCAPDB_OK, "close");

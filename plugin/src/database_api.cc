@@ -124,6 +124,7 @@ mocapdb_status mocapdb_get_stats(const mocapdb_database* database, mocapdb_datab
     out.cache_bytes = s.cache_bytes;
     out.cache_entries = s.cache_entries;
     out.cache_budget = s.cache_budget;
+    out.scratch_bytes = s.scratch_bytes;
     {
       std::lock_guard<std::mutex> lock(database->mutex);
       out.feature_bytes = database->features != nullptr ? database->features->bytes() : 0;

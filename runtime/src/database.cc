@@ -276,7 +276,8 @@ Status Database::CheckBlob(uint32_t clip, CheckedBlob* out) const {
 }
 
 void Database::EvictTo(size_t bytes) const {
-  while (cache_used_ > bytes && !lru_.empty()) {
+  // To 0: every entry, an empty one (a clip without channels) too.
+  while (!lru_.empty() && (cache_used_ > bytes || bytes == 0)) {
     const uint64_t victim = lru_.back();
     lru_.pop_back();
     cache_used_ -= cache_.at(victim).bytes;
@@ -456,8 +457,15 @@ size_t Database::cache_bytes_in_use() const {
 }
 
 void Database::TrimCache(size_t bytes) const {
-  std::lock_guard<std::mutex> lock(cache_mutex_);
-  EvictTo(bytes);
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    EvictTo(bytes);
+  }
+  if (bytes == 0) {
+    std::lock_guard<std::mutex> lock(scratch_mutex_);
+    scratch_pool_.clear();
+    scratch_pool_.shrink_to_fit();
+  }
 }
 
 Database::Stats Database::stats() const {
@@ -469,9 +477,13 @@ Database::Stats Database::stats() const {
   s.cache_hits = cache_hits_.load(std::memory_order_relaxed);
   s.evictions = evictions_.load(std::memory_order_relaxed);
   s.cache_budget = options_.cache_bytes;
-  std::lock_guard<std::mutex> lock(cache_mutex_);
-  s.cache_bytes = cache_used_;
-  s.cache_entries = cache_.size();
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    s.cache_bytes = cache_used_;
+    s.cache_entries = cache_.size();
+  }
+  std::lock_guard<std::mutex> lock(scratch_mutex_);
+  for (const std::vector<uint8_t>& scratch : scratch_pool_) s.scratch_bytes += scratch.capacity();
   return s;
 }
 

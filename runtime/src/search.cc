@@ -590,7 +590,7 @@ Status FeatureStore::Build(const Database& db, FeatureStore* out) {
 }
 
 size_t FeatureStore::bytes() const {
-  size_t n = 0;
+  size_t n = boxes_.size() * sizeof(float);
   for (const auto& c : curves_) n += c.size() * sizeof(float);
   return n;
 }

@@ -236,9 +236,11 @@ TEST(DatabaseSource, StatsCountReadsDecodesHitsAndEvictions) {
   EXPECT_EQ(s.reads, at_open.size() + 2);
   EXPECT_EQ(s.cache_entries, 3u);
   const uint64_t whole_bytes = values->size() * sizeof(float);
+  EXPECT_GT(s.scratch_bytes, 0u);
   db->TrimCache(s.cache_bytes - 1);  // the least recently used goes: the whole clip
   s = db->stats();
   EXPECT_EQ(s.evictions, 1u);
+  EXPECT_GT(s.scratch_bytes, 0u);  // only a trim to 0 frees the scratch
   EXPECT_EQ(s.cache_entries, 2u);
   EXPECT_EQ(db->cache_bytes_in_use(), s.cache_bytes);
   ASSERT_TRUE(db->DecodedBlock(clip, 0, &block, &first).ok());  // still there
@@ -254,6 +256,7 @@ TEST(DatabaseSource, StatsCountReadsDecodesHitsAndEvictions) {
   EXPECT_EQ(s.evictions, 4u);
   EXPECT_EQ(s.cache_entries, 0u);
   EXPECT_EQ(s.cache_bytes, 0u);
+  EXPECT_EQ(s.scratch_bytes, 0u);
   EXPECT_EQ(values->size(), c.frame_count * channels);  // what callers hold stays valid
 }
 

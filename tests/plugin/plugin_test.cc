@@ -270,6 +270,7 @@ TEST(PluginApi, StatsAndTrimCache) {
   EXPECT_GT(s.values_decoded, 0u);
   EXPECT_EQ(s.cache_entries, 2u);  // the block and the clip's checked data
   EXPECT_GT(s.cache_bytes, 0u);
+  EXPECT_GT(s.scratch_bytes, 0u);  // the decoder's, kept for the next block
   const uint64_t hits = s.cache_hits;
   ASSERT_EQ(mocapdb_sample_clip(db, 0, 0.0, pose.data(), 64), MOCAPDB_OK);
   ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);
@@ -280,6 +281,7 @@ TEST(PluginApi, StatsAndTrimCache) {
   EXPECT_EQ(s.cache_bytes, 0u);
   EXPECT_EQ(s.cache_entries, 0u);
   EXPECT_EQ(s.evictions, 2u);
+  EXPECT_EQ(s.scratch_bytes, 0u);
   EXPECT_EQ(s.cache_budget, uint64_t{64} << 20);
   ASSERT_EQ(mocapdb_sample_clip(db, 0, 0.0, pose.data(), 64), MOCAPDB_OK);
   ASSERT_EQ(mocapdb_get_stats(db, &s), MOCAPDB_OK);

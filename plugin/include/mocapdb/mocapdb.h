@@ -240,11 +240,14 @@ typedef struct mocapdb_database_stats {
   uint64_t cache_entries;
   uint64_t cache_budget;  /* mocapdb_open_options.cache_bytes */
   uint64_t feature_bytes; /* the matchers' feature curves (built by the first matcher_create) */
+  uint64_t scratch_bytes; /* decoder scratch kept for the next decodes (trim_cache(db, 0) frees
+                             it) */
 } mocapdb_database_stats;
 MOCAPDB_EXPORT mocapdb_status mocapdb_get_stats(const mocapdb_database* database,
                                                 mocapdb_database_stats* stats);
-/* Evicts the least recently used cache entries until at most `max_bytes` are in use (0: all),
- * for memory pressure; the budget stays. What was already returned is not affected. */
+/* Evicts the least recently used cache entries until at most `max_bytes` are in use (0: all,
+ * and the pooled decoder scratch), for memory pressure; the budget stays. What was already
+ * returned is not affected. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_trim_cache(mocapdb_database* database, size_t max_bytes);
 
 /* Search (the three-step query). Results: at most `capacity` hits at `hits`, `*count` written;

@@ -116,7 +116,8 @@ class Database {
   Status VerifySections() const;
   size_t cache_bytes_in_use() const;
   // Evicts the least recently used entries until at most `bytes` are in use; the budget stays.
-  // What an engine calls under memory pressure. Clips held by callers stay alive.
+  // What an engine calls under memory pressure. Clips held by callers stay alive. At 0 the
+  // pooled decoder scratch goes too.
   void TrimCache(size_t bytes) const;
   // Drops every decoded clip from the cache (cold-cache measurements): TrimCache(0).
   void ClearCache() const { TrimCache(0); }
@@ -135,7 +136,8 @@ class Database {
     uint64_t evictions = 0;       // entries the budget or TrimCache pushed out
     uint64_t cache_bytes = 0;     // in use now (decoded values and checked clip data)
     uint64_t cache_entries = 0;
-    uint64_t cache_budget = 0;  // Options::cache_bytes
+    uint64_t cache_budget = 0;   // Options::cache_bytes
+    uint64_t scratch_bytes = 0;  // decoder scratch pooled for the next decodes (not in use)
   };
   Stats stats() const;
 
