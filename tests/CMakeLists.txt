@@ -161,7 +161,7 @@ set_tests_properties(plugin.c_host PROPERTIES FIXTURES_REQUIRED query_db
 add_test(NAME plugin.exports_only_c_interface
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:mocapdb_plugin>
           -P ${CMAKE_CURRENT_SOURCE_DIR}/plugin/check_exports.cmake)
-add_executable(plugin_tests plugin/plugin_test.cc)
+add_executable(plugin_tests plugin/plugin_test.cc plugin/database_api_test.cc)
 target_link_libraries(plugin_tests PRIVATE mocapdb_plugin mocapdb::baker mocapdb_test_support
                       GTest::gtest_main mocapdb_warnings)
 gtest_discover_tests(plugin_tests DISCOVERY_TIMEOUT 60)
