@@ -55,6 +55,18 @@ inline void Overwrite(const std::string& path, const std::string& bytes) {
   std::fclose(f);
 }
 
+// Rewrites the header's hash (over the header before it and the section table).
+inline void FixHeaderHash(std::string* db) {
+  namespace fmt = runtime::dbformat;
+  uint32_t count;
+  std::memcpy(&count, db->data() + 8, 4);
+  const std::string covered =
+      db->substr(0, 24) + db->substr(fmt::kHeaderBytes, count * fmt::kSectionEntryBytes);
+  const uint64_t header =
+      fmt::Hash64({reinterpret_cast<const uint8_t*>(covered.data()), covered.size()});
+  std::memcpy(&(*db)[24], &header, 8);
+}
+
 // Rewrites the hash of the section at table entry `entry`, then the header's hash.
 inline void FixHashes(std::string* db, uint32_t entry) {
   namespace fmt = runtime::dbformat;
@@ -64,13 +76,7 @@ inline void FixHashes(std::string* db, uint32_t entry) {
   std::memcpy(&size, &(*db)[e + 16], 8);
   const uint64_t h = fmt::Hash64({reinterpret_cast<const uint8_t*>(db->data()) + offset, size});
   std::memcpy(&(*db)[e + 24], &h, 8);
-  uint32_t count;
-  std::memcpy(&count, db->data() + 8, 4);
-  const std::string covered =
-      db->substr(0, 24) + db->substr(fmt::kHeaderBytes, count * fmt::kSectionEntryBytes);
-  const uint64_t header =
-      fmt::Hash64({reinterpret_cast<const uint8_t*>(covered.data()), covered.size()});
-  std::memcpy(&(*db)[24], &header, 8);
+  FixHeaderHash(db);
 }
 
 // The section table entry of `tag` in a database's bytes, and where its offset and size are.

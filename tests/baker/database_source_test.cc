@@ -3,6 +3,7 @@
 // reads reported as errors that name the source.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <mutex>
@@ -258,6 +259,52 @@ TEST(DatabaseSource, StatsCountReadsDecodesHitsAndEvictions) {
   EXPECT_EQ(s.cache_bytes, 0u);
   EXPECT_EQ(s.scratch_bytes, 0u);
   EXPECT_EQ(values->size(), c.frame_count * channels);  // what callers hold stays valid
+}
+
+// A source that says it holds far more than it does (an archive entry with a wrong size), with a
+// header that agrees and a table entry naming a 60 GiB section read at open: the open fails when
+// the reads pass the real bytes, having asked for a piece at a time, not for the section.
+TEST(DatabaseSource, AnOverstatedSizeCostsOnlyWhatTheSourceDelivers) {
+  std::string bytes = testing::Bytes(AssetsDatabase());
+  const uint64_t claimed = bytes.size() + (uint64_t{64} << 30);
+  std::memcpy(&bytes[16], &claimed, 8);  // the header's file size
+  const testing::SectionEntry parameters =
+      testing::FindEntry(bytes, runtime::dbformat::kParameters);
+  const uint64_t huge = uint64_t{60} << 30;
+  std::memcpy(&bytes[parameters.at + 16], &huge, 8);
+  testing::FixHeaderHash(&bytes);
+
+  // Records the largest read it was asked for (it goes with the database when the open fails).
+  class Overstated final : public DatabaseSource {
+   public:
+    Overstated(const std::string& bytes, uint64_t claimed, uint64_t* largest)
+        : bytes_(bytes), claimed_(claimed), largest_(largest) {}
+    const std::string& name() const override { return name_; }
+    uint64_t size() const override { return claimed_; }
+    Status Read(uint64_t offset, uint64_t count, uint8_t* out) const override {
+      *largest_ = std::max(*largest_, count);
+      if (offset > bytes_.size() || count > bytes_.size() - offset) {
+        return Status::IoError("overstated: no bytes past " + std::to_string(bytes_.size()));
+      }
+      std::memcpy(out, bytes_.data() + offset, count);
+      return Status::Ok();
+    }
+
+   private:
+    const std::string& bytes_;
+    uint64_t claimed_;
+    uint64_t* largest_;
+    std::string name_ = "overstated";
+  };
+  uint64_t largest = 0;
+  std::unique_ptr<Database> db;
+  const Status s = Database::Open(std::make_unique<Overstated>(bytes, claimed, &largest), {}, &db);
+  EXPECT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), runtime::StatusCode::kIo) << s.message();
+  EXPECT_NE(s.message().find("no bytes past"), std::string::npos) << s.message();
+  EXPECT_EQ(db, nullptr);
+  EXPECT_GT(largest, 0u);
+  EXPECT_LE(largest, uint64_t{16} << 20);  // a piece, however large the section claims to be
 }
 
 // Streaming playback decodes restart blocks: the clip's compressed data is read and checked once,
