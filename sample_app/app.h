@@ -73,7 +73,6 @@ class App {
   const runtime::Clip* query_file_clip() const {
     return query_file_.empty() ? nullptr : &query_file_.front().clip;
   }
-  size_t cache_budget() const { return cache_budget_; }
   void set_cache_budget(size_t bytes) { cache_budget_ = bytes; }
 
  private:

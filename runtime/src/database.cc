@@ -37,14 +37,14 @@ Status Database::ReadAt(uint64_t offset, uint64_t size, std::vector<uint8_t>* ou
   if (offset > file_size_ || size > file_size_ - offset) {
     return Status::Error(path_ + ": read past the end of the file (damaged database)");
   }
-  // In pieces, the buffer growing as bytes arrive: sizes are only checked against what the
-  // source says it holds, so a source that overstates it, with a header that agrees, costs what
-  // it actually delivers before its read fails, not the size a damaged table names.
+  // In pieces, the buffer growing as bytes arrive (resize grows it geometrically): sizes are only
+  // checked against what the source says it holds, so a source that overstates it, with a header
+  // that agrees, costs what it actually delivers before its read fails, not the size a damaged
+  // table names.
   constexpr uint64_t kPiece = uint64_t{16} << 20;
   out->clear();
   for (uint64_t done = 0; done < size;) {
     const uint64_t n = std::min(kPiece, size - done);
-    if (out->capacity() < done + n) out->reserve(std::max<size_t>(done + n, 2 * out->capacity()));
     out->resize(done + n);
     reads_.fetch_add(1, std::memory_order_relaxed);
     if (Status s = source_->Read(offset + done, n, out->data() + done); !s.ok()) return s;
