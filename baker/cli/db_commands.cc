@@ -160,12 +160,11 @@ int RunVerify(const std::string& path) {
   size_t bad = 0;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     // A BVH clip's format may need its decimals decoded: one decode checks both.
-    std::shared_ptr<const std::vector<float>> values;
-    std::vector<float> bvh_values;
+    std::vector<float> values;
     importers::BvhFormat format;
     const runtime::Status s = db->clips()[i].format_template != UINT32_MAX
-                                  ? baker::ReadBvhFormat(*db, i, &format, &bvh_values)
-                                  : db->DecodedClip(i, &values);
+                                  ? baker::ReadBvhFormat(*db, i, &format, &values)
+                                  : db->DecodeUncached(i, &values);
     if (!s.ok()) {
       std::cerr << "error: " << s.message() << "\n";
       ++bad;
@@ -209,9 +208,8 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
     if (!only.empty() && c.name != only) continue;
     std::vector<float> values;
     if (c.source_format != 0) {
-      std::shared_ptr<const std::vector<float>> decoded;
-      if (runtime::Status s = db->DecodedClip(i, &decoded); !s.ok()) return Fail(s);
-      gltf_files[c.source_path].push_back(ClipFromDatabase(*db, i, *decoded));
+      if (runtime::Status s = db->DecodeUncached(i, &values); !s.ok()) return Fail(s);
+      gltf_files[c.source_path].push_back(ClipFromDatabase(*db, i, std::move(values)));
       continue;
     }
     importers::BvhFormat format;  // one decode gives the values and the carried decimals

@@ -416,24 +416,13 @@ Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhF
     return s.Prefixed(context);
   }
   if (!format->exceptions_in_clip) {
-    if (values == nullptr) return Status::Ok();
-    std::shared_ptr<const std::vector<float>> decoded;
-    if (Status s = db.DecodedClip(clip, &decoded); !s.ok()) return s;
-    *values = *decoded;
-    return Status::Ok();
+    return values == nullptr ? Status::Ok() : db.DecodeUncached(clip, values);
   }
-  std::vector<uint8_t> blob;
   std::vector<float> own;
-  std::vector<float>& decoded = values != nullptr ? *values : own;
   std::vector<runtime::ValueDecimal> decimals;
-  if (Status s = db.ReadClipBlob(clip, &blob); !s.ok()) return s;
-  if (Status s = runtime::DecodeClipDecimals(blob, &decoded, &decimals); !s.ok()) {
-    return s.Prefixed(context);
-  }
-  // The clip table's frame count and skeleton are what the values are written against (the
-  // cache's decodes check the same).
-  if (decoded.size() != size_t{c.frame_count} * db.skeletons()[c.skeleton].channel_count()) {
-    return Status::Error(db.name() + ": " + context + ": data does not fit its skeleton");
+  if (Status s = db.DecodeUncached(clip, values != nullptr ? values : &own, false, &decimals);
+      !s.ok()) {
+    return s;
   }
   if (Status s = importers::RestoreCarriedExceptions(decimals, format); !s.ok()) {
     return s.Prefixed(context);

@@ -365,23 +365,37 @@ Status Database::DecodeWhole(uint32_t clip, bool lead_only,
   } else if (Status s = CheckBlob(clip, &read); !s.ok()) {
     return s;
   }
-  return DecodeAndCache(clip, key, blob->bytes, blob->info, 0, blob->info.frame_count, lead_only,
-                        values);
+  return DecodeAndCache(clip, key, *blob, 0, blob->info.frame_count, lead_only, values);
 }
 
-Status Database::DecodeAndCache(uint32_t clip, uint64_t key, std::span<const uint8_t> blob,
-                                const CodecInfo& info, uint32_t first, uint32_t count,
-                                bool lead_only,
+Status Database::DecodeUncached(uint32_t clip, std::vector<float>* values, bool lead_only,
+                                std::vector<ValueDecimal>* decimals) const {
+  CheckedBlob blob;
+  if (Status s = CheckBlob(clip, &blob); !s.ok()) return s;
+  if (decimals == nullptr) {
+    values->assign(size_t{blob.info.frame_count} * blob.info.channel_count, 0.0f);
+    return DecodeFrames(clip, blob, 0, blob.info.frame_count, lead_only, *values);
+  }
+  if (Status s = DecodeClipDecimals(blob.bytes, values, decimals); !s.ok()) {
+    return s.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
+  }
+  return Status::Ok();
+}
+
+Status Database::DecodeFrames(uint32_t clip, const CheckedBlob& blob, uint32_t first,
+                              uint32_t count, bool lead_only, std::span<float> out) const {
+  std::vector<uint8_t> scratch = TakeScratch(blob.info.scratch_bytes);
+  const Status decode = DecodeFramesJob{blob.bytes, first, count, out, scratch, lead_only}.Run();
+  ReturnScratch(std::move(scratch));
+  return decode.ok() ? decode : decode.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
+}
+
+Status Database::DecodeAndCache(uint32_t clip, uint64_t key, const CheckedBlob& blob,
+                                uint32_t first, uint32_t count, bool lead_only,
                                 std::shared_ptr<const std::vector<float>>* values) const {
   // Zeros where lead_only leaves channels out.
-  auto decoded = std::make_shared<std::vector<float>>(size_t{count} * info.channel_count);
-  std::vector<uint8_t> scratch = TakeScratch(info.scratch_bytes);
-  const DecodeFramesJob job{blob, first, count, *decoded, scratch, lead_only};
-  const Status decode = job.Run();
-  ReturnScratch(std::move(scratch));
-  if (!decode.ok()) {
-    return decode.Prefixed(path_ + ": clip '" + clips_[clip].name + "'");
-  }
+  auto decoded = std::make_shared<std::vector<float>>(size_t{count} * blob.info.channel_count);
+  if (Status s = DecodeFrames(clip, blob, first, count, lead_only, *decoded); !s.ok()) return s;
   decodes_.fetch_add(1, std::memory_order_relaxed);
   values_decoded_.fetch_add(decoded->size(), std::memory_order_relaxed);
   const size_t bytes = decoded->size() * sizeof(float);
@@ -415,7 +429,7 @@ Status Database::DecodedBlock(uint32_t clip, uint32_t frame,
                          "': restart interval differs from the database's");
   }
   const uint32_t count = std::min(block_frames, info.frame_count - *first_frame);
-  return DecodeAndCache(clip, key, blob->bytes, info, *first_frame, count, false, values);
+  return DecodeAndCache(clip, key, *blob, *first_frame, count, false, values);
 }
 
 Status Database::ReadFormatRecord(uint32_t clip, std::string* header_template,

@@ -131,12 +131,8 @@ Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* 
 Status DecodedStore::Load(const Database& db, DecodedStore* out) {
   out->values_.clear();
   out->values_.resize(db.clips().size());
-  std::vector<uint8_t> blob;
   for (uint32_t c = 0; c < db.clips().size(); ++c) {
-    if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;
-    if (Status s = DecodeClipValues(blob, &out->values_[c], nullptr); !s.ok()) {
-      return s.Prefixed(db.clips()[c].name);
-    }
+    if (Status s = db.DecodeUncached(c, &out->values_[c]); !s.ok()) return s;
   }
   return Status::Ok();
 }
@@ -567,15 +563,11 @@ Status FeatureStore::Build(const Database& db, FeatureStore* out) {
   out->period_ = ReferenceFrameTime(db);
   out->curves_.assign(db.clips().size(), {});
   out->boxes_.assign(db.clips().size() * 2 * kFeatureDims, 0.0f);
-  std::vector<uint8_t> blob;
   std::vector<float> values;
   std::vector<FeatureLanes> scratch;
   for (uint32_t c = 0; c < db.clips().size(); ++c) {
     const DatabaseClip& clip = db.clips()[c];
-    if (Status s = db.ReadClipBlob(c, &blob); !s.ok()) return s;
-    if (Status s = DecodeClipValues(blob, &values, nullptr, /*lead_only=*/true); !s.ok()) {
-      return s.Prefixed(clip.name);
-    }
+    if (Status s = db.DecodeUncached(c, &values, /*lead_only=*/true); !s.ok()) return s;
     const Skeleton& skeleton = db.skeletons()[clip.skeleton];
     scratch.resize(size_t(skeleton.joint_count()));
     if (Status s = SampledFeatures(skeleton, db.feature_joints()[clip.skeleton], values,

@@ -188,5 +188,54 @@ TEST_F(DamagedDatabase, EveryTruncation) {
   EXPECT_EQ(wrong, 0u);
 }
 
+// A clip table pointing a clip at another clip's data, its checksums fixed up (what a buggy
+// writer or a bad merge of databases would leave): the data passes its own hash, so only the
+// check against the clip's frames and skeleton catches it, and every path that decodes a clip
+// must make that check, not only the cache's.
+TEST(DamagedClipTable, AnotherClipsDataIsRefusedByEveryDecode) {
+  namespace fmt = runtime::dbformat;
+  const std::string path = Temp("swapped_data.mocapdb");
+  BakeStats stats;
+  ASSERT_TRUE(Bake({testing::Assets("bvh/walk_001.bvh"), testing::Assets("bvh/run_002.bvh")}, path,
+                   {}, &stats)
+                  .ok());
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(path, {}, &db).ok());
+  ASSERT_EQ(db->clips().size(), 2u);
+  ASSERT_NE(db->clips()[0].frame_count, db->clips()[1].frame_count);
+  // Each clip's entry holds its data's offset, size and hash, in that order: found by the hash.
+  std::string file = testing::Bytes(path);
+  const testing::SectionEntry table = testing::FindEntry(file, fmt::kClips);
+  const std::string section = file.substr(table.offset, table.size);
+  size_t at[2];
+  for (int c = 0; c < 2; ++c) {
+    const std::string hash(reinterpret_cast<const char*>(&db->clips()[c].data_hash), 8);
+    ASSERT_NE(section.find(hash), std::string::npos);
+    at[c] = table.offset + section.find(hash) - 16;
+  }
+  const std::string entry0 = file.substr(at[0], 24);
+  file.replace(at[0], 24, file.substr(at[1], 24));
+  file.replace(at[1], 24, entry0);
+  testing::FixHashes(&file, table.entry);
+  testing::Overwrite(path, file);
+  ASSERT_TRUE(Database::Open(path, {}, &db).ok());  // every section is consistent in itself
+
+  const auto refused = [](const Status& s) {
+    return !s.ok() &&
+           s.message().find("clip 'walk_001': data does not fit its skeleton") != std::string::npos;
+  };
+  std::shared_ptr<const std::vector<float>> cached;
+  EXPECT_TRUE(refused(db->DecodedClip(0, &cached)));
+  EXPECT_TRUE(refused(db->DecodedFeatureChannels(0, &cached)));
+  std::vector<float> values;
+  EXPECT_TRUE(refused(db->DecodeUncached(0, &values)));
+  importers::BvhFormat format;
+  EXPECT_TRUE(refused(ReadBvhFormat(*db, 0, &format, &values)));
+  runtime::FeatureStore features;
+  EXPECT_TRUE(refused(runtime::FeatureStore::Build(*db, &features)));
+  runtime::DecodedStore decoded;
+  EXPECT_TRUE(refused(runtime::DecodedStore::Load(*db, &decoded)));
+}
+
 }  // namespace
 }  // namespace mocapdb::baker

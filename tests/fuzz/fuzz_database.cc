@@ -1,15 +1,20 @@
 // libFuzzer target: the database reader. The input is a database file whose header and section
 // checksums (and file size field) are fixed up first, so the parsers of every section are
-// reached; then open, verify, decode every clip and search: errors or results, never a crash,
-// hang or unbounded memory. (Clip data and format records keep their own hashes: damage there is
-// the damage sweep's part, tests/baker/damage_test.cc.)
+// reached; then open, verify, decode every clip, write its BVH back, sample it, search it and
+// match against it as a game would: errors or results, never a crash, hang or unbounded memory.
+// (Clip data and format records keep their own hashes: damage there is the damage sweep's part,
+// tests/baker/damage_test.cc.)
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <string>
 #include <vector>
 
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/bvh.h"
 #include "mocapdb/runtime/database_format.h"
+#include "mocapdb/runtime/matcher.h"
+#include "mocapdb/runtime/sampling.h"
 #include "mocapdb/runtime/search.h"
 
 namespace {
@@ -56,11 +61,28 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     (void)db->VerifySections();
     const uint32_t clips = std::min<uint32_t>(uint32_t(db->clips().size()), 16);
     for (uint32_t c = 0; c < clips; ++c) {
+      const DatabaseClip& clip = db->clips()[c];
       std::shared_ptr<const std::vector<float>> values;
       (void)db->DecodedClip(c, &values);
-      std::string tpl;
-      std::vector<uint8_t> record;
-      (void)db->ReadFormatRecord(c, &tpl, &record);
+      // The BVH re-export, as `mocapdb extract` does it (the header template is fuzzed).
+      mocapdb::importers::BvhFormat format;
+      std::vector<float> bvh_values;
+      if (mocapdb::baker::ReadBvhFormat(*db, c, &format, &bvh_values).ok()) {
+        Clip out;
+        out.name = clip.name;
+        out.skeleton = db->skeletons()[clip.skeleton];
+        out.frame_time = clip.frame_time;
+        out.frame_count = int32_t(clip.frame_count);
+        out.values = std::move(bvh_values);
+        std::string text;
+        (void)mocapdb::importers::WriteBvh(out, format, &text);
+      }
+      // Streaming playback at the ends and in the middle (and outside: clamped).
+      std::vector<JointTransform> pose(size_t(db->skeletons()[clip.skeleton].joint_count()));
+      const double seconds = double(clip.frame_count) * clip.frame_time;
+      for (double t : {-1.0, 0.0, 0.5 * seconds, seconds, seconds + 1.0}) {
+        (void)SampleClipJob{db.get(), c, t, pose}.Run();
+      }
     }
     Query query;
     if (clips > 0 && PrepareQuery(*db, 0, {}, &query).ok()) {
@@ -70,6 +92,24 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       SearchOptions options;
       options.top_k = 1;  // a threshold after one hit: the stored bounds of the others are used
       (void)searcher.Search(query, options, &hits, &stats);
+    }
+    // Motion matching: curves held in memory, a matcher fed the first clip's poses.
+    FeatureStore store;
+    if (clips > 0 && FeatureStore::Build(*db, &store).ok()) {
+      MatcherOptions options;
+      options.skeleton = db->clips()[0].skeleton;
+      options.window_seconds = 0.25;
+      Matcher matcher(*db, store, options);
+      if (matcher.Validate().ok()) {
+        std::vector<JointTransform> pose(size_t(db->skeletons()[options.skeleton].joint_count()));
+        const double dt = db->clips()[0].frame_time;
+        for (int i = 0; i < 16; ++i) {
+          if (!SampleClipJob{db.get(), 0, i * dt, pose}.Run().ok()) break;
+          if (!matcher.PushPose(pose, dt).ok()) break;
+        }
+        MatchResult result;
+        (void)matcher.Lookup(&result);
+      }
     }
   }
   return 0;

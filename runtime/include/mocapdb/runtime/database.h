@@ -104,6 +104,13 @@ class Database {
   // already there serves); clips baked without the split decode whole.
   Status DecodedFeatureChannels(uint32_t clip,
                                 std::shared_ptr<const std::vector<float>>* values) const;
+  // The clip decoded into the caller's `values` (frame-major), checked as DecodedClip checks it,
+  // outside the cache: what one pass over every clip (a FeatureStore, a DecodedStore, a tool)
+  // uses, so it leaves the cache alone. lead_only as DecodedFeatureChannels. With `decimals`,
+  // whole clips only: the decimals the clip carries too (DecodeClipDecimals; what re-exporting a
+  // BVH clip byte for byte needs).
+  Status DecodeUncached(uint32_t clip, std::vector<float>* values, bool lead_only = false,
+                        std::vector<ValueDecimal>* decimals = nullptr) const;
   // The restart block holding `frame`, decoded alone (about one restart interval of work),
   // through the same cache: its frames from *first_frame on. What streaming playback uses.
   Status DecodedBlock(uint32_t clip, uint32_t frame,
@@ -168,9 +175,12 @@ class Database {
   Status ReadCheckedBlob(uint32_t clip, std::shared_ptr<const CheckedBlob>* out) const;
   Status DecodeWhole(uint32_t clip, bool lead_only,
                      std::shared_ptr<const std::vector<float>>* values) const;
-  // Decodes frames [first, first + count) of a checked blob and caches them under `key`.
-  Status DecodeAndCache(uint32_t clip, uint64_t key, std::span<const uint8_t> blob,
-                        const CodecInfo& info, uint32_t first, uint32_t count, bool lead_only,
+  // Decodes frames [first, first + count) of a checked blob into `out`, with pooled scratch.
+  Status DecodeFrames(uint32_t clip, const CheckedBlob& blob, uint32_t first, uint32_t count,
+                      bool lead_only, std::span<float> out) const;
+  // The same into a new buffer, cached under `key`.
+  Status DecodeAndCache(uint32_t clip, uint64_t key, const CheckedBlob& blob, uint32_t first,
+                        uint32_t count, bool lead_only,
                         std::shared_ptr<const std::vector<float>>* values) const;
   // Decoder scratch, pooled: a scratch keeps the channel table it parsed last (DecodeFramesJob),
   // so the blocks of a clip being streamed skip the table and, once warm, allocate no scratch.
