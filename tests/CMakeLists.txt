@@ -120,6 +120,11 @@ add_test(NAME cli.bake_skip_failed COMMAND mocapdb bake --skip-failed
   ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh)
 set_tests_properties(cli.bake_skip_failed PROPERTIES
   PASS_REGULAR_EXPRESSION "skipped 1 of 2 files")
+add_test(NAME cli.bake_json COMMAND mocapdb bake --json --skip-failed
+  ${CMAKE_CURRENT_BINARY_DIR}/cli_json.mocapdb ${PROJECT_SOURCE_DIR}/assets/bvh/walk_001.bvh
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh)
+set_tests_properties(cli.bake_json PROPERTIES PASS_REGULAR_EXPRESSION
+  "\"clips\": 1,.*\"files_skipped\": 1,.*\"section_bytes\": {[ \n]*\"compressed\": [1-9][0-9]*,.*\"skipped\": \\[[ \n]*\"[^\"]*truncated\\.bvh:12: file ends")
 add_test(NAME cli.info_json COMMAND mocapdb info ${DB} --json)
 set_tests_properties(cli.info_json PROPERTIES FIXTURES_REQUIRED cli_db
   PASS_REGULAR_EXPRESSION "\"clips\": 24")

@@ -153,6 +153,33 @@ int RunInfo(const std::string& path, bool json, bool clips) {
   return 0;
 }
 
+// What a build pipeline logs or checks after a bake (ACL-style statistics, for tools).
+nlohmann::json BakeJson(const std::string& out, const BakeStats& stats) {
+  return {{"database", out},
+          {"files", stats.files},
+          {"files_skipped", stats.skipped.size()},
+          {"skipped", stats.skipped},  // "file: why"
+          {"files_rebaked", stats.files_rebaked},
+          {"clips", stats.clips},
+          {"groups", stats.groups},
+          {"frames", stats.frames},
+          {"original_bytes", stats.original_bytes},
+          {"file_bytes", stats.file_bytes},
+          {"ratio",
+           stats.original_bytes ? double(stats.file_bytes) / double(stats.original_bytes) : 0.0},
+          {"section_bytes",
+           {{"compressed", stats.compressed_bytes},
+            {"format_records", stats.format_bytes},
+            {"index", stats.index_bytes},
+            {"feature_bounds", stats.bound_bytes}}},
+          // index and compress summed over the worker threads; total is wall time
+          {"seconds",
+           {{"index", stats.index_seconds},
+            {"cluster", stats.cluster_seconds},
+            {"compress", stats.compress_seconds},
+            {"total", stats.total_seconds}}}};
+}
+
 int RunVerify(const std::string& path) {
   std::unique_ptr<runtime::Database> db;
   if (runtime::Status s = runtime::Database::Open(path, {0}, &db); !s.ok()) return Fail(s);
@@ -285,6 +312,7 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
     std::string out;
     std::vector<std::string> inputs;
     std::string end_effectors, up_axis;
+    bool json = false;
     BakeOptions options;
   };
   auto bake = std::make_shared<BakeArgs>();
@@ -304,6 +332,8 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_option("--up-axis", bake->up_axis,
                 "The world's up axis of the motion: auto (default: from the motion, per skeleton), "
                 "+y, +z, -z, ...");
+  b->add_flag("--json", bake->json,
+              "Print the bake's statistics as JSON (sizes by section, times, skipped files)");
   b->callback([bake, exit_code] {
     BakeStats stats;
     BakeOptions options = bake->options;
@@ -332,6 +362,11 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
     for (const std::string& why : stats.skipped) std::fprintf(stderr, "skipped: %s\n", why.c_str());
     if (!stats.skipped.empty()) {
       std::fprintf(stderr, "skipped %zu of %zu files\n", stats.skipped.size(), stats.files);
+    }
+    if (bake->json) {
+      std::printf("%s\n", BakeJson(bake->out, stats).dump(2).c_str());
+      *exit_code = 0;
+      return;
     }
     std::printf(
         "%s: %zu clips from %zu files in %zu groups, %llu -> %llu bytes (%.2f%%) in %.2f s\n",
