@@ -303,7 +303,11 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   stats->cluster_seconds = Seconds(t_cluster);
 
   // Sections.
-  fmt::ByteWriter params, skel, clip_table, low, high, tpl, records, data;
+  // The clips' data is not copied into a section: each blob is written where it lies, and the
+  // section's hash taken as they are laid out (a library's database is not held twice).
+  fmt::ByteWriter params, skel, clip_table, low, high, tpl, records;
+  fmt::Hash64Stream data_hash;
+  uint64_t data_size = 0;
   fmt::WriteParameters(params, options.parameters);
   skel.Put<uint32_t>(static_cast<uint32_t>(skeletons.size()));
   for (size_t i = 0; i < skeletons.size(); ++i) {
@@ -316,10 +320,11 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   for (size_t i = 0; i < clips.size(); ++i) {
     BakedClip& c = clips[i];
     c.info.group = clustering.group_of[i];
-    c.info.data_offset = data.bytes().size();
+    c.info.data_offset = data_size;
     c.info.data_size = c.blob.size();
     c.info.data_hash = fmt::Hash64(c.blob);
-    data.PutBytes(c.blob);
+    data_hash.Update(c.blob);
+    data_size += c.blob.size();
     if (c.has_record) {
       c.info.record_offset = records.bytes().size();
       c.info.record_size = c.record.record.size();
@@ -342,10 +347,11 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     bounds.Put<uint32_t>(static_cast<uint32_t>(clips.size()));
     std::vector<float> curve;
     std::vector<uint8_t> boxes;
-    for (const BakedClip& c : clips) {
+    for (BakedClip& c : clips) {
       // A clip too far from the reference rate gets no boxes: searches decode it.
       if (!runtime::ResampleCurve(c.features, c.info.frame_time, period, &curve).ok())
         curve.clear();
+      c.features = {};  // needed no more
       boxes.clear();
       runtime::EncodeFeatureBoxes(curve, runtime::kBoundSegment, &boxes);
       bounds.Put<uint32_t>(static_cast<uint32_t>(curve.size() / runtime::kFeatureDims));
@@ -356,50 +362,68 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   for (const ClusterGroup& g : clustering.groups) {
     fmt::WriteGroup(high, runtime::DatabaseGroup{g.center, g.members});
   }
-  std::vector<std::pair<uint32_t, fmt::ByteWriter*>> sections = {
-      {fmt::kParameters, &params},     {fmt::kSkeletons, &skel}, {fmt::kClips, &clip_table},
-      {fmt::kHighIndex, &high},        {fmt::kLowIndex, &low},   {fmt::kTemplates, &tpl},
-      {fmt::kFormatRecords, &records}, {fmt::kData, &data}};
-  if (options.feature_bounds) sections.insert(sections.begin() + 5, {fmt::kFeatureBounds, &bounds});
+  // Each section as the pieces it is written from.
+  struct Section {
+    uint32_t tag;
+    std::vector<std::string_view> pieces;
+    uint64_t size = 0, hash = 0;
+  };
+  const auto view = [](std::span<const uint8_t> b) {
+    return std::string_view(reinterpret_cast<const char*>(b.data()), b.size());
+  };
+  const auto from_writer = [&view](uint32_t tag, const fmt::ByteWriter& w) {
+    return Section{tag, {view(w.bytes())}, w.bytes().size(), fmt::Hash64(w.bytes())};
+  };
+  Section data{fmt::kData, {}, data_size, data_hash.Digest()};
+  for (const BakedClip& c : clips) data.pieces.push_back(view(c.blob));
+  std::vector<Section> sections = {
+      from_writer(fmt::kParameters, params),     from_writer(fmt::kSkeletons, skel),
+      from_writer(fmt::kClips, clip_table),      from_writer(fmt::kHighIndex, high),
+      from_writer(fmt::kLowIndex, low),          from_writer(fmt::kTemplates, tpl),
+      from_writer(fmt::kFormatRecords, records), std::move(data)};
+  if (options.feature_bounds) {
+    sections.insert(sections.begin() + 5, from_writer(fmt::kFeatureBounds, bounds));
+  }
   const uint32_t count = static_cast<uint32_t>(sections.size());
   fmt::ByteWriter table;
   uint64_t offset = fmt::kHeaderBytes + uint64_t{count} * fmt::kSectionEntryBytes;
-  for (const auto& [tag, w] : sections) {
+  for (const Section& sec : sections) {
     offset = (offset + 7) & ~uint64_t{7};
-    table.Put<uint32_t>(tag);
+    table.Put<uint32_t>(sec.tag);
     table.Put<uint32_t>(0);
     table.Put<uint64_t>(offset);
-    table.Put<uint64_t>(w->bytes().size());
-    table.Put<uint64_t>(fmt::Hash64(w->bytes()));
-    offset += w->bytes().size();
+    table.Put<uint64_t>(sec.size);
+    table.Put<uint64_t>(sec.hash);
+    offset += sec.size;
   }
-  fmt::ByteWriter file;
-  file.Put<uint32_t>(fmt::kMagic);
-  file.Put<uint16_t>(fmt::kVersion);
-  file.Put<uint16_t>(0);  // feature flags: none defined
-  file.Put<uint32_t>(count);
-  file.Put<uint32_t>(0);
-  file.Put<uint64_t>(offset);
-  std::vector<uint8_t> covered = file.bytes();  // the header so far, then the section table
+  fmt::ByteWriter header;
+  header.Put<uint32_t>(fmt::kMagic);
+  header.Put<uint16_t>(fmt::kVersion);
+  header.Put<uint16_t>(0);  // feature flags: none defined
+  header.Put<uint32_t>(count);
+  header.Put<uint32_t>(0);
+  header.Put<uint64_t>(offset);
+  std::vector<uint8_t> covered = header.bytes();  // the header so far, then the section table
   covered.insert(covered.end(), table.bytes().begin(), table.bytes().end());
-  file.Put<uint64_t>(fmt::Hash64(covered));
-  file.PutBytes(table.bytes());
-  for (const auto& [tag, w] : sections) {
-    file.bytes().resize((file.bytes().size() + 7) & ~size_t{7}, 0);
-    file.PutBytes(w->bytes());
+  header.Put<uint64_t>(fmt::Hash64(covered));
+  header.PutBytes(table.bytes());
+  static constexpr char kZeros[8] = {};
+  std::vector<std::string_view> pieces = {view(header.bytes())};
+  uint64_t at = header.bytes().size();
+  for (const Section& sec : sections) {
+    const uint64_t padding = ((at + 7) & ~uint64_t{7}) - at;
+    pieces.emplace_back(kZeros, padding);
+    pieces.insert(pieces.end(), sec.pieces.begin(), sec.pieces.end());
+    at += padding + sec.size;
   }
-  if (Status s = importers::WriteFileAtomic(
-          out_path, {reinterpret_cast<const char*>(file.bytes().data()), file.bytes().size()});
-      !s.ok()) {
-    return s;
-  }
+  if (Status s = importers::WriteFileAtomic(out_path, pieces); !s.ok()) return s;
   stats->files = files.size();
   stats->clips = clips.size();
   stats->groups = clustering.groups.size();
-  stats->file_bytes = file.bytes().size();
+  stats->file_bytes = offset;
   stats->bound_bytes = bounds.bytes().size();
   stats->index_bytes = low.bytes().size() + high.bytes().size();
-  stats->compressed_bytes = data.bytes().size();
+  stats->compressed_bytes = data_size;
   stats->format_bytes = tpl.bytes().size() + records.bytes().size();
   stats->total_seconds = Seconds(t_start);
   return Status::Ok();

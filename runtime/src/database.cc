@@ -412,8 +412,7 @@ Status Database::DecodedBlock(uint32_t clip, uint32_t frame,
                          std::to_string(frame));
   }
   // Restart blocks have the same length in every clip of a database.
-  const uint32_t block_frames =
-      uint32_t(std::max(1, parameters_.codec.cluster_frames * parameters_.codec.restart_clusters));
+  const uint32_t block_frames = parameters_.codec.block_frames();  // checked at open
   const uint32_t block = frame / block_frames;
   *first_frame = block * block_frames;
   const uint64_t key = (uint64_t{block} + 1) << 32 | clip;

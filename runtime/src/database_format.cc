@@ -23,7 +23,8 @@ bool ReadParameters(ByteReader& r, DatabaseParameters* p) {
   // Thresholds and the ratio are fractions; anything else (NaN included) is damage.
   const auto fraction = [](double v) { return v >= 0.0 && v <= 1.0; };
   return r.ok() && fraction(p->acc_threshold) && fraction(p->join_threshold) &&
-         fraction(p->simplify_ratio) && uint8_t(p->codec.mode) <= uint8_t(CodecMode::kPaper);
+         fraction(p->simplify_ratio) && uint8_t(p->codec.mode) <= uint8_t(CodecMode::kPaper) &&
+         p->codec.sizes_valid();
 }
 
 void WriteSkeleton(ByteWriter& w, const Skeleton& s) {

@@ -32,6 +32,28 @@ using testing::Temp;
 
 // docs/limits.md: a string the reader would refuse (over kMaxStringBytes) is refused by the bake,
 // naming the file, and nothing is written; one at the limit bakes and reads back.
+// The baker hashes the clip data section as it lays the clips out, never joined: the hash of
+// the pieces must be the section's Hash64, wherever they split (XXH3 works in 64-byte stripes
+// and 1 KiB blocks, so lengths and cuts cross both).
+TEST(DatabaseFormat, Hash64OfPiecesIsHash64OfTheWhole) {
+  namespace fmt = runtime::dbformat;
+  std::vector<uint8_t> bytes(5000);
+  uint32_t x = 12345;
+  for (uint8_t& b : bytes) b = uint8_t((x = x * 1664525u + 1013904223u) >> 24);
+  for (size_t length :
+       {size_t{0}, size_t{1}, size_t{63}, size_t{240}, size_t{1025}, size_t{5000}}) {
+    const std::span<const uint8_t> whole = std::span(bytes).first(length);
+    for (size_t step : {size_t{1}, size_t{7}, size_t{64}, size_t{333}, size_t{4096}}) {
+      fmt::Hash64Stream stream;
+      for (size_t at = 0; at < length; at += step) {
+        stream.Update(whole.subspan(at, std::min(step, length - at)));
+      }
+      stream.Update({});
+      EXPECT_EQ(stream.Digest(), fmt::Hash64(whole)) << length << " in pieces of " << step;
+    }
+  }
+}
+
 TEST(DatabaseLimits, StringsAtAndPastTheLimit) {
   const std::string dir = Temp("long_label");
   std::filesystem::create_directories(dir);
@@ -149,6 +171,45 @@ TEST(DatabaseLimits, ParametersAreFractions) {
     const runtime::Status s =
         Bake({testing::Assets("bvh/kick_001.bvh")}, Temp("p.mocapdb"), options, &stats);
     EXPECT_NE(s.message().find("must be in [0, 1]"), std::string::npos) << s.message();
+  }
+}
+
+// The codec sizes a database's restart blocks are computed from: a product past the blob's
+// 16-bit block field (or past int, where it used to overflow) or a zero size is damage.
+TEST(DatabaseLimits, CodecSizesAreCheckedAtOpen) {
+  namespace fmt = runtime::dbformat;
+  const std::string path = Temp("codec_sizes.mocapdb");
+  BakeStats stats;
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
+  const std::string good = Bytes(path);
+  const SectionEntry parm = FindEntry(good, fmt::kParameters);
+  const size_t sizes = parm.offset + 3 * 8 + 1;  // after three doubles and the mode
+  uint16_t stored[2];
+  std::memcpy(stored, &good[sizes], 4);
+  ASSERT_EQ(stored[0], 10);
+  ASSERT_EQ(stored[1], 2);
+  const std::pair<uint16_t, uint16_t> cases[] = {
+      {65535, 65535}, {256, 256}, {0, 2}, {10, 0}, {4, 4}};
+  for (const auto& [cluster, restart] : cases) {
+    std::string file = good;
+    std::memcpy(&file[sizes], &cluster, 2);
+    std::memcpy(&file[sizes + 2], &restart, 2);
+    FixHashes(&file, parm.entry);
+    const std::string edited = Temp("codec_sizes_edited.mocapdb");
+    Overwrite(edited, file);
+    std::unique_ptr<Database> db;
+    const runtime::Status s = Database::Open(edited, {}, &db);
+    if (cluster * restart > 0 && cluster * restart < 65536) {
+      // Valid sizes that are not the clips': the open succeeds, streaming refuses the clip.
+      ASSERT_TRUE(s.ok()) << s.message();
+      std::shared_ptr<const std::vector<float>> block;
+      uint32_t first = 0;
+      EXPECT_NE(db->DecodedBlock(0, 0, &block, &first).message().find("restart interval differs"),
+                std::string::npos);
+    } else {
+      EXPECT_NE(s.message().find("bad parameters section"), std::string::npos)
+          << cluster << " x " << restart << ": " << s.message();
+    }
   }
 }
 

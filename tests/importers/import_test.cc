@@ -110,6 +110,12 @@ TEST(FileIo, AtomicWriteReplacesAndLeavesNoTemporary) {
   EXPECT_FALSE(ReadFile(path, 3, &back).ok());  // over the size limit
   EXPECT_FALSE(WriteFileAtomic(dir + "/no/such/dir/f.txt", "x").ok());
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), {}), 1);
+  // In pieces (empty ones too), in order, as one file.
+  const std::string_view pieces[] = {"a database ", "", "in ", "pieces"};
+  ASSERT_TRUE(WriteFileAtomic(path, pieces).ok());
+  ASSERT_TRUE(ReadFile(path, 1 << 20, &back).ok());
+  EXPECT_EQ(back, "a database in pieces");
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), {}), 1);
 }
 
 }  // namespace

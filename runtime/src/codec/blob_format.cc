@@ -18,6 +18,18 @@ uint64_t BlobHash(std::span<const uint8_t> bytes) {
 // The database's checksums use the same hash (defined here, beside the header-only include).
 namespace mocapdb::runtime::dbformat {
 uint64_t Hash64(std::span<const uint8_t> bytes) { return XXH3_64bits(bytes.data(), bytes.size()); }
+
+struct Hash64Stream::State {
+  XXH3_state_t xxh;
+};
+Hash64Stream::Hash64Stream() : state_(std::make_unique<State>()) {
+  XXH3_64bits_reset(&state_->xxh);
+}
+Hash64Stream::~Hash64Stream() = default;
+void Hash64Stream::Update(std::span<const uint8_t> bytes) {
+  XXH3_64bits_update(&state_->xxh, bytes.data(), bytes.size());
+}
+uint64_t Hash64Stream::Digest() const { return XXH3_64bits_digest(&state_->xxh); }
 }  // namespace mocapdb::runtime::dbformat
 
 namespace mocapdb::runtime::codec {

@@ -488,8 +488,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
     return Status::Error("codec: " + std::to_string(values.size()) + " values for " +
                          std::to_string(frame_count) + " x " + std::to_string(channels));
   }
-  if (options.cluster_frames < 1 || options.restart_clusters < 1 ||
-      options.cluster_frames * options.restart_clusters > 65535) {
+  if (!options.sizes_valid()) {
     return Status::Error(
         "codec: cluster and restart sizes must be positive, blocks < 65536 frames");
   }
@@ -523,7 +522,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
   e.channels = static_cast<uint32_t>(channels);
   e.links = &links;
   e.options = options;
-  e.block_frames = static_cast<uint32_t>(options.cluster_frames * options.restart_clusters);
+  e.block_frames = options.block_frames();
   std::copy(std::begin(kPaperAlphas), std::end(kPaperAlphas), e.alphas);
   e.headers.resize(channels);
   e.index.assign(values.size(), 0);

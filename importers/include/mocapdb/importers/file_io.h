@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -17,6 +18,9 @@ runtime::Status ReadFile(const std::string& path, uint64_t max_bytes, std::strin
 // one, even if the process is killed; a failed write removes its temporary file. A killed
 // writer's temporary file is removed by the next write to the same path.
 runtime::Status WriteFileAtomic(const std::string& path, std::string_view bytes);
+// The same for a file given as pieces in order (a database's sections and each clip's data):
+// written one after the other, never joined in memory.
+runtime::Status WriteFileAtomic(const std::string& path, std::span<const std::string_view> pieces);
 
 // Removes "<path>.tmp-<pid>" files left by writers that no longer run (killed mid-write). Files
 // of live processes are kept (a pid reused since is taken for alive: the file then waits for a

@@ -33,6 +33,15 @@ struct CodecOptions {
   bool time_predictors = true;     // previous value and linear extrapolation
   bool parent_predictors = true;   // alpha * parent delta (APP) and its combination with time
   bool sibling_predictors = true;  // alpha * delta of the joint's previous channel
+
+  // Both sizes positive and a restart block under 65536 frames (the blob's 16-bit field), for
+  // any ints (the product taken without overflow): what the encoder and a database's
+  // parameters must satisfy.
+  bool sizes_valid() const {
+    return cluster_frames >= 1 && restart_clusters >= 1 &&
+           int64_t{cluster_frames} * restart_clusters <= 65535;
+  }
+  uint32_t block_frames() const { return uint32_t(cluster_frames) * uint32_t(restart_clusters); }
 };
 
 // What a blob holds, read from its header after its hash is checked.

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -40,6 +41,20 @@ constexpr uint32_t kData = Tag("DATA");
 constexpr uint32_t kFeatureBounds = Tag("FBND");  // per-clip feature boxes (optional)
 
 uint64_t Hash64(std::span<const uint8_t> bytes);
+// The same hash of bytes given in pieces (a section written from many buffers, never joined).
+class Hash64Stream {
+ public:
+  Hash64Stream();
+  ~Hash64Stream();
+  Hash64Stream(const Hash64Stream&) = delete;
+  Hash64Stream& operator=(const Hash64Stream&) = delete;
+  void Update(std::span<const uint8_t> bytes);
+  uint64_t Digest() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 class ByteWriter {
  public:
@@ -71,6 +86,7 @@ class ByteWriter {
     PutBytes({reinterpret_cast<const uint8_t*>(f.data()), f.size_bytes()});
   }
   std::vector<uint8_t>& bytes() { return bytes_; }
+  const std::vector<uint8_t>& bytes() const { return bytes_; }
 
  private:
   std::vector<uint8_t> bytes_;
