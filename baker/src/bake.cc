@@ -157,6 +157,11 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   if (!fraction(p.acc_threshold) || !fraction(p.join_threshold) || !fraction(p.simplify_ratio)) {
     return Status::Error("bake: AccThr, ClstThr and the simplification ratio must be in [0, 1]");
   }
+  if (!p.codec.sizes_valid()) {
+    return Status::Error(
+        "bake: the codec's cluster and restart sizes must be at least 1, their "
+        "product (a restart block) under 65536 frames");
+  }
   // Files, in input order (each folder sorted), and their labels.
   std::vector<std::string> files;
   std::vector<importers::LabelTable> tables(inputs.size());

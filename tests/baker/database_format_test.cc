@@ -174,12 +174,23 @@ TEST(DatabaseLimits, ParametersAreFractions) {
   }
 }
 
-// The codec sizes a database's restart blocks are computed from: a product past the blob's
-// 16-bit block field (or past int, where it used to overflow) or a zero size is damage.
+// The codec sizes a database's restart blocks are computed from: the bake refuses a zero size
+// or a product past the blob's 16-bit block field (or past int), and the reader takes them for
+// damage (the product used to overflow int in DecodedBlock).
 TEST(DatabaseLimits, CodecSizesAreCheckedAtOpen) {
   namespace fmt = runtime::dbformat;
   const std::string path = Temp("codec_sizes.mocapdb");
   BakeStats stats;
+  for (const auto& [cluster, restart] :
+       {std::pair{0, 2}, {10, -1}, {256, 256}, {1 << 20, 1 << 20}}) {
+    BakeOptions options;
+    options.parameters.codec.cluster_frames = cluster;
+    options.parameters.codec.restart_clusters = restart;
+    EXPECT_NE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, options, &stats)
+                  .message()
+                  .find("cluster and restart sizes must be at least 1"),
+              std::string::npos);
+  }
   ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
   const std::string good = Bytes(path);
   const SectionEntry parm = FindEntry(good, fmt::kParameters);

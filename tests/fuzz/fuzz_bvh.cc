@@ -1,9 +1,13 @@
 // libFuzzer target: the BVH parser. Any input either fails with a message or parses, and what
-// parses re-exports byte for byte (directly and through the database's serialized record).
+// parses re-exports byte for byte: directly, through the database's serialized record, and the
+// way a database gives it back (the values through the codec, the digits beyond the floats
+// carried in the compressed clip, the rest of the format in the record).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "mocapdb/importers/bvh.h"
+#include "mocapdb/runtime/clip_codec.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace mocapdb;  // NOLINT
@@ -21,6 +25,23 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   importers::BvhFormat back;
   if (!importers::DeserializeBvhFormat(record.header_template, record.record, &back).ok() ||
       !(back == format)) {
+    __builtin_trap();
+  }
+
+  // As the baker stores it and `mocapdb extract` writes it back.
+  const std::vector<runtime::ValueDecimal> decimals = importers::BvhExceptionDecimals(format, clip);
+  std::vector<uint8_t> blob;
+  std::vector<uint64_t> carried;
+  if (!runtime::EncodeClip(clip, {}, &blob, nullptr, {}, decimals, &carried).ok()) return 0;
+  importers::DropCarriedExceptions(carried, &format);
+  const importers::SerializedBvhFormat stored = importers::SerializeBvhFormat(format);
+  importers::BvhFormat restored;
+  runtime::Clip decoded = clip;
+  std::vector<runtime::ValueDecimal> from_blob;
+  if (!importers::DeserializeBvhFormat(stored.header_template, stored.record, &restored).ok() ||
+      !runtime::DecodeClipDecimals(blob, &decoded.values, &from_blob).ok() ||
+      !importers::RestoreCarriedExceptions(from_blob, &restored).ok() ||
+      !importers::WriteBvh(decoded, restored, &out).ok() || out != text) {
     __builtin_trap();
   }
   return 0;
