@@ -8,6 +8,7 @@
 
 #include "entropy_coder.h"
 #include "mocapdb/runtime/clip_codec.h"
+#include "mocapdb/runtime/database_format.h"  // its static_assert: little-endian hosts
 #include "number_system.h"
 
 namespace mocapdb::runtime::codec {

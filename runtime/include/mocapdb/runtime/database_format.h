@@ -2,6 +2,7 @@
 // and the baker's writer (docs/database.md has the field tables).
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -12,6 +13,12 @@
 
 #include "mocapdb/runtime/motion_index.h"
 #include "mocapdb/runtime/skeleton.h"
+
+// Databases and compressed clips are read and written by copying native values: little-endian
+// hosts only (every current engine target); a big-endian port needs byte swaps in this file's
+// reader and writer and in the codec's (runtime/src/codec/blob_format.h, entropy_coder.h).
+static_assert(std::endian::native == std::endian::little,
+              "mocapdb's file formats are read and written on little-endian hosts only");
 
 namespace mocapdb::runtime::dbformat {
 
