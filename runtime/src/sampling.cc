@@ -99,6 +99,8 @@ Status PrefetchClip(const Database& db, uint32_t clip, double time, double secon
   if (c.frame_count == 0 || !(c.frame_time > 0) || std::isnan(time) || std::isnan(seconds)) {
     return Status::Ok();
   }
+  const size_t channels = db.skeletons()[c.skeleton].channel_count();
+  if (channels == 0) return Status::Ok();  // frames without values: no block to hold
   const double last = double(c.frame_count - 1);
   const uint32_t from = uint32_t(std::clamp(time / c.frame_time, 0.0, last));
   const uint32_t to =
@@ -107,7 +109,7 @@ Status PrefetchClip(const Database& db, uint32_t clip, double time, double secon
   uint32_t first = 0;
   for (uint32_t f = from; f <= to;) {
     if (Status s = db.DecodedBlock(clip, f, &block, &first); !s.ok()) return s;
-    f = first + uint32_t(block->size() / db.skeletons()[c.skeleton].channel_count());
+    f = first + uint32_t(block->size() / channels);
   }
   return Status::Ok();
 }

@@ -83,6 +83,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       for (double t : {-1.0, 0.0, 0.5 * seconds, seconds, seconds + 1.0}) {
         (void)SampleClipJob{db.get(), c, t, pose}.Run();
       }
+      (void)PrefetchClip(*db, c, 0.25 * seconds, 1.0);
     }
     Query query;
     if (clips > 0 && PrepareQuery(*db, 0, {}, &query).ok()) {
