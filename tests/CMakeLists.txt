@@ -166,6 +166,13 @@ set_tests_properties(plugin.c_host PROPERTIES FIXTURES_REQUIRED query_db
 add_test(NAME plugin.exports_only_c_interface
   COMMAND ${CMAKE_COMMAND} -DLIBRARY=$<TARGET_FILE:mocapdb_plugin>
           -P ${CMAKE_CURRENT_SOURCE_DIR}/plugin/check_exports.cmake)
+# The C interface's struct layouts and function table, pinned at compile time (C11).
+add_executable(plugin_abi_layout plugin/abi_layout_test.c)
+target_include_directories(plugin_abi_layout PRIVATE ${PROJECT_SOURCE_DIR}/plugin/include)
+target_compile_options(plugin_abi_layout PRIVATE -std=c11 -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${MOCAPDB_WERROR}>:-Werror>)
+add_test(NAME plugin.abi_layout COMMAND plugin_abi_layout)
+set_tests_properties(plugin.abi_layout PROPERTIES PASS_REGULAR_EXPRESSION "layouts as pinned")
 add_executable(plugin_tests plugin/plugin_test.cc plugin/database_api_test.cc)
 target_link_libraries(plugin_tests PRIVATE mocapdb_plugin mocapdb::baker mocapdb_test_support
                       GTest::gtest_main mocapdb_warnings)
