@@ -62,6 +62,12 @@ int AddAccessor(tinygltf::Model* m, const std::vector<float>& data, int type, si
 }  // namespace
 
 Status WriteGltfFile(const std::vector<Clip>& clips, const std::string& path) {
+  std::string text;
+  if (Status s = WriteGltf(clips, path, &text); !s.ok()) return s;
+  return WriteFileAtomic(path, text);
+}
+
+Status WriteGltf(const std::vector<Clip>& clips, const std::string& path, std::string* text) {
   if (clips.empty()) return Status::Error(path + ": no clips to write");
   const Skeleton& sk = clips.front().skeleton;
   for (const Clip& clip : clips) {
@@ -145,7 +151,8 @@ Status WriteGltfFile(const std::vector<Clip>& clips, const std::string& path) {
   if (!writer.WriteGltfSceneToStream(&m, stream, /*prettyPrint=*/true, /*writeBinary=*/false)) {
     return Status::Error(path + ": tinygltf could not serialize the model");
   }
-  return WriteFileAtomic(path, stream.str());
+  *text = std::move(stream).str();
+  return Status::Ok();
 }
 
 }  // namespace mocapdb::importers

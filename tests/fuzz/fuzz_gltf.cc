@@ -1,6 +1,9 @@
 // libFuzzer target: the glTF importer (tinygltf plus our skeleton and clip building), on .gltf
-// text and .glb bytes. Any input fails with a message or gives clips that validate.
+// text and .glb bytes. Any input fails with a message or gives clips that validate, and clips
+// that can be written as glTF read back with the same skeleton and bit-identical values (what
+// `mocapdb extract` promises for a glTF source).
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -19,6 +22,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   for (const runtime::Clip& c : clips) {
     if (!c.Validate().ok()) __builtin_trap();
+  }
+  std::string text;
+  if (clips.empty() || !importers::WriteGltf(clips, "fuzz_out.gltf", &text).ok()) return 0;
+  std::vector<runtime::Clip> back;
+  if (!importers::ReadGltf(text, "/nonexistent/fuzz_out.gltf", {}, &back).ok() ||
+      back.size() != clips.size()) {
+    __builtin_trap();
+  }
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const runtime::Clip& a = clips[i];
+    const runtime::Clip& b = back[i];
+    if (!(a.skeleton == b.skeleton) || a.frame_count != b.frame_count ||
+        a.values.size() != b.values.size() ||
+        std::memcmp(a.values.data(), b.values.data(), a.values.size() * sizeof(float)) != 0) {
+      __builtin_trap();
+    }
   }
   return 0;
 }

@@ -46,5 +46,7 @@ Status ReadGltf(std::string_view bytes, const std::string& file_name,
 // embedded buffers: one node per joint, one skin, one animation per clip with its frames as
 // LINEAR keyframes. Reading the file back gives the same skeleton and bit-identical values.
 Status WriteGltfFile(const std::vector<Clip>& clips, const std::string& path);
+// The same text in memory (`path` names the file in errors).
+Status WriteGltf(const std::vector<Clip>& clips, const std::string& path, std::string* text);
 
 }  // namespace mocapdb::importers
