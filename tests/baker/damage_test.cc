@@ -1,6 +1,7 @@
 // Damaged databases: every byte flipped, every truncation. Whatever the damage, open, verify,
-// decode, re-export and search each end in an error with a message, or return exactly what the
-// intact database returns: never a crash, a hang, or wrong data passed off as good.
+// decode, re-export, search, streaming playback and the feature store each end in an error with
+// a message, or return exactly what the intact database returns: never a crash, a hang, or
+// wrong data passed off as good.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/importers/file_io.h"
+#include "mocapdb/runtime/sampling.h"
 #include "mocapdb/runtime/search.h"
 #include "test_data.h"
 
@@ -85,7 +87,29 @@ Outcome RunAll(const std::string& path) {
       ranked += line;
     }
     o.results.push_back(Keep(s, ranked, &o));
+    // Streaming playback: the pose a third of the way in (restart blocks, not the whole clip).
+    std::vector<runtime::JointTransform> pose(
+        size_t(db->skeletons()[db->clips()[c].skeleton].joint_count()));
+    const double time = db->clips()[c].frame_count * db->clips()[c].frame_time / 3;
+    s = runtime::SampleClipJob{db.get(), c, time, pose}.Run();
+    std::string sampled;  // the floats, not the struct (it has padding)
+    for (const runtime::JointTransform& t : pose) {
+      const float f[10] = {t.translation.x(), t.translation.y(), t.translation.z(), t.rotation.x(),
+                           t.rotation.y(),    t.rotation.z(),    t.rotation.w(),    t.scale.x(),
+                           t.scale.y(),       t.scale.z()};
+      sampled.append(reinterpret_cast<const char*>(f), sizeof(f));
+    }
+    o.results.push_back(Keep(s, sampled, &o));
   }
+  // The curves motion matching keeps (every clip's feature channels, decoded outside the cache).
+  runtime::FeatureStore store;
+  const Status built = runtime::FeatureStore::Build(*db, &store);
+  std::string curves;
+  for (uint32_t c = 0; built.ok() && c < store.clip_count(); ++c) {
+    curves.append(reinterpret_cast<const char*>(store.curve(c).data()),
+                  store.curve(c).size_bytes());
+  }
+  o.results.push_back(Keep(built, curves, &o));
   return o;
 }
 
@@ -96,8 +120,8 @@ void ExpectNoWrongData(const Outcome& good, const Outcome& bad, const std::strin
   if (!bad.opened) return;
   if (bad.results.size() != good.results.size()) {
     ++*wrong;
-    ADD_FAILURE() << what << ": opened with " << bad.results.size() / 3 << " clips, not "
-                  << good.results.size() / 3;
+    ADD_FAILURE() << what << ": opened with " << bad.results.size() << " results, not "
+                  << good.results.size();
     return;
   }
   for (size_t i = 0; i < bad.results.size(); ++i) {
