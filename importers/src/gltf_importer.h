@@ -5,6 +5,7 @@
 #include <tiny_gltf.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -15,6 +16,17 @@ namespace mocapdb::importers::gltf_detail {
 
 using runtime::ChannelType;
 using runtime::Skeleton;
+
+// The step of key times that are uniform (each within 0.1% of a step of its place), or 0 (fewer
+// than two keys, or uneven): keys that are taken as frames, not resampled.
+inline double UniformGrid(const std::vector<float>& times) {
+  if (times.size() < 2) return 0;
+  const double dt = (double(times.back()) - times.front()) / static_cast<double>(times.size() - 1);
+  for (size_t k = 0; k < times.size(); ++k) {
+    if (std::fabs(times[k] - (times.front() + static_cast<double>(k) * dt)) > 1e-3 * dt) return 0;
+  }
+  return dt;
+}
 
 enum Path : int { kTranslation = 0, kRotation = 1, kScale = 2, kPathCount = 3 };
 constexpr int kPathWidth[kPathCount] = {3, 4, 3};

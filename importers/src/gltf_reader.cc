@@ -161,12 +161,7 @@ double SharedUniformGrid(const std::vector<Track>& tracks) {
   for (const Track& tr : tracks) {
     if (tr.times != times) return 0;
   }
-  if (times.size() < 2) return 0;
-  const double dt = (double(times.back()) - times.front()) / static_cast<double>(times.size() - 1);
-  for (size_t k = 0; k < times.size(); ++k) {
-    if (std::fabs(times[k] - (times.front() + static_cast<double>(k) * dt)) > 1e-3 * dt) return 0;
-  }
-  return dt;
+  return UniformGrid(times);
 }
 
 Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const SkeletonMap& map,

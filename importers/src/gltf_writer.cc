@@ -1,8 +1,11 @@
 #include <tiny_gltf.h>
 
+#include <charconv>
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
+#include "gltf_importer.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/gltf.h"
 
@@ -57,6 +60,14 @@ int AddAccessor(tinygltf::Model* m, const std::vector<float>& data, int type, si
   }
   m->accessors.push_back(a);
   return static_cast<int>(m->accessors.size()) - 1;
+}
+
+std::vector<float> KeyTimes(const Clip& clip, double start) {
+  std::vector<float> times(size_t(clip.frame_count));
+  for (int f = 0; f < clip.frame_count; ++f) {
+    times[f] = static_cast<float>(start + f * clip.frame_time);
+  }
+  return times;
 }
 
 }  // namespace
@@ -117,9 +128,17 @@ Status WriteGltf(const std::vector<Clip>& clips, const std::string& path, std::s
   for (const Clip& clip : clips) {
     tinygltf::Animation anim;
     anim.name = clip.name;
-    std::vector<float> times(clip.frame_count);
-    for (int f = 0; f < clip.frame_count; ++f) {
-      times[f] = static_cast<float>(f * clip.frame_time);
+    // Keys from where the source's started (the importer's gltf_start_time), so that the clip
+    // read back starts there too; from 0 where, that late, float key times would no longer look
+    // uniform to a reader, which would resample the frames instead of taking them.
+    double start = 0;
+    if (const std::string* label = clip.FindLabel("gltf_start_time")) {
+      const char* end = label->data() + label->size();
+      if (std::from_chars(label->data(), end, start).ptr != end || !std::isfinite(start)) start = 0;
+    }
+    std::vector<float> times = KeyTimes(clip, start);
+    if (start != 0 && clip.frame_count > 1 && gltf_detail::UniformGrid(times) == 0) {
+      times = KeyTimes(clip, 0);
     }
     const int input = AddAccessor(&m, times, TINYGLTF_TYPE_SCALAR, times.size(), true);
     for (int j = 0; j < sk.joint_count(); ++j) {

@@ -319,6 +319,27 @@ TEST(Gltf, WriterRoundTripsBitExact) {
   ASSERT_EQ(back[0].values.size(), clip.values.size());
   EXPECT_TRUE(runtime::SameBits(back[0].values, clip.values));
   EXPECT_NEAR(back[0].frame_time, clip.frame_time, 1e-7);
+  EXPECT_EQ(back[0].FindLabel("gltf_start_time"), nullptr);
+
+  // A clip whose keys started later (the importer's label) starts there again, with the same
+  // values; so late that float key times would look uneven, it starts at 0 instead (a reader
+  // would resample rather than take the frames).
+  for (const char* start : {"0.0416666679084301", "100000"}) {
+    Clip late = clip;
+    late.SetLabel("gltf_start_time", start);
+    ASSERT_TRUE(WriteGltfFile({late}, path).ok());
+    ASSERT_TRUE(ReadGltfFile(path, {}, &back).ok());
+    ASSERT_EQ(back.size(), 1u);
+    EXPECT_TRUE(runtime::SameBits(back[0].values, clip.values)) << start;
+    EXPECT_EQ(back[0].FindLabel("gltf_resampled_fps"), nullptr) << start;
+    const std::string* label = back[0].FindLabel("gltf_start_time");
+    if (std::string(start) == "100000") {
+      EXPECT_EQ(label, nullptr);
+    } else {
+      ASSERT_NE(label, nullptr);
+      EXPECT_EQ(*label, start);
+    }
+  }
   std::filesystem::remove(path);
 }
 
