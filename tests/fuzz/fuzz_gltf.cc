@@ -23,8 +23,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (const runtime::Clip& c : clips) {
     if (!c.Validate().ok()) __builtin_trap();
   }
+  // The round trip for clips of up to a million values: a tiny input may legitimately resample
+  // to the importer's limit (2^28 values), and its text would take gigabytes.
+  size_t values = 0;
+  for (const runtime::Clip& c : clips) values += c.values.size();
   std::string text;
-  if (clips.empty() || !importers::WriteGltf(clips, "fuzz_out.gltf", &text).ok()) return 0;
+  if (clips.empty() || values > (size_t{1} << 20) ||
+      !importers::WriteGltf(clips, "fuzz_out.gltf", &text).ok()) {
+    return 0;
+  }
   std::vector<runtime::Clip> back;
   if (!importers::ReadGltf(text, "/nonexistent/fuzz_out.gltf", {}, &back).ok() ||
       back.size() != clips.size()) {
