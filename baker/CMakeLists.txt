@@ -1,9 +1,12 @@
 # The offline baker library (database construction) and the command-line tool.
-add_library(mocapdb_baker src/bake.cc src/clustering.cc)
+add_library(mocapdb_baker src/bake.cc src/clustering.cc src/source_record.cc)
 add_library(mocapdb::baker ALIAS mocapdb_baker)
 target_include_directories(mocapdb_baker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(Threads REQUIRED)
-target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers PRIVATE Threads::Threads mocapdb_warnings)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # glTF source records
+target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers
+                      PRIVATE Threads::Threads PkgConfig::ZSTD mocapdb_warnings)
 
 add_executable(mocapdb cli/main.cc cli/list_command.cc cli/db_commands.cc cli/query_command.cc
                cli/bench_query_command.cc)

@@ -12,7 +12,9 @@
 
 #include "commands.h"
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/source_record.h"
 #include "mocapdb/importers/bvh.h"
+#include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/gltf.h"
 #include "mocapdb/runtime/database.h"
 #include "mocapdb/runtime/database_format.h"
@@ -180,6 +182,16 @@ nlohmann::json BakeJson(const std::string& out, const BakeStats& stats) {
             {"total", stats.total_seconds}}}};
 }
 
+// The source files kept for a glTF clip (the first clip of each file has them; none: empty).
+runtime::Status ReadSourceFiles(const runtime::Database& db, uint32_t clip,
+                                std::vector<baker::SourceFile>* files) {
+  files->clear();
+  std::vector<uint8_t> record;
+  if (runtime::Status s = db.ReadClipRecord(clip, &record); !s.ok() || record.empty()) return s;
+  return baker::ReadSourceRecord(record, files)
+      .Prefixed(db.name() + ": clip '" + db.clips()[clip].name + "'");
+}
+
 int RunVerify(const std::string& path) {
   std::unique_ptr<runtime::Database> db;
   if (runtime::Status s = runtime::Database::Open(path, {0}, &db); !s.ok()) return Fail(s);
@@ -189,9 +201,13 @@ int RunVerify(const std::string& path) {
     // A BVH clip's format may need its decimals decoded: one decode checks both.
     std::vector<float> values;
     importers::BvhFormat format;
-    const runtime::Status s = db->clips()[i].format_template != UINT32_MAX
-                                  ? baker::ReadBvhFormat(*db, i, &format, &values)
-                                  : db->DecodeUncached(i, &values);
+    runtime::Status s = db->clips()[i].format_template != UINT32_MAX
+                            ? baker::ReadBvhFormat(*db, i, &format, &values)
+                            : db->DecodeUncached(i, &values);
+    if (s.ok() && db->clips()[i].source_format != 0) {  // a glTF file's own bytes, if kept
+      std::vector<baker::SourceFile> files;
+      s = ReadSourceFiles(*db, i, &files);
+    }
     if (!s.ok()) {
       std::cerr << "error: " << s.message() << "\n";
       ++bad;
@@ -219,6 +235,29 @@ runtime::Clip ClipFromDatabase(const runtime::Database& db, uint32_t i, std::vec
   return clip;
 }
 
+// Writes a file below out_dir, refusing to write one path twice in an extract (two sources of
+// the same name, or a buffer another source also names).
+runtime::Status WriteBelow(const std::string& out_dir, const std::string& name,
+                           std::string_view bytes, const std::string& source,
+                           std::map<std::string, std::string>* written) {
+  // Names come from the database (clip names, a record's): none may lead out of out_dir.
+  const std::filesystem::path relative = std::filesystem::path(name).lexically_normal();
+  if (name.empty() || relative.is_absolute() || relative.empty() || *relative.begin() == "..") {
+    return runtime::Status::Error("extract: '" + name + "' (from '" + source +
+                                  "') would be written outside " + out_dir);
+  }
+  const std::filesystem::path file = std::filesystem::path(out_dir) / relative;
+  if (const auto [it, added] = written->emplace(file.string(), source); !added) {
+    return runtime::Status::Error(file.string() + ": written for '" + it->second +
+                                  "' already, and named again by '" + source + "'");
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(file.parent_path(), ec);
+  if (ec)
+    return runtime::Status::Error(file.parent_path().string() + ": cannot create: " + ec.message());
+  return importers::WriteFileAtomic(file.string(), bytes);
+}
+
 int RunExtract(const std::string& path, const std::string& out_dir, const std::string& only) {
   std::unique_ptr<runtime::Database> db;
   if (runtime::Status s = runtime::Database::Open(path, {0}, &db); !s.ok()) return Fail(s);
@@ -229,6 +268,8 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
   std::filesystem::create_directories(out_dir, ec);
   if (ec) return Fail(runtime::Status::Error(out_dir + ": cannot create: " + ec.message()));
   std::map<std::string, std::vector<runtime::Clip>> gltf_files;  // by source, in clip order
+  std::map<std::string, uint32_t> gltf_first;                    // its first clip: the record
+  std::map<std::string, std::string> paths;                      // written: for which source
   size_t written = 0;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     const runtime::DatabaseClip& c = db->clips()[i];
@@ -236,6 +277,7 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
     std::vector<float> values;
     if (c.source_format != 0) {
       if (runtime::Status s = db->DecodeUncached(i, &values); !s.ok()) return Fail(s);
+      if (!gltf_files.contains(c.source_path)) gltf_first[c.source_path] = i;
       gltf_files[c.source_path].push_back(ClipFromDatabase(*db, i, std::move(values)));
       continue;
     }
@@ -244,14 +286,35 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
       return Fail(s);
     }
     const runtime::Clip clip = ClipFromDatabase(*db, i, std::move(values));
-    const std::string file = (std::filesystem::path(out_dir) / (c.name + ".bvh")).string();
-    if (runtime::Status s = importers::WriteBvhFile(clip, format, file); !s.ok()) return Fail(s);
+    std::string text;
+    if (runtime::Status s = importers::WriteBvh(clip, format, &text); !s.ok()) return Fail(s);
+    if (runtime::Status s = WriteBelow(out_dir, c.name + ".bvh", text, c.source_path, &paths);
+        !s.ok()) {
+      return Fail(s);
+    }
     ++written;
   }
   for (const auto& [source, clips] : gltf_files) {
+    std::vector<baker::SourceFile> files;
+    if (runtime::Status s = ReadSourceFiles(*db, gltf_first[source], &files); !s.ok()) {
+      return Fail(s);
+    }
+    for (const baker::SourceFile& f : files) {  // the file and its buffers, byte for byte
+      if (runtime::Status s = WriteBelow(out_dir, f.name, f.bytes, source, &paths); !s.ok()) {
+        return Fail(s);
+      }
+      ++written;
+    }
+    if (!files.empty()) continue;
+    // Baked without its bytes: the clips as a new glTF file.
     const std::string stem = std::filesystem::path(source).stem().string();
-    const std::string file = (std::filesystem::path(out_dir) / (stem + ".gltf")).string();
-    if (runtime::Status s = importers::WriteGltfFile(clips, file); !s.ok()) return Fail(s);
+    std::string text;
+    if (runtime::Status s = importers::WriteGltf(clips, stem + ".gltf", &text); !s.ok()) {
+      return Fail(s);
+    }
+    if (runtime::Status s = WriteBelow(out_dir, stem + ".gltf", text, source, &paths); !s.ok()) {
+      return Fail(s);
+    }
     ++written;
   }
   std::printf("%s: wrote %zu files to %s\n", path.c_str(), written, out_dir.c_str());
@@ -322,6 +385,9 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_option("--labels", bake->options.labels_csv, "Labels CSV (file,<key>,...)");
   b->add_flag("!--no-feature-bounds", bake->options.feature_bounds,
               "Leave out the feature boxes that let searches skip decoding (a smaller database)");
+  b->add_flag("!--no-gltf-sources", bake->options.gltf_sources,
+              "Leave out the glTF files' own bytes: extract then writes their clips as new glTF "
+              "files (a smaller database)");
   b->add_flag("--skip-failed", bake->options.skip_failed,
               "Leave out files that fail to import or index (each reported) instead of failing");
   b->add_option("--threads", bake->options.threads, "Worker threads (default: one per core)")

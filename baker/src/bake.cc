@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "mocapdb/baker/clustering.h"
+#include "mocapdb/baker/source_record.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/labels.h"
 #include "mocapdb/runtime/database_format.h"
@@ -37,6 +38,8 @@ struct BakedClip {
   ClusterInput cluster;
   std::vector<uint8_t> blob;
   std::vector<float> features;  // every frame's, for the feature bounds
+  // A BVH clip's format record (with its header template), or for the first clip of a glTF
+  // file the record of its source files (header_template empty).
   bool has_record = false;
   importers::SerializedBvhFormat record;
 };
@@ -61,12 +64,34 @@ runtime::UpAxis BakeUpAxis(const BakeOptions& options, const UpDecisions& decide
   return runtime::UpAxis::kPosY;
 }
 
+// The record of a glTF file's source (the file, then its external buffers), for a byte-exact
+// extract; none (empty) where a buffer's uri leaves the file's folder: extract then writes the
+// clips as a new glTF file.
+Status GltfSourceRecord(const std::string& path,
+                        const std::vector<importers::GltfBufferFile>& buffers,
+                        std::vector<uint8_t>* record) {
+  record->clear();
+  std::vector<SourceFile> files(1);
+  files[0].name = std::filesystem::path(path).filename().string();
+  if (Status s = importers::ReadFile(path, importers::GltfLimits::kMaxFileBytes, &files[0].bytes);
+      !s.ok()) {
+    return s;
+  }
+  for (const importers::GltfBufferFile& b : buffers) {
+    if (!IsSafeRelativeName(b.uri)) return Status::Ok();
+    files.push_back({b.uri, b.bytes});
+  }
+  if (!IsSafeRelativeName(files[0].name)) return Status::Ok();
+  return MakeSourceRecord(files, record).Prefixed(path);
+}
+
 // Everything that depends on one file only; runs on the worker threads.
 FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* labels,
                     const BakeOptions& options, const UpDecisions& decided) {
   FileResult out;
   std::vector<importers::ImportedClip> imported;
-  if (Status s = importers::ImportFile(path, options.import, &imported); !s.ok()) {
+  std::vector<importers::GltfBufferFile> buffers;
+  if (Status s = importers::ImportFile(path, options.import, &imported, &buffers); !s.ok()) {
     out.status = s;
     return out;
   }
@@ -137,6 +162,12 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       importers::DropCarriedExceptions(carried, &ic.bvh);
       b.has_record = true;
       b.record = importers::SerializeBvhFormat(ic.bvh);
+    } else if (k == 0 && options.gltf_sources) {
+      if (Status s = GltfSourceRecord(path, buffers, &b.record.record); !s.ok()) {
+        out.status = s;
+        return out;
+      }
+      b.has_record = !b.record.record.empty();
     }
     b.skeleton = std::move(clip.skeleton);
     out.clips.push_back(std::move(b));
@@ -271,7 +302,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
       skeletons.push_back(c.skeleton);
       skeleton_joints.push_back(c.joints);  // a function of the skeleton and the options
     }
-    if (c.has_record) {
+    if (c.has_record && c.info.source_format == 0) {
       const auto [it, added] =
           template_ids.emplace(c.record.header_template, uint32_t(templates.size()));
       if (added) templates.push_back(c.record.header_template);
@@ -295,7 +326,8 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     for (const std::string& j : c.skeleton.joint_names) {
       if (s.ok()) s = check(j, "a joint name");
     }
-    if (s.ok() && c.has_record) s = check(c.record.header_template, "the BVH header");
+    if (s.ok() && c.has_record)
+      s = check(c.record.header_template, "the BVH header");  // "" for glTF
     if (!s.ok()) return s;
   }
   const auto t_cluster = Clock::now();

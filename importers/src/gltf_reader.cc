@@ -251,10 +251,34 @@ bool ReadBoundedFile(std::vector<unsigned char>* out, std::string* err, const st
   return true;
 }
 
+// A uri's path as tinygltf opens it (its dlib::urldecode, private to its implementation): '+'
+// is a space, '%' and the next two characters a byte (a character that is not hex counts 0).
+std::string UriPath(const std::string& uri) {
+  const auto hex = [](char c) {
+    return c >= '0' && c <= '9'   ? c - '0'
+           : c >= 'a' && c <= 'f' ? c - 'a' + 10
+           : c >= 'A' && c <= 'F' ? c - 'A' + 10
+                                  : 0;
+  };
+  std::string out;
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '+') {
+      out += ' ';
+    } else if (uri[i] == '%' && uri.size() > i + 2) {
+      out += char(hex(uri[i + 1]) * 16 + hex(uri[i + 2]));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 Status ReadGltf(std::string_view bytes, const std::string& file_name,
-                const GltfImportOptions& options, std::vector<Clip>* clips) {
+                const GltfImportOptions& options, std::vector<Clip>* clips,
+                std::vector<GltfBufferFile>* buffers) {
   if (bytes.size() > GltfLimits::kMaxFileBytes) {
     return Status::Error(file_name + ": file is over the " +
                          std::to_string(GltfLimits::kMaxFileBytes) + "-byte limit");
@@ -276,6 +300,14 @@ Status ReadGltf(std::string_view bytes, const std::string& file_name,
   if (!loaded) {
     while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
     return Status::Error(file_name + ": " + (err.empty() ? "not a valid glTF file" : err));
+  }
+  if (buffers != nullptr) {
+    buffers->clear();
+    for (const tinygltf::Buffer& b : model.buffers) {
+      if (b.uri.empty() || tinygltf::IsDataURI(b.uri)) continue;
+      // tinygltf read the whole file and checked that its size is the buffer's byteLength.
+      buffers->push_back({UriPath(b.uri), std::string(b.data.begin(), b.data.end())});
+    }
   }
   Importer im(model, file_name);
   std::vector<int> node_parents;
@@ -301,10 +333,10 @@ Status ReadGltf(std::string_view bytes, const std::string& file_name,
 }
 
 Status ReadGltfFile(const std::string& path, const GltfImportOptions& options,
-                    std::vector<Clip>* clips) {
+                    std::vector<Clip>* clips, std::vector<GltfBufferFile>* buffers) {
   std::string bytes;
   if (Status s = ReadFile(path, GltfLimits::kMaxFileBytes, &bytes); !s.ok()) return s;
-  return ReadGltf(bytes, path, options, clips);
+  return ReadGltf(bytes, path, options, clips, buffers);
 }
 
 }  // namespace mocapdb::importers

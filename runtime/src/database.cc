@@ -438,6 +438,16 @@ Status Database::ReadFormatRecord(uint32_t clip, std::string* header_template,
   if (c.format_template == UINT32_MAX) {
     return Status::Error("database: clip '" + c.name + "' has no BVH format record");
   }
+  if (Status s = ReadClipRecord(clip, record); !s.ok()) return s;
+  *header_template = templates_[c.format_template];
+  return Status::Ok();
+}
+
+Status Database::ReadClipRecord(uint32_t clip, std::vector<uint8_t>* record) const {
+  if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
+  const DatabaseClip& c = clips_[clip];
+  record->clear();
+  if (c.record_size == 0) return Status::Ok();
   if (Status s =
           ReadAt(FindSection(kFormatRecords)->offset + c.record_offset, c.record_size, record);
       !s.ok()) {
@@ -446,7 +456,6 @@ Status Database::ReadFormatRecord(uint32_t clip, std::string* header_template,
   if (Hash64(*record) != c.record_hash) {
     return Status::Error(path_ + ": clip '" + c.name + "': format record checksum mismatch");
   }
-  *header_template = templates_[c.format_template];
   return Status::Ok();
 }
 

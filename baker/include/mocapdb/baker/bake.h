@@ -26,6 +26,10 @@ struct BakeOptions {
   // Store each clip's feature boxes (section FBND), so that searches skip candidates without
   // decoding them; off: a smaller database whose searches decode every candidate.
   bool feature_bounds = true;
+  // Keep each glTF file's bytes (and its external buffers'), compressed, so that extract gives
+  // them back byte for byte; off: extract writes the clips as a new glTF file, and the database
+  // holds only their motion (baker/source_record.h).
+  bool gltf_sources = true;
   // Leave out the files that fail to import or to index (each reported in BakeStats::skipped)
   // instead of failing the bake: one odd file in a library of thousands does not stop it.
   bool skip_failed = false;

@@ -36,11 +36,20 @@ struct GltfLimits {
 // Where every channel of an animation shares one uniform keyframe grid, the frames are the
 // keyframes, copied exactly; otherwise the animation is resampled at options.resample_fps and the
 // clip is labelled gltf_resampled_fps. A grid not starting at 0 is labelled gltf_start_time.
+//
+// `buffers`, when given, receives the external buffer files the file names (`uri`s that are not
+// data: URIs, percent-decoded, relative to the file's folder) with their bytes as read: with the
+// file itself, what re-creating the source byte for byte needs.
+struct GltfBufferFile {
+  std::string uri;
+  std::string bytes;
+};
 Status ReadGltfFile(const std::string& path, const GltfImportOptions& options,
-                    std::vector<Clip>* clips);
+                    std::vector<Clip>* clips, std::vector<GltfBufferFile>* buffers = nullptr);
 // Same, from bytes in memory; external buffers are looked up beside file_name.
 Status ReadGltf(std::string_view bytes, const std::string& file_name,
-                const GltfImportOptions& options, std::vector<Clip>* clips);
+                const GltfImportOptions& options, std::vector<Clip>* clips,
+                std::vector<GltfBufferFile>* buffers = nullptr);
 
 // Writes clips that share one skeleton of translation/quaternion/scale channels as a .gltf with
 // embedded buffers: one node per joint, one skin, one animation per clip with its frames as

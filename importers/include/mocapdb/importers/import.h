@@ -29,8 +29,10 @@ bool IsMotionFile(const std::string& path);
 // that imports are deterministic.
 Status FindMotionFiles(const std::string& path, std::vector<std::string>* files);
 
-// Imports one file by its extension: one clip for BVH, one per animation for glTF.
+// Imports one file by its extension: one clip for BVH, one per animation for glTF. For a glTF
+// file, `gltf_buffers` (when given) receives the external buffer files it read (ReadGltf).
 Status ImportFile(const std::string& path, const ImportOptions& options,
-                  std::vector<ImportedClip>* clips);
+                  std::vector<ImportedClip>* clips,
+                  std::vector<GltfBufferFile>* gltf_buffers = nullptr);
 
 }  // namespace mocapdb::importers

@@ -119,6 +119,10 @@ class Database {
   // What re-exporting a BVH clip byte for byte needs: its header template and format record.
   Status ReadFormatRecord(uint32_t clip, std::string* header_template,
                           std::vector<uint8_t>* record) const;
+  // The clip's record as stored (hash checked; empty when it has none): a BVH clip's format
+  // record, or for the first clip of a glTF file the baker's record of its source files
+  // (baker::ReadSourceRecord).
+  Status ReadClipRecord(uint32_t clip, std::vector<uint8_t>* record) const;
   // Checks every section's hash, including the data (reads the whole file).
   Status VerifySections() const;
   size_t cache_bytes_in_use() const;

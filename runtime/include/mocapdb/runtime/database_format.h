@@ -143,6 +143,12 @@ class ByteReader {
     p_ += count * sizeof(float);
     return true;
   }
+  // The next n bytes where they lie (empty after a failed read).
+  std::span<const uint8_t> GetSpan(size_t n) {
+    if (!Need(n)) return {};
+    p_ += n;
+    return {p_ - n, n};
+  }
   bool ok() const { return ok_; }
   bool done() const { return ok_ && p_ == end_; }
   size_t remaining() const { return size_t(end_ - p_); }

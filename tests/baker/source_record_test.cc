@@ -1,0 +1,150 @@
+// glTF sources kept in the database: the record of a file and its external buffers round trips,
+// refuses names that leave its folder and damage of any kind; bake + extract gives glTF files
+// back byte for byte, external buffers included.
+#include "mocapdb/baker/source_record.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "database_bytes.h"
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/gltf.h"
+#include "mocapdb/runtime/database.h"
+#include "test_data.h"
+
+namespace mocapdb::baker {
+namespace {
+
+using runtime::Database;
+using testing::Bytes;
+using testing::Temp;
+
+TEST(SourceRecord, NamesMustStayBelowTheirFolder) {
+  for (const char* good : {"Fox.gltf", "sub/dir/motion data.bin", "a.b.c", "..bin", "x.."}) {
+    EXPECT_TRUE(IsSafeRelativeName(good)) << good;
+  }
+  for (const char* bad : {"", "/etc/x", "../x.bin", "a/../../x", "a//b", "a/./b", "a/", ".",
+                          "c:\\x.bin", "c:x", "a\\b"}) {
+    EXPECT_FALSE(IsSafeRelativeName(bad)) << bad;
+  }
+  EXPECT_FALSE(IsSafeRelativeName(std::string("a\0b", 3)));
+  EXPECT_FALSE(IsSafeRelativeName(std::string(SourceRecordLimits::kMaxNameBytes + 1, 'a')));
+  std::vector<uint8_t> record;
+  EXPECT_FALSE(MakeSourceRecord({{{"../escape.bin", "x"}}}, &record).ok());
+}
+
+TEST(SourceRecord, RoundTripsAndRefusesDamage) {
+  std::string binary(70000, '\0');
+  for (size_t i = 0; i < binary.size(); ++i) binary[i] = char((i * 7919) >> 5);
+  const std::vector<SourceFile> files = {
+      {"take.gltf", "{\"asset\":{\"version\":\"2.0\"}}"}, {"bin/take.bin", binary}, {"empty", ""}};
+  std::vector<uint8_t> record;
+  ASSERT_TRUE(MakeSourceRecord(files, &record).ok());
+  EXPECT_LT(record.size(), binary.size());  // compressed
+  std::vector<SourceFile> back;
+  ASSERT_TRUE(ReadSourceRecord(record, &back).ok());
+  ASSERT_EQ(back.size(), files.size());
+  for (size_t i = 0; i < files.size(); ++i) {
+    EXPECT_EQ(back[i].name, files[i].name);
+    EXPECT_EQ(back[i].bytes, files[i].bytes);
+  }
+  // Every truncation, and a flip of every byte of the first file's entry (tag, version, count,
+  // name, sizes, its zstd frame): an error, or (a flip inside a frame's literal bytes that zstd
+  // cannot tell) the same sizes, never a crash or more memory than the limits.
+  for (size_t n = 0; n < record.size(); ++n) {
+    EXPECT_FALSE(ReadSourceRecord(std::span(record).first(n), &back).ok()) << n;
+  }
+  for (size_t at = 0; at < 60; ++at) {
+    std::vector<uint8_t> bad = record;
+    bad[at] ^= 0x40;
+    const runtime::Status s = ReadSourceRecord(bad, &back);
+    if (s.ok()) {
+      ASSERT_EQ(back.size(), files.size()) << at;
+      for (size_t i = 0; i < files.size(); ++i)
+        EXPECT_EQ(back[i].bytes.size(), files[i].bytes.size());
+    } else {
+      EXPECT_FALSE(s.message().empty());
+    }
+  }
+  // A record naming a path outside its folder (written by hand: MakeSourceRecord refuses it).
+  std::vector<uint8_t> escape;
+  ASSERT_TRUE(MakeSourceRecord({{{"xx/evil.bin", "x"}}}, &escape).ok());
+  const std::string name = "xx/evil.bin";
+  auto it = std::search(escape.begin(), escape.end(), name.begin(), name.end());
+  ASSERT_NE(it, escape.end());
+  it[0] = '.', it[1] = '.';  // "../evil.bin"
+  const runtime::Status s = ReadSourceRecord(escape, &back);
+  EXPECT_NE(s.message().find("name"), std::string::npos) << s.message();
+}
+
+// Base64 of a data: URI (the bundled glTF files embed their buffer so).
+std::string Base64Decoded(std::string_view text) {
+  std::string out;
+  uint32_t bits = 0;
+  int count = 0;
+  for (const char c : text) {
+    const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    const char* p = std::strchr(table, c);
+    if (c == '=' || p == nullptr) break;
+    bits = bits << 6 | uint32_t(p - table);
+    if ((count += 6) >= 8) out += char(bits >> (count -= 8));
+  }
+  return out;
+}
+
+TEST(SourceRecord, BakeKeepsGltfFilesAndTheirBuffersByteForByte) {
+  // A bundled glTF file, and the same motion with its buffer in an external file whose name
+  // needs percent-decoding.
+  const std::string dir = Temp("gltf_sources");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir + "/in");
+  const std::string embedded = Bytes(testing::Assets("gltf/walk_004.gltf"));
+  const std::string prefix = "data:application/octet-stream;base64,";
+  const size_t from = embedded.find(prefix);
+  ASSERT_NE(from, std::string::npos);
+  const size_t to = embedded.find('"', from);
+  std::string external = embedded;
+  external.replace(from, to - from, "motion%20data.bin");
+  const std::string bin = Base64Decoded(
+      std::string_view(embedded).substr(from + prefix.size(), to - from - prefix.size()));
+  ASSERT_GT(bin.size(), 1000u);
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/walk_embedded.gltf", embedded).ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/walk_external.gltf", external).ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/motion data.bin", bin).ok());
+
+  const std::string db_path = dir + "/sources.mocapdb";
+  BakeStats stats;
+  ASSERT_TRUE(Bake({dir + "/in"}, db_path, {}, &stats).ok());
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(db_path, {}, &db).ok());
+  ASSERT_EQ(db->clips().size(), 2u);
+  std::vector<uint8_t> record;
+  std::vector<SourceFile> files;
+  for (uint32_t c = 0; c < 2; ++c) {
+    ASSERT_TRUE(db->ReadClipRecord(c, &record).ok());
+    ASSERT_TRUE(ReadSourceRecord(record, &files).ok());
+    const bool is_external = db->clips()[c].source_path.ends_with("walk_external.gltf");
+    ASSERT_EQ(files.size(), is_external ? 2u : 1u);
+    EXPECT_EQ(files[0].bytes, is_external ? external : embedded);
+    if (is_external) {
+      EXPECT_EQ(files[1].name, "motion data.bin");
+      EXPECT_EQ(files[1].bytes, bin);
+    }
+  }
+  // Without them (the option), the records are empty and the database smaller.
+  BakeOptions lean;
+  lean.gltf_sources = false;
+  BakeStats lean_stats;
+  ASSERT_TRUE(Bake({dir + "/in"}, dir + "/lean.mocapdb", lean, &lean_stats).ok());
+  EXPECT_LT(lean_stats.file_bytes + embedded.size() / 4, stats.file_bytes);
+  ASSERT_TRUE(Database::Open(dir + "/lean.mocapdb", {}, &db).ok());
+  ASSERT_TRUE(db->ReadClipRecord(0, &record).ok());
+  EXPECT_TRUE(record.empty());
+}
+
+}  // namespace
+}  // namespace mocapdb::baker
