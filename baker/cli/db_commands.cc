@@ -182,46 +182,6 @@ nlohmann::json BakeJson(const std::string& out, const BakeStats& stats) {
             {"total", stats.total_seconds}}}};
 }
 
-// The source files kept for a glTF clip (the first clip of each file has them; none: empty).
-runtime::Status ReadSourceFiles(const runtime::Database& db, uint32_t clip,
-                                std::vector<baker::SourceFile>* files) {
-  files->clear();
-  std::vector<uint8_t> record;
-  if (runtime::Status s = db.ReadClipRecord(clip, &record); !s.ok() || record.empty()) return s;
-  return baker::ReadSourceRecord(record, files)
-      .Prefixed(db.name() + ": clip '" + db.clips()[clip].name + "'");
-}
-
-int RunVerify(const std::string& path) {
-  std::unique_ptr<runtime::Database> db;
-  if (runtime::Status s = runtime::Database::Open(path, {0}, &db); !s.ok()) return Fail(s);
-  if (runtime::Status s = db->VerifySections(); !s.ok()) return Fail(s);
-  size_t bad = 0;
-  for (uint32_t i = 0; i < db->clips().size(); ++i) {
-    // A BVH clip's format may need its decimals decoded: one decode checks both.
-    std::vector<float> values;
-    importers::BvhFormat format;
-    runtime::Status s = db->clips()[i].format_template != UINT32_MAX
-                            ? baker::ReadBvhFormat(*db, i, &format, &values)
-                            : db->DecodeUncached(i, &values);
-    if (s.ok() && db->clips()[i].source_format != 0) {  // a glTF file's own bytes, if kept
-      std::vector<baker::SourceFile> files;
-      s = ReadSourceFiles(*db, i, &files);
-    }
-    if (!s.ok()) {
-      std::cerr << "error: " << s.message() << "\n";
-      ++bad;
-    }
-  }
-  if (bad > 0) {
-    std::cerr << path << ": " << bad << " of " << db->clips().size() << " clips are damaged\n";
-    return 1;
-  }
-  std::printf("%s: ok (%zu clips, every checksum and every clip checked)\n", path.c_str(),
-              db->clips().size());
-  return 0;
-}
-
 runtime::Clip ClipFromDatabase(const runtime::Database& db, uint32_t i, std::vector<float> values) {
   const runtime::DatabaseClip& c = db.clips()[i];
   runtime::Clip clip;
@@ -233,6 +193,70 @@ runtime::Clip ClipFromDatabase(const runtime::Database& db, uint32_t i, std::vec
   clip.values = std::move(values);
   clip.labels = c.labels;
   return clip;
+}
+
+// The clips of each glTF source file, in database order (what its record is compressed against).
+std::map<std::string, std::vector<uint32_t>> GltfSources(const runtime::Database& db) {
+  std::map<std::string, std::vector<uint32_t>> sources;
+  for (uint32_t i = 0; i < db.clips().size(); ++i) {
+    if (db.clips()[i].source_format != 0) sources[db.clips()[i].source_path].push_back(i);
+  }
+  return sources;
+}
+
+// One glTF source: its clips decoded, and the files its record keeps (none: baked without them).
+runtime::Status ReadGltfSource(const runtime::Database& db, const std::vector<uint32_t>& ids,
+                               std::vector<runtime::Clip>* clips,
+                               std::vector<baker::SourceFile>* files) {
+  clips->clear();
+  files->clear();
+  for (const uint32_t i : ids) {
+    std::vector<float> values;
+    if (runtime::Status s = db.DecodeUncached(i, &values); !s.ok()) return s;
+    clips->push_back(ClipFromDatabase(db, i, std::move(values)));
+  }
+  std::vector<uint8_t> record;  // on the file's first clip
+  if (runtime::Status s = db.ReadClipRecord(ids.front(), &record); !s.ok() || record.empty()) {
+    return s;
+  }
+  std::vector<const runtime::Clip*> motion;
+  for (const runtime::Clip& c : *clips) motion.push_back(&c);
+  return baker::ReadSourceRecord(record, motion, files)
+      .Prefixed(db.name() + ": clip '" + db.clips()[ids.front()].name + "'");
+}
+
+int RunVerify(const std::string& path) {
+  std::unique_ptr<runtime::Database> db;
+  if (runtime::Status s = runtime::Database::Open(path, {0}, &db); !s.ok()) return Fail(s);
+  if (runtime::Status s = db->VerifySections(); !s.ok()) return Fail(s);
+  size_t bad = 0;
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    // A BVH clip's format may need its decimals decoded: one decode checks both.
+    std::vector<float> values;
+    importers::BvhFormat format;
+    const runtime::Status s = db->clips()[i].format_template != UINT32_MAX
+                                  ? baker::ReadBvhFormat(*db, i, &format, &values)
+                                  : db->DecodeUncached(i, &values);
+    if (!s.ok()) {
+      std::cerr << "error: " << s.message() << "\n";
+      ++bad;
+    }
+  }
+  for (const auto& [source, ids] : GltfSources(*db)) {  // each glTF file's own bytes, if kept
+    std::vector<runtime::Clip> clips;
+    std::vector<baker::SourceFile> files;
+    if (const runtime::Status s = ReadGltfSource(*db, ids, &clips, &files); !s.ok()) {
+      std::cerr << "error: " << s.message() << "\n";
+      ++bad;
+    }
+  }
+  if (bad > 0) {
+    std::cerr << path << ": " << bad << " of " << db->clips().size() << " clips are damaged\n";
+    return 1;
+  }
+  std::printf("%s: ok (%zu clips, every checksum and every clip checked)\n", path.c_str(),
+              db->clips().size());
+  return 0;
 }
 
 // Writes a file below out_dir, refusing to write one path twice in an extract (two sources of
@@ -267,20 +291,12 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) return Fail(runtime::Status::Error(out_dir + ": cannot create: " + ec.message()));
-  std::map<std::string, std::vector<runtime::Clip>> gltf_files;  // by source, in clip order
-  std::map<std::string, uint32_t> gltf_first;                    // its first clip: the record
-  std::map<std::string, std::string> paths;                      // written: for which source
+  std::map<std::string, std::string> paths;  // written: for which source
   size_t written = 0;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     const runtime::DatabaseClip& c = db->clips()[i];
-    if (!only.empty() && c.name != only) continue;
+    if (c.source_format != 0 || (!only.empty() && c.name != only)) continue;  // glTF: below
     std::vector<float> values;
-    if (c.source_format != 0) {
-      if (runtime::Status s = db->DecodeUncached(i, &values); !s.ok()) return Fail(s);
-      if (!gltf_files.contains(c.source_path)) gltf_first[c.source_path] = i;
-      gltf_files[c.source_path].push_back(ClipFromDatabase(*db, i, std::move(values)));
-      continue;
-    }
     importers::BvhFormat format;  // one decode gives the values and the carried decimals
     if (runtime::Status s = baker::ReadBvhFormat(*db, i, &format, &values); !s.ok()) {
       return Fail(s);
@@ -294,11 +310,15 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
     }
     ++written;
   }
-  for (const auto& [source, clips] : gltf_files) {
-    std::vector<baker::SourceFile> files;
-    if (runtime::Status s = ReadSourceFiles(*db, gltf_first[source], &files); !s.ok()) {
-      return Fail(s);
+  // A glTF file holds all its clips (one of them named: the whole file).
+  for (const auto& [source, ids] : GltfSources(*db)) {
+    if (!only.empty() && std::none_of(ids.begin(), ids.end(),
+                                      [&](uint32_t i) { return db->clips()[i].name == only; })) {
+      continue;
     }
+    std::vector<runtime::Clip> clips;
+    std::vector<baker::SourceFile> files;
+    if (runtime::Status s = ReadGltfSource(*db, ids, &clips, &files); !s.ok()) return Fail(s);
     for (const baker::SourceFile& f : files) {  // the file and its buffers, byte for byte
       if (runtime::Status s = WriteBelow(out_dir, f.name, f.bytes, source, &paths); !s.ok()) {
         return Fail(s);

@@ -69,6 +69,7 @@ runtime::UpAxis BakeUpAxis(const BakeOptions& options, const UpDecisions& decide
 // clips as a new glTF file.
 Status GltfSourceRecord(const std::string& path,
                         const std::vector<importers::GltfBufferFile>& buffers,
+                        const std::vector<importers::ImportedClip>& imported,
                         std::vector<uint8_t>* record) {
   record->clear();
   std::vector<SourceFile> files(1);
@@ -82,7 +83,9 @@ Status GltfSourceRecord(const std::string& path,
     files.push_back({b.uri, b.bytes});
   }
   if (!IsSafeRelativeName(files[0].name)) return Status::Ok();
-  return MakeSourceRecord(files, record).Prefixed(path);
+  std::vector<const runtime::Clip*> motion;  // the database's clips of the file, in its order
+  for (const importers::ImportedClip& ic : imported) motion.push_back(&ic.clip);
+  return MakeSourceRecord(files, motion, record).Prefixed(path);
 }
 
 // Everything that depends on one file only; runs on the worker threads.
@@ -163,7 +166,7 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       b.has_record = true;
       b.record = importers::SerializeBvhFormat(ic.bvh);
     } else if (k == 0 && options.gltf_sources) {
-      if (Status s = GltfSourceRecord(path, buffers, &b.record.record); !s.ok()) {
+      if (Status s = GltfSourceRecord(path, buffers, imported, &b.record.record); !s.ok()) {
         out.status = s;
         return out;
       }

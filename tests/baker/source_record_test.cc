@@ -34,7 +34,7 @@ TEST(SourceRecord, NamesMustStayBelowTheirFolder) {
   EXPECT_FALSE(IsSafeRelativeName(std::string("a\0b", 3)));
   EXPECT_FALSE(IsSafeRelativeName(std::string(SourceRecordLimits::kMaxNameBytes + 1, 'a')));
   std::vector<uint8_t> record;
-  EXPECT_FALSE(MakeSourceRecord({{{"../escape.bin", "x"}}}, &record).ok());
+  EXPECT_FALSE(MakeSourceRecord({{{"../escape.bin", "x"}}}, {}, &record).ok());
 }
 
 TEST(SourceRecord, RoundTripsAndRefusesDamage) {
@@ -43,10 +43,10 @@ TEST(SourceRecord, RoundTripsAndRefusesDamage) {
   const std::vector<SourceFile> files = {
       {"take.gltf", "{\"asset\":{\"version\":\"2.0\"}}"}, {"bin/take.bin", binary}, {"empty", ""}};
   std::vector<uint8_t> record;
-  ASSERT_TRUE(MakeSourceRecord(files, &record).ok());
+  ASSERT_TRUE(MakeSourceRecord(files, {}, &record).ok());
   EXPECT_LT(record.size(), binary.size());  // compressed
   std::vector<SourceFile> back;
-  ASSERT_TRUE(ReadSourceRecord(record, &back).ok());
+  ASSERT_TRUE(ReadSourceRecord(record, {}, &back).ok());
   ASSERT_EQ(back.size(), files.size());
   for (size_t i = 0; i < files.size(); ++i) {
     EXPECT_EQ(back[i].name, files[i].name);
@@ -56,12 +56,12 @@ TEST(SourceRecord, RoundTripsAndRefusesDamage) {
   // name, sizes, its zstd frame): an error, or (a flip inside a frame's literal bytes that zstd
   // cannot tell) the same sizes, never a crash or more memory than the limits.
   for (size_t n = 0; n < record.size(); ++n) {
-    EXPECT_FALSE(ReadSourceRecord(std::span(record).first(n), &back).ok()) << n;
+    EXPECT_FALSE(ReadSourceRecord(std::span(record).first(n), {}, &back).ok()) << n;
   }
   for (size_t at = 0; at < 60; ++at) {
     std::vector<uint8_t> bad = record;
     bad[at] ^= 0x40;
-    const runtime::Status s = ReadSourceRecord(bad, &back);
+    const runtime::Status s = ReadSourceRecord(bad, {}, &back);
     if (s.ok()) {
       ASSERT_EQ(back.size(), files.size()) << at;
       for (size_t i = 0; i < files.size(); ++i)
@@ -72,12 +72,12 @@ TEST(SourceRecord, RoundTripsAndRefusesDamage) {
   }
   // A record naming a path outside its folder (written by hand: MakeSourceRecord refuses it).
   std::vector<uint8_t> escape;
-  ASSERT_TRUE(MakeSourceRecord({{{"xx/evil.bin", "x"}}}, &escape).ok());
+  ASSERT_TRUE(MakeSourceRecord({{{"xx/evil.bin", "x"}}}, {}, &escape).ok());
   const std::string name = "xx/evil.bin";
   auto it = std::search(escape.begin(), escape.end(), name.begin(), name.end());
   ASSERT_NE(it, escape.end());
   it[0] = '.', it[1] = '.';  // "../evil.bin"
-  const runtime::Status s = ReadSourceRecord(escape, &back);
+  const runtime::Status s = ReadSourceRecord(escape, {}, &back);
   EXPECT_NE(s.message().find("name"), std::string::npos) << s.message();
 }
 
@@ -125,11 +125,25 @@ TEST(SourceRecord, BakeKeepsGltfFilesAndTheirBuffersByteForByte) {
   std::vector<uint8_t> record;
   std::vector<SourceFile> files;
   for (uint32_t c = 0; c < 2; ++c) {
+    // Each file's record is compressed against its clip, as the database decodes it.
+    runtime::Clip clip;
+    clip.skeleton = db->skeletons()[db->clips()[c].skeleton];
+    clip.frame_count = int32_t(db->clips()[c].frame_count);
+    ASSERT_TRUE(db->DecodeUncached(c, &clip.values).ok());
+    const runtime::Clip* motion[] = {&clip};
     ASSERT_TRUE(db->ReadClipRecord(c, &record).ok());
-    ASSERT_TRUE(ReadSourceRecord(record, &files).ok());
+    ASSERT_TRUE(ReadSourceRecord(record, motion, &files).ok());
+    // Against other motion the record does not decode (its frames carry checksums).
+    runtime::Clip other = clip;
+    other.values[other.values.size() / 2] += 1.0f;
+    const runtime::Clip* wrong[] = {&other};
+    std::vector<SourceFile> unused;
+    EXPECT_FALSE(ReadSourceRecord(record, wrong, &unused).ok());
     const bool is_external = db->clips()[c].source_path.ends_with("walk_external.gltf");
     ASSERT_EQ(files.size(), is_external ? 2u : 1u);
     EXPECT_EQ(files[0].bytes, is_external ? external : embedded);
+    // The keyframes the file repeats cost next to nothing: the record is about its JSON.
+    EXPECT_LT(record.size(), embedded.size() / 8) << record.size();
     if (is_external) {
       EXPECT_EQ(files[1].name, "motion data.bin");
       EXPECT_EQ(files[1].bytes, bin);
@@ -140,7 +154,7 @@ TEST(SourceRecord, BakeKeepsGltfFilesAndTheirBuffersByteForByte) {
   lean.gltf_sources = false;
   BakeStats lean_stats;
   ASSERT_TRUE(Bake({dir + "/in"}, dir + "/lean.mocapdb", lean, &lean_stats).ok());
-  EXPECT_LT(lean_stats.file_bytes + embedded.size() / 4, stats.file_bytes);
+  EXPECT_LT(lean_stats.file_bytes, stats.file_bytes);
   ASSERT_TRUE(Database::Open(dir + "/lean.mocapdb", {}, &db).ok());
   ASSERT_TRUE(db->ReadClipRecord(0, &record).ok());
   EXPECT_TRUE(record.empty());

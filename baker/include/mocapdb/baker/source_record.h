@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "mocapdb/runtime/clip.h"
 #include "mocapdb/runtime/status.h"
 
 namespace mocapdb::baker {
@@ -31,10 +32,18 @@ struct SourceRecordLimits {
 bool IsSafeRelativeName(std::string_view name);
 
 // The files, each compressed (zstd), in a record: an error for an unsafe name or a file over
-// the limits.
-runtime::Status MakeSourceRecord(std::span<const SourceFile> files, std::vector<uint8_t>* record);
-// The files back; a damaged record (or one naming an unsafe path) is an error, never more
-// memory than its sizes, which are checked against the limits first.
-runtime::Status ReadSourceRecord(std::span<const uint8_t> record, std::vector<SourceFile>* files);
+// the limits. `motion` is the file's clips in the database's order, which the database holds
+// anyway: each file is compressed against them (a zstd prefix of their channel groups, frame
+// after frame, as float bytes or as base64 text at each byte alignment, whichever codes the
+// file smaller), so that the keyframes a glTF file repeats cost next to nothing.
+runtime::Status MakeSourceRecord(std::span<const SourceFile> files,
+                                 std::span<const runtime::Clip* const> motion,
+                                 std::vector<uint8_t>* record);
+// The files back, given the same clips (decoded: the codec is lossless); a damaged record (or
+// one naming an unsafe path), or other clips, are an error (each file's frame has a checksum),
+// never more memory than its sizes, which are checked against the limits first.
+runtime::Status ReadSourceRecord(std::span<const uint8_t> record,
+                                 std::span<const runtime::Clip* const> motion,
+                                 std::vector<SourceFile>* files);
 
 }  // namespace mocapdb::baker
