@@ -141,14 +141,12 @@ Status MakeSourceRecord(std::span<const SourceFile> files,
     return Status::Error("source record: " + std::to_string(files.size()) + " files, over " +
                          std::to_string(SourceRecordLimits::kMaxFiles));
   }
-  std::string prefixes[3];
-  for (uint8_t k = kFloatPrefix; k <= kBase64Prefix; ++k)
-    prefixes[k] = MakePrefix(Prefix(k), motion);
+  std::string prefixes[3];  // by kind, built when a file needs one
   fmt::ByteWriter w;
   w.Put<uint32_t>(kMagic);
   w.Put<uint8_t>(kVersion);
   w.Put<uint32_t>(uint32_t(files.size()));
-  std::vector<uint8_t> best, packed;
+  std::vector<uint8_t> best;
   for (const SourceFile& f : files) {
     if (!IsSafeRelativeName(f.name)) {
       return Status::Error("source record: '" + f.name +
@@ -157,13 +155,17 @@ Status MakeSourceRecord(std::span<const SourceFile> files,
     if (f.bytes.size() > SourceRecordLimits::kMaxFileBytes) {
       return Status::Error("source record: '" + f.name + "' is over the 1 GiB limit");
     }
-    Prefix kind = kNoPrefix;
-    if (Status s = Compress(f.bytes, {}, &best); !s.ok()) return s;
-    for (uint8_t k = kFloatPrefix; k <= kBase64Prefix; ++k) {
-      if (prefixes[k].empty()) continue;
-      if (Status s = Compress(f.bytes, prefixes[k], &packed); !s.ok()) return s;
-      if (packed.size() < best.size()) best.swap(packed), kind = Prefix(k);
-    }
+    // Keyframes are raw floats in a .glb or a .bin, base64 in a .gltf's data URIs; JSON alone
+    // has none. One compression a file keeps a bake of glTF sources at zstd's speed.
+    size_t first = f.bytes.starts_with("\xEF\xBB\xBF") ? 3 : 0;  // a UTF-8 byte order mark
+    first = f.bytes.find_first_not_of(" \t\r\n", first);
+    const bool json = first != std::string::npos && f.bytes[first] == '{';
+    Prefix kind = !json                                           ? kFloatPrefix
+                  : f.bytes.find(";base64,") != std::string::npos ? kBase64Prefix
+                                                                  : kNoPrefix;
+    if (kind != kNoPrefix && prefixes[kind].empty()) prefixes[kind] = MakePrefix(kind, motion);
+    if (prefixes[kind].empty()) kind = kNoPrefix;
+    if (Status s = Compress(f.bytes, prefixes[kind], &best); !s.ok()) return s;
     w.PutString(f.name);
     w.Put<uint8_t>(kind);
     w.Put<uint64_t>(f.bytes.size());

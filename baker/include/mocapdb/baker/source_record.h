@@ -34,8 +34,9 @@ bool IsSafeRelativeName(std::string_view name);
 // The files, each compressed (zstd), in a record: an error for an unsafe name or a file over
 // the limits. `motion` is the file's clips in the database's order, which the database holds
 // anyway: each file is compressed against them (a zstd prefix of their channel groups, frame
-// after frame, as float bytes or as base64 text at each byte alignment, whichever codes the
-// file smaller), so that the keyframes a glTF file repeats cost next to nothing.
+// after frame: as float bytes for a binary file, .glb or .bin; as base64 text at each byte
+// alignment for JSON with data URIs), so that the keyframes a glTF file repeats cost next to
+// nothing.
 runtime::Status MakeSourceRecord(std::span<const SourceFile> files,
                                  std::span<const runtime::Clip* const> motion,
                                  std::vector<uint8_t>* record);
