@@ -115,16 +115,29 @@ TEST(SourceRecord, BakeKeepsGltfFilesAndTheirBuffersByteForByte) {
   ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/walk_embedded.gltf", embedded).ok());
   ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/walk_external.gltf", external).ok());
   ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/motion data.bin", bin).ok());
+  // And as a .glb: the JSON without the buffer's uri, then the buffer as its BIN chunk.
+  std::string json = embedded;
+  const size_t uri = json.rfind(",", from);
+  json.erase(uri, to + 1 - uri);  // `, "uri": "data:..."`
+  while (json.size() % 4 != 0) json += ' ';
+  std::string binary = bin;
+  while (binary.size() % 4 != 0) binary += '\0';
+  const auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+  const std::string glb = "glTF" + u32(2) +
+                          u32(uint32_t(12 + 8 + json.size() + 8 + binary.size())) +
+                          u32(uint32_t(json.size())) + "JSON" + json +
+                          u32(uint32_t(binary.size())) + std::string("BIN\0", 4) + binary;
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/walk_binary.glb", glb).ok());
 
   const std::string db_path = dir + "/sources.mocapdb";
   BakeStats stats;
   ASSERT_TRUE(Bake({dir + "/in"}, db_path, {}, &stats).ok());
   std::unique_ptr<Database> db;
   ASSERT_TRUE(Database::Open(db_path, {}, &db).ok());
-  ASSERT_EQ(db->clips().size(), 2u);
+  ASSERT_EQ(db->clips().size(), 3u);
   std::vector<uint8_t> record;
   std::vector<SourceFile> files;
-  for (uint32_t c = 0; c < 2; ++c) {
+  for (uint32_t c = 0; c < 3; ++c) {
     // Each file's record is compressed against its clip, as the database decodes it.
     runtime::Clip clip;
     clip.skeleton = db->skeletons()[db->clips()[c].skeleton];
@@ -139,9 +152,10 @@ TEST(SourceRecord, BakeKeepsGltfFilesAndTheirBuffersByteForByte) {
     const runtime::Clip* wrong[] = {&other};
     std::vector<SourceFile> unused;
     EXPECT_FALSE(ReadSourceRecord(record, wrong, &unused).ok());
-    const bool is_external = db->clips()[c].source_path.ends_with("walk_external.gltf");
+    const std::string& source = db->clips()[c].source_path;
+    const bool is_external = source.ends_with("walk_external.gltf");
     ASSERT_EQ(files.size(), is_external ? 2u : 1u);
-    EXPECT_EQ(files[0].bytes, is_external ? external : embedded);
+    EXPECT_EQ(files[0].bytes, is_external ? external : source.ends_with(".glb") ? glb : embedded);
     // The keyframes the file repeats cost next to nothing: the record is about its JSON.
     EXPECT_LT(record.size(), embedded.size() / 8) << record.size();
     if (is_external) {
