@@ -210,7 +210,8 @@ TEST(DatabaseLimits, CodecSizesAreCheckedAtOpen) {
     Overwrite(edited, file);
     std::unique_ptr<Database> db;
     const runtime::Status s = Database::Open(edited, {}, &db);
-    if (cluster * restart > 0 && cluster * restart < 65536) {
+    const uint32_t frames = uint32_t{cluster} * restart;
+    if (frames > 0 && frames < 65536) {
       // Valid sizes that are not the clips': the open succeeds, streaming refuses the clip.
       ASSERT_TRUE(s.ok()) << s.message();
       std::shared_ptr<const std::vector<float>> block;
