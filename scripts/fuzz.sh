@@ -4,7 +4,7 @@
 # (default 60) from its seed corpus. Fails on any crash, hang (30 s per input), leak, sanitizer
 # report or memory over 2 GB; the failing input is saved in build-fuzz/artifacts/TARGET/ (copy it
 # into tests/fuzz/regressions/TARGET/ with the fix).
-# Usage: scripts/fuzz.sh [target...]   (targets: bvh gltf codec database)
+# Usage: scripts/fuzz.sh [target...]   (targets: bvh gltf codec database source_record)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_EACH="${FUZZ_SECONDS:-60}"
@@ -12,7 +12,7 @@ SECONDS_EACH="${FUZZ_SECONDS:-60}"
 # just under 10 million frames takes 1.1 s in a release build and 11 s under the sanitizers here.
 TIMEOUT=30
 TARGETS=("$@")
-if ((${#TARGETS[@]} == 0)); then TARGETS=(bvh gltf codec database); fi
+if ((${#TARGETS[@]} == 0)); then TARGETS=(bvh gltf codec database source_record); fi
 
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMOCAPDB_WERROR=ON \
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1" \
