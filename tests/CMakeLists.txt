@@ -151,6 +151,13 @@ add_test(NAME cli.extract_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB=$<TARGET
   -DDB=${DB} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_extracted -DASSETS=${PROJECT_SOURCE_DIR}/assets
   -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
 set_tests_properties(cli.extract_byte_exact PROPERTIES FIXTURES_REQUIRED cli_db)
+# A glTF file given to the bake twice is two files in the database, each with its own record.
+add_test(NAME cli.bake_gltf_twice COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/gltf_twice.mocapdb
+  ${PROJECT_SOURCE_DIR}/assets/gltf/walk_004.gltf ${PROJECT_SOURCE_DIR}/assets/gltf/walk_004.gltf)
+set_tests_properties(cli.bake_gltf_twice PROPERTIES FIXTURES_SETUP gltf_twice)
+add_test(NAME cli.verify_gltf_twice COMMAND mocapdb verify ${CMAKE_CURRENT_BINARY_DIR}/gltf_twice.mocapdb)
+set_tests_properties(cli.verify_gltf_twice PROPERTIES FIXTURES_REQUIRED gltf_twice
+  PASS_REGULAR_EXPRESSION "ok \\(2 clips")
 add_test(NAME cli.verify_foreign_file COMMAND mocapdb verify ${PROJECT_SOURCE_DIR}/assets/labels.csv)
 set_tests_properties(cli.verify_foreign_file PROPERTIES WILL_FAIL TRUE)
 add_test(NAME cli.extract_unknown_clip COMMAND mocapdb extract ${DB} --out ${CMAKE_CURRENT_BINARY_DIR}/none --clip nope)

@@ -195,11 +195,19 @@ runtime::Clip ClipFromDatabase(const runtime::Database& db, uint32_t i, std::vec
   return clip;
 }
 
-// The clips of each glTF source file, in database order (what its record is compressed against).
-std::map<std::string, std::vector<uint32_t>> GltfSources(const runtime::Database& db) {
-  std::map<std::string, std::vector<uint32_t>> sources;
+// The clips of each glTF file as baked, in database order (what its record is compressed
+// against): a file's clips are consecutive, and its first carries the record, so a file given
+// to the bake twice is two files here.
+std::vector<std::pair<std::string, std::vector<uint32_t>>> GltfSources(
+    const runtime::Database& db) {
+  std::vector<std::pair<std::string, std::vector<uint32_t>>> sources;
   for (uint32_t i = 0; i < db.clips().size(); ++i) {
-    if (db.clips()[i].source_format != 0) sources[db.clips()[i].source_path].push_back(i);
+    const runtime::DatabaseClip& c = db.clips()[i];
+    if (c.source_format == 0) continue;
+    const bool same_file = !sources.empty() && sources.back().second.back() == i - 1 &&
+                           sources.back().first == c.source_path && c.record_size == 0;
+    if (!same_file) sources.push_back({c.source_path, {}});
+    sources.back().second.push_back(i);
   }
   return sources;
 }
@@ -272,6 +280,7 @@ runtime::Status WriteBelow(const std::string& out_dir, const std::string& name,
   }
   const std::filesystem::path file = std::filesystem::path(out_dir) / relative;
   if (const auto [it, added] = written->emplace(file.string(), source); !added) {
+    if (it->second == source) return runtime::Status::Ok();  // a file baked twice: written once
     return runtime::Status::Error(file.string() + ": written for '" + it->second +
                                   "' already, and named again by '" + source + "'");
   }
@@ -292,7 +301,6 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
   std::filesystem::create_directories(out_dir, ec);
   if (ec) return Fail(runtime::Status::Error(out_dir + ": cannot create: " + ec.message()));
   std::map<std::string, std::string> paths;  // written: for which source
-  size_t written = 0;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     const runtime::DatabaseClip& c = db->clips()[i];
     if (c.source_format != 0 || (!only.empty() && c.name != only)) continue;  // glTF: below
@@ -308,7 +316,6 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
         !s.ok()) {
       return Fail(s);
     }
-    ++written;
   }
   // A glTF file holds all its clips (one of them named: the whole file).
   for (const auto& [source, ids] : GltfSources(*db)) {
@@ -323,7 +330,6 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
       if (runtime::Status s = WriteBelow(out_dir, f.name, f.bytes, source, &paths); !s.ok()) {
         return Fail(s);
       }
-      ++written;
     }
     if (!files.empty()) continue;
     // Baked without its bytes: the clips as a new glTF file.
@@ -335,9 +341,8 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
     if (runtime::Status s = WriteBelow(out_dir, stem + ".gltf", text, source, &paths); !s.ok()) {
       return Fail(s);
     }
-    ++written;
   }
-  std::printf("%s: wrote %zu files to %s\n", path.c_str(), written, out_dir.c_str());
+  std::printf("%s: wrote %zu files to %s\n", path.c_str(), paths.size(), out_dir.c_str());
   return 0;
 }
 
