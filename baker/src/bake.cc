@@ -64,23 +64,19 @@ runtime::UpAxis BakeUpAxis(const BakeOptions& options, const UpDecisions& decide
   return runtime::UpAxis::kPosY;
 }
 
-// The record of a glTF file's source (the file, then its external buffers), for a byte-exact
-// extract; none (empty) where a buffer's uri leaves the file's folder: extract then writes the
-// clips as a new glTF file.
-Status GltfSourceRecord(const std::string& path,
-                        const std::vector<importers::GltfBufferFile>& buffers,
+// The record of a glTF file's source (the bytes its import read: the file, then its external
+// buffers), for a byte-exact extract; none (empty) where a buffer's uri leaves the file's
+// folder: extract then writes the clips as a new glTF file.
+Status GltfSourceRecord(const std::string& path, importers::GltfSourceFiles source,
                         const std::vector<importers::ImportedClip>& imported,
                         std::vector<uint8_t>* record) {
   record->clear();
   std::vector<SourceFile> files(1);
   files[0].name = std::filesystem::path(path).filename().string();
-  if (Status s = importers::ReadFile(path, importers::GltfLimits::kMaxFileBytes, &files[0].bytes);
-      !s.ok()) {
-    return s;
-  }
-  for (const importers::GltfBufferFile& b : buffers) {
+  files[0].bytes = std::move(source.file);
+  for (importers::GltfBufferFile& b : source.buffers) {
     if (!IsSafeRelativeName(b.uri)) return Status::Ok();
-    files.push_back({b.uri, b.bytes});
+    files.push_back({std::move(b.uri), std::move(b.bytes)});
   }
   if (!IsSafeRelativeName(files[0].name)) return Status::Ok();
   std::vector<const runtime::Clip*> motion;  // the database's clips of the file, in its order
@@ -93,8 +89,8 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
                     const BakeOptions& options, const UpDecisions& decided) {
   FileResult out;
   std::vector<importers::ImportedClip> imported;
-  std::vector<importers::GltfBufferFile> buffers;
-  if (Status s = importers::ImportFile(path, options.import, &imported, &buffers); !s.ok()) {
+  importers::GltfSourceFiles source;
+  if (Status s = importers::ImportFile(path, options.import, &imported, &source); !s.ok()) {
     out.status = s;
     return out;
   }
@@ -166,7 +162,8 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       b.has_record = true;
       b.record = importers::SerializeBvhFormat(ic.bvh);
     } else if (k == 0 && options.gltf_sources) {
-      if (Status s = GltfSourceRecord(path, buffers, imported, &b.record.record); !s.ok()) {
+      if (Status s = GltfSourceRecord(path, std::move(source), imported, &b.record.record);
+          !s.ok()) {
         out.status = s;
         return out;
       }
@@ -407,6 +404,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     uint32_t tag;
     std::vector<std::string_view> pieces;
     uint64_t size = 0, hash = 0;
+    uint64_t offset = 0;  // in the file: laid out below
   };
   const auto view = [](std::span<const uint8_t> b) {
     return std::string_view(reinterpret_cast<const char*>(b.data()), b.size());
@@ -427,8 +425,9 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   const uint32_t count = static_cast<uint32_t>(sections.size());
   fmt::ByteWriter table;
   uint64_t offset = fmt::kHeaderBytes + uint64_t{count} * fmt::kSectionEntryBytes;
-  for (const Section& sec : sections) {
+  for (Section& sec : sections) {
     offset = (offset + 7) & ~uint64_t{7};
+    sec.offset = offset;
     table.Put<uint32_t>(sec.tag);
     table.Put<uint32_t>(0);
     table.Put<uint64_t>(offset);
@@ -451,10 +450,9 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   std::vector<std::string_view> pieces = {view(header.bytes())};
   uint64_t at = header.bytes().size();
   for (const Section& sec : sections) {
-    const uint64_t padding = ((at + 7) & ~uint64_t{7}) - at;
-    pieces.emplace_back(kZeros, padding);
+    pieces.emplace_back(kZeros, sec.offset - at);  // the padding up to it
     pieces.insert(pieces.end(), sec.pieces.begin(), sec.pieces.end());
-    at += padding + sec.size;
+    at = sec.offset + sec.size;
   }
   if (Status s = importers::WriteFileAtomic(out_path, pieces); !s.ok()) return s;
   stats->files = files.size();

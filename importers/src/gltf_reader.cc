@@ -333,10 +333,13 @@ Status ReadGltf(std::string_view bytes, const std::string& file_name,
 }
 
 Status ReadGltfFile(const std::string& path, const GltfImportOptions& options,
-                    std::vector<Clip>* clips, std::vector<GltfBufferFile>* buffers) {
+                    std::vector<Clip>* clips, GltfSourceFiles* source) {
   std::string bytes;
   if (Status s = ReadFile(path, GltfLimits::kMaxFileBytes, &bytes); !s.ok()) return s;
-  return ReadGltf(bytes, path, options, clips, buffers);
+  const Status s =
+      ReadGltf(bytes, path, options, clips, source != nullptr ? &source->buffers : nullptr);
+  if (source != nullptr) source->file = std::move(bytes);
+  return s;
 }
 
 }  // namespace mocapdb::importers

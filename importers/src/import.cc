@@ -48,7 +48,7 @@ Status FindMotionFiles(const std::string& path, std::vector<std::string>* files)
 }
 
 Status ImportFile(const std::string& path, const ImportOptions& options,
-                  std::vector<ImportedClip>* clips, std::vector<GltfBufferFile>* gltf_buffers) {
+                  std::vector<ImportedClip>* clips, GltfSourceFiles* gltf_source) {
   clips->clear();
   const std::string ext = LowerExtension(path);
   if (ext == ".bvh") {
@@ -60,7 +60,7 @@ Status ImportFile(const std::string& path, const ImportOptions& options,
   }
   if (ext == ".gltf" || ext == ".glb") {
     std::vector<Clip> gltf_clips;
-    if (Status s = ReadGltfFile(path, options.gltf, &gltf_clips, gltf_buffers); !s.ok()) return s;
+    if (Status s = ReadGltfFile(path, options.gltf, &gltf_clips, gltf_source); !s.ok()) return s;
     for (Clip& clip : gltf_clips) {
       ImportedClip imported;
       imported.clip = std::move(clip);

@@ -37,16 +37,21 @@ struct GltfLimits {
 // keyframes, copied exactly; otherwise the animation is resampled at options.resample_fps and the
 // clip is labelled gltf_resampled_fps. A grid not starting at 0 is labelled gltf_start_time.
 //
-// `buffers`, when given, receives the external buffer files the file names (`uri`s that are not
-// data: URIs, percent-decoded, relative to the file's folder) with their bytes as read: with the
-// file itself, what re-creating the source byte for byte needs.
+// `source`, when given, receives the bytes the import read, as read: the file, and the external
+// buffer files it names (`uri`s that are not data: URIs, percent-decoded, relative to the file's
+// folder): what re-creating the source byte for byte needs, without reading it again.
 struct GltfBufferFile {
   std::string uri;
   std::string bytes;
 };
+struct GltfSourceFiles {
+  std::string file;
+  std::vector<GltfBufferFile> buffers;
+};
 Status ReadGltfFile(const std::string& path, const GltfImportOptions& options,
-                    std::vector<Clip>* clips, std::vector<GltfBufferFile>* buffers = nullptr);
-// Same, from bytes in memory; external buffers are looked up beside file_name.
+                    std::vector<Clip>* clips, GltfSourceFiles* source = nullptr);
+// Same, from bytes in memory; external buffers are looked up beside file_name (and, with
+// `buffers`, handed out).
 Status ReadGltf(std::string_view bytes, const std::string& file_name,
                 const GltfImportOptions& options, std::vector<Clip>* clips,
                 std::vector<GltfBufferFile>* buffers = nullptr);

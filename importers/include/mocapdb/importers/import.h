@@ -30,9 +30,8 @@ bool IsMotionFile(const std::string& path);
 Status FindMotionFiles(const std::string& path, std::vector<std::string>* files);
 
 // Imports one file by its extension: one clip for BVH, one per animation for glTF. For a glTF
-// file, `gltf_buffers` (when given) receives the external buffer files it read (ReadGltf).
+// file, `gltf_source` (when given) receives the bytes it read (ReadGltfFile).
 Status ImportFile(const std::string& path, const ImportOptions& options,
-                  std::vector<ImportedClip>* clips,
-                  std::vector<GltfBufferFile>* gltf_buffers = nullptr);
+                  std::vector<ImportedClip>* clips, GltfSourceFiles* gltf_source = nullptr);
 
 }  // namespace mocapdb::importers
