@@ -1,10 +1,11 @@
 # The offline baker library (database construction) and the command-line tool.
-add_library(mocapdb_baker src/bake.cc src/clustering.cc src/source_record.cc)
+add_library(mocapdb_baker src/bake.cc src/bvh_record.cc src/clustering.cc src/source_record.cc
+            src/zstd_frame.cc)
 add_library(mocapdb::baker ALIAS mocapdb_baker)
 target_include_directories(mocapdb_baker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # glTF source records
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # glTF source records, packed BVH records
 target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers
                       PRIVATE Threads::Threads PkgConfig::ZSTD mocapdb_warnings)
 

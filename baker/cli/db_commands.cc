@@ -267,11 +267,12 @@ int RunVerify(const std::string& path) {
   return 0;
 }
 
-// Writes a file below out_dir, refusing to write one path twice in an extract (two sources of
-// the same name, or a buffer another source also names).
+// Adds a file below out_dir to the extract's set, refusing to write one path twice (two
+// sources of the same name, or a buffer another source also names).
 runtime::Status WriteBelow(const std::string& out_dir, const std::string& name,
                            std::string_view bytes, const std::string& source,
-                           std::map<std::string, std::string>* written) {
+                           std::map<std::string, std::string>* written,
+                           importers::FileSetWriter* files) {
   // Names come from the database (clip names, a record's): none may lead out of out_dir.
   const std::filesystem::path relative = std::filesystem::path(name).lexically_normal();
   if (name.empty() || relative.is_absolute() || relative.empty() || *relative.begin() == "..") {
@@ -288,7 +289,7 @@ runtime::Status WriteBelow(const std::string& out_dir, const std::string& name,
   std::filesystem::create_directories(file.parent_path(), ec);
   if (ec)
     return runtime::Status::Error(file.parent_path().string() + ": cannot create: " + ec.message());
-  return importers::WriteFileAtomic(file.string(), bytes);
+  return files->Add(file.string(), bytes);
 }
 
 int RunExtract(const std::string& path, const std::string& out_dir, const std::string& only) {
@@ -301,6 +302,8 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
   std::filesystem::create_directories(out_dir, ec);
   if (ec) return Fail(runtime::Status::Error(out_dir + ": cannot create: " + ec.message()));
   std::map<std::string, std::string> paths;  // written: for which source
+  // All files or none: an error midway (a damaged clip, a name clash) leaves out_dir as it was.
+  importers::FileSetWriter writer;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     const runtime::DatabaseClip& c = db->clips()[i];
     if (c.source_format != 0 || (!only.empty() && c.name != only)) continue;  // glTF: below
@@ -312,7 +315,8 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
     const runtime::Clip clip = ClipFromDatabase(*db, i, std::move(values));
     std::string text;
     if (runtime::Status s = importers::WriteBvh(clip, format, &text); !s.ok()) return Fail(s);
-    if (runtime::Status s = WriteBelow(out_dir, c.name + ".bvh", text, c.source_path, &paths);
+    if (runtime::Status s =
+            WriteBelow(out_dir, c.name + ".bvh", text, c.source_path, &paths, &writer);
         !s.ok()) {
       return Fail(s);
     }
@@ -327,7 +331,8 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
     std::vector<baker::SourceFile> files;
     if (runtime::Status s = ReadGltfSource(*db, ids, &clips, &files); !s.ok()) return Fail(s);
     for (const baker::SourceFile& f : files) {  // the file and its buffers, byte for byte
-      if (runtime::Status s = WriteBelow(out_dir, f.name, f.bytes, source, &paths); !s.ok()) {
+      if (runtime::Status s = WriteBelow(out_dir, f.name, f.bytes, source, &paths, &writer);
+          !s.ok()) {
         return Fail(s);
       }
     }
@@ -338,10 +343,12 @@ int RunExtract(const std::string& path, const std::string& out_dir, const std::s
     if (runtime::Status s = importers::WriteGltf(clips, stem + ".gltf", &text); !s.ok()) {
       return Fail(s);
     }
-    if (runtime::Status s = WriteBelow(out_dir, stem + ".gltf", text, source, &paths); !s.ok()) {
+    if (runtime::Status s = WriteBelow(out_dir, stem + ".gltf", text, source, &paths, &writer);
+        !s.ok()) {
       return Fail(s);
     }
   }
+  if (runtime::Status s = writer.Commit(); !s.ok()) return Fail(s);
   std::printf("%s: wrote %zu files to %s\n", path.c_str(), paths.size(), out_dir.c_str());
   return 0;
 }

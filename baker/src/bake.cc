@@ -9,6 +9,7 @@
 #include <set>
 #include <thread>
 
+#include "mocapdb/baker/bvh_record.h"
 #include "mocapdb/baker/clustering.h"
 #include "mocapdb/baker/source_record.h"
 #include "mocapdb/importers/file_io.h"
@@ -161,6 +162,14 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       importers::DropCarriedExceptions(carried, &ic.bvh);
       b.has_record = true;
       b.record = importers::SerializeBvhFormat(ic.bvh);
+      std::vector<uint8_t> stored;
+      if (Status s = PackBvhRecord(b.record.record, ic.bvh.number, clip.values,
+                                   static_cast<uint32_t>(clip.channel_count()), &stored);
+          !s.ok()) {
+        out.status = s.Prefixed(path);
+        return out;
+      }
+      b.record.record = std::move(stored);
     } else if (k == 0 && options.gltf_sources) {
       if (Status s = GltfSourceRecord(path, std::move(source), imported, &b.record.record);
           !s.ok()) {
@@ -474,18 +483,27 @@ Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhF
   if (Status s = db.ReadFormatRecord(clip, &tpl, &record); !s.ok()) return s;
   const runtime::DatabaseClip& c = db.clips()[clip];
   const std::string context = "clip '" + c.name + "'";
+  std::vector<float> own;
+  std::vector<float>* decoded = values != nullptr ? values : &own;
+  bool have_values = false;
+  if (IsPackedBvhRecord(record)) {  // packed against the clip's values: decode them first
+    if (Status s = db.DecodeUncached(clip, decoded); !s.ok()) return s;
+    have_values = true;
+    std::vector<uint8_t> unpacked;
+    const uint32_t channels = c.frame_count == 0 ? 0 : uint32_t(decoded->size() / c.frame_count);
+    if (Status s = UnpackBvhRecord(record, *decoded, channels, &unpacked); !s.ok()) {
+      return s.Prefixed(context);
+    }
+    record = std::move(unpacked);
+  }
   if (Status s = importers::DeserializeBvhFormat(tpl, record, format); !s.ok()) {
     return s.Prefixed(context);
   }
   if (!format->exceptions_in_clip) {
-    return values == nullptr ? Status::Ok() : db.DecodeUncached(clip, values);
+    return values == nullptr || have_values ? Status::Ok() : db.DecodeUncached(clip, values);
   }
-  std::vector<float> own;
   std::vector<runtime::ValueDecimal> decimals;
-  if (Status s = db.DecodeUncached(clip, values != nullptr ? values : &own, false, &decimals);
-      !s.ok()) {
-    return s;
-  }
+  if (Status s = db.DecodeUncached(clip, decoded, false, &decimals); !s.ok()) return s;
   if (Status s = importers::RestoreCarriedExceptions(decimals, format); !s.ok()) {
     return s.Prefixed(context);
   }

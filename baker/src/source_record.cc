@@ -1,11 +1,9 @@
 #include "mocapdb/baker/source_record.h"
 
-#include <zstd.h>
-
 #include <algorithm>
-#include <memory>
 
 #include "mocapdb/runtime/database_format.h"
+#include "zstd_frame.h"
 
 namespace mocapdb::baker {
 
@@ -85,38 +83,6 @@ std::string MakePrefix(Prefix kind, std::span<const runtime::Clip* const> motion
   return text;
 }
 
-int WindowLog(size_t bytes) {
-  int log = 10;  // zstd's smallest window
-  while (log < 30 && (size_t{1} << log) < bytes) ++log;
-  return log;
-}
-
-struct CCtxFree {
-  void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
-};
-struct DCtxFree {
-  void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
-};
-
-Status Compress(std::string_view bytes, const std::string& prefix, std::vector<uint8_t>* out) {
-  std::unique_ptr<ZSTD_CCtx, CCtxFree> cctx(ZSTD_createCCtx());
-  if (cctx == nullptr) return Status::Error("source record: zstd: out of memory");
-  ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_compressionLevel, kLevel);
-  ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_checksumFlag, 1);  // a wrong prefix is caught
-  ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_contentSizeFlag, 1);
-  if (!prefix.empty()) {
-    ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_windowLog, WindowLog(prefix.size() + bytes.size()));
-    ZSTD_CCtx_setParameter(cctx.get(), ZSTD_c_enableLongDistanceMatching, 1);
-    ZSTD_CCtx_refPrefix(cctx.get(), prefix.data(), prefix.size());
-  }
-  out->resize(ZSTD_compressBound(bytes.size()));
-  const size_t n = ZSTD_compress2(cctx.get(), out->data(), out->size(), bytes.data(), bytes.size());
-  if (ZSTD_isError(n))
-    return Status::Error("source record: zstd: " + std::string(ZSTD_getErrorName(n)));
-  out->resize(n);
-  return Status::Ok();
-}
-
 }  // namespace
 
 bool IsSafeRelativeName(std::string_view name) {
@@ -165,7 +131,8 @@ Status MakeSourceRecord(std::span<const SourceFile> files,
                                                                   : kNoPrefix;
     if (kind != kNoPrefix && prefixes[kind].empty()) prefixes[kind] = MakePrefix(kind, motion);
     if (prefixes[kind].empty()) kind = kNoPrefix;
-    if (Status s = Compress(f.bytes, prefixes[kind], &best); !s.ok()) return s;
+    if (Status s = ZstdCompress(f.bytes, prefixes[kind], kLevel, "source record", &best); !s.ok())
+      return s;
     w.PutString(f.name);
     w.Put<uint8_t>(kind);
     w.Put<uint64_t>(f.bytes.size());
@@ -189,9 +156,6 @@ Status ReadSourceRecord(std::span<const uint8_t> record,
   const uint32_t count = r.Get<uint32_t>();
   if (!r.ok() || count > SourceRecordLimits::kMaxFiles) return Damaged("file count");
   std::string prefixes[3];
-  std::unique_ptr<ZSTD_DCtx, DCtxFree> dctx(ZSTD_createDCtx());
-  if (dctx == nullptr) return Status::Error("source record: zstd: out of memory");
-  ZSTD_DCtx_setParameter(dctx.get(), ZSTD_d_windowLogMax, 30);
   for (uint32_t i = 0; i < count; ++i) {
     SourceFile f;
     f.name = r.GetString();
@@ -205,24 +169,14 @@ Status ReadSourceRecord(std::span<const uint8_t> record,
       return Damaged("'" + f.name + "': kind or sizes");
     }
     const std::span<const uint8_t> data = r.GetSpan(size_t(packed));
-    // The frame must say it holds exactly `size` bytes before they are allocated.
-    if (ZSTD_getFrameContentSize(data.data(), data.size()) != size) {
-      return Damaged("'" + f.name + "': its data is not a zstd frame of " + std::to_string(size) +
-                     " bytes");
-    }
     if (kind != kNoPrefix && prefixes[kind].empty()) {
       prefixes[kind] = MakePrefix(Prefix(kind), motion);
       if (prefixes[kind].empty()) return Damaged("'" + f.name + "': compressed against no motion");
     }
-    ZSTD_DCtx_reset(dctx.get(), ZSTD_reset_session_only);
-    if (kind != kNoPrefix) {
-      ZSTD_DCtx_refPrefix(dctx.get(), prefixes[kind].data(), prefixes[kind].size());
-    }
-    f.bytes.resize(size_t(size));
-    const size_t n =
-        ZSTD_decompressDCtx(dctx.get(), f.bytes.data(), f.bytes.size(), data.data(), data.size());
-    if (ZSTD_isError(n) || n != size) {
-      return Damaged("'" + f.name + "': its data does not decode against its clips");
+    // (The frame must say it holds exactly `size` bytes before they are allocated.)
+    if (!ZstdDecompress(data, prefixes[kind], size, &f.bytes)) {
+      return Damaged("'" + f.name + "': its data is not a zstd frame of " + std::to_string(size) +
+                     " bytes that decodes against its clips");
     }
     files->push_back(std::move(f));
   }

@@ -12,10 +12,12 @@ using runtime::dbformat::ByteWriter;
 
 namespace {
 
-// Version 2: exceptions carried by the clip (flag 64); a record without them stays version 1, so
-// that older readers still read it and refuse the others by version.
+// Version 2: exceptions carried by the clip (flag 64); version 3: printf's flags and field
+// width follow the digits (carried or not by flag 64). A record stays at the lowest version that
+// holds it, so that older readers still read it and refuse the others by version.
 constexpr uint8_t kRecordVersion = 1;
 constexpr uint8_t kRecordVersionCarried = 2;
+constexpr uint8_t kRecordVersionPrintf = 3;
 
 // Where the Frames: count's digits sit in the header, if they are its canonical decimal.
 bool FindFramesDigits(const std::string& header, int32_t frames, size_t* pos, size_t* len) {
@@ -40,12 +42,19 @@ SerializedBvhFormat SerializeBvhFormat(const BvhFormat& f) {
   const bool split = FindFramesDigits(f.header, f.header_frames, &pos, &len);
   out.header_template = split ? f.header.substr(0, pos) + f.header.substr(pos + len) : f.header;
   ByteWriter w;
-  w.Put<uint8_t>(f.exceptions_in_clip ? kRecordVersionCarried : kRecordVersion);
+  const bool printf_flags = f.number.plus || f.number.upper || f.field_width != 0;
+  w.Put<uint8_t>(printf_flags           ? kRecordVersionPrintf
+                 : f.exceptions_in_clip ? kRecordVersionCarried
+                                        : kRecordVersion);
   w.Put<uint8_t>(
       static_cast<uint8_t>((split ? 1 : 0) | (f.motion_verbatim ? 2 : 0) |
                            (f.last_line_terminated ? 4 : 0) | static_cast<int>(f.number.kind) << 3 |
                            (f.number.exact_float ? 32 : 0) | (f.exceptions_in_clip ? 64 : 0)));
   w.Put<uint8_t>(f.number.digits);
+  if (printf_flags) {
+    w.Put<uint8_t>(static_cast<uint8_t>((f.number.plus ? 1 : 0) | (f.number.upper ? 2 : 0)));
+    w.PutVarint(static_cast<uint64_t>(f.field_width));
+  }
   w.PutVarint(split ? pos + 1 : 0);
   w.PutVarint(static_cast<uint64_t>(f.header_frames));
   w.PutVarint(static_cast<uint64_t>(f.header_channels));
@@ -70,17 +79,30 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   BvhFormat f;
   const auto bad = [] { return Status::Error("BVH format record is damaged"); };
   const uint8_t version = in.Get<uint8_t>();
-  if ((version != kRecordVersion && version != kRecordVersionCarried) || !in.ok()) {
+  if ((version != kRecordVersion && version != kRecordVersionCarried &&
+       version != kRecordVersionPrintf) ||
+      !in.ok()) {
     return Status::Error("BVH format record: unknown version");
   }
   const uint8_t flags = in.Get<uint8_t>();
   const uint8_t digits = in.Get<uint8_t>();
+  uint8_t printf_flags = 0;
+  uint64_t width = 0;
+  if (version == kRecordVersionPrintf) {
+    printf_flags = in.Get<uint8_t>();
+    width = in.GetVarint();
+    if (printf_flags >= 4 || width > uint64_t{BvhFormat::kMaxFieldWidth} ||
+        (printf_flags == 0 && width == 0)) {
+      return bad();
+    }
+  }
   const uint64_t pos = in.GetVarint();
   const uint64_t frames = in.GetVarint();
   const uint64_t channels = in.GetVarint();
   if (!in.ok() || frames > uint64_t{BvhLimits::kMaxFrames} || channels > (1u << 20) ||
       pos > header_template.size() + 1 || flags >= 128 ||
-      ((flags & 64) != 0) != (version == kRecordVersionCarried)) {
+      (version != kRecordVersionPrintf &&
+       ((flags & 64) != 0) != (version == kRecordVersionCarried))) {
     return bad();
   }
   for (std::string* s :
@@ -106,7 +128,9 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   f.last_line_terminated = flags & 4;
   f.exceptions_in_clip = flags & 64;
   // Bits 3-4: the number format's kind (0 general, 1 fixed, 2 scientific, 3 repr).
-  f.number = {static_cast<BvhNumberFormat::Kind>((flags >> 3) & 3), digits, (flags & 32) != 0};
+  f.number = {static_cast<BvhNumberFormat::Kind>((flags >> 3) & 3), digits, (flags & 32) != 0,
+              (printf_flags & 1) != 0, (printf_flags & 2) != 0};
+  f.field_width = static_cast<int32_t>(width);
   if (flags & 1) {
     const size_t at = static_cast<size_t>(pos - 1);
     f.header = std::string(header_template.substr(0, at)) + std::to_string(frames) +

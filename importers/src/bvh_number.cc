@@ -109,9 +109,42 @@ ShortestDecimal ParseScientific(const char* p, const char* end) {
   return s;
 }
 
-}  // namespace
+// printf's '+' and 'E' flags on text laid out without them (n characters in buffer).
+size_t ApplyFlags(BvhNumberFormat number, char* buffer, size_t n) {
+  if (number.upper) std::replace(buffer, buffer + n, 'e', 'E');
+  if (number.plus && n > 0 && buffer[0] != '-' && n + 1 < kNumberBuffer) {
+    std::memmove(buffer + 1, buffer, n);
+    buffer[0] = '+';
+    ++n;
+  }
+  return n;
+}
 
-size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
+// A token as it would read without the flags of `number` ("+1.5E+02" -> "1.5e+02" in `out`),
+// or false if the flags say it cannot be one of its tokens (a non-negative value without its
+// '+', a lower-case exponent under %E).
+bool StripFlags(std::string_view token, BvhNumberFormat number, char* out,
+                std::string_view* plain) {
+  if (token.size() >= kNumberBuffer) return false;
+  if (number.plus) {
+    if (token.empty() || (token[0] != '+' && token[0] != '-')) return false;
+    if (token[0] == '+') {
+      token.remove_prefix(1);
+      if (!token.empty() && (token[0] == '-' || token[0] == '+')) return false;  // "+-1.5"
+    }
+  }
+  const size_t n = token.copy(out, token.size());
+  if (number.upper) {
+    for (size_t i = 0; i < n; ++i) {
+      if (out[i] == 'e') return false;
+      if (out[i] == 'E') out[i] = 'e';
+    }
+  }
+  *plain = std::string_view(out, n);
+  return true;
+}
+
+size_t FormatPlain(float value, BvhNumberFormat number, char* buffer) {
   const bool repr = number.kind == BvhNumberFormat::Kind::kRepr;
   const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
                    : number.kind == BvhNumberFormat::Kind::kScientific
@@ -159,15 +192,51 @@ size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
   return static_cast<size_t>(r.ptr - buffer);
 }
 
-// True if FormatBvhNumber(value, number) would print exactly `token` (which parsed to value).
+bool PlainTokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer);
+size_t FormatPlainDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat number,
+                          char* buffer);
+bool PlainTokenDecimal(std::string_view token, BvhNumberFormat number, runtime::ValueDecimal* out);
+
+}  // namespace
+
+size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer) {
+  return ApplyFlags(number, buffer, FormatPlain(value, number, buffer));
+}
+
+bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
+  if (!number.plus && !number.upper) return PlainTokenMatches(token, value, number, buffer);
+  char stripped[kNumberBuffer];
+  std::string_view plain;
+  if (!StripFlags(token, number, stripped, &plain)) return false;
+  number.plus = number.upper = false;
+  return PlainTokenMatches(plain, value, number, buffer);
+}
+
+size_t FormatBvhDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat number,
+                        char* buffer) {
+  return ApplyFlags(number, buffer, FormatPlainDecimal(decimal, number, buffer));
+}
+
+bool TokenDecimal(std::string_view token, BvhNumberFormat number, runtime::ValueDecimal* out) {
+  if (!number.plus && !number.upper) return PlainTokenDecimal(token, number, out);
+  char stripped[kNumberBuffer];
+  std::string_view plain;
+  if (!StripFlags(token, number, stripped, &plain)) return false;
+  number.plus = number.upper = false;
+  return PlainTokenDecimal(plain, number, out);
+}
+
+namespace {
+
+// True if FormatPlain(value, number) would print exactly `token` (which parsed to value).
 // A token of at most 6 significant digits is the shortest decimal of its normal float (6 digits
 // always round-trip through float32's normal range, and a shorter decimal cannot fall in the
 // float's rounding interval), so its own digits are laid out and compared: no float-to-text
 // conversion. Others take the general path, and so do tokens that became a denormal (fewer
 // digits) or underflowed to zero ("1e-81" reads as 0, which prints as "0").
-bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
+bool PlainTokenMatches(std::string_view token, float value, BvhNumberFormat number, char* buffer) {
   if (number.exact_float || number.kind == BvhNumberFormat::Kind::kRepr) {
-    return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+    return std::string_view(buffer, FormatPlain(value, number, buffer)) == token;
   }
   const char* p = token.data();
   const char* end = p + token.size();
@@ -198,7 +267,7 @@ bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, c
   }
   const int significant = first < 0 ? 1 : last - first + 1;
   if (significant > 6 || (first >= 0 && !std::isnormal(value))) {
-    return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+    return std::string_view(buffer, FormatPlain(value, number, buffer)) == token;
   }
   int e10 = 0;
   if (first < 0) {
@@ -215,21 +284,21 @@ bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, c
   } else if (number.kind == BvhNumberFormat::Kind::kScientific) {
     if (k > number.digits + 1) return false;
     if (number.digits >= 15) {
-      return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+      return std::string_view(buffer, FormatPlain(value, number, buffer)) == token;
     }
     out = LayOutScientific(negative, digits, k, e10, number.digits, buffer);
   } else {
     if (first >= 0 && k - 1 - e10 > number.digits) return false;
     if (e10 + number.digits >= 15) {
-      return std::string_view(buffer, FormatBvhNumber(value, number, buffer)) == token;
+      return std::string_view(buffer, FormatPlain(value, number, buffer)) == token;
     }
     out = LayOutFixed(negative, digits, k, e10, number.digits, buffer);
   }
   return std::string_view(buffer, static_cast<size_t>(out - buffer)) == token;
 }
 
-size_t FormatBvhDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat number,
-                        char* buffer) {
+size_t FormatPlainDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat number,
+                          char* buffer) {
   if (decimal.digits < 0 || decimal.exp < -400 || decimal.exp > 400) return 0;
   char d[24];
   int k = static_cast<int>(std::to_chars(d, d + sizeof(d), decimal.digits).ptr - d);
@@ -259,7 +328,7 @@ size_t FormatBvhDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat nu
   return static_cast<size_t>(out - buffer);
 }
 
-bool TokenDecimal(std::string_view token, BvhNumberFormat number, runtime::ValueDecimal* out) {
+bool PlainTokenDecimal(std::string_view token, BvhNumberFormat number, runtime::ValueDecimal* out) {
   const char* p = token.data();
   const char* end = p + token.size();
   runtime::ValueDecimal d;
@@ -289,10 +358,11 @@ bool TokenDecimal(std::string_view token, BvhNumberFormat number, runtime::Value
   if (d.digits == 0) d.exp = 0;
   while (d.digits != 0 && d.digits % 10 == 0) d.digits /= 10, ++d.exp;
   char buffer[kNumberBuffer];
-  const size_t n = FormatBvhDecimal(d, number, buffer);
+  const size_t n = FormatPlainDecimal(d, number, buffer);
   if (n == 0 || std::string_view(buffer, n) != token) return false;
   *out = d;
   return true;
 }
 
+}  // namespace
 }  // namespace mocapdb::importers

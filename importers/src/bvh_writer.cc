@@ -84,7 +84,12 @@ std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view
   bool seen_decimals[kMaxFixedDecimals + 1] = {};
   bool seen_scientific[kMaxScientificDecimals + 1] = {};
   int max_digits = 1;
+  // printf's '+' and 'E' flags, where most tokens that could show them do.
+  size_t plus = 0, unsigned_tokens = 0, upper = 0, lower = 0;
   for (std::string_view t : tokens) {
+    if (!t.empty() && t[0] != '-') ++(t[0] == '+' ? plus : unsigned_tokens);
+    upper += t.find('E') != std::string_view::npos;
+    lower += t.find('e') != std::string_view::npos;
     const int decimals = FixedDecimals(t);
     if (decimals >= 0 && decimals <= kMaxFixedDecimals) seen_decimals[decimals] = true;
     const int after_point = ScientificDecimals(t);
@@ -105,12 +110,77 @@ std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view
       candidates.push_back({BvhNumberFormat::Kind::kScientific, static_cast<uint8_t>(d)});
   }
   candidates.push_back({BvhNumberFormat::Kind::kRepr, 0});
+  for (BvhNumberFormat& c : candidates) {
+    c.plus = plus > unsigned_tokens;
+    c.upper = upper > lower;
+  }
   return candidates;
+}
+
+// printf's field width (%10.4f, or %9.3f and a blank): the blanks before a value vary with
+// its length, by what pads it to the width. Found on the sampled lines (`channels` tokens each,
+// pointing into the text; `line_starts` where each line begins): a separator of s blanks, the
+// start of the narrowest gap between two values, and a width of the narrowest field (gap and
+// value) less s, for the least s that explains every sampled gap and one prefix for every line.
+// (The least: where no value seen fills its field, a wider field and a shorter separator explain
+// the same text, and also the longer values that later lines may have.) 0 where the gaps are
+// even (no width) or nothing explains them; the scan of every line checks the result.
+int32_t FieldWidth(const std::vector<std::string_view>& sample,
+                   const std::vector<const char*>& line_starts, size_t channels,
+                   std::string* separator, std::string* prefix) {
+  const auto gap_before = [&](size_t i) {
+    return static_cast<size_t>(sample[i].data() - sample[i - 1].data()) - sample[i - 1].size();
+  };
+  size_t min_gap = SIZE_MAX, min_field = SIZE_MAX;
+  const char* narrowest = nullptr;
+  bool even = true;
+  for (size_t i = 1; i < sample.size(); ++i) {
+    if (i % channels == 0) continue;  // a line's first value
+    const size_t gap = gap_before(i);
+    even = even && gap == gap_before(1);
+    if (gap < min_gap) min_gap = gap, narrowest = sample[i].data() - gap;
+    min_field = std::min(min_field, gap + sample[i].size());
+  }
+  if (even) return 0;
+  const auto pad_of = [](size_t width, std::string_view token) {
+    return token.size() < width ? width - token.size() : 0;
+  };
+  const auto spaces = [](const char* p, size_t n) {
+    return std::all_of(p, p + n, [](char c) { return c == ' '; });
+  };
+  for (size_t s = 0; s <= min_gap && s < min_field; ++s) {
+    const size_t width = min_field - s;
+    if (width > static_cast<size_t>(BvhFormat::kMaxFieldWidth)) continue;
+    bool fits = true;
+    size_t prefix_size = SIZE_MAX;
+    for (size_t line = 0; fits && line < line_starts.size(); ++line) {
+      const std::string_view first = sample[line * channels];
+      const size_t lead = static_cast<size_t>(first.data() - line_starts[line]);
+      const size_t pad = pad_of(width, first);
+      fits = lead >= pad && (prefix_size == SIZE_MAX || lead - pad == prefix_size) &&
+             std::equal(line_starts[line], line_starts[line] + (lead - pad), line_starts[0]) &&
+             spaces(first.data() - pad, pad);
+      prefix_size = lead - pad;
+      for (size_t c = 1; fits && c < channels; ++c) {
+        const size_t i = line * channels + c;
+        const char* gap = sample[i].data() - gap_before(i);
+        fits = gap_before(i) == s + pad_of(width, sample[i]) &&
+               std::equal(gap, gap + s, narrowest) && spaces(gap + s, gap_before(i) - s);
+      }
+    }
+    if (fits) {
+      separator->assign(narrowest, s);
+      prefix->assign(line_starts[0], prefix_size);
+      return static_cast<int32_t>(width);
+    }
+  }
+  return 0;
 }
 
 void MarkVerbatim(std::string_view motion, BvhFormat* format) {
   format->motion_verbatim = true;
   format->motion_text = std::string(motion);
+  format->field_width = 0;
   format->exceptions.clear();
   format->trailer.clear();
 }
@@ -141,6 +211,7 @@ void AppendFrameLine(std::span<const float> frame, uint64_t first_index, const B
   char buffer[kNumberBuffer];
   out->append(format.line_prefix);
   const auto& exceptions = format.exceptions;
+  const size_t width = static_cast<size_t>(std::max(format.field_width, 0));
   for (size_t c = 0; c < frame.size(); ++c) {
     if (c > 0) out->append(format.separator);
     size_t& e = *next_exception;
@@ -151,11 +222,14 @@ void AppendFrameLine(std::span<const float> frame, uint64_t first_index, const B
       // The exception stands for the value it was read as; an edited value is printed afresh.
       if (ParseBvhFloat(text, &parsed).ok() &&
           std::memcmp(&parsed, &frame[c], sizeof(float)) == 0) {
+        if (text.size() < width) out->append(width - text.size(), ' ');
         out->append(text);
         continue;
       }
     }
-    out->append(buffer, FormatBvhNumber(frame[c], format.number, buffer));
+    const size_t n = FormatBvhNumber(frame[c], format.number, buffer);
+    if (n < width) out->append(width - n, ' ');
+    out->append(buffer, n);
   }
   out->append(format.line_suffix);
 }
@@ -165,6 +239,7 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
   format->motion_text.clear();
   format->exceptions.clear();
   format->trailer.clear();
+  format->field_width = 0;
   if (clip.frame_count == 0) {
     format->trailer = std::string(motion);
     return;
@@ -194,15 +269,20 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
   // Score the candidate formats on the first lines (a short first line can hide digits).
   constexpr int kSampleLines = 64;
   std::vector<std::string_view> sample = tokens;
+  std::vector<const char*> line_starts = {motion.data()};
   size_t line_start = line.size() + format->line_end.size();
   for (int f = 1; f < std::min(clip.frame_count, kSampleLines) && line_start < motion.size(); ++f) {
     const size_t line_stop = std::min(motion.find('\n', line_start), motion.size());
-    const std::vector<std::string_view> more =
-        SplitBlanks(motion.substr(line_start, line_stop - line_start));
+    std::string_view next = motion.substr(line_start, line_stop - line_start);
+    if (!next.empty() && next.back() == '\r') next.remove_suffix(1);
+    const std::vector<std::string_view> more = SplitBlanks(next);
     if (more.size() != channels) break;  // an irregular line: the scan below decides
     sample.insert(sample.end(), more.begin(), more.end());
+    line_starts.push_back(motion.data() + line_start);
     line_start = line_stop + 1;
   }
+  format->field_width =
+      FieldWidth(sample, line_starts, channels, &format->separator, &format->line_prefix);
   // The format is the first candidate with the fewest misses on the sample. Counted in order,
   // each candidate ran until it passed the best count so far, and most of a file's matching went
   // to candidates that miss half the tokens; the one with the fewest misses on the first line is
@@ -278,6 +358,7 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
   };
   size_t pos = 0;
   format->last_line_terminated = true;
+  const size_t width = static_cast<size_t>(format->field_width);
   for (int f = 0; f < clip.frame_count; ++f) {
     if (!starts_with(pos, format->line_prefix)) return MarkVerbatim(motion, format);
     pos += format->line_prefix.size();
@@ -287,6 +368,8 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
         if (!starts_with(pos, format->separator)) return MarkVerbatim(motion, format);
         pos += format->separator.size();
       }
+      const size_t field = pos;
+      while (width > 0 && pos < motion.size() && motion[pos] == ' ') ++pos;
       size_t end = pos;
       // A token ends at any blank the reader splits on; \v or \f there break the layout.
       while (end < motion.size() && !IsLayoutBlank(motion[end]) && motion[end] != '\r' &&
@@ -295,6 +378,9 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
       }
       const std::string_view token = motion.substr(pos, end - pos);
       if (token.empty()) return MarkVerbatim(motion, format);
+      if (pos - field != (token.size() < width ? width - token.size() : 0)) {
+        return MarkVerbatim(motion, format);  // padded otherwise than to the field width
+      }
       if (!TokenMatches(token, frame[c], format->number, buffer)) {
         if (!TokenDecimal(token, format->number, &decimal) && ++other_exceptions > max_exceptions)
           return MarkVerbatim(motion, format);

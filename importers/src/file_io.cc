@@ -77,7 +77,11 @@ Status WriteFileAtomic(const std::string& path, std::string_view bytes) {
   return WriteFileAtomic(path, std::span<const std::string_view>(&bytes, 1));
 }
 
-Status WriteFileAtomic(const std::string& path, std::span<const std::string_view> pieces) {
+namespace {
+
+// Writes and flushes "<path>.tmp-<pid>"; removes it on failure.
+Status WriteTemporary(const std::string& path, std::span<const std::string_view> pieces,
+                      std::string* tmp_out) {
   RemoveStaleTemporaries(path);
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -101,12 +105,18 @@ Status WriteFileAtomic(const std::string& path, std::span<const std::string_view
     ::unlink(tmp.c_str());
     return s;
   }
+  *tmp_out = tmp;
+  return Status::Ok();
+}
+
+// Renames a flushed temporary over path (removing it on failure) and flushes the folder, so
+// that the rename itself reaches the disk with the folder's entry.
+Status Publish(const std::string& tmp, const std::string& path) {
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     Status s = Errno(path, "cannot replace");
     ::unlink(tmp.c_str());
     return s;
   }
-  // The rename itself reaches the disk with the folder's entry.
   const std::filesystem::path parent = std::filesystem::path(path).parent_path();
   const int dir = ::open(parent.empty() ? "." : parent.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (dir >= 0) {
@@ -114,6 +124,41 @@ Status WriteFileAtomic(const std::string& path, std::span<const std::string_view
     ::close(dir);
   }
   return Status::Ok();
+}
+
+}  // namespace
+
+Status WriteFileAtomic(const std::string& path, std::span<const std::string_view> pieces) {
+  std::string tmp;
+  if (Status s = WriteTemporary(path, pieces, &tmp); !s.ok()) return s;
+  return Publish(tmp, path);
+}
+
+FileSetWriter::~FileSetWriter() {
+  for (const File& f : files_) ::unlink(f.temporary.c_str());
+}
+
+Status FileSetWriter::Add(const std::string& path, std::string_view bytes) {
+  File f{path, {}};
+  if (Status s = WriteTemporary(path, std::span<const std::string_view>(&bytes, 1), &f.temporary);
+      !s.ok()) {
+    return s;
+  }
+  files_.push_back(std::move(f));
+  return Status::Ok();
+}
+
+Status FileSetWriter::Commit() {
+  Status result = Status::Ok();
+  for (const File& f : files_) {
+    if (!result.ok()) {
+      ::unlink(f.temporary.c_str());
+    } else {
+      result = Publish(f.temporary, f.path);
+    }
+  }
+  files_.clear();
+  return result;
 }
 
 }  // namespace mocapdb::importers

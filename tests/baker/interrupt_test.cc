@@ -1,6 +1,6 @@
 // Interrupted bakes: `mocapdb bake` killed (SIGKILL) at random moments while it writes over an
 // existing database leaves that database intact (it still verifies), and the next bake leaves no
-// temporary file behind.
+// temporary file behind. A failed extract leaves its folder as it was.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -106,6 +106,67 @@ TEST(InterruptedBake, KilledAtRandomMomentsTheOldDatabaseSurvives) {
   ASSERT_EQ(left.size(), 1u) << (left.empty() ? "" : left[0]);
   EXPECT_EQ(left[0], live);
   fs::remove(live);
+}
+
+std::string Contents(const std::string& path) {
+  std::string bytes;
+  EXPECT_TRUE(importers::ReadFile(path, 1 << 20, &bytes).ok()) << path;
+  return bytes;
+}
+
+TEST(FileSetWriter, CommitsEveryFileOrLeavesTheFolderAsItWas) {
+  const std::string dir = ::testing::TempDir() + "/file_set";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/a.txt", "old").ok());
+  {
+    importers::FileSetWriter files;
+    ASSERT_TRUE(files.Add(dir + "/a.txt", "new").ok());
+    ASSERT_TRUE(files.Add(dir + "/b.txt", "b").ok());
+    EXPECT_EQ(Contents(dir + "/a.txt"), "old");  // nothing in place before the commit
+    EXPECT_FALSE(importers::FileSetWriter().Add(dir + "/no/such/folder/c.txt", "c").ok());
+  }  // no commit: an error midway
+  EXPECT_EQ(Contents(dir + "/a.txt"), "old");
+  EXPECT_FALSE(fs::exists(dir + "/b.txt"));
+  EXPECT_TRUE(Temporaries(dir).empty());
+  importers::FileSetWriter files;
+  ASSERT_TRUE(files.Add(dir + "/a.txt", "new").ok());
+  ASSERT_TRUE(files.Add(dir + "/b.txt", "b").ok());
+  ASSERT_TRUE(files.Commit().ok());
+  EXPECT_EQ(Contents(dir + "/a.txt"), "new");
+  EXPECT_EQ(Contents(dir + "/b.txt"), "b");
+  EXPECT_TRUE(Temporaries(dir).empty());
+}
+
+// A clip found damaged midway (its data, whose hash is checked when it is read): extract fails
+// and writes none of the files, not even those of the clips before it.
+TEST(FailedExtract, LeavesTheFolderAsItWas) {
+  const std::string dir = ::testing::TempDir() + "/failed_extract";
+  fs::remove_all(dir);
+  fs::create_directories(dir + "/out");
+  const std::string db = dir + "/assets.mocapdb";
+  ASSERT_EQ(Wait(StartBake(db, testing::Assets("bvh"))), 0);
+  std::string bytes = Contents(db);
+  ASSERT_GT(bytes.size(), 100u);
+  bytes[bytes.size() - 10] ^= 0x55;  // the last section is the clips' data: the last clip's
+  ASSERT_TRUE(importers::WriteFileAtomic(db, bytes).ok());
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/out/jump_001.bvh", "kept").ok());
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    ::execl(MOCAPDB_CLI, MOCAPDB_CLI, "extract", db.c_str(), "--out", (dir + "/out").c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const int status = Wait(pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(dir + "/out")) left.push_back(e.path().string());
+  ASSERT_EQ(left.size(), 1u) << left.back();
+  EXPECT_EQ(Contents(dir + "/out/jump_001.bvh"), "kept");
 }
 
 }  // namespace

@@ -10,3 +10,4 @@ foreach(target bvh gltf codec database source_record)
 endforeach()
 target_link_libraries(fuzz_database PRIVATE mocapdb::baker)  # the BVH re-export (ReadBvhFormat)
 target_link_libraries(fuzz_source_record PRIVATE mocapdb::baker)
+target_link_libraries(fuzz_bvh PRIVATE mocapdb::baker)  # packed BVH records

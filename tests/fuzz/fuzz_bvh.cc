@@ -1,11 +1,13 @@
 // libFuzzer target: the BVH parser. Any input either fails with a message or parses, and what
 // parses re-exports byte for byte: directly, through the database's serialized record, and the
 // way a database gives it back (the values through the codec, the digits beyond the floats
-// carried in the compressed clip, the rest of the format in the record).
+// carried in the compressed clip, the rest of the format in the record, packed where it keeps
+// text).
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "mocapdb/baker/bvh_record.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/runtime/clip_codec.h"
 
@@ -35,11 +37,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!runtime::EncodeClip(clip, {}, &blob, nullptr, {}, decimals, &carried).ok()) return 0;
   importers::DropCarriedExceptions(carried, &format);
   const importers::SerializedBvhFormat stored = importers::SerializeBvhFormat(format);
+  const uint32_t channels = static_cast<uint32_t>(clip.channel_count());
+  std::vector<uint8_t> packed, unpacked;
+  if (!baker::PackBvhRecord(stored.record, format.number, clip.values, channels, &packed).ok()) {
+    __builtin_trap();
+  }
   importers::BvhFormat restored;
   runtime::Clip decoded = clip;
   std::vector<runtime::ValueDecimal> from_blob;
-  if (!importers::DeserializeBvhFormat(stored.header_template, stored.record, &restored).ok() ||
-      !runtime::DecodeClipDecimals(blob, &decoded.values, &from_blob).ok() ||
+  if (!runtime::DecodeClipDecimals(blob, &decoded.values, &from_blob).ok()) __builtin_trap();
+  if (!baker::IsPackedBvhRecord(packed)) {
+    unpacked = packed;
+  } else if (!baker::UnpackBvhRecord(packed, decoded.values, channels, &unpacked).ok()) {
+    __builtin_trap();
+  }
+  if (unpacked != stored.record ||
+      !importers::DeserializeBvhFormat(stored.header_template, unpacked, &restored).ok() ||
       !importers::RestoreCarriedExceptions(from_blob, &restored).ok() ||
       !importers::WriteBvh(decoded, restored, &out).ok() || out != text) {
     __builtin_trap();

@@ -5,41 +5,28 @@
 #include <cmath>
 #include <cstdio>
 
+#include "bvh_text.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/runtime/clip_codec.h"
 
 namespace mocapdb::importers {
 namespace {
 
-// A root with six channels, `frames` lines of "%.6f" printed from doubles: rotations in degrees
-// up to 170, positions up to 120, so most tokens have 8 or 9 digits.
-std::string DoubleText(int frames) {
-  std::string text =
-      "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0.000000 0.000000 0.000000\n\tCHANNELS 6 Xposition "
-      "Yposition Zposition Zrotation Xrotation Yrotation\n\tEnd Site\n\t{\n\t\tOFFSET 0.000000 "
-      "10.000000 0.000000\n\t}\n}\nMOTION\nFrames: " +
-      std::to_string(frames) + "\nFrame Time: 0.033333\n";
-  for (int f = 0; f < frames; ++f) {
-    char line[256];
-    const double t = f / 30.0;
-    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f %.6f %.6f %.6f\n", 120.0 * std::sin(t),
-                  95.0 + 3.0 * std::sin(5.1 * t), -40.0 * t, 170.0 * std::sin(0.7 * t + 1),
-                  -33.3 * std::cos(2.3 * t), 88.8 * std::sin(1.9 * t + 0.4));
-    text += line;
-  }
-  return text;
-}
+using testing::DoublePrintedBvh;
 
 // Read, encode with the decimals, drop what the blob carries, store and read the record back,
 // decode the decimals, restore: the format is the one read, and writes the text back.
-TEST(BvhDecimals, ExceptionsTravelInTheCompressedClip) {
-  const std::string text = DoubleText(90);
+void ExpectExceptionsTravelInTheCompressedClip(const char* spec) {
+  const bool flags = spec[1] == '+';
+  const std::string text = DoublePrintedBvh(90, spec);
   Clip clip;
   BvhFormat format;
   ASSERT_TRUE(ReadBvh(text, "blender.bvh", &clip, &format).ok());
   // Most tokens are exceptions, and still not verbatim: they are the format's own layout.
   EXPECT_FALSE(format.motion_verbatim);
-  EXPECT_EQ(format.number, (BvhNumberFormat{BvhNumberFormat::Kind::kFixed, 6}));
+  EXPECT_EQ(format.number,
+            (BvhNumberFormat{BvhNumberFormat::Kind::kFixed, 6, false, flags, false}));
+  EXPECT_EQ(format.field_width > 0, flags);
   EXPECT_GT(format.exceptions.size(), clip.values.size() / 2);
   std::string out;
   ASSERT_TRUE(WriteBvh(clip, format, &out).ok());
@@ -74,10 +61,18 @@ TEST(BvhDecimals, ExceptionsTravelInTheCompressedClip) {
   EXPECT_EQ(out, text);
 }
 
+// Also with printf's '+' flag and a field width, which the carried decimals' tokens follow.
+TEST(BvhDecimals, ExceptionsTravelInTheCompressedClip) {
+  for (const char* spec : {"%.6f", "%+12.6f"}) {
+    SCOPED_TRACE(spec);
+    ExpectExceptionsTravelInTheCompressedClip(spec);
+  }
+}
+
 // Only exceptions that are the format's layout of their own decimal are offered, and only for
 // the value they were read as; others stay text in the record.
 TEST(BvhDecimals, OnlyTokensOfTheFormatAreOffered) {
-  const std::string text = DoubleText(3);
+  const std::string text = DoublePrintedBvh(3);
   Clip clip;
   BvhFormat format;
   ASSERT_TRUE(ReadBvh(text, "blender.bvh", &clip, &format).ok());
@@ -93,7 +88,7 @@ TEST(BvhDecimals, OnlyTokensOfTheFormatAreOffered) {
 }
 
 TEST(BvhDecimals, RestoreRefusesDecimalsThatDoNotFit) {
-  const std::string text = DoubleText(3);
+  const std::string text = DoublePrintedBvh(3);
   Clip clip;
   BvhFormat format;
   ASSERT_TRUE(ReadBvh(text, "blender.bvh", &clip, &format).ok());
@@ -116,7 +111,7 @@ TEST(BvhDecimals, RestoreRefusesDecimalsThatDoNotFit) {
 
 // The marker survives the record; damage to it is refused.
 TEST(BvhDecimals, RecordKeepsTheMarker) {
-  const std::string text = DoubleText(3);
+  const std::string text = DoublePrintedBvh(3);
   Clip clip;
   BvhFormat format;
   ASSERT_TRUE(ReadBvh(text, "blender.bvh", &clip, &format).ok());

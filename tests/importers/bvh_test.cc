@@ -40,7 +40,10 @@ std::string Header(const std::string& channels, int frames) {
          "\n}\nMOTION\nFrames: " + std::to_string(frames) + "\nFrame Time: 0.01\n";
 }
 
-void ExpectByteExactRoundTrip(const std::string& text, bool expect_verbatim) {
+// Reads `text`, writes it back and compares, and round trips the format through its record;
+// the clip and format read go to the optional outputs.
+void ExpectByteExactRoundTrip(const std::string& text, bool expect_verbatim,
+                              Clip* clip_out = nullptr, BvhFormat* format_out = nullptr) {
   Clip clip;
   BvhFormat format;
   ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok())
@@ -49,6 +52,12 @@ void ExpectByteExactRoundTrip(const std::string& text, bool expect_verbatim) {
   std::string out;
   ASSERT_TRUE(WriteBvh(clip, format, &out).ok());
   EXPECT_EQ(out, text);
+  const SerializedBvhFormat record = SerializeBvhFormat(format);
+  BvhFormat back;
+  ASSERT_TRUE(DeserializeBvhFormat(record.header_template, record.record, &back).ok());
+  EXPECT_EQ(back, format);
+  if (clip_out != nullptr) *clip_out = clip;
+  if (format_out != nullptr) *format_out = format;
   Clip again;
   ASSERT_TRUE(ReadBvh(out, "t.bvh", &again).ok());
   ASSERT_EQ(again.values.size(), clip.values.size());
@@ -142,22 +151,89 @@ TEST(Bvh, RoundTripsScientificAndTextPrintedFromFloats) {
     SCOPED_TRACE(c.rows[0]);
     const std::string text =
         Header("3 Xposition Yposition Zposition", 2) + c.rows[0] + "\n" + c.rows[1] + "\n";
-    ExpectByteExactRoundTrip(text, false);
-    Clip clip;
     BvhFormat format;
-    ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+    ExpectByteExactRoundTrip(text, false, nullptr, &format);
     EXPECT_EQ(format.number, c.number);
     EXPECT_TRUE(format.exceptions.empty());
-    const SerializedBvhFormat record = SerializeBvhFormat(format);
-    BvhFormat back;
-    ASSERT_TRUE(DeserializeBvhFormat(record.header_template, record.record, &back).ok());
-    EXPECT_EQ(back, format);
   }
+}
+
+// printf's field widths and its '+' and 'E' flags: a format with no exceptions, whose edited
+// values are printed as printf would print them.
+TEST(Bvh, RoundTripsFieldWidthsAndPrintfFlags) {
+  using K = BvhNumberFormat::Kind;
+  struct Case {
+    const char* spec;
+    const char* separator;
+    BvhNumberFormat number;
+    // The layout found: where no value seen fills its field, a shorter separator and a wider
+    // field explain the text as well (and also longer values), and the least separator wins.
+    const char* found_separator;
+    int32_t width;  // 0: every token as wide, or no width
+  };
+  const Case cases[] = {{"%9.3f", " ", {K::kFixed, 3}, " ", 9},
+                        {"%8.2f", "\t", {K::kFixed, 2}, "\t", 8},
+                        {"%12.4f", "", {K::kFixed, 4}, "", 12},
+                        {"%+12.3f", "", {K::kFixed, 3, false, true, false}, "", 12},
+                        {"%+.4f", " ", {K::kFixed, 4, false, true, false}, " ", 0},
+                        {"%.4E", " ", {K::kScientific, 4, false, false, true}, " ", 0},
+                        {"%.6G", " ", {K::kGeneral, 6, false, false, true}, " ", 0},
+                        {"%+.3e", "\t", {K::kScientific, 3, false, true, false}, "\t", 0}};
+  // Long and short values, negative zero; the first of a line wider than some widths above.
+  const double values[4][3] = {{0.1, -12.3456, -1234.5625},
+                               {-12345.67, -0.0, 5e-7},
+                               {7, -1.25e-5, 42.5},
+                               {-123456.7, 3.14159, 0}};
+  const auto text_of = [](const Case& c, const double(*rows)[3], int frames) {
+    std::string text = Header("3 Xposition Yposition Zposition", frames);
+    for (int f = 0; f < frames; ++f) {
+      for (int v = 0; v < 3; ++v) {
+        char token[64];
+        std::snprintf(token, sizeof(token), c.spec, rows[f][v]);
+        text += (v > 0 ? c.separator : "") + std::string(token);
+      }
+      text += "\n";
+    }
+    return text;
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.spec);
+    const std::string text = text_of(c, values, 4);
+    Clip clip;
+    BvhFormat format;
+    ExpectByteExactRoundTrip(text, false, &clip, &format);
+    EXPECT_EQ(format.number, c.number);
+    EXPECT_EQ(format.field_width, c.width);
+    EXPECT_EQ(format.separator, c.found_separator);
+    EXPECT_TRUE(format.exceptions.empty());
+    // Edited values are printed as printf prints them.
+    const double edited[4][3] = {{1, -2, 3}, {-0.5, 1e-3, 999}, {7, -8, 9}, {0.25, 0, -1}};
+    for (int f = 0; f < 4; ++f) {
+      for (int v = 0; v < 3; ++v) clip.values[f * 3 + v] = float(edited[f][v]);
+    }
+    std::string out;
+    ASSERT_TRUE(WriteBvh(clip, format, &out).ok());
+    EXPECT_EQ(out, text_of(c, edited, 4));
+  }
+}
+
+// Under the '+' flag a token "+-1.50" reads as -1.5, which printf writes "-1.50": an exception
+// (found by fuzz_bvh, which wrote "-1.50" back).
+TEST(Bvh, APlusBeforeTheSignIsAnException) {
+  const std::string text = Header("2 Xposition Yposition", 2) + "+1.00 -2.00\n+-1.50 +0.25\n";
+  BvhFormat format;
+  ExpectByteExactRoundTrip(text, false, nullptr, &format);
+  EXPECT_TRUE(format.number.plus);
+  EXPECT_EQ(format.exceptions, (std::vector<BvhTokenException>{{2, "+-1.50"}}));
 }
 
 TEST(Bvh, IrregularMotionTextStaysVerbatim) {
   // Every token off the format (more than a quarter of them): cheaper kept as text.
-  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "+1 +2\n+3 +4\n", true);
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + ".5 .25\n.75 .125\n", true);
+  // Padding that no field width explains, and left-aligned fields (%-6.2f).
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1  2\n3 4\n", true);
+  ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1.00  2.00  \n-1.00 2.00  \n",
+                           true);
   // A blank line between frames.
   ExpectByteExactRoundTrip(Header("2 Xposition Yposition", 2) + "1 2\n\n3 4\n", true);
   // Uneven spacing.
@@ -206,7 +282,8 @@ TEST(Bvh, VerbatimFormatRefusesChangedValues) {
   Clip clip;
   BvhFormat format;
   ASSERT_TRUE(
-      ReadBvh(Header("2 Xposition Yposition", 2) + "+1 +2\n+3 +4\n", "t.bvh", &clip, &format).ok());
+      ReadBvh(Header("2 Xposition Yposition", 2) + ".5 .25\n.75 .125\n", "t.bvh", &clip, &format)
+          .ok());
   ASSERT_TRUE(format.motion_verbatim);
   clip.values[1] = 7;
   std::string out;
@@ -455,6 +532,33 @@ TEST(BvhFormatRecord, DamagedRecordsAreErrors) {
   EXPECT_FALSE(DeserializeBvhFormat(s.header_template, longer, &back).ok());
 }
 
+// A record with printf's flags or a field width is version 3; a record without them keeps its
+// version 1 bytes, which older readers read.
+TEST(BvhFormatRecord, PrintfFlagsAndWidthAreVersion3) {
+  Clip clip;
+  BvhFormat format;
+  const std::string text = Header("2 Xposition Yposition", 2) + "+1.50 +2.00\n+3.00 -4.25\n";
+  ASSERT_TRUE(ReadBvh(text, "t.bvh", &clip, &format).ok());
+  ASSERT_TRUE(format.number.plus);
+  const SerializedBvhFormat s = SerializeBvhFormat(format);
+  ASSERT_GE(s.record.size(), 5u);
+  EXPECT_EQ(s.record[0], 3);
+  BvhFormat back;
+  for (size_t len = 0; len < s.record.size(); ++len) {
+    EXPECT_FALSE(
+        DeserializeBvhFormat(s.header_template, std::span(s.record).first(len), &back).ok());
+  }
+  // Byte 3 holds the printf flags, byte 4 the width: unknown flags, no flags and no width, and a
+  // width past the limit are damage.
+  for (const auto& [at, value] : {std::pair{3, 4}, {3, 0}, {4, 65}}) {
+    std::vector<uint8_t> bad = s.record;
+    bad[at] = static_cast<uint8_t>(value);
+    EXPECT_FALSE(DeserializeBvhFormat(s.header_template, bad, &back).ok()) << at << " " << value;
+  }
+  format.number.plus = false;
+  EXPECT_EQ(SerializeBvhFormat(format).record[0], 1);
+}
+
 }  // namespace
 }  // namespace mocapdb::importers
 
@@ -466,10 +570,13 @@ std::string ReferenceFormat(float v, BvhNumberFormat number) {
   char shortest[64], out[128];
   *std::to_chars(shortest, shortest + 63, v, std::chars_format::scientific).ptr = '\0';
   const double d = std::strtod(shortest, nullptr);
-  const char* spec = number.kind == BvhNumberFormat::Kind::kFixed        ? "%.*f"
-                     : number.kind == BvhNumberFormat::Kind::kScientific ? "%.*e"
-                                                                         : "%.*g";
-  std::snprintf(out, sizeof(out), spec, int(number.digits), number.exact_float ? double(v) : d);
+  const char conversion = number.kind == BvhNumberFormat::Kind::kFixed        ? 'f'
+                          : number.kind == BvhNumberFormat::Kind::kScientific ? 'e'
+                                                                              : 'g';
+  const std::string spec = std::string(number.plus ? "%+.*" : "%.*") +
+                           char(number.upper ? std::toupper(conversion) : conversion);
+  std::snprintf(out, sizeof(out), spec.c_str(), int(number.digits),
+                number.exact_float ? double(v) : d);
   return out;
 }
 
@@ -493,14 +600,16 @@ TEST(Bvh, FormatBvhNumberMatchesPrintfOfTheShortestDecimal) {
          {BvhNumberFormat{BvhNumberFormat::Kind::kGeneral, uint8_t(1 + i % 9)},
           BvhNumberFormat{BvhNumberFormat::Kind::kFixed, uint8_t(i % 12)},
           BvhNumberFormat{BvhNumberFormat::Kind::kScientific, uint8_t(i % 21)},
-          BvhNumberFormat{BvhNumberFormat::Kind(i % 3), uint8_t(i % 10), true}}) {
+          BvhNumberFormat{BvhNumberFormat::Kind(i % 3), uint8_t(i % 10), true},
+          BvhNumberFormat{BvhNumberFormat::Kind(i % 3), uint8_t(1 + i % 9), i % 4 == 0, i % 5 < 3,
+                          i % 7 < 4}}) {
       if (number.kind == BvhNumberFormat::Kind::kFixed && std::fabs(v) > 1e30f) continue;
       ASSERT_EQ(std::string(b, FormatBvhNumber(v, number, b)), ReferenceFormat(v, number))
           << v << " kind " << int(number.kind) << " digits " << int(number.digits);
       ++checked;
     }
   }
-  EXPECT_GT(checked, 600000);
+  EXPECT_GT(checked, 750000);
 }
 
 }  // namespace

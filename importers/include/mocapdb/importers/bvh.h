@@ -39,6 +39,9 @@ struct BvhNumberFormat {
   // Print the float's own binary value instead of its shortest decimal: text a program wrote from
   // float32 variables (printf's %f of a float 92.409999847 gives "92.410000", %.9g "92.4099998").
   bool exact_float = false;
+  // printf's flags: '+' on values that are not negative (%+f), and 'E' for the exponent (%E, %G).
+  bool plus = false;
+  bool upper = false;
   bool operator==(const BvhNumberFormat&) const = default;
 };
 
@@ -71,6 +74,10 @@ struct BvhFormat {
   std::string line_prefix;      // before the first value of a frame line
   std::string separator = " ";  // between values
   std::string line_suffix;      // after the last value (the Bandai files end lines with a blank)
+  // printf's field width (%10.4f): each value right-aligned with spaces in a field of this many
+  // characters, after its separator; 0 for none. At most kMaxFieldWidth.
+  int32_t field_width = 0;
+  static constexpr int32_t kMaxFieldWidth = 64;
   std::string line_end = "\n";
   bool last_line_terminated = true;
   std::string trailer;  // bytes after the last frame line

@@ -4,6 +4,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "mocapdb/runtime/status.h"
 
@@ -21,6 +22,28 @@ runtime::Status WriteFileAtomic(const std::string& path, std::string_view bytes)
 // The same for a file given as pieces in order (a database's sections and each clip's data):
 // written one after the other, never joined in memory.
 runtime::Status WriteFileAtomic(const std::string& path, std::span<const std::string_view> pieces);
+
+// Files written as one set (what `mocapdb extract` writes): each is written to its temporary
+// file and flushed as it comes, and only Commit renames them all into place, so that an error
+// midway leaves the folder as it was. Destroyed without a Commit, it removes its temporaries.
+// (Commit's renames can still fail midway, on a folder that stops being writable: the files
+// renamed before stay.)
+class FileSetWriter {
+ public:
+  FileSetWriter() = default;
+  FileSetWriter(const FileSetWriter&) = delete;
+  FileSetWriter& operator=(const FileSetWriter&) = delete;
+  ~FileSetWriter();
+  runtime::Status Add(const std::string& path, std::string_view bytes);
+  runtime::Status Commit();
+  size_t size() const { return files_.size(); }
+
+ private:
+  struct File {
+    std::string path, temporary;
+  };
+  std::vector<File> files_;
+};
 
 // Removes "<path>.tmp-<pid>" files left by writers that no longer run (killed mid-write). Files
 // of live processes are kept (a pid reused since is taken for alive: the file then waits for a
