@@ -2,6 +2,7 @@
 // parsed without recursion (an explicit stack), so nesting depth cannot overflow the call stack.
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -18,12 +19,23 @@ using runtime::Skeleton;
 
 namespace {
 
+// Keywords and channel names match whatever their case ("End site", "XRotation": exporters
+// differ); the header is kept as written, so the text comes back the same.
+bool SameWord(std::string_view a, std::string_view b) {
+  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char x, char y) {
+           return std::tolower(static_cast<unsigned char>(x)) ==
+                  std::tolower(static_cast<unsigned char>(y));
+         });
+}
+
 bool IsBlank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 bool IsSpace(char c) { return IsBlank(c) || c == '\n'; }
 
 class Cursor {
  public:
-  Cursor(std::string_view text, std::string_view file) : text_(text), file_(file) {}
+  // A UTF-8 byte order mark (some Windows tools write one) is skipped; the header keeps it.
+  Cursor(std::string_view text, std::string_view file)
+      : text_(text), file_(file), pos_(text.starts_with("\xEF\xBB\xBF") ? 3 : 0) {}
 
   struct Mark {
     size_t pos;
@@ -86,7 +98,7 @@ class Cursor {
   }
   Status Expect(std::string_view keyword) {
     const std::string_view w = Word();
-    if (w == keyword) return Status::Ok();
+    if (SameWord(w, keyword)) return Status::Ok();
     return Error("expected '" + std::string(keyword) + "', got " + Quote(w));
   }
   static std::string Quote(std::string_view w) {
@@ -98,7 +110,7 @@ class Cursor {
  private:
   std::string_view text_;
   std::string_view file_;
-  size_t pos_ = 0;
+  size_t pos_;
   int line_ = 1;
 };
 
@@ -113,7 +125,7 @@ Status ParseChannelName(std::string_view name, ChannelType* type) {
       {"Zposition", ChannelType::kTranslationZ}, {"Xrotation", ChannelType::kRotationX},
       {"Yrotation", ChannelType::kRotationY},    {"Zrotation", ChannelType::kRotationZ}};
   for (const auto& [n, t] : kNames) {
-    if (n == name) {
+    if (SameWord(n, name)) {
       *type = t;
       return Status::Ok();
     }
@@ -161,8 +173,15 @@ Status ParseChannels(Cursor& cursor, Skeleton* skeleton) {
   return Status::Ok();
 }
 
-Status ParseJointName(Cursor& cursor, std::string* name) {
-  const std::string_view n = cursor.RestOfLine();
+// The name is the rest of the line (names may hold blanks). A '{' ending it after a blank is the
+// joint's brace, as some exporters write it ("JOINT Spine {"): *brace says so.
+Status ParseJointName(Cursor& cursor, std::string* name, bool* brace) {
+  std::string_view n = cursor.RestOfLine();
+  *brace = n.size() >= 2 && n.back() == '{' && IsBlank(n[n.size() - 2]);
+  if (*brace) {
+    n.remove_suffix(1);
+    while (!n.empty() && IsBlank(n.back())) n.remove_suffix(1);
+  }
   if (n.empty()) return cursor.Error("joint has no name");
   if (n.size() > BvhLimits::kMaxNameBytes) {
     return cursor.Error("joint name longer than " + std::to_string(BvhLimits::kMaxNameBytes) +
@@ -177,28 +196,30 @@ Status ParseHierarchy(Cursor& cursor, Skeleton* skeleton) {
   std::vector<int> open;  // joints whose '{' is not closed yet
   for (;;) {
     const std::string_view w = cursor.Word();
-    if (w == "ROOT" || w == "JOINT") {
-      if ((w == "ROOT") != open.empty()) {
-        return cursor.Error(w == "ROOT" ? "ROOT inside a joint" : "JOINT outside any ROOT");
+    const bool root = SameWord(w, "ROOT");
+    if (root || SameWord(w, "JOINT")) {
+      if (root != open.empty()) {
+        return cursor.Error(root ? "ROOT inside a joint" : "JOINT outside any ROOT");
       }
       if (skeleton->joint_count() >= BvhLimits::kMaxJoints) {
         return cursor.Error("more than " + std::to_string(BvhLimits::kMaxJoints) + " joints");
       }
       std::string name;
-      if (Status s = ParseJointName(cursor, &name); !s.ok()) return s;
+      bool brace = false;
+      if (Status s = ParseJointName(cursor, &name, &brace); !s.ok()) return s;
       const int parent = open.empty() ? -1 : open.back();
       const int joint = skeleton->AddJoint(std::move(name), parent, Eigen::Vector3f::Zero(), {});
-      if (Status s = cursor.Expect("{"); !s.ok()) return s;
+      if (Status s = brace ? Status::Ok() : cursor.Expect("{"); !s.ok()) return s;
       if (Status s = ParseOffset(cursor, &skeleton->rest_translations[joint]); !s.ok()) return s;
       // CHANNELS is optional: a joint without it has no channels.
       const Cursor::Mark mark = cursor.mark();
-      if (cursor.Word() == "CHANNELS") {
+      if (SameWord(cursor.Word(), "CHANNELS")) {
         if (Status s = ParseChannels(cursor, skeleton); !s.ok()) return s;
       } else {
         cursor.Restore(mark);
       }
       open.push_back(joint);
-    } else if (w == "End") {
+    } else if (SameWord(w, "End")) {
       if (open.empty()) return cursor.Error("End Site outside any joint");
       if (Status s = cursor.Expect("Site"); !s.ok()) return s;
       if (skeleton->joint_count() >= BvhLimits::kMaxJoints) {
@@ -213,7 +234,7 @@ Status ParseHierarchy(Cursor& cursor, Skeleton* skeleton) {
     } else if (w == "}") {
       if (open.empty()) return cursor.Error("'}' without an open joint");
       open.pop_back();
-    } else if (w == "MOTION") {
+    } else if (SameWord(w, "MOTION")) {
       if (!open.empty()) {
         return cursor.Error("MOTION before joint '" + skeleton->joint_names[open.back()] +
                             "' is closed");

@@ -92,6 +92,33 @@ TEST(Bvh, ParsesHierarchyChannelsAndValues) {
   EXPECT_EQ(format.line_suffix, " ");
 }
 
+// What other exporters write: a UTF-8 byte order mark, keywords and channel names in another
+// case, a joint's brace on its name line. Parsed as the usual spelling, written back as it was.
+TEST(Bvh, ReadsOtherSpellingsAndWritesThemBack) {
+  const std::string text =
+      "\xEF\xBB\xBFhierarchy\r\nRoot Hips {\r\n  Offset 0 0 0\r\n"
+      "  channels 6 XPOSITION Yposition zposition ZRotation XRotation YRotation\r\n"
+      "  Joint Left Up Leg\t{\r\n    OFFSET 1.5 -2 0\r\n    CHANNELS 1 Xrotation\r\n"
+      "    End site {\r\n      OFFSET 0 -4 0\r\n    }\r\n  }\r\n}\r\nMotion\r\nframes: 1\r\n"
+      "frame time: 0.0333333\r\n1 2 3 4 5 6 7\r\n";
+  Clip clip;
+  ExpectByteExactRoundTrip(text, false, &clip);
+  const auto& sk = clip.skeleton;
+  ASSERT_EQ(sk.joint_count(), 3);
+  EXPECT_EQ(sk.joint_names[0], "Hips");
+  EXPECT_EQ(sk.joint_names[1], "Left Up Leg");
+  EXPECT_EQ(sk.joint_flags[2], runtime::kJointEndSite);
+  ASSERT_EQ(sk.channel_count(), 7);
+  EXPECT_EQ(sk.channels[0], ChannelType::kTranslationX);
+  EXPECT_EQ(sk.channels[3], ChannelType::kRotationZ);
+  EXPECT_EQ(clip.values[6], 7.0f);
+  // A name that is only a brace is still no name.
+  Clip bad;
+  EXPECT_FALSE(ReadBvh("HIERARCHY\nROOT {\nOFFSET 0 0 0\n}\nMOTION\nFrames: 0\nFrame Time: 1\n",
+                       "t.bvh", &bad)
+                   .ok());
+}
+
 TEST(Bvh, RoundTripsGeneralFormatWithTrailingBlank) { ExpectByteExactRoundTrip(kSmall, false); }
 
 TEST(Bvh, RoundTripsCrlfTabsAndFixedDecimals) {
