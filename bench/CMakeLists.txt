@@ -7,7 +7,7 @@ find_package(BZip2 REQUIRED)
 find_package(fpzip REQUIRED)
 find_package(zfp REQUIRED)
 add_executable(codec_bench codec_bench.cc peers.cc)
-target_link_libraries(codec_bench PRIVATE mocapdb::importers CLI11::CLI11
+target_link_libraries(codec_bench PRIVATE mocapdb::baker CLI11::CLI11
   nlohmann_json::nlohmann_json PkgConfig::LZMA PkgConfig::ZSTD PkgConfig::BLOSC BZip2::BZip2
   fpzip::fpzip zfp::zfp mocapdb_warnings)
 

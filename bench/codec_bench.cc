@@ -6,7 +6,8 @@
 // format records, the original file byte for byte. Sizes count everything needed for that:
 // mocapdb and the float peers are charged the format records and one header template per
 // skeleton (what a database stores; mocapdb's records leave out the exceptions its blobs carry,
-// the digits of text written from doubles); text compressors compress each file on its own.
+// the digits of text written from doubles, and a record that keeps text is packed as the baker
+// packs it); text compressors compress each file on its own.
 
 #include <algorithm>
 #include <chrono>
@@ -15,10 +16,12 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <regex>
 #include <set>
 
 #include <CLI/CLI.hpp>
 
+#include "mocapdb/baker/bvh_record.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/import.h"
@@ -57,10 +60,15 @@ struct Result {
   bool exact = true;
 };
 
-// The file as Blender's BVH exporter would write its motion (an example of text written from
-// doubles): rotations kept as float32 radians and printed as degrees computed in double,
-// positions as float32, each with "%.6f". The hierarchy stays as it is.
-runtime::Status DoublePrinted(std::string* text, const std::string& path) {
+// How --double-printed and --reprint re-print each file's motion; the hierarchy stays as it is.
+struct Reprint {
+  // As Blender's BVH exporter writes it (an example of text written from doubles): rotations kept
+  // as float32 radians and printed as degrees computed in double, positions as float32.
+  bool from_doubles = false;
+  std::string spec;  // printf conversion for one value ("%.6f"); empty: the files as they are
+};
+
+runtime::Status Reprinted(std::string* text, const std::string& path, const Reprint& how) {
   runtime::Clip clip;
   importers::BvhFormat format;
   if (runtime::Status s = importers::ReadBvh(*text, path, &clip, &format); !s.ok()) return s;
@@ -70,11 +78,16 @@ runtime::Status DoublePrinted(std::string* text, const std::string& path) {
   for (int f = 0; f < clip.frame_count; ++f) {
     for (int c = 0; c < C; ++c) {
       double v = clip.values[size_t(f) * C + c];
-      if (runtime::IsEulerRotation(clip.skeleton.channels[c])) {
+      if (how.from_doubles && runtime::IsEulerRotation(clip.skeleton.channels[c])) {
         v = double(static_cast<float>(v * (kPi / 180.0))) * (180.0 / kPi);
       }
-      char token[64];
-      std::snprintf(token, sizeof(token), c > 0 ? " %.6f" : "%.6f", v);
+      char token[96];
+      // The spec was checked to be one conversion of a double (main).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-nonliteral"
+      std::snprintf(token, sizeof(token), how.spec.c_str(), v);
+#pragma GCC diagnostic pop
+      if (c > 0) out += ' ';
       out += token;
     }
     out += '\n';
@@ -83,7 +96,7 @@ runtime::Status DoublePrinted(std::string* text, const std::string& path) {
   return runtime::Status::Ok();
 }
 
-runtime::Status Load(const std::string& folder, bool double_printed, Dataset* d) {
+runtime::Status Load(const std::string& folder, const Reprint& reprint, Dataset* d) {
   std::vector<std::string> paths;
   if (runtime::Status s = importers::FindMotionFiles(folder, &paths); !s.ok()) return s;
   std::set<std::string> templates;
@@ -95,8 +108,8 @@ runtime::Status Load(const std::string& folder, bool double_printed, Dataset* d)
         !s.ok()) {
       return s;
     }
-    if (double_printed) {
-      if (runtime::Status s = DoublePrinted(&f.text, p); !s.ok()) return s;
+    if (!reprint.spec.empty()) {
+      if (runtime::Status s = Reprinted(&f.text, p, reprint); !s.ok()) return s;
     }
     if (runtime::Status s = importers::ReadBvh(f.text, p, &f.clip, &f.format); !s.ok()) return s;
     f.record = importers::SerializeBvhFormat(f.format);
@@ -145,6 +158,7 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
   std::vector<std::vector<uint8_t>> blobs(d.files.size());
   std::vector<runtime::CodecStats> clip_stats(d.files.size());
   std::vector<importers::SerializedBvhFormat> records(d.files.size());
+  std::vector<std::vector<uint8_t>> stored(d.files.size());  // as a database stores the records
   r.encode_s = BestTime([&] {
     for (size_t i = 0; i < d.files.size(); ++i) {
       runtime::Clip clip;
@@ -168,6 +182,11 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
       }
       importers::DropCarriedExceptions(carried, &format);
       records[i] = importers::SerializeBvhFormat(format);
+      if (!baker::PackBvhRecord(records[i].record, format.number, clip.values,
+                                static_cast<uint32_t>(clip.channel_count()), &stored[i])
+               .ok()) {
+        r.exact = false;
+      }
     }
   });
   if (stats != nullptr) {
@@ -199,20 +218,23 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
   r.bytes = d.template_bytes;
   for (size_t i = 0; i < d.files.size(); ++i) {
     const File& f = d.files[i];
-    r.bytes += blobs[i].size() + records[i].record.size();
+    r.bytes += blobs[i].size() + stored[i].size();
     runtime::Clip clip = f.clip;
     clip.values = decoded[i];
     importers::BvhFormat format;
     std::vector<float> values;
     std::vector<runtime::ValueDecimal> decimals;
+    std::vector<uint8_t> record = stored[i];
     std::string text;
-    r.exact =
-        r.exact && runtime::SameBits(decoded[i], f.clip.values) &&
-        importers::DeserializeBvhFormat(records[i].header_template, records[i].record, &format)
-            .ok() &&
-        runtime::DecodeClipDecimals(blobs[i], &values, &decimals).ok() &&
-        importers::RestoreCarriedExceptions(decimals, &format).ok() &&
-        importers::WriteBvh(clip, format, &text).ok() && text == f.text;
+    r.exact = r.exact && runtime::SameBits(decoded[i], f.clip.values) &&
+              (!baker::IsPackedBvhRecord(record) ||
+               baker::UnpackBvhRecord(stored[i], decoded[i],
+                                      static_cast<uint32_t>(clip.channel_count()), &record)
+                   .ok()) &&
+              importers::DeserializeBvhFormat(records[i].header_template, record, &format).ok() &&
+              runtime::DecodeClipDecimals(blobs[i], &values, &decimals).ok() &&
+              importers::RestoreCarriedExceptions(decimals, &format).ok() &&
+              importers::WriteBvh(clip, format, &text).ok() && text == f.text;
   }
   if (blobs_out != nullptr) *blobs_out = std::move(blobs);
   return r;
@@ -391,10 +413,17 @@ int main(int argc, char** argv) {
   app.add_option("folders", folders, "Folders of BVH files")->required();
   app.add_option("--json", json_path, "Write the results as JSON here");
   app.add_flag("!--no-ablation", ablation, "Skip the table of the codec's ideas one by one");
-  bool double_printed = false;
-  app.add_flag("--double-printed", double_printed,
+  Reprint reprint;
+  app.add_flag("--double-printed", reprint.from_doubles,
                "Re-print every file first as Blender's exporter writes BVH (\"%.6f\" of doubles: "
                "more digits than float32 keeps), in memory");
+  app.add_option("--reprint", reprint.spec,
+                 "Re-print every file's values first with this printf conversion (\"%10.4f\", "
+                 "\"%+.4E\", \"%.18e\"; of the doubles with --double-printed), in memory")
+      ->check([](const std::string& spec) {
+        static const std::regex kOne(R"(%[+ ]?[0-9]{0,2}(\.[0-9]{1,2})?[feEgG])");
+        return std::regex_match(spec, kOne) ? std::string() : "one printf conversion of a double";
+      });
   app.add_option("--repeats", g_repeats, "Timed passes per method; the fastest is reported")
       ->check(CLI::Range(1, 100));
   CLI11_PARSE(app, argc, argv);
@@ -402,8 +431,12 @@ int main(int argc, char** argv) {
   nlohmann::json all = nlohmann::json::object();
   for (const std::string& folder : folders) {
     Dataset d;
-    d.name = double_printed ? folder + " re-printed from doubles" : folder;
-    if (runtime::Status s = Load(folder, double_printed, &d); !s.ok()) {
+    if (reprint.from_doubles && reprint.spec.empty()) reprint.spec = "%.6f";
+    d.name = reprint.spec.empty()
+                 ? folder
+                 : folder + " re-printed" + (reprint.from_doubles ? " from doubles" : "") +
+                       " with " + reprint.spec;
+    if (runtime::Status s = Load(folder, reprint, &d); !s.ok()) {
       std::fprintf(stderr, "error: %s\n", s.message().c_str());
       return 1;
     }

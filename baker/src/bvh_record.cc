@@ -16,8 +16,11 @@ namespace {
 constexpr uint8_t kPackedTag = 0x80;
 // Records this short are mostly numbers and flags: packing would not pay.
 constexpr size_t kMinPackedBytes = 64;
-// zstd's strongest level: such records are rare, and text that did not fit a number format.
-constexpr int kLevel = 19;
+// zstd's optimal parsers: only they find the digits that the text shares with the printed
+// values (on a 17 MB take printed with "%.18e": its record 3.71 MB at level 19, 3.69 MB at 16,
+// 7.14-7.18 MB at 12 to 15). Level 19 for records of up to a MiB, 16 above, at about twice its
+// speed.
+int Level(size_t bytes) { return bytes <= (size_t{1} << 20) ? 19 : 16; }
 
 // What a packed record may unpack to: a record is layout and text for its values, so its size
 // follows theirs (a larger one is stored unpacked); checked before allocating.
@@ -51,8 +54,8 @@ Status PackBvhRecord(std::span<const uint8_t> record, importers::BvhNumberFormat
   }
   const std::string_view bytes(reinterpret_cast<const char*>(record.data()), record.size());
   std::vector<uint8_t> frame;
-  if (Status s = ZstdCompress(bytes, PrintedValues(values, channels, number), kLevel, "BVH record",
-                              &frame);
+  if (Status s = ZstdCompress(bytes, PrintedValues(values, channels, number), Level(record.size()),
+                              "BVH record", &frame);
       !s.ok()) {
     return s;
   }
