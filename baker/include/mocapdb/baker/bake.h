@@ -56,9 +56,10 @@ runtime::Status Bake(const std::vector<std::string>& inputs, const std::string& 
                      const BakeOptions& options, BakeStats* stats);
 
 // What writing clip `clip` of `db` back as its BVH source, byte for byte, needs: the clip's
-// format record, with the exceptions its compressed clip carries (the digits of text written
-// from doubles) put back, and with `values` given, the clip's decoded values (frame-major; one
-// decode serves both). Damage in either is an error naming the clip.
+// format record (unpacked where the bake packed it against the clip's values, bvh_record.h),
+// with the exceptions its compressed clip carries (the digits of text written from doubles) put
+// back, and with `values` given, the clip's decoded values (frame-major; one decode serves
+// both). Damage in either is an error naming the clip.
 runtime::Status ReadBvhFormat(const runtime::Database& db, uint32_t clip,
                               importers::BvhFormat* format, std::vector<float>* values = nullptr);
 
