@@ -16,7 +16,6 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <regex>
 #include <set>
 
 #include <CLI/CLI.hpp>
@@ -67,6 +66,25 @@ struct Reprint {
   bool from_doubles = false;
   std::string spec;  // printf conversion for one value ("%.6f"); empty: the files as they are
 };
+
+// "%", '+' or ' ', a width of up to two digits, a precision of one or two, one of f e E g G:
+// the specs --reprint takes (they go to snprintf with a double).
+bool IsDoubleConversion(const std::string& spec) {
+  size_t i = 0;
+  const auto digits = [&](size_t most) {
+    size_t n = 0;
+    while (i < spec.size() && n < most && spec[i] >= '0' && spec[i] <= '9') ++i, ++n;
+    return n;
+  };
+  if (spec.empty() || spec[i++] != '%') return false;
+  if (i < spec.size() && (spec[i] == '+' || spec[i] == ' ')) ++i;
+  digits(2);
+  if (i < spec.size() && spec[i] == '.') {
+    ++i;
+    if (digits(2) == 0) return false;
+  }
+  return i + 1 == spec.size() && std::string_view("feEgG").find(spec[i]) != std::string_view::npos;
+}
 
 runtime::Status Reprinted(std::string* text, const std::string& path, const Reprint& how) {
   runtime::Clip clip;
@@ -421,8 +439,7 @@ int main(int argc, char** argv) {
                  "Re-print every file's values first with this printf conversion (\"%10.4f\", "
                  "\"%+.4E\", \"%.18e\"; of the doubles with --double-printed), in memory")
       ->check([](const std::string& spec) {
-        static const std::regex kOne(R"(%[+ ]?[0-9]{0,2}(\.[0-9]{1,2})?[feEgG])");
-        return std::regex_match(spec, kOne) ? std::string() : "one printf conversion of a double";
+        return IsDoubleConversion(spec) ? std::string() : "one printf conversion of a double";
       });
   app.add_option("--repeats", g_repeats, "Timed passes per method; the fastest is reported")
       ->check(CLI::Range(1, 100));

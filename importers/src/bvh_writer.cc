@@ -17,6 +17,8 @@ using runtime::Skeleton;
 namespace {
 
 constexpr int kMaxGeneralDigits = 9;  // float32 round-trips at 9 significant digits
+// A float's own binary value printed with %.Pg (exact_float): as many digits as a double shows.
+constexpr int kMaxExactGeneralDigits = 20;
 constexpr int kMaxFixedDecimals = 20;
 constexpr int kMaxScientificDecimals = 20;  // numpy's savetxt writes %.18e
 
@@ -324,9 +326,9 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
     const BvhNumberFormat shortest = format->number;
     const size_t uncarried_cost = sample.size() + 1;
     runtime::ValueDecimal decimal;
-    const auto cost_of = [&](BvhNumberFormat number, size_t stop) {
+    const auto cost_of = [&](BvhNumberFormat number, size_t count, size_t stop) {
       size_t cost = 0;
-      for (size_t i = 0; i < sample.size() && cost <= stop; ++i) {
+      for (size_t i = 0; i < count && cost <= stop; ++i) {
         const float value = clip.values[i];
         if (TokenMatches(sample[i], value, number, buffer)) continue;
         const bool carried =
@@ -336,13 +338,46 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
       }
       return cost;
     };
-    size_t best_cost = cost_of(shortest, SIZE_MAX);
-    for (size_t c = 0; c < candidates.size() && best_cost > 0; ++c) {
-      BvhNumberFormat exact = candidates[c];
-      exact.exact_float = true;
-      const size_t cost = cost_of(exact, best_cost - 1);
-      if (cost < best_cost) format->number = exact, best_cost = cost;
+    const size_t shortest_cost = cost_of(shortest, sample.size(), SIZE_MAX);
+    // A float printed with more than 9 significant digits (%.17g of a float32 variable) shows
+    // digits of its binary value: %.Pg up to the most the tokens show (for the shortest decimal
+    // only up to 9, which it never exceeds).
+    std::vector<BvhNumberFormat> exact_candidates = candidates;
+    int most_digits = 0;
+    for (std::string_view t : sample) most_digits = std::max(most_digits, SignificantDigits(t));
+    for (int p = kMaxGeneralDigits + 1; p <= std::min(most_digits, kMaxExactGeneralDigits); ++p) {
+      BvhNumberFormat general{BvhNumberFormat::Kind::kGeneral, static_cast<uint8_t>(p)};
+      general.plus = candidates[0].plus;
+      general.upper = candidates[0].upper;
+      exact_candidates.push_back(general);
     }
+    const auto exact_of = [&](size_t c) {
+      BvhNumberFormat exact = exact_candidates[c];
+      exact.exact_float = true;
+      return exact;
+    };
+    // The earliest of the cheapest that costs less than the shortest decimals. The one cheapest
+    // on the first line is counted first, so that the others stop after a few misses (counted in
+    // order, each ran to the end until a good one came, a conversion per token).
+    size_t lead = 0, lead_cost = SIZE_MAX;
+    for (size_t c = 0; c < exact_candidates.size() && lead_cost > 0; ++c) {
+      const size_t cost = cost_of(exact_of(c), tokens.size(), lead_cost - 1);
+      if (cost < lead_cost) lead = c, lead_cost = cost;
+    }
+    size_t chosen = SIZE_MAX, chosen_cost = shortest_cost;
+    if (const size_t cost = cost_of(exact_of(lead), sample.size(), shortest_cost - 1);
+        cost < shortest_cost) {
+      chosen = lead, chosen_cost = cost;
+    }
+    for (size_t c = 0; c < exact_candidates.size(); ++c) {
+      if (c == lead) continue;
+      if (chosen != SIZE_MAX && chosen_cost == 0 && c > chosen) break;
+      // An earlier candidate wins a tie, a later one must do better.
+      const size_t stop = chosen != SIZE_MAX && c < chosen ? chosen_cost : chosen_cost - 1;
+      const size_t cost = cost_of(exact_of(c), sample.size(), stop);
+      if (cost <= stop) chosen = c, chosen_cost = cost;
+    }
+    if (chosen != SIZE_MAX) format->number = exact_of(chosen);
   }
 
   // Every line must follow the layout; tokens the format misses become exceptions. Past a

@@ -169,6 +169,11 @@ TEST(Bvh, RoundTripsScientificAndTextPrintedFromFloats) {
        {K::kScientific, 18, true}},
       {{"92.410004 0.100000 -1.300000", "0.250000 0.333333 -0.000000"}, {K::kFixed, 6, true}},
       {{"92.4100037 0.100000001 -1.29999995", "0.25 0.333333343 3"}, {K::kGeneral, 9, true}},
+      // More digits than the shortest decimal ever has: %.12g and %.17g of float32 variables.
+      {{"92.4100036621 0.10000000149 -1.29999995232", "0.25 0.333333343267 3"},
+       {K::kGeneral, 12, true}},
+      {{"92.410003662109375 0.10000000149011612 -1.2999999523162842", "0.25 0.3333333432674408 3"},
+       {K::kGeneral, 17, true}},
       // Python's repr of floats read from text, and of float32 values (float(np.float32(x))).
       {{"92.41 100.0 1e-05", "-0.0 0.0001 1.5e+16"}, {K::kRepr, 0}},
       {{"92.41000366210938 100.0 9.999999747378752e-06",
