@@ -490,7 +490,7 @@ Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhF
     if (Status s = db.DecodeUncached(clip, decoded); !s.ok()) return s;
     have_values = true;
     std::vector<uint8_t> unpacked;
-    const uint32_t channels = c.frame_count == 0 ? 0 : uint32_t(decoded->size() / c.frame_count);
+    const uint32_t channels = uint32_t(db.skeletons()[c.skeleton].channel_count());
     if (Status s = UnpackBvhRecord(record, *decoded, channels, &unpacked); !s.ok()) {
       return s.Prefixed(context);
     }

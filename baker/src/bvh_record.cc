@@ -26,7 +26,8 @@ int Level(size_t bytes) { return bytes <= (size_t{1} << 20) ? 19 : 16; }
 // follows theirs (a larger one is stored unpacked); checked before allocating.
 uint64_t MaxUnpackedBytes(size_t values) { return 64 * uint64_t(values) + (uint64_t{1} << 20); }
 
-// The clip's values as its number format prints them, one frame per line.
+// The clip's values as its number format prints them, one frame per line (channels > 0 unless
+// there are no values: a clip of no frames).
 std::string PrintedValues(std::span<const float> values, uint32_t channels,
                           importers::BvhNumberFormat number) {
   std::string out;
@@ -49,7 +50,7 @@ Status PackBvhRecord(std::span<const uint8_t> record, importers::BvhNumberFormat
                      std::vector<uint8_t>* stored) {
   stored->assign(record.begin(), record.end());
   if (record.size() <= kMinPackedBytes || record.size() > MaxUnpackedBytes(values.size()) ||
-      channels == 0) {
+      (channels == 0 && !values.empty())) {
     return Status::Ok();
   }
   const std::string_view bytes(reinterpret_cast<const char*>(record.data()), record.size());
@@ -75,8 +76,8 @@ Status UnpackBvhRecord(std::span<const uint8_t> stored, std::span<const float> v
   fmt::ByteReader r(stored);
   const uint8_t tag = r.Get<uint8_t>(), flags = r.Get<uint8_t>(), digits = r.Get<uint8_t>();
   const uint64_t size = r.GetVarint();
-  if (!r.ok() || tag != kPackedTag || flags >= 32 || digits > 24 || channels == 0 ||
-      size > MaxUnpackedBytes(values.size())) {
+  if (!r.ok() || tag != kPackedTag || flags >= 32 || digits > 24 ||
+      (channels == 0 && !values.empty()) || size > MaxUnpackedBytes(values.size())) {
     return Status::Error("packed BVH record is damaged: header or size");
   }
   importers::BvhNumberFormat number;

@@ -96,6 +96,40 @@ std::string TakeAsDoubles(const char* spec) {
   return text;
 }
 
+// A take of no frames whose record is long (blank lines after the header) packs against no
+// values, and comes back (found in the last read of the change: extract called it damaged).
+TEST(BvhRecord, ATakeOfNoFramesPacksAndComesBack) {
+  std::string text;
+  ASSERT_TRUE(importers::ReadFile(testing::Assets("bvh/walk_001.bvh"), 1 << 24, &text).ok());
+  text = text.substr(0, text.find("Frames:")) + "Frames: 0\nFrame Time: 0.0333333\n" +
+         std::string(200, '\n');
+  const Read r = ReadText(text);
+  ASSERT_GT(r.record.size(), 64u);
+  const uint32_t channels = uint32_t(r.clip.channel_count());
+  std::vector<uint8_t> stored, back;
+  ASSERT_TRUE(PackBvhRecord(r.record, r.format.number, r.clip.values, channels, &stored).ok());
+  EXPECT_TRUE(IsPackedBvhRecord(stored));
+  ASSERT_TRUE(UnpackBvhRecord(stored, r.clip.values, channels, &back).ok());
+  EXPECT_EQ(back, r.record);
+
+  const std::string dir = Temp("bvh_record_no_frames");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir + "/in");
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/in/empty.bvh", text).ok());
+  BakeStats stats;
+  ASSERT_TRUE(Bake({dir + "/in"}, dir + "/empty.mocapdb", {}, &stats).ok());
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(dir + "/empty.mocapdb", {}, &db).ok());
+  importers::BvhFormat format;
+  runtime::Clip decoded;
+  decoded.skeleton = db->skeletons()[db->clips()[0].skeleton];
+  decoded.frame_time = db->clips()[0].frame_time;
+  ASSERT_TRUE(ReadBvhFormat(*db, 0, &format, &decoded.values).ok());
+  std::string out;
+  ASSERT_TRUE(importers::WriteBvh(decoded, format, &out).ok());
+  EXPECT_EQ(out, text);
+}
+
 TEST(BvhRecord, BakeGivesTextOfDoublesBackByteForByte) {
   const std::string dir = Temp("bvh_records");
   std::filesystem::remove_all(dir);
