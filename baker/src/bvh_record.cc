@@ -86,11 +86,14 @@ Status UnpackBvhRecord(std::span<const uint8_t> stored, std::span<const float> v
   number.plus = flags & 8;
   number.upper = flags & 16;
   number.digits = digits;
-  std::string bytes;
-  if (!ZstdDecompress(r.GetSpan(r.remaining()), PrintedValues(values, channels, number), size,
-                      &bytes)) {
+  const std::span<const uint8_t> frame = r.GetSpan(r.remaining());
+  if (!ZstdFrameHolds(frame, size)) {  // before the values are printed for it
     return Status::Error("packed BVH record is damaged: its data is not a zstd frame of " +
-                         std::to_string(size) + " bytes that decodes against its clip");
+                         std::to_string(size) + " bytes");
+  }
+  std::string bytes;
+  if (!ZstdDecompress(frame, PrintedValues(values, channels, number), size, &bytes)) {
+    return Status::Error("packed BVH record is damaged: its data does not decode against its clip");
   }
   record->assign(bytes.begin(), bytes.end());
   return Status::Ok();

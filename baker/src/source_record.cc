@@ -169,14 +169,18 @@ Status ReadSourceRecord(std::span<const uint8_t> record,
       return Damaged("'" + f.name + "': kind or sizes");
     }
     const std::span<const uint8_t> data = r.GetSpan(size_t(packed));
+    // The frame must say it holds exactly `size` bytes before a prefix is built or they are
+    // allocated.
+    if (!ZstdFrameHolds(data, size)) {
+      return Damaged("'" + f.name + "': its data is not a zstd frame of " + std::to_string(size) +
+                     " bytes");
+    }
     if (kind != kNoPrefix && prefixes[kind].empty()) {
       prefixes[kind] = MakePrefix(Prefix(kind), motion);
       if (prefixes[kind].empty()) return Damaged("'" + f.name + "': compressed against no motion");
     }
-    // (The frame must say it holds exactly `size` bytes before they are allocated.)
     if (!ZstdDecompress(data, prefixes[kind], size, &f.bytes)) {
-      return Damaged("'" + f.name + "': its data is not a zstd frame of " + std::to_string(size) +
-                     " bytes that decodes against its clips");
+      return Damaged("'" + f.name + "': its data does not decode against its clips");
     }
     files->push_back(std::move(f));
   }

@@ -44,12 +44,14 @@ runtime::Status ZstdCompress(std::string_view bytes, std::string_view prefix, in
   return runtime::Status::Ok();
 }
 
+bool ZstdFrameHolds(std::span<const uint8_t> frame, uint64_t size) {
+  return ZSTD_getFrameContentSize(frame.data(), frame.size()) == size &&
+         ZSTD_findFrameCompressedSize(frame.data(), frame.size()) == frame.size();
+}
+
 bool ZstdDecompress(std::span<const uint8_t> frame, std::string_view prefix, uint64_t size,
                     std::string* out) {
-  if (ZSTD_getFrameContentSize(frame.data(), frame.size()) != size ||
-      ZSTD_findFrameCompressedSize(frame.data(), frame.size()) != frame.size()) {
-    return false;
-  }
+  if (!ZstdFrameHolds(frame, size)) return false;
   std::unique_ptr<ZSTD_DCtx, DCtxFree> dctx(ZSTD_createDCtx());
   if (dctx == nullptr) return false;
   ZSTD_DCtx_setParameter(dctx.get(), ZSTD_d_windowLogMax, 30);

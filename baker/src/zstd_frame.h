@@ -17,8 +17,12 @@ namespace mocapdb::baker {
 runtime::Status ZstdCompress(std::string_view bytes, std::string_view prefix, int level,
                              const std::string& what, std::vector<uint8_t>* out);
 
-// The frame's content, if it is exactly one frame that says it holds `size` bytes (checked
-// before allocating) and decodes against `prefix` with a matching checksum; false otherwise.
+// True if `frame` is exactly one zstd frame that says it holds `size` bytes: what a reader checks
+// before it builds a prefix or allocates for the content.
+bool ZstdFrameHolds(std::span<const uint8_t> frame, uint64_t size);
+
+// The frame's content, if ZstdFrameHolds(frame, size) (checked before allocating) and it
+// decodes against `prefix` with a matching checksum; false otherwise.
 bool ZstdDecompress(std::span<const uint8_t> frame, std::string_view prefix, uint64_t size,
                     std::string* out);
 

@@ -80,8 +80,10 @@ std::vector<std::string_view> SplitBlanks(std::string_view body) {
 // Candidate number formats suggested by sample tokens: fixed with each decimal count seen,
 // general from the most significant digits seen up to float32's 9, then scientific with each
 // count of decimals seen after a point before an exponent (last: where %g's exponents tie with
-// them, %g stays the choice).
-std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view>& tokens) {
+// them, %g stays the choice), repr, and general with more than 9 digits, up to the most seen and
+// at most `max_general` (for formats of a float's own value, which can show up to 20).
+std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view>& tokens,
+                                              int max_general = kMaxGeneralDigits) {
   std::vector<BvhNumberFormat> candidates;
   bool seen_decimals[kMaxFixedDecimals + 1] = {};
   bool seen_scientific[kMaxScientificDecimals + 1] = {};
@@ -112,6 +114,9 @@ std::vector<BvhNumberFormat> CandidateFormats(const std::vector<std::string_view
       candidates.push_back({BvhNumberFormat::Kind::kScientific, static_cast<uint8_t>(d)});
   }
   candidates.push_back({BvhNumberFormat::Kind::kRepr, 0});
+  for (int p = kMaxGeneralDigits + 1; p <= std::min(max_digits, max_general); ++p) {
+    candidates.push_back({BvhNumberFormat::Kind::kGeneral, static_cast<uint8_t>(p)});
+  }
   for (BvhNumberFormat& c : candidates) {
     c.plus = plus > unsigned_tokens;
     c.upper = upper > lower;
@@ -342,15 +347,8 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
     // A float printed with more than 9 significant digits (%.17g of a float32 variable) shows
     // digits of its binary value: %.Pg up to the most the tokens show (for the shortest decimal
     // only up to 9, which it never exceeds).
-    std::vector<BvhNumberFormat> exact_candidates = candidates;
-    int most_digits = 0;
-    for (std::string_view t : sample) most_digits = std::max(most_digits, SignificantDigits(t));
-    for (int p = kMaxGeneralDigits + 1; p <= std::min(most_digits, kMaxExactGeneralDigits); ++p) {
-      BvhNumberFormat general{BvhNumberFormat::Kind::kGeneral, static_cast<uint8_t>(p)};
-      general.plus = candidates[0].plus;
-      general.upper = candidates[0].upper;
-      exact_candidates.push_back(general);
-    }
+    const std::vector<BvhNumberFormat> exact_candidates =
+        CandidateFormats(sample, kMaxExactGeneralDigits);
     const auto exact_of = [&](size_t c) {
       BvhNumberFormat exact = exact_candidates[c];
       exact.exact_float = true;

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/runtime/database.h"
@@ -21,18 +22,26 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Starts `mocapdb bake out inputs...` and returns its pid.
-pid_t StartBake(const std::string& out, const std::string& input) {
+// Starts `mocapdb args...` (its output to /dev/null) and returns its pid.
+pid_t StartCli(std::vector<std::string> args) {
+  args.insert(args.begin(), MOCAPDB_CLI);
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int null = ::open("/dev/null", O_WRONLY);
     ::dup2(null, 1);
     ::dup2(null, 2);
-    ::execl(MOCAPDB_CLI, MOCAPDB_CLI, "bake", out.c_str(), input.c_str(), "--threads", "1",
-            static_cast<char*>(nullptr));
+    ::execv(MOCAPDB_CLI, argv.data());
     ::_exit(127);
   }
   return pid;
+}
+
+// Starts `mocapdb bake out input --threads 1` and returns its pid.
+pid_t StartBake(const std::string& out, const std::string& input) {
+  return StartCli({"bake", out, input, "--threads", "1"});
 }
 
 int Wait(pid_t pid) {
@@ -151,16 +160,7 @@ TEST(FailedExtract, LeavesTheFolderAsItWas) {
   bytes[bytes.size() - 10] ^= 0x55;  // the last section is the clips' data: the last clip's
   ASSERT_TRUE(importers::WriteFileAtomic(db, bytes).ok());
   ASSERT_TRUE(importers::WriteFileAtomic(dir + "/out/jump_001.bvh", "kept").ok());
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int null = ::open("/dev/null", O_WRONLY);
-    ::dup2(null, 1);
-    ::dup2(null, 2);
-    ::execl(MOCAPDB_CLI, MOCAPDB_CLI, "extract", db.c_str(), "--out", (dir + "/out").c_str(),
-            static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  const int status = Wait(pid);
+  const int status = Wait(StartCli({"extract", db, "--out", dir + "/out"}));
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);
   std::vector<std::string> left;
