@@ -200,8 +200,8 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
       }
       importers::DropCarriedExceptions(carried, &format);
       records[i] = importers::SerializeBvhFormat(format);
-      if (!baker::PackBvhRecord(records[i].record, format.number, clip.values,
-                                static_cast<uint32_t>(clip.channel_count()), &stored[i])
+      if (!baker::PackBvhRecord(format, clip.values, static_cast<uint32_t>(clip.channel_count()),
+                                &stored[i])
                .ok()) {
         r.exact = false;
       }
@@ -242,14 +242,14 @@ Result RunMocapdb(const Dataset& d, const std::string& name, const runtime::Code
     importers::BvhFormat format;
     std::vector<float> values;
     std::vector<runtime::ValueDecimal> decimals;
-    std::vector<uint8_t> record = stored[i];
+    const std::string& header_template = records[i].header_template;
     std::string text;
     r.exact = r.exact && runtime::SameBits(decoded[i], f.clip.values) &&
-              (!baker::IsPackedBvhRecord(record) ||
-               baker::UnpackBvhRecord(stored[i], decoded[i],
-                                      static_cast<uint32_t>(clip.channel_count()), &record)
-                   .ok()) &&
-              importers::DeserializeBvhFormat(records[i].header_template, record, &format).ok() &&
+              (baker::IsPackedBvhRecord(stored[i])
+                   ? baker::UnpackBvhRecord(stored[i], header_template, decoded[i],
+                                            static_cast<uint32_t>(clip.channel_count()), &format)
+                   : importers::DeserializeBvhFormat(header_template, stored[i], &format))
+                  .ok() &&
               runtime::DecodeClipDecimals(blobs[i], &values, &decimals).ok() &&
               importers::RestoreCarriedExceptions(decimals, &format).ok() &&
               importers::WriteBvh(clip, format, &text).ok() && text == f.text;

@@ -1,5 +1,6 @@
 # Offline importers and exporters: BVH (ours) and glTF (tinygltf).
 add_library(mocapdb_importers
+  src/bvh_digits.cc
   src/bvh_reader.cc
   src/bvh_format_record.cc
   src/bvh_number.cc

@@ -21,6 +21,7 @@ gtest_discover_tests(runtime_tests DISCOVERY_TIMEOUT 60)
 add_executable(importers_tests
   importers/bvh_test.cc
   importers/bvh_decimals_test.cc
+  importers/bvh_digits_test.cc
   importers/bvh_errors_test.cc
   importers/bvh_shared_data_test.cc
   importers/codec_shared_data_test.cc

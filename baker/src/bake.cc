@@ -163,8 +163,8 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
       b.has_record = true;
       b.record = importers::SerializeBvhFormat(ic.bvh);
       std::vector<uint8_t> stored;
-      if (Status s = PackBvhRecord(b.record.record, ic.bvh.number, clip.values,
-                                   static_cast<uint32_t>(clip.channel_count()), &stored);
+      if (Status s = PackBvhRecord(ic.bvh, clip.values, static_cast<uint32_t>(clip.channel_count()),
+                                   &stored);
           !s.ok()) {
         out.status = s.Prefixed(path);
         return out;
@@ -489,14 +489,11 @@ Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhF
   if (IsPackedBvhRecord(record)) {  // packed against the clip's values: decode them first
     if (Status s = db.DecodeUncached(clip, decoded); !s.ok()) return s;
     have_values = true;
-    std::vector<uint8_t> unpacked;
     const uint32_t channels = uint32_t(db.skeletons()[c.skeleton].channel_count());
-    if (Status s = UnpackBvhRecord(record, *decoded, channels, &unpacked); !s.ok()) {
+    if (Status s = UnpackBvhRecord(record, tpl, *decoded, channels, format); !s.ok()) {
       return s.Prefixed(context);
     }
-    record = std::move(unpacked);
-  }
-  if (Status s = importers::DeserializeBvhFormat(tpl, record, format); !s.ok()) {
+  } else if (Status s = importers::DeserializeBvhFormat(tpl, record, format); !s.ok()) {
     return s.Prefixed(context);
   }
   if (!format->exceptions_in_clip) {

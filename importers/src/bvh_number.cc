@@ -144,26 +144,34 @@ bool StripFlags(std::string_view token, BvhNumberFormat number, char* out,
   return true;
 }
 
-size_t FormatPlain(float value, BvhNumberFormat number, char* buffer) {
-  const bool repr = number.kind == BvhNumberFormat::Kind::kRepr;
-  const auto fmt = number.kind == BvhNumberFormat::Kind::kFixed ? std::chars_format::fixed
-                   : number.kind == BvhNumberFormat::Kind::kScientific
-                       ? std::chars_format::scientific
-                       : std::chars_format::general;
-  if (number.exact_float && !repr) {  // printf of the float as the double it converts to
-    const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, double(value), fmt,
-                                 static_cast<int>(number.digits));
-    return static_cast<size_t>(r.ptr - buffer);
+std::chars_format CharsFormat(BvhNumberFormat number) {
+  return number.kind == BvhNumberFormat::Kind::kFixed        ? std::chars_format::fixed
+         : number.kind == BvhNumberFormat::Kind::kScientific ? std::chars_format::scientific
+                                                             : std::chars_format::general;
+}
+
+// printf of a double's own value (repr: its shortest decimal, as Python's repr of a float).
+size_t FormatPlainDouble(double value, BvhNumberFormat number, char* buffer) {
+  if (number.kind == BvhNumberFormat::Kind::kRepr) {
+    char sci[48];
+    const auto rs = std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
+    const ShortestDecimal d = ParseScientific(sci, rs.ptr);
+    return static_cast<size_t>(LayOutRepr(d.negative, d.digits, d.k, d.e10, buffer) - buffer);
   }
-  // The shortest decimal that reads back as `value` (repr of the float's own value: the shortest
-  // that reads back as the double it converts to, as Python's float() has it)...
+  const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, value, CharsFormat(number),
+                               static_cast<int>(number.digits));
+  return r.ec == std::errc() ? static_cast<size_t>(r.ptr - buffer) : 0;
+}
+
+size_t FormatPlain(float value, BvhNumberFormat number, char* buffer) {
+  // The float's own value: printf of the double it converts to (repr: the shortest decimal that
+  // reads back as that double, as Python's float() has it).
+  if (number.exact_float) return FormatPlainDouble(double(value), number, buffer);
+  // The shortest decimal that reads back as `value`...
   char sci[48];
-  const auto rs =
-      repr && number.exact_float
-          ? std::to_chars(sci, sci + sizeof(sci), double(value), std::chars_format::scientific)
-          : std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
+  const auto rs = std::to_chars(sci, sci + sizeof(sci), value, std::chars_format::scientific);
   const ShortestDecimal d = ParseScientific(sci, rs.ptr);
-  if (repr)
+  if (number.kind == BvhNumberFormat::Kind::kRepr)
     return static_cast<size_t>(LayOutRepr(d.negative, d.digits, d.k, d.e10, buffer) - buffer);
   const int k = d.k, e10 = d.e10;
   // ...printed as printf would print it. When the decimal fits the format no rounding happens
@@ -187,7 +195,7 @@ size_t FormatPlain(float value, BvhNumberFormat number, char* buffer) {
   if (out != nullptr) return static_cast<size_t>(out - buffer);
   double decimal = 0;
   std::from_chars(sci, rs.ptr, decimal);
-  const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, decimal, fmt,
+  const auto r = std::to_chars(buffer, buffer + kNumberBuffer - 1, decimal, CharsFormat(number),
                                static_cast<int>(number.digits));
   return static_cast<size_t>(r.ptr - buffer);
 }
@@ -210,6 +218,11 @@ bool TokenMatches(std::string_view token, float value, BvhNumberFormat number, c
   if (!StripFlags(token, number, stripped, &plain)) return false;
   number.plus = number.upper = false;
   return PlainTokenMatches(plain, value, number, buffer);
+}
+
+size_t FormatBvhDouble(double value, BvhNumberFormat number, char* buffer) {
+  const size_t n = FormatPlainDouble(value, number, buffer);
+  return n == 0 ? 0 : ApplyFlags(number, buffer, n);
 }
 
 size_t FormatBvhDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat number,

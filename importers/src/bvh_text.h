@@ -24,6 +24,10 @@ bool TokenDecimal(std::string_view token, BvhNumberFormat number, runtime::Value
 // about floats); 0 where the format would have to round (more digits than it prints).
 size_t FormatBvhDecimal(const runtime::ValueDecimal& decimal, BvhNumberFormat number, char* buffer);
 
+// printf of a double's own value as `number` prints it (repr: its shortest decimal), with the
+// format's flags; 0 if it does not fit the buffer.
+size_t FormatBvhDouble(double value, BvhNumberFormat number, char* buffer);
+
 // Parses one BVH number as a correctly rounded float32: finite values only, a leading '+'
 // allowed, underflow rounds to a signed zero. The message names the token, not the position.
 Status ParseBvhFloat(std::string_view token, float* out);

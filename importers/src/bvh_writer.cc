@@ -21,6 +21,7 @@ constexpr int kMaxGeneralDigits = 9;  // float32 round-trips at 9 significant di
 constexpr int kMaxExactGeneralDigits = 20;
 constexpr int kMaxFixedDecimals = 20;
 constexpr int kMaxScientificDecimals = 20;  // numpy's savetxt writes %.18e
+constexpr int kMaxExactDoubleDigits = 15;   // every decimal of 15 digits has a double of its own
 
 int MaxDigits(BvhNumberFormat::Kind kind) {
   switch (kind) {
@@ -331,14 +332,19 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
     const BvhNumberFormat shortest = format->number;
     const size_t uncarried_cost = sample.size() + 1;
     runtime::ValueDecimal decimal;
+    // A token of more digits than a double keeps exactly (15) is carried only as a code of the
+    // double it prints (a database's record: "%.17g" of doubles), which only the formats that
+    // print that double give back (not repr, which prints the double's shortest digits).
     const auto cost_of = [&](BvhNumberFormat number, size_t count, size_t stop) {
       size_t cost = 0;
       for (size_t i = 0; i < count && cost <= stop; ++i) {
         const float value = clip.values[i];
         if (TokenMatches(sample[i], value, number, buffer)) continue;
-        const bool carried =
-            TokenDecimal(sample[i], number, &decimal) &&
-            (!number.exact_float || !TokenMatches(sample[i], value, shortest, buffer));
+        bool carried = TokenDecimal(sample[i], number, &decimal) &&
+                       (!number.exact_float || !TokenMatches(sample[i], value, shortest, buffer));
+        if (carried && SignificantDigits(sample[i]) > kMaxExactDoubleDigits) {
+          carried = HasBvhDigitCode(sample[i], value, number);
+        }
         cost += carried ? 1 : uncarried_cost;
       }
       return cost;
@@ -380,9 +386,9 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
 
   // Every line must follow the layout; tokens the format misses become exceptions. Past a
   // quarter of the tokens the text is kept verbatim, unless they are tokens of the format with
-  // more digits than float32 keeps (the format's layout of their own decimal), which a database
-  // stores in the compressed clip: text written from doubles ("%.6f" of 123.456789) is mostly
-  // such tokens.
+  // more digits than float32 keeps (the format's layout of their own decimal, or its printing of
+  // a double near their float), which a database stores in the compressed clip or as codes in
+  // its record: text written from doubles ("%.6f" of 123.456789, "%.18e") is mostly such tokens.
   const size_t max_exceptions = clip.values.size() / 4;
   size_t other_exceptions = 0;
   runtime::ValueDecimal decimal;
@@ -415,8 +421,11 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
         return MarkVerbatim(motion, format);  // padded otherwise than to the field width
       }
       if (!TokenMatches(token, frame[c], format->number, buffer)) {
-        if (!TokenDecimal(token, format->number, &decimal) && ++other_exceptions > max_exceptions)
+        if (!TokenDecimal(token, format->number, &decimal) &&
+            !HasBvhDigitCode(token, frame[c], format->number) &&
+            ++other_exceptions > max_exceptions) {
           return MarkVerbatim(motion, format);
+        }
         format->exceptions.push_back({static_cast<uint64_t>(f) * channels + c, std::string(token)});
       }
       pos = end;

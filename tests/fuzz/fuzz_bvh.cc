@@ -36,23 +36,19 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<uint64_t> carried;
   if (!runtime::EncodeClip(clip, {}, &blob, nullptr, {}, decimals, &carried).ok()) return 0;
   importers::DropCarriedExceptions(carried, &format);
-  const importers::SerializedBvhFormat stored = importers::SerializeBvhFormat(format);
+  const std::string header_template = importers::SerializeBvhFormat(format).header_template;
   const uint32_t channels = static_cast<uint32_t>(clip.channel_count());
-  std::vector<uint8_t> packed, unpacked;
-  if (!baker::PackBvhRecord(stored.record, format.number, clip.values, channels, &packed).ok()) {
-    __builtin_trap();
-  }
+  std::vector<uint8_t> packed;
+  if (!baker::PackBvhRecord(format, clip.values, channels, &packed).ok()) __builtin_trap();
   importers::BvhFormat restored;
   runtime::Clip decoded = clip;
   std::vector<runtime::ValueDecimal> from_blob;
   if (!runtime::DecodeClipDecimals(blob, &decoded.values, &from_blob).ok()) __builtin_trap();
-  if (!baker::IsPackedBvhRecord(packed)) {
-    unpacked = packed;
-  } else if (!baker::UnpackBvhRecord(packed, decoded.values, channels, &unpacked).ok()) {
-    __builtin_trap();
-  }
-  if (unpacked != stored.record ||
-      !importers::DeserializeBvhFormat(stored.header_template, unpacked, &restored).ok() ||
+  const runtime::Status unpacked =
+      baker::IsPackedBvhRecord(packed)
+          ? baker::UnpackBvhRecord(packed, header_template, decoded.values, channels, &restored)
+          : importers::DeserializeBvhFormat(header_template, packed, &restored);
+  if (!unpacked.ok() || !(restored == format) ||
       !importers::RestoreCarriedExceptions(from_blob, &restored).ok() ||
       !importers::WriteBvh(decoded, restored, &out).ok() || out != text) {
     __builtin_trap();

@@ -112,6 +112,41 @@ Status MakeBvhFormat(const Clip& clip, BvhNumberFormat number, BvhFormat* format
 // Formats one value as `number` says; returns the number of characters written (buffer >= 96).
 size_t FormatBvhNumber(float value, BvhNumberFormat number, char* buffer);
 
+// Text printed from doubles with more digits than a compressed clip carries (numpy's "%.18e",
+// "%.17g" or Python's repr of doubles) has its float's digits and up to about 29 bits more.
+// Such a token is its number format's printing of a double near its float, or its layout of a
+// decimal near it, and given the float it is then one integer code in [0, BvhDigitRange): a
+// database's packed records store the codes (docs/database.md). The modes count
+// - kDecimal: steps of the format's last digit from the float rounded there (where the format
+//   prints fewer digits than a double has: "%.15g");
+// - kDouble: doubles from the float's own (random digits below the float: 2^29 + 1 codes);
+// - kNearDecimal: doubles from the double of the float's shortest decimal, 2^30 + 1 codes, of
+//   which a double computed from text that was read (95.8877 -> 95.88770000000001) takes one a
+//   few steps from the middle (a database stores it in as many bits as the offset has).
+enum class BvhDigitMode : uint8_t { kDecimal = 1, kDouble = 2, kNearDecimal = 3 };
+// How many codes a value has in a mode: 0 for none (only normal floats have codes, and kDecimal
+// only in the general, fixed and scientific formats, at most 18 digits).
+uint64_t BvhDigitRange(float value, BvhNumberFormat number, BvhDigitMode mode);
+// The code of `token` (read as `value`), if the mode has one that gives the token back.
+bool BvhDigitCode(std::string_view token, float value, BvhNumberFormat number, BvhDigitMode mode,
+                  uint64_t* code);
+// What a code costs a database in bits: log2 of the range (kNearDecimal: the offset's sign and
+// bits below its leading one, and about 2 for its length, which its state byte gives).
+double BvhDigitBits(float value, BvhNumberFormat number, BvhDigitMode mode, uint64_t code);
+// Near codes among double codes cost every token of the record in the entropy of its states:
+// on 19 bandai1 files re-printed from doubles with "%.17g", taking them where they saved 2 bits
+// made the database 3.2% larger, 6 bits 0.6%, 10 bits 0.07%, 14 bits 0.01% (against none).
+constexpr double kNearMargin = 12;
+// The mode whose code for the token costs the fewest bits, a kNearDecimal code only where it
+// saves kNearMargin bits (false: none has a code for it).
+bool BvhDigitCodeOf(std::string_view token, float value, BvhNumberFormat number, BvhDigitMode* mode,
+                    uint64_t* code);
+// Whether any mode has a code for the token (what the reader asks; cheaper than BvhDigitCodeOf).
+bool HasBvhDigitCode(std::string_view token, float value, BvhNumberFormat number);
+// The token of a code (its length; 0 for a code that has none). `buffer` holds 96 bytes.
+size_t BvhDigitToken(uint64_t code, float value, BvhNumberFormat number, BvhDigitMode mode,
+                     char* buffer);
+
 }  // namespace mocapdb::importers
 
 namespace mocapdb::importers {
