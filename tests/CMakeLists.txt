@@ -22,6 +22,7 @@ add_executable(importers_tests
   importers/bvh_test.cc
   importers/bvh_decimals_test.cc
   importers/bvh_digits_test.cc
+  importers/bvh_channel_formats_test.cc
   importers/bvh_errors_test.cc
   importers/bvh_shared_data_test.cc
   importers/codec_shared_data_test.cc

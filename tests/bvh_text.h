@@ -10,7 +10,9 @@ namespace mocapdb::testing {
 // A root with six channels and `frames` lines of doubles printed with `spec` ("%.6f", as
 // Blender's exporter writes them; "%.18e", as numpy's savetxt does): rotations in degrees up to
 // 170, positions up to 120, so that "%.6f" tokens have 8 or 9 digits, more than a float32 keeps.
-inline std::string DoublePrintedBvh(int frames, const char* spec = "%.6f") {
+// With `rotations`, the three rotations are printed with it (positions with `spec`).
+inline std::string DoublePrintedBvh(int frames, const char* spec = "%.6f",
+                                    const char* rotations = nullptr) {
   std::string text =
       "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0.000000 0.000000 0.000000\n\tCHANNELS 6 Xposition "
       "Yposition Zposition Zrotation Xrotation Yrotation\n\tEnd Site\n\t{\n\t\tOFFSET 0.000000 "
@@ -26,7 +28,8 @@ inline std::string DoublePrintedBvh(int frames, const char* spec = "%.6f") {
                               88.8 * std::sin(1.9 * t + 0.4)};
     for (int c = 0; c < 6; ++c) {
       char token[64];
-      std::snprintf(token, sizeof(token), spec, values[c]);
+      std::snprintf(token, sizeof(token), c >= 3 && rotations != nullptr ? rotations : spec,
+                    values[c]);
       text += token;
       text += c < 5 ? " " : "\n";
     }

@@ -168,14 +168,15 @@ DigitCodes CodeDigits(const BvhFormat& format, std::span<const float> values, ui
     BvhDigitMode mode;
     uint64_t code = 0;
     if (e.index >= values.size() ||
-        !importers::BvhDigitCodeOf(e.text, values[e.index], format.number, &mode, &code)) {
+        !importers::BvhDigitCodeOf(e.text, values[e.index], format.NumberOf(e.index), &mode,
+                                   &code)) {
       rest->exceptions.push_back(e);
       continue;
     }
     if (out.states.empty()) out.states.assign(values.size(), kNoCode);
     out.tokens += e.text;
     out.tokens += '\n';
-    const uint64_t n = importers::BvhDigitRange(values[e.index], format.number, mode);
+    const uint64_t n = importers::BvhDigitRange(values[e.index], format.NumberOf(e.index), mode);
     const uint64_t half = (n - 1) / 2, offset = code > half ? code - half : half - code;
     const int length = offset == 0 ? 0 : 64 - __builtin_clzll(offset);
     uint8_t state = static_cast<uint8_t>(kNearCode + length);
@@ -244,14 +245,14 @@ Status DecodeDigits(std::span<const uint8_t> states, std::span<const uint8_t> co
     LastCode& previous = last[i % channels];
     if (states[i] == kSameCode) {
       if (previous.first == kNoCode) return damaged("a repeated code with none before it");
-    } else if (!ReadCode(states[i], values[i], format->number, &codes, &previous.second)) {
+    } else if (!ReadCode(states[i], values[i], format->NumberOf(i), &codes, &previous.second)) {
       return damaged("the code of value " + std::to_string(i));
     } else {
       previous.first = states[i];
     }
     const BvhDigitMode mode = ModeOf(previous.first);
     const size_t len =
-        importers::BvhDigitToken(previous.second, values[i], format->number, mode, buffer);
+        importers::BvhDigitToken(previous.second, values[i], format->NumberOf(i), mode, buffer);
     if (len == 0) return damaged("the code of value " + std::to_string(i));
     while (next < format->exceptions.size() && format->exceptions[next].index < i) {
       exceptions.push_back(std::move(format->exceptions[next++]));

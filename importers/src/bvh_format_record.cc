@@ -18,6 +18,14 @@ namespace {
 constexpr uint8_t kRecordVersion = 1;
 constexpr uint8_t kRecordVersionCarried = 2;
 constexpr uint8_t kRecordVersionPrintf = 3;
+// Version 4: a version 3 record followed by the channels' number formats (distinct ones, then
+// one index per channel).
+constexpr uint8_t kRecordVersionChannels = 4;
+
+uint8_t NumberBits(const BvhNumberFormat& n) {
+  return static_cast<uint8_t>(static_cast<int>(n.kind) | (n.exact_float ? 4 : 0) |
+                              (n.plus ? 8 : 0) | (n.upper ? 16 : 0));
+}
 
 // Where the Frames: count's digits sit in the header, if they are its canonical decimal.
 bool FindFramesDigits(const std::string& header, int32_t frames, size_t* pos, size_t* len) {
@@ -42,8 +50,10 @@ SerializedBvhFormat SerializeBvhFormat(const BvhFormat& f) {
   const bool split = FindFramesDigits(f.header, f.header_frames, &pos, &len);
   out.header_template = split ? f.header.substr(0, pos) + f.header.substr(pos + len) : f.header;
   ByteWriter w;
-  const bool printf_flags = f.number.plus || f.number.upper || f.field_width != 0;
-  w.Put<uint8_t>(printf_flags           ? kRecordVersionPrintf
+  const bool channels = !f.channel_numbers.empty();
+  const bool printf_flags = f.number.plus || f.number.upper || f.field_width != 0 || channels;
+  w.Put<uint8_t>(channels               ? kRecordVersionChannels
+                 : printf_flags         ? kRecordVersionPrintf
                  : f.exceptions_in_clip ? kRecordVersionCarried
                                         : kRecordVersion);
   w.Put<uint8_t>(
@@ -69,6 +79,23 @@ SerializedBvhFormat SerializeBvhFormat(const BvhFormat& f) {
     previous = e.index;
     w.PutVarString(e.text);
   }
+  if (channels) {
+    std::vector<BvhNumberFormat> distinct;
+    std::vector<uint64_t> index;
+    for (const BvhNumberFormat& n : f.channel_numbers) {
+      size_t k = 0;
+      while (k < distinct.size() && !(distinct[k] == n)) ++k;
+      if (k == distinct.size()) distinct.push_back(n);
+      index.push_back(k);
+    }
+    w.PutVarint(distinct.size());
+    for (const BvhNumberFormat& n : distinct) {
+      w.Put<uint8_t>(NumberBits(n));
+      w.Put<uint8_t>(n.digits);
+    }
+    w.PutVarint(index.size());
+    for (const uint64_t k : index) w.PutVarint(k);
+  }
   out.record = std::move(w.bytes());
   return out;
 }
@@ -80,7 +107,7 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   const auto bad = [] { return Status::Error("BVH format record is damaged"); };
   const uint8_t version = in.Get<uint8_t>();
   if ((version != kRecordVersion && version != kRecordVersionCarried &&
-       version != kRecordVersionPrintf) ||
+       version != kRecordVersionPrintf && version != kRecordVersionChannels) ||
       !in.ok()) {
     return Status::Error("BVH format record: unknown version");
   }
@@ -88,11 +115,12 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   const uint8_t digits = in.Get<uint8_t>();
   uint8_t printf_flags = 0;
   uint64_t width = 0;
-  if (version == kRecordVersionPrintf) {
+  const bool has_channels = version == kRecordVersionChannels;
+  if (version == kRecordVersionPrintf || has_channels) {
     printf_flags = in.Get<uint8_t>();
     width = in.GetVarint();
     if (printf_flags >= 4 || width > uint64_t{BvhFormat::kMaxFieldWidth} ||
-        (printf_flags == 0 && width == 0)) {
+        (printf_flags == 0 && width == 0 && !has_channels)) {
       return bad();
     }
   }
@@ -101,7 +129,7 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
   const uint64_t channels = in.GetVarint();
   if (!in.ok() || frames > uint64_t{BvhLimits::kMaxFrames} || channels > (1u << 20) ||
       pos > header_template.size() + 1 || flags >= 128 ||
-      (version != kRecordVersionPrintf &&
+      (version != kRecordVersionPrintf && !has_channels &&
        ((flags & 64) != 0) != (version == kRecordVersionCarried))) {
     return bad();
   }
@@ -120,6 +148,27 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
     if (!in.ok() || index >= frames * channels || (i > 0 && delta == 0)) return bad();
     e.index = index;
     f.exceptions.push_back(std::move(e));
+  }
+  if (has_channels) {
+    const uint64_t kinds = in.GetVarint();
+    if (!in.ok() || kinds == 0 || kinds > channels) return bad();
+    std::vector<BvhNumberFormat> distinct(kinds);
+    for (BvhNumberFormat& n : distinct) {
+      const uint8_t bits = in.Get<uint8_t>();
+      n.digits = in.Get<uint8_t>();
+      if (bits >= 32 || n.digits > 24) return bad();
+      n.kind = static_cast<BvhNumberFormat::Kind>(bits & 3);
+      n.exact_float = bits & 4;
+      n.plus = bits & 8;
+      n.upper = bits & 16;
+    }
+    const uint64_t count = in.GetVarint();
+    if (!in.ok() || count != channels || count == 0) return bad();
+    for (uint64_t c = 0; c < count; ++c) {
+      const uint64_t k = in.GetVarint();
+      if (!in.ok() || k >= kinds) return bad();
+      f.channel_numbers.push_back(distinct[k]);
+    }
   }
   if (!in.done()) return bad();
   f.header_frames = static_cast<int32_t>(frames);
@@ -147,7 +196,9 @@ std::vector<runtime::ValueDecimal> BvhExceptionDecimals(const BvhFormat& format,
   for (const BvhTokenException& e : format.exceptions) {
     runtime::ValueDecimal d;
     float parsed = 0;
-    if (e.index >= clip.values.size() || !TokenDecimal(e.text, format.number, &d)) continue;
+    if (e.index >= clip.values.size() || !TokenDecimal(e.text, format.NumberOf(e.index), &d)) {
+      continue;
+    }
     // Only the value the token was read as (not an edited one), and only normal floats and
     // zeros: a decimal that underflowed is no decimal of its float.
     const float value = clip.values[e.index];
@@ -184,7 +235,7 @@ Status RestoreCarriedExceptions(std::span<const runtime::ValueDecimal> decimals,
     while (i < format->exceptions.size() && format->exceptions[i].index < d.value) {
       merged.push_back(std::move(format->exceptions[i++]));
     }
-    const size_t n = FormatBvhDecimal(d, format->number, buffer);
+    const size_t n = FormatBvhDecimal(d, format->NumberOf(d.value), buffer);
     if (n == 0 || (i < format->exceptions.size() && format->exceptions[i].index == d.value) ||
         (!merged.empty() && merged.back().index >= d.value)) {
       return Status::Error("BVH format record: the decimal of value " + std::to_string(d.value) +

@@ -201,6 +201,12 @@ Status CheckFits(const Clip& clip, const BvhFormat& format) {
         std::to_string(clip.channel_count()) + " channels, its BVH header was written for " +
         std::to_string(format.header_frames) + " x " + std::to_string(format.header_channels));
   }
+  if (!format.channel_numbers.empty() &&
+      format.channel_numbers.size() != size_t(clip.channel_count())) {
+    return Status::Error("BVH format has number formats for " +
+                         std::to_string(format.channel_numbers.size()) + " channels, clip '" +
+                         clip.name + "' has " + std::to_string(clip.channel_count()));
+  }
   return Status::Ok();
 }
 
@@ -235,15 +241,59 @@ void AppendFrameLine(std::span<const float> frame, uint64_t first_index, const B
         continue;
       }
     }
-    const size_t n = FormatBvhNumber(frame[c], format.number, buffer);
+    const size_t n = FormatBvhNumber(frame[c], format.NumberOf(first_index + c), buffer);
     if (n < width) out->append(width - n, ' ');
     out->append(buffer, n);
   }
   out->append(format.line_suffix);
 }
 
+namespace {
+
+// Channels printed otherwise than the rest (positions "%.4f" beside rotations "%.6f") take the
+// candidate that leaves the fewest of their sampled tokens as text, where that is fewer than the
+// file's format leaves (a token the format lays out as its decimal, or prints as a double near
+// its float, is not text: a database carries its digits, codec.md idea 6, or codes them).
+void ChooseChannelFormats(const std::vector<std::string_view>& sample, const Clip& clip,
+                          size_t channels, BvhFormat* format) {
+  char buffer[kNumberBuffer];
+  runtime::ValueDecimal decimal;
+  std::vector<BvhNumberFormat> numbers(channels, format->number);
+  bool differ = false;
+  std::vector<std::string_view> tokens;
+  for (size_t c = 0; c < channels; ++c) {
+    const auto text_of = [&](BvhNumberFormat number, size_t stop) {
+      size_t text = 0;
+      for (size_t i = c; i < sample.size() && text <= stop; i += channels) {
+        text += !TokenMatches(sample[i], clip.values[i], number, buffer) &&
+                !TokenDecimal(sample[i], number, &decimal) &&
+                !HasBvhDigitCode(sample[i], clip.values[i], number);
+      }
+      return text;
+    };
+    size_t best = text_of(format->number, SIZE_MAX);
+    if (best == 0) continue;
+    tokens.clear();
+    for (size_t i = c; i < sample.size(); i += channels) tokens.push_back(sample[i]);
+    for (const bool exact : {false, true}) {
+      for (BvhNumberFormat candidate :
+           CandidateFormats(tokens, exact ? kMaxExactGeneralDigits : kMaxGeneralDigits)) {
+        candidate.exact_float = exact;
+        if (const size_t text = text_of(candidate, best - 1); text < best) {
+          best = text, numbers[c] = candidate;
+        }
+      }
+    }
+    differ = differ || !(numbers[c] == format->number);
+  }
+  if (differ) format->channel_numbers = std::move(numbers);
+}
+
+}  // namespace
+
 void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* format) {
   format->motion_verbatim = false;
+  format->channel_numbers.clear();
   format->motion_text.clear();
   format->exceptions.clear();
   format->trailer.clear();
@@ -382,6 +432,7 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
       if (cost <= stop) chosen = c, chosen_cost = cost;
     }
     if (chosen != SIZE_MAX) format->number = exact_of(chosen);
+    ChooseChannelFormats(sample, clip, channels, format);
   }
 
   // Every line must follow the layout; tokens the format misses become exceptions. Past a
@@ -420,9 +471,9 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
       if (pos - field != (token.size() < width ? width - token.size() : 0)) {
         return MarkVerbatim(motion, format);  // padded otherwise than to the field width
       }
-      if (!TokenMatches(token, frame[c], format->number, buffer)) {
-        if (!TokenDecimal(token, format->number, &decimal) &&
-            !HasBvhDigitCode(token, frame[c], format->number) &&
+      const BvhNumberFormat& number = format->NumberOf(c);
+      if (!TokenMatches(token, frame[c], number, buffer)) {
+        if (!TokenDecimal(token, number, &decimal) && !HasBvhDigitCode(token, frame[c], number) &&
             ++other_exceptions > max_exceptions) {
           return MarkVerbatim(motion, format);
         }

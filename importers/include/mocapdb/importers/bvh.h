@@ -67,6 +67,12 @@ struct BvhFormat {
   std::string motion_text;  // everything after the header, when motion_verbatim
 
   BvhNumberFormat number;
+  // A number format per channel where channels are printed in different styles (positions
+  // "%.4f" beside rotations "%.6f"): empty, or one per channel. NumberOf says which applies.
+  std::vector<BvhNumberFormat> channel_numbers;
+  const BvhNumberFormat& NumberOf(uint64_t value_index) const {
+    return channel_numbers.empty() ? number : channel_numbers[value_index % channel_numbers.size()];
+  }
   std::vector<BvhTokenException> exceptions;  // sorted by index
   // Some exceptions are left out because a compressed clip carries their decimals (a database's
   // records): RestoreCarriedExceptions puts them back before the format can be written.
