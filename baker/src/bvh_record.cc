@@ -58,10 +58,6 @@ std::string PrintedValues(std::span<const float> values, uint32_t channels,
 // The flags byte after the tag: the number format's (bits 0-4), and for kPackedDigitsTag whether
 // the frame is compressed against the printed values (a kPackedTag frame always is).
 constexpr uint8_t kAgainstValues = 32;
-uint8_t NumberFlags(importers::BvhNumberFormat number) {
-  return static_cast<uint8_t>(static_cast<int>(number.kind) | (number.exact_float ? 4 : 0) |
-                              (number.plus ? 8 : 0) | (number.upper ? 16 : 0));
-}
 
 // Codes in [0, n) in floor(log2 n) or one more bits (truncated binary: no bit is wasted on a
 // range that is not a power of two), least significant bit first.
@@ -136,7 +132,7 @@ uint64_t CodesHash(std::span<const float> values, const std::string& tokens) {
 void PutHeader(uint8_t tag, importers::BvhNumberFormat number, bool against_values,
                fmt::ByteWriter* w) {
   w->Put<uint8_t>(tag);
-  w->Put<uint8_t>(NumberFlags(number) |
+  w->Put<uint8_t>(importers::BvhNumberBits(number) |
                   (tag == kPackedDigitsTag && against_values ? kAgainstValues : 0));
   w->Put<uint8_t>(number.digits);
 }
@@ -344,11 +340,7 @@ Status UnpackBvhRecord(std::span<const uint8_t> stored, std::string_view header_
     return damaged("header or size");
   }
   importers::BvhNumberFormat number;
-  number.kind = static_cast<importers::BvhNumberFormat::Kind>(flags & 3);
-  number.exact_float = flags & 4;
-  number.plus = flags & 8;
-  number.upper = flags & 16;
-  number.digits = digits;
+  importers::BvhNumberFromBits(flags & ~kAgainstValues, digits, &number);  // < 32, checked above
   const std::span<const uint8_t> code_span = r.GetSpan(code_bytes);
   const std::span<const uint8_t> frame = r.GetSpan(r.remaining());
   if (!ZstdFrameHolds(frame, content)) {  // before the values are printed for it

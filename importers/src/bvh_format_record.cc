@@ -22,11 +22,6 @@ constexpr uint8_t kRecordVersionPrintf = 3;
 // one index per channel).
 constexpr uint8_t kRecordVersionChannels = 4;
 
-uint8_t NumberBits(const BvhNumberFormat& n) {
-  return static_cast<uint8_t>(static_cast<int>(n.kind) | (n.exact_float ? 4 : 0) |
-                              (n.plus ? 8 : 0) | (n.upper ? 16 : 0));
-}
-
 // Where the Frames: count's digits sit in the header, if they are its canonical decimal.
 bool FindFramesDigits(const std::string& header, int32_t frames, size_t* pos, size_t* len) {
   const size_t key = header.rfind("Frames:");
@@ -43,6 +38,18 @@ bool FindFramesDigits(const std::string& header, int32_t frames, size_t* pos, si
 }
 
 }  // namespace
+
+uint8_t BvhNumberBits(const BvhNumberFormat& n) {
+  return static_cast<uint8_t>(static_cast<int>(n.kind) | (n.exact_float ? 4 : 0) |
+                              (n.plus ? 8 : 0) | (n.upper ? 16 : 0));
+}
+
+bool BvhNumberFromBits(uint8_t bits, uint8_t digits, BvhNumberFormat* number) {
+  if (bits >= 32) return false;
+  *number = {static_cast<BvhNumberFormat::Kind>(bits & 3), digits, (bits & 4) != 0, (bits & 8) != 0,
+             (bits & 16) != 0};
+  return true;
+}
 
 SerializedBvhFormat SerializeBvhFormat(const BvhFormat& f) {
   SerializedBvhFormat out;
@@ -90,7 +97,7 @@ SerializedBvhFormat SerializeBvhFormat(const BvhFormat& f) {
     }
     w.PutVarint(distinct.size());
     for (const BvhNumberFormat& n : distinct) {
-      w.Put<uint8_t>(NumberBits(n));
+      w.Put<uint8_t>(BvhNumberBits(n));
       w.Put<uint8_t>(n.digits);
     }
     w.PutVarint(index.size());
@@ -154,13 +161,8 @@ Status DeserializeBvhFormat(std::string_view header_template, std::span<const ui
     if (!in.ok() || kinds == 0 || kinds > channels) return bad();
     std::vector<BvhNumberFormat> distinct(kinds);
     for (BvhNumberFormat& n : distinct) {
-      const uint8_t bits = in.Get<uint8_t>();
-      n.digits = in.Get<uint8_t>();
-      if (bits >= 32 || n.digits > 24) return bad();
-      n.kind = static_cast<BvhNumberFormat::Kind>(bits & 3);
-      n.exact_float = bits & 4;
-      n.plus = bits & 8;
-      n.upper = bits & 16;
+      const uint8_t bits = in.Get<uint8_t>(), n_digits = in.Get<uint8_t>();
+      if (!BvhNumberFromBits(bits, n_digits, &n) || n_digits > 24) return bad();
     }
     const uint64_t count = in.GetVarint();
     if (!in.ok() || count != channels || count == 0) return bad();

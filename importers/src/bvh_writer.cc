@@ -250,14 +250,20 @@ void AppendFrameLine(std::span<const float> frame, uint64_t first_index, const B
 
 namespace {
 
+// A token the format does not print that a database still keeps out of the record's text: the
+// format's layout of its decimal (the clip carries it, codec.md idea 6) or its printing of a
+// double near its float (a code in the record).
+bool CarriedOrCoded(std::string_view token, float value, BvhNumberFormat number) {
+  runtime::ValueDecimal decimal;
+  return TokenDecimal(token, number, &decimal) || HasBvhDigitCode(token, value, number);
+}
+
 // Channels printed otherwise than the rest (positions "%.4f" beside rotations "%.6f") take the
-// candidate that leaves the fewest of their sampled tokens as text, where that is fewer than the
-// file's format leaves (a token the format lays out as its decimal, or prints as a double near
-// its float, is not text: a database carries its digits, codec.md idea 6, or codes them).
+// candidate that leaves the fewest of their sampled tokens as text (neither printed by the
+// format nor CarriedOrCoded), where that is fewer than the file's format leaves.
 void ChooseChannelFormats(const std::vector<std::string_view>& sample, const Clip& clip,
                           size_t channels, BvhFormat* format) {
   char buffer[kNumberBuffer];
-  runtime::ValueDecimal decimal;
   std::vector<BvhNumberFormat> numbers(channels, format->number);
   bool differ = false;
   std::vector<std::string_view> tokens;
@@ -266,8 +272,7 @@ void ChooseChannelFormats(const std::vector<std::string_view>& sample, const Cli
       size_t text = 0;
       for (size_t i = c; i < sample.size() && text <= stop; i += channels) {
         text += !TokenMatches(sample[i], clip.values[i], number, buffer) &&
-                !TokenDecimal(sample[i], number, &decimal) &&
-                !HasBvhDigitCode(sample[i], clip.values[i], number);
+                !CarriedOrCoded(sample[i], clip.values[i], number);
       }
       return text;
     };
@@ -442,7 +447,6 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
   // its record: text written from doubles ("%.6f" of 123.456789, "%.18e") is mostly such tokens.
   const size_t max_exceptions = clip.values.size() / 4;
   size_t other_exceptions = 0;
-  runtime::ValueDecimal decimal;
   auto starts_with = [&](size_t pos, std::string_view s) {
     return motion.compare(pos, s.size(), s) == 0;
   };
@@ -473,8 +477,7 @@ void DetectMotionLayout(std::string_view motion, const Clip& clip, BvhFormat* fo
       }
       const BvhNumberFormat& number = format->NumberOf(c);
       if (!TokenMatches(token, frame[c], number, buffer)) {
-        if (!TokenDecimal(token, number, &decimal) && !HasBvhDigitCode(token, frame[c], number) &&
-            ++other_exceptions > max_exceptions) {
+        if (!CarriedOrCoded(token, frame[c], number) && ++other_exceptions > max_exceptions) {
           return MarkVerbatim(motion, format);
         }
         format->exceptions.push_back({static_cast<uint64_t>(f) * channels + c, std::string(token)});

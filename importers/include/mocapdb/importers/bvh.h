@@ -45,6 +45,11 @@ struct BvhNumberFormat {
   bool operator==(const BvhNumberFormat&) const = default;
 };
 
+// A number format's kind and flags as one byte, as records store them (bits 0-1 kind, 2 exact
+// float, 3 '+', 4 'E'), and back with its digits (false for a byte with bits 5-7 set).
+uint8_t BvhNumberBits(const BvhNumberFormat& number);
+bool BvhNumberFromBits(uint8_t bits, uint8_t digits, BvhNumberFormat* number);
+
 // A value whose text the number format does not reproduce (more digits than float32 holds, say).
 struct BvhTokenException {
   uint64_t index = 0;  // frame * channel_count + channel
