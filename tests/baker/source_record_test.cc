@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -37,11 +38,44 @@ TEST(SourceRecord, NamesMustStayBelowTheirFolder) {
   EXPECT_FALSE(MakeSourceRecord({{{"../escape.bin", "x"}}}, {}, &record).ok());
 }
 
+// Floats of a mesh or keyframes, here on a grid of 1/64: their bytes repeat (the low bytes of
+// each float are zero), their base64 text much less (its characters mix bytes of neighbours).
+std::string SmoothFloats(size_t count, float phase) {
+  std::string out;
+  for (size_t i = 0; i < count; ++i) {
+    const float v = std::round(std::sin(phase + 0.01f * float(i)) * 640.0f) / 64.0f;
+    out.append(reinterpret_cast<const char*>(&v), sizeof(v));
+  }
+  return out;
+}
+
+// A glTF-like JSON holding `uris` as data URIs.
+std::string JsonWithDataUris(const std::vector<std::string>& uris) {
+  std::string json = "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[";
+  for (const std::string& uri : uris) {
+    json += std::string(json.back() == '[' ? "" : ",") + "{\"uri\":\"data:application/" +
+            "octet-stream;base64," + uri + "\"}";
+  }
+  return json + "]}\n";
+}
+
 TEST(SourceRecord, RoundTripsAndRefusesDamage) {
   std::string binary(70000, '\0');
   for (size_t i = 0; i < binary.size(); ++i) binary[i] = char((i * 7919) >> 5);
-  const std::vector<SourceFile> files = {
-      {"take.gltf", "{\"asset\":{\"version\":\"2.0\"}}"}, {"bin/take.bin", binary}, {"empty", ""}};
+  // Data URIs stored decoded (padded with one '=', with two, with none), and some that stay
+  // text: too short, without its padding, with a line break.
+  const std::string one = Base64(SmoothFloats(700, 0.5f).substr(2));
+  const std::string two = Base64(SmoothFloats(900, 1.5f));
+  const std::string three = Base64(SmoothFloats(300, 2.5f).substr(2));
+  ASSERT_TRUE(one.ends_with("=") && !one.ends_with("=="));
+  ASSERT_TRUE(three.ends_with("=="));
+  const std::string json =
+      JsonWithDataUris({one, Base64("short"), two, three, one.substr(0, one.size() - 1),
+                        two.substr(0, 400) + "\n" + two.substr(400)});
+  const std::vector<SourceFile> files = {{"take.gltf", json},
+                                         {"bin/take.bin", binary},
+                                         {"empty", ""},
+                                         {"plain.gltf", "{\"asset\":{\"version\":\"2.0\"}}"}};
   std::vector<uint8_t> record;
   ASSERT_TRUE(MakeSourceRecord(files, {}, &record).ok());
   EXPECT_LT(record.size(), binary.size());  // compressed
@@ -70,6 +104,20 @@ TEST(SourceRecord, RoundTripsAndRefusesDamage) {
       EXPECT_FALSE(s.message().empty());
     }
   }
+  // A record of version 1 (no content sizes, no decoded data URIs) still reads.
+  std::vector<uint8_t> v2;
+  ASSERT_TRUE(MakeSourceRecord(std::span(files).subspan(1, 1), {}, &v2).ok());
+  std::vector<uint8_t> v1 = v2;
+  ASSERT_EQ(v1[4], 2);
+  v1[4] = 1;
+  const size_t content = 4 + 1 + 4 + 1 + files[1].name.size() + 1 + 8;  // after its size
+  v1.erase(v1.begin() + long(content), v1.begin() + long(content) + 8);
+  ASSERT_TRUE(ReadSourceRecord(v1, {}, &back).ok());
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].bytes, binary);
+  v1[4] = 3;
+  EXPECT_NE(ReadSourceRecord(v1, {}, &back).message().find("version 3"), std::string::npos);
+
   // A record naming a path outside its folder (written by hand: MakeSourceRecord refuses it).
   std::vector<uint8_t> escape;
   ASSERT_TRUE(MakeSourceRecord({{{"xx/evil.bin", "x"}}}, {}, &escape).ok());
@@ -79,6 +127,29 @@ TEST(SourceRecord, RoundTripsAndRefusesDamage) {
   it[0] = '.', it[1] = '.';  // "../evil.bin"
   const runtime::Status s = ReadSourceRecord(escape, {}, &back);
   EXPECT_NE(s.message().find("name"), std::string::npos) << s.message();
+}
+
+TEST(SourceRecord, DataUrisAreStoredDecoded) {
+  // RFC 4648's test vectors, and the two characters past the letters and digits.
+  EXPECT_EQ(Base64(""), "");
+  EXPECT_EQ(Base64("f"), "Zg==");
+  EXPECT_EQ(Base64("fo"), "Zm8=");
+  EXPECT_EQ(Base64("foo"), "Zm9v");
+  EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(Base64("\xFB\xFF"), "+/8=");
+  // The same floats, once as a data URI that re-encodes exactly and once broken by line breaks
+  // (kept as text): decoded, they compress to less than a third (6,279 against 23,316 bytes).
+  const std::string uri = Base64(SmoothFloats(20000, 0.0f));
+  std::string wrapped;
+  for (size_t at = 0; at < uri.size(); at += 76) wrapped += uri.substr(at, 76) + "\n";
+  std::vector<uint8_t> decoded, text;
+  ASSERT_TRUE(MakeSourceRecord({{{"a.gltf", JsonWithDataUris({uri})}}}, {}, &decoded).ok());
+  ASSERT_TRUE(MakeSourceRecord({{{"a.gltf", JsonWithDataUris({wrapped})}}}, {}, &text).ok());
+  EXPECT_LT(decoded.size() * 3, text.size()) << decoded.size() << " " << text.size();
+  std::vector<SourceFile> back;
+  ASSERT_TRUE(ReadSourceRecord(decoded, {}, &back).ok());
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].bytes, JsonWithDataUris({uri}));
 }
 
 // Base64 of a data: URI (the bundled glTF files embed their buffer so).

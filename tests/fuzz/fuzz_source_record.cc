@@ -58,7 +58,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   return 0;
 }
 
-// Seeds: a glTF-like JSON with the motion as a base64 data URI, and a binary buffer of it.
+// Seeds: a binary buffer of the motion, a glTF-like JSON naming it, and one holding it as a
+// data URI (stored decoded).
 extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
   if (*argc < 3 || std::strcmp((*argv)[1], "--write-seeds") != 0) return 0;
   const runtime::Clip& c = Motion();
@@ -68,7 +69,10 @@ extern "C" int LLVMFuzzerInitialize(int* argc, char*** argv) {
       {"binary.rec", {{"take.bin", floats}}},
       {"json_and_buffer.rec",
        {{"take.gltf", "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"uri\":\"take.bin\"}]}"},
-        {"take.bin", floats}}}};
+        {"take.bin", floats}}},
+      {"json_data_uri.rec",
+       {{"take.gltf", "{\"asset\":{\"version\":\"2.0\"},\"buffers\":[{\"uri\":\"data:application/" +
+                          std::string("octet-stream;base64,") + baker::Base64(floats) + "\"}]}"}}}};
   for (const auto& [name, files] : seeds) {
     std::vector<uint8_t> record;
     if (!baker::MakeSourceRecord(files, motion, &record).ok()) return 1;

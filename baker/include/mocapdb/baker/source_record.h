@@ -31,12 +31,16 @@ struct SourceRecordLimits {
 // or ".." component, no backslash, colon or NUL (a record names files that extract writes).
 bool IsSafeRelativeName(std::string_view name);
 
+// The padded, standard-alphabet base64 of `bytes` (RFC 4648): the form of a data URI that a
+// record stores decoded (any other is kept as text).
+std::string Base64(std::string_view bytes);
+
 // The files, each compressed (zstd), in a record: an error for an unsafe name or a file over
 // the limits. `motion` is the file's clips in the database's order, which the database holds
 // anyway: each file is compressed against them (a zstd prefix of their channel groups, frame
-// after frame: as float bytes for a binary file, .glb or .bin; as base64 text at each byte
-// alignment for JSON with data URIs), so that the keyframes a glTF file repeats cost next to
-// nothing.
+// after frame, as float bytes), so that the keyframes a glTF file repeats cost next to nothing.
+// A JSON file's base64 data URIs are stored decoded where they re-encode exactly (else the prefix
+// is the motion as base64 text at each byte alignment).
 runtime::Status MakeSourceRecord(std::span<const SourceFile> files,
                                  std::span<const runtime::Clip* const> motion,
                                  std::vector<uint8_t>* record);
