@@ -239,6 +239,7 @@ int RunVerify(const std::string& path) {
   if (runtime::Status s = db->VerifySections(); !s.ok()) return Fail(s);
   size_t bad = 0;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    if (db->clips()[i].source_format != 0) continue;  // glTF: decoded with its source below
     // A BVH clip's format may need its decimals decoded: one decode checks both.
     std::vector<float> values;
     importers::BvhFormat format;
@@ -250,7 +251,9 @@ int RunVerify(const std::string& path) {
       ++bad;
     }
   }
-  for (const auto& [source, ids] : GltfSources(*db)) {  // each glTF file's own bytes, if kept
+  // Each glTF file's clips, and its own bytes if kept (compressed against those clips): a
+  // damaged one counts once, as the clip that carries the record.
+  for (const auto& [source, ids] : GltfSources(*db)) {
     std::vector<runtime::Clip> clips;
     std::vector<baker::SourceFile> files;
     if (const runtime::Status s = ReadGltfSource(*db, ids, &clips, &files); !s.ok()) {
