@@ -7,7 +7,8 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # glTF source records, packed BVH records
 target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers
-                      PRIVATE Threads::Threads PkgConfig::ZSTD mocapdb_warnings)
+                      PRIVATE Threads::Threads PkgConfig::ZSTD nlohmann_json::nlohmann_json
+                              mocapdb_warnings)
 
 add_executable(mocapdb cli/main.cc cli/list_command.cc cli/db_commands.cc cli/query_command.cc
                cli/bench_query_command.cc)

@@ -99,20 +99,10 @@ int main(int argc, char** argv) {
     std::printf("%-40s %6.0f %10.2f %9.3f %9s %9.3f %10.2f %10.2f %8.2f %8.2f %8.2f %8.2f\n",
                 p.name, p.files, p.mb, p.index, "", p.alpha, p.comp, p.total, p.t_index,
                 p.t_cluster, p.t_comp, p.t_total);
-    rows.push_back({{"database", name},
-                    {"files", st.files},
-                    {"clips", st.clips},
-                    {"groups", st.groups},
-                    {"original_bytes", st.original_bytes},
-                    {"index_bytes", st.index_bytes},
-                    {"bound_bytes", st.bound_bytes},
+    // The bake's own statistics (what `mocapdb bake --json` prints), and the comparison.
+    rows.push_back({{"set", name},
+                    {"bake", nlohmann::json::parse(baker::BakeStatsJson(out, st))},
                     {"alpha_bytes", alpha},
-                    {"compressed_bytes", st.compressed_bytes},
-                    {"file_bytes", st.file_bytes},
-                    {"index_seconds", st.index_seconds},
-                    {"cluster_seconds", st.cluster_seconds},
-                    {"compress_seconds", st.compress_seconds},
-                    {"total_seconds", st.total_seconds},
                     {"xz9_bytes", xz_bytes},
                     {"xz9_seconds", xz_s},
                     {"paper_row", p.name}});

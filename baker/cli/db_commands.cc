@@ -155,33 +155,6 @@ int RunInfo(const std::string& path, bool json, bool clips) {
   return 0;
 }
 
-// What a build pipeline logs or checks after a bake (ACL-style statistics, for tools).
-nlohmann::json BakeJson(const std::string& out, const BakeStats& stats) {
-  return {{"database", out},
-          {"files", stats.files},
-          {"files_skipped", stats.skipped.size()},
-          {"skipped", stats.skipped},  // "file: why"
-          {"files_rebaked", stats.files_rebaked},
-          {"clips", stats.clips},
-          {"groups", stats.groups},
-          {"frames", stats.frames},
-          {"original_bytes", stats.original_bytes},
-          {"file_bytes", stats.file_bytes},
-          {"ratio",
-           stats.original_bytes ? double(stats.file_bytes) / double(stats.original_bytes) : 0.0},
-          {"section_bytes",
-           {{"compressed", stats.compressed_bytes},
-            {"format_records", stats.format_bytes},
-            {"index", stats.index_bytes},
-            {"feature_bounds", stats.bound_bytes}}},
-          // index and compress summed over the worker threads; total is wall time
-          {"seconds",
-           {{"index", stats.index_seconds},
-            {"cluster", stats.cluster_seconds},
-            {"compress", stats.compress_seconds},
-            {"total", stats.total_seconds}}}};
-}
-
 runtime::Clip ClipFromDatabase(const runtime::Database& db, uint32_t i, std::vector<float> values) {
   const runtime::DatabaseClip& c = db.clips()[i];
   runtime::Clip clip;
@@ -465,7 +438,7 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
       std::fprintf(stderr, "skipped %zu of %zu files\n", stats.skipped.size(), stats.files);
     }
     if (bake->json) {
-      std::printf("%s\n", BakeJson(bake->out, stats).dump(2).c_str());
+      std::printf("%s\n", baker::BakeStatsJson(bake->out, stats).c_str());
       *exit_code = 0;
       return;
     }

@@ -9,6 +9,8 @@
 #include <set>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "mocapdb/baker/bvh_record.h"
 #include "mocapdb/baker/clustering.h"
 #include "mocapdb/baker/source_record.h"
@@ -505,6 +507,34 @@ Status ReadBvhFormat(const runtime::Database& db, uint32_t clip, importers::BvhF
     return s.Prefixed(context);
   }
   return Status::Ok();
+}
+
+std::string BakeStatsJson(const std::string& database, const BakeStats& stats) {
+  const nlohmann::json j = {
+      {"database", database},
+      {"files", stats.files},
+      {"files_skipped", stats.skipped.size()},
+      {"skipped", stats.skipped},  // "file: why"
+      {"files_rebaked", stats.files_rebaked},
+      {"clips", stats.clips},
+      {"groups", stats.groups},
+      {"frames", stats.frames},
+      {"original_bytes", stats.original_bytes},
+      {"file_bytes", stats.file_bytes},
+      {"ratio",
+       stats.original_bytes ? double(stats.file_bytes) / double(stats.original_bytes) : 0.0},
+      {"section_bytes",
+       {{"compressed", stats.compressed_bytes},
+        {"format_records", stats.format_bytes},
+        {"index", stats.index_bytes},
+        {"feature_bounds", stats.bound_bytes}}},
+      // index and compress summed over the worker threads; total is wall time
+      {"seconds",
+       {{"index", stats.index_seconds},
+        {"cluster", stats.cluster_seconds},
+        {"compress", stats.compress_seconds},
+        {"total", stats.total_seconds}}}};
+  return j.dump(2);
 }
 
 }  // namespace mocapdb::baker

@@ -55,6 +55,11 @@ struct BakeStats {
 runtime::Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
                      const BakeOptions& options, BakeStats* stats);
 
+// The statistics of a bake of `database` as JSON (ACL-style, what a build pipeline logs or
+// checks): counts, sizes by section, times. `mocapdb bake --json` prints it; bake_bench's rows
+// hold it.
+std::string BakeStatsJson(const std::string& database, const BakeStats& stats);
+
 // What writing clip `clip` of `db` back as its BVH source, byte for byte, needs: the clip's
 // format record (unpacked where the bake packed it against the clip's values, bvh_record.h),
 // with the exceptions its compressed clip carries (the digits of text written from doubles) put
