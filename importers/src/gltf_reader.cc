@@ -155,13 +155,24 @@ Status ReadTracks(const Importer& im, const tinygltf::Animation& anim, const Ske
   return Status::Ok();
 }
 
-// Frame time of a keyframe grid that every track shares and that is uniform, or 0.
-double SharedUniformGrid(const std::vector<Track>& tracks) {
-  const std::vector<float>& times = tracks.front().times;
+// Frame time of the uniform grid that every key of every track lies on, or 0: the evenly spaced
+// keys of the track with the most, where the other tracks' keys fall on their grid too (exporters
+// leave a constant channel one key or two, and a sparsely keyed one a key every few frames).
+double KeyGrid(const std::vector<Track>& tracks) {
+  const Track* densest = &tracks.front();
   for (const Track& tr : tracks) {
-    if (tr.times != times) return 0;
+    if (tr.times.size() > densest->times.size()) densest = &tr;
   }
-  return UniformGrid(times);
+  const double dt = UniformGrid(densest->times);
+  if (dt <= 0) return 0;
+  const double origin = densest->times.front();
+  for (const Track& tr : tracks) {
+    for (const float t : tr.times) {
+      const double k = std::round((t - origin) / dt);
+      if (std::fabs(t - (origin + k * dt)) > 1e-3 * dt) return 0;
+    }
+  }
+  return dt;
 }
 
 Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const SkeletonMap& map,
@@ -183,7 +194,7 @@ Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const Skel
     clip->values = rest;
     return Status::Ok();
   }
-  const double grid = SharedUniformGrid(tracks);
+  const double grid = KeyGrid(tracks);
   double start = tracks.front().times.front(), end = tracks.front().times.back();
   for (const Track& tr : tracks) {
     start = std::min<double>(start, tr.times.front());
@@ -191,7 +202,13 @@ Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const Skel
   }
   int64_t frames = 0;
   if (grid > 0) {
-    frames = static_cast<int64_t>(tracks.front().times.size());
+    const double span_frames = std::round((end - start) / grid);
+    if (span_frames > GltfLimits::kMaxFrames) {
+      return im.Error("animation '" + anim.name + "' has keys " + std::to_string(end - start) +
+                      " s apart, over the frame limit at their spacing of " + std::to_string(grid) +
+                      " s");
+    }
+    frames = static_cast<int64_t>(span_frames) + 1;
     clip->frame_time = grid;
   } else {
     if (!(options.resample_fps > 0 && options.resample_fps <= 10000)) {
@@ -225,12 +242,14 @@ Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const Skel
   for (const Track& tr : tracks) {
     const uint32_t c0 = first_channel(tr);
     const int w = kPathWidth[tr.path];
+    size_t key = 0;  // on a grid, the track's next key
     for (int64_t f = 0; f < frames; ++f) {
       float* dst = &clip->values[f * channels + c0];
-      if (grid > 0) {
-        const size_t at = tr.interpolation == 2 ? (f * 3 + 1) * w : f * w;
+      if (grid > 0 && key < tr.times.size() && std::llround((tr.times[key] - start) / grid) == f) {
+        const size_t at = tr.interpolation == 2 ? (key * 3 + 1) * w : key * w;
         std::copy_n(&tr.values[at], w, dst);  // exact keyframe values
-      } else {
+        ++key;
+      } else {  // resampled, or between a sparse track's keys (or past its ends) on a grid
         SampleTrack(tr, std::min(end, start + static_cast<double>(f) * clip->frame_time), dst);
       }
     }

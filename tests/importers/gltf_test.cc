@@ -120,6 +120,49 @@ GltfBuilder OneNodeBuilder() {
   return b;
 }
 
+// A constant channel left one key and a sparsely keyed one beside channels keyed every frame (as
+// exporters write them): the frames are the grid all keys lie on, every key exact.
+TEST(Gltf, SparseTracksOnTheKeyGridAreNotResampled) {
+  for (const float sparse_end : {4.0f / 24, 0.15f}) {  // on the grid; between its frames
+    GltfBuilder b = OneNodeBuilder();
+    b.AddNode("constant");
+    b.AddNode("sparse");
+    b.j["nodes"][0]["children"] = {1, 2};
+    std::vector<float> times, dense;
+    for (int f = 0; f < 5; ++f) {
+      times.push_back(float(f) / 24);
+      dense.insert(dense.end(), {std::sin(float(f)), 2.0f * float(f), 0.1f});
+    }
+    b.AddAnimation("a", {{0, "translation", times, dense},
+                         {1, "rotation", {2.0f / 24}, {0.0f, 0.6f, 0.0f, 0.8f}},
+                         {2, "translation", {0.0f, sparse_end}, {0, 0, 0, 8, 4, 0}}});
+    std::vector<Clip> clips;
+    const Status s = ReadGltf(b.Gltf(), "mem.gltf", {}, &clips);
+    ASSERT_TRUE(s.ok()) << s.message();
+    const Clip& c = clips[0];
+    const int tx = ChannelIndex(c, 0, ChannelType::kTranslationX);
+    const int qy = ChannelIndex(c, 1, ChannelType::kQuaternionY);
+    const int sx = ChannelIndex(c, 2, ChannelType::kTranslationX);
+    ASSERT_GE(tx, 0);
+    ASSERT_GE(qy, 0);
+    ASSERT_GE(sx, 0);
+    if (sparse_end != 0.15f) {
+      EXPECT_EQ(c.FindLabel("gltf_resampled_fps"), nullptr);
+      ASSERT_EQ(c.frame_count, 5);
+      EXPECT_NEAR(c.frame_time, 1.0 / 24, 1e-7);
+      for (int f = 0; f < 5; ++f) {
+        EXPECT_EQ(c.frame(f)[tx], dense[size_t(f) * 3]) << f;  // bit for bit
+        EXPECT_EQ(c.frame(f)[qy], 0.6f) << f;                  // held before and after its key
+      }
+      EXPECT_FLOAT_EQ(c.frame(2)[sx], 4.0f);  // halfway between the sparse track's keys
+      EXPECT_EQ(c.frame(4)[sx], 8.0f);
+    } else {  // a key off the grid: resampled
+      EXPECT_EQ(*c.FindLabel("gltf_resampled_fps"), "30");
+      EXPECT_EQ(c.frame_count, 6);  // 1/6 s at 30 fps
+    }
+  }
+}
+
 TEST(Gltf, NonUniformKeysAreResampledWithEachInterpolation) {
   for (const std::string interp : {"LINEAR", "STEP", "CUBICSPLINE"}) {
     GltfBuilder b = OneNodeBuilder();

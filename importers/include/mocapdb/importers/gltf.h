@@ -33,9 +33,11 @@ struct GltfLimits {
 // a channel group (translation xyz, rotation quaternion xyzw, scale xyz) for every property any
 // animation of the file animates; a property an animation leaves alone holds its rest value.
 //
-// Where every channel of an animation shares one uniform keyframe grid, the frames are the
-// keyframes, copied exactly; otherwise the animation is resampled at options.resample_fps and the
-// clip is labelled gltf_resampled_fps. A grid not starting at 0 is labelled gltf_start_time.
+// Where every key of an animation lies on one uniform grid (that of the channel with the most
+// keys: a constant channel's single key, or a sparse channel's few, may sit beside it), the frames
+// are that grid, every key copied exactly and a sparse channel's other frames sampled; otherwise
+// the animation is resampled at options.resample_fps and the clip is labelled
+// gltf_resampled_fps. A grid not starting at 0 is labelled gltf_start_time.
 //
 // `source`, when given, receives the bytes the import read, as read: the file, and the external
 // buffer files it names (`uri`s that are not data: URIs, percent-decoded, relative to the file's
