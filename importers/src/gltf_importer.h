@@ -17,13 +17,30 @@ namespace mocapdb::importers::gltf_detail {
 using runtime::ChannelType;
 using runtime::Skeleton;
 
-// The step of key times that are uniform (each within 0.1% of a step of its place), or 0 (fewer
-// than two keys, or uneven): keys that are taken as frames, not resampled.
+// How far a key time t may be from its grid point of step dt: 0.1% of a step, plus the float
+// rounding of t itself (a float key time of a long clip is off its grid point by up to half an
+// ulp, more than 0.1% of a 30 fps step after 1024 s). Past a quarter step the grid's points can no
+// longer be told apart: -1.
+inline double KeyTolerance(float t, double dt) {
+  const double tolerance = 1e-3 * dt + std::fabs(double(t)) * 0x1p-23;
+  return tolerance < 0.25 * dt ? tolerance : -1;
+}
+
+// True if key time t is a point `origin + k * dt` of the grid, for some whole k.
+inline bool OnKeyGrid(float t, double origin, double dt) {
+  const double k = std::round((double(t) - origin) / dt);
+  return std::fabs(double(t) - (origin + k * dt)) <= KeyTolerance(t, dt);
+}
+
+// The step of key times that are uniform (each at its place of the grid, KeyTolerance), or 0
+// (fewer than two keys, or uneven): keys that are taken as frames, not resampled.
 inline double UniformGrid(const std::vector<float>& times) {
   if (times.size() < 2) return 0;
   const double dt = (double(times.back()) - times.front()) / static_cast<double>(times.size() - 1);
+  if (!(dt > 0)) return 0;
   for (size_t k = 0; k < times.size(); ++k) {
-    if (std::fabs(times[k] - (times.front() + static_cast<double>(k) * dt)) > 1e-3 * dt) return 0;
+    const double expected = times.front() + static_cast<double>(k) * dt;
+    if (std::fabs(times[k] - expected) > KeyTolerance(times[k], dt)) return 0;
   }
   return dt;
 }

@@ -165,11 +165,9 @@ double KeyGrid(const std::vector<Track>& tracks) {
   }
   const double dt = UniformGrid(densest->times);
   if (dt <= 0) return 0;
-  const double origin = densest->times.front();
   for (const Track& tr : tracks) {
     for (const float t : tr.times) {
-      const double k = std::round((t - origin) / dt);
-      if (std::fabs(t - (origin + k * dt)) > 1e-3 * dt) return 0;
+      if (!OnKeyGrid(t, densest->times.front(), dt)) return 0;
     }
   }
   return dt;

@@ -383,6 +383,22 @@ TEST(Gltf, WriterRoundTripsBitExact) {
       EXPECT_EQ(*label, start);
     }
   }
+  // A clip of over 1024 s at 30 fps: its float key times are off their grid points by more than
+  // 0.1% of a step (by their rounding), and are still its frames (found by fuzz_gltf).
+  Clip take = clip;
+  take.frame_count = 40000;
+  take.values.clear();
+  for (int f = 0; f < take.frame_count; ++f) {
+    for (int c = 0; c < take.channel_count(); ++c) {
+      take.values.push_back(std::sin(0.01f * float(f) + float(c)));
+    }
+  }
+  ASSERT_TRUE(WriteGltfFile({take}, path).ok());
+  ASSERT_TRUE(ReadGltfFile(path, {}, &back).ok());
+  ASSERT_EQ(back.size(), 1u);
+  EXPECT_EQ(back[0].FindLabel("gltf_resampled_fps"), nullptr);
+  ASSERT_EQ(back[0].frame_count, take.frame_count);
+  EXPECT_TRUE(runtime::SameBits(back[0].values, take.values));
   std::filesystem::remove(path);
 }
 
