@@ -26,12 +26,6 @@ inline double KeyTolerance(float t, double dt) {
   return tolerance < 0.25 * dt ? tolerance : -1;
 }
 
-// True if key time t is a point `origin + k * dt` of the grid, for some whole k.
-inline bool OnKeyGrid(float t, double origin, double dt) {
-  const double k = std::round((double(t) - origin) / dt);
-  return std::fabs(double(t) - (origin + k * dt)) <= KeyTolerance(t, dt);
-}
-
 // The step of key times that are uniform (each at its place of the grid, KeyTolerance), or 0
 // (fewer than two keys, or uneven): keys that are taken as frames, not resampled.
 inline double UniformGrid(const std::vector<float>& times) {

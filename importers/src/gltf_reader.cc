@@ -61,7 +61,10 @@ void SampleTrack(const Track& tr, double t, float* out) {
   const double t0 = tr.times[k], t1 = tr.times[k + 1];
   const double dt = t1 - t0;
   const double s = dt > 0 ? (t - t0) / dt : 0.0;
-  if (tr.interpolation == 1) {
+  // Between two equal keys (a channel holding still, its keys in between dropped) the value is
+  // theirs, bit for bit: interpolated, it could come out an ulp away.
+  if (tr.interpolation == 1 ||
+      (tr.interpolation == 0 && std::memcmp(key(k, 0), key(k + 1, 0), w * sizeof(float)) == 0)) {
     std::copy_n(key(k, 0), w, out);
     return;
   }
@@ -155,19 +158,45 @@ Status ReadTracks(const Importer& im, const tinygltf::Animation& anim, const Ske
   return Status::Ok();
 }
 
-// Frame time of the uniform grid that every key of every track lies on, or 0: the evenly spaced
-// keys of the track with the most, where the other tracks' keys fall on their grid too (exporters
-// leave a constant channel one key or two, and a sparsely keyed one a key every few frames).
+// The step of the grid the keys lie on, or 0 where that grid would be more than a fifth missing
+// points (keys unevenly spaced, not a few dropped). The shortest interval is a step; the steps
+// are counted interval by interval (each a float rounding away from a whole number of them), so
+// that the step comes out exact over the whole span, however long.
+double GridOfKeys(const std::vector<float>& times) {
+  if (times.size() < 2) return 0;
+  double shortest = INFINITY;
+  for (size_t k = 0; k + 1 < times.size(); ++k) {
+    shortest = std::min(shortest, double(times[k + 1]) - times[k]);
+  }
+  if (!(shortest > 0)) return 0;
+  double steps = 0;
+  for (size_t k = 0; k + 1 < times.size(); ++k) {
+    steps += std::round((double(times[k + 1]) - times[k]) / shortest);
+  }
+  if (steps > 1.25 * double(times.size() - 1)) return 0;
+  return (double(times.back()) - times.front()) / steps;
+}
+
+// Frame time of the uniform grid that every key of every track lies on, or 0. It is the grid of
+// the track with the most keys, which may miss a few of its points (an exporter drops the keys of
+// a channel while it holds still); the other tracks' keys must fall on it too (exporters leave a
+// constant channel one key or two, and a sparsely keyed one a key every few frames).
 double KeyGrid(const std::vector<Track>& tracks) {
   const Track* densest = &tracks.front();
   for (const Track& tr : tracks) {
     if (tr.times.size() > densest->times.size()) densest = &tr;
   }
-  const double dt = UniformGrid(densest->times);
+  const double dt = GridOfKeys(densest->times);
   if (dt <= 0) return 0;
+  const double origin = densest->times.front();
   for (const Track& tr : tracks) {
+    double previous = -INFINITY;  // each key on a point of its own
     for (const float t : tr.times) {
-      if (!OnKeyGrid(t, densest->times.front(), dt)) return 0;
+      const double k = std::round((double(t) - origin) / dt);
+      if (k <= previous || !(std::fabs(double(t) - (origin + k * dt)) <= KeyTolerance(t, dt))) {
+        return 0;
+      }
+      previous = k;
     }
   }
   return dt;

@@ -120,22 +120,26 @@ GltfBuilder OneNodeBuilder() {
   return b;
 }
 
-// A constant channel left one key and a sparsely keyed one beside channels keyed every frame (as
-// exporters write them): the frames are the grid all keys lie on, every key exact.
+// A constant channel left one key and a sparsely keyed one beside a channel keyed every frame but
+// one (where it holds still: exporters drop such keys): the frames are the grid all keys lie on,
+// every key exact.
 TEST(Gltf, SparseTracksOnTheKeyGridAreNotResampled) {
-  for (const float sparse_end : {4.0f / 24, 0.15f}) {  // on the grid; between its frames
+  for (const float sparse_end : {6.0f / 24, 0.23f}) {  // on the grid; between its frames
     GltfBuilder b = OneNodeBuilder();
     b.AddNode("constant");
     b.AddNode("sparse");
     b.j["nodes"][0]["children"] = {1, 2};
-    std::vector<float> times, dense;
-    for (int f = 0; f < 5; ++f) {
+    std::vector<float> times, dense, all;
+    for (int f = 0; f < 10; ++f) {
+      const float x = f == 4 ? std::sin(3.0f) : std::sin(float(f));  // still from frame 3 to 5
+      all.insert(all.end(), {f == 5 ? std::sin(3.0f) : x, 2.0f * float(f), 0.1f});
+      if (f == 4) continue;  // dropped
       times.push_back(float(f) / 24);
-      dense.insert(dense.end(), {std::sin(float(f)), 2.0f * float(f), 0.1f});
+      dense.insert(dense.end(), all.end() - 3, all.end());
     }
     b.AddAnimation("a", {{0, "translation", times, dense},
                          {1, "rotation", {2.0f / 24}, {0.0f, 0.6f, 0.0f, 0.8f}},
-                         {2, "translation", {0.0f, sparse_end}, {0, 0, 0, 8, 4, 0}}});
+                         {2, "translation", {0.0f, sparse_end}, {0, 0, 0, 12, 6, 0}}});
     std::vector<Clip> clips;
     const Status s = ReadGltf(b.Gltf(), "mem.gltf", {}, &clips);
     ASSERT_TRUE(s.ok()) << s.message();
@@ -146,21 +150,29 @@ TEST(Gltf, SparseTracksOnTheKeyGridAreNotResampled) {
     ASSERT_GE(tx, 0);
     ASSERT_GE(qy, 0);
     ASSERT_GE(sx, 0);
-    if (sparse_end != 0.15f) {
+    if (sparse_end != 0.23f) {
       EXPECT_EQ(c.FindLabel("gltf_resampled_fps"), nullptr);
-      ASSERT_EQ(c.frame_count, 5);
+      ASSERT_EQ(c.frame_count, 10);
       EXPECT_NEAR(c.frame_time, 1.0 / 24, 1e-7);
-      for (int f = 0; f < 5; ++f) {
-        EXPECT_EQ(c.frame(f)[tx], dense[size_t(f) * 3]) << f;  // bit for bit
-        EXPECT_EQ(c.frame(f)[qy], 0.6f) << f;                  // held before and after its key
+      for (int f = 0; f < 10; ++f) {
+        EXPECT_EQ(c.frame(f)[tx], all[size_t(f) * 3]) << f;  // bit for bit, the dropped key too
+        EXPECT_EQ(c.frame(f)[qy], 0.6f) << f;                // held before and after its key
       }
-      EXPECT_FLOAT_EQ(c.frame(2)[sx], 4.0f);  // halfway between the sparse track's keys
-      EXPECT_EQ(c.frame(4)[sx], 8.0f);
+      EXPECT_FLOAT_EQ(c.frame(3)[sx], 6.0f);  // halfway between the sparse track's keys
+      EXPECT_EQ(c.frame(6)[sx], 12.0f);
+      EXPECT_EQ(c.frame(9)[sx], 12.0f);
     } else {  // a key off the grid: resampled
       EXPECT_EQ(*c.FindLabel("gltf_resampled_fps"), "30");
-      EXPECT_EQ(c.frame_count, 6);  // 1/6 s at 30 fps
+      EXPECT_EQ(c.frame_count, 13);  // 0.375 s at 30 fps
     }
   }
+  // Keys so uneven that their shortest interval would make a grid mostly of missing points:
+  // resampled (the next test's keys, at 0, 0.5 and 2 s, are such keys too).
+  GltfBuilder b = OneNodeBuilder();
+  b.AddAnimation("a", {{0, "translation", {0.0f, 0.1f, 0.2f, 1.0f}, std::vector<float>(12, 1)}});
+  std::vector<Clip> clips;
+  ASSERT_TRUE(ReadGltf(b.Gltf(), "mem.gltf", {}, &clips).ok());
+  EXPECT_EQ(*clips[0].FindLabel("gltf_resampled_fps"), "30");
 }
 
 TEST(Gltf, NonUniformKeysAreResampledWithEachInterpolation) {

@@ -34,8 +34,9 @@ struct GltfLimits {
 // animation of the file animates; a property an animation leaves alone holds its rest value.
 //
 // Where every key of an animation lies on one uniform grid (that of the channel with the most
-// keys: a constant channel's single key, or a sparse channel's few, may sit beside it), the frames
-// are that grid, every key copied exactly and a sparse channel's other frames sampled; otherwise
+// keys, a few of whose points may lack a key; a constant channel's single key, or a sparse
+// channel's few, may sit beside it), the frames are that grid, every key copied exactly and a
+// channel's frames between its keys sampled; otherwise
 // the animation is resampled at options.resample_fps and the clip is labelled
 // gltf_resampled_fps. A grid not starting at 0 is labelled gltf_start_time.
 //
