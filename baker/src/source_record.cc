@@ -136,19 +136,21 @@ size_t Base64Length(uint64_t bytes) { return size_t((bytes + 2) / 3 * 4); }
 std::string PackDataUris(std::string_view file, const std::vector<Payload>& payloads) {
   fmt::ByteWriter w;
   w.PutVarint(payloads.size());
-  size_t text_at = 0, file_at = 0;
-  std::string text, bytes;
+  size_t file_at = 0;  // where the text after the previous data URI starts
   for (const Payload& p : payloads) {
-    text.append(file.substr(file_at, p.at - file_at));
-    w.PutVarint(text.size() - text_at);
+    w.PutVarint(p.at - file_at);
     w.PutVarint(p.bytes.size());
-    text_at = text.size();
     file_at = p.at + Base64Length(p.bytes.size());
-    bytes += p.bytes;
   }
-  text.append(file.substr(file_at));
   std::string out(w.bytes().begin(), w.bytes().end());
-  return out + text + bytes;
+  file_at = 0;
+  for (const Payload& p : payloads) {
+    out.append(file.substr(file_at, p.at - file_at));
+    file_at = p.at + Base64Length(p.bytes.size());
+  }
+  out.append(file.substr(file_at));
+  for (const Payload& p : payloads) out += p.bytes;
+  return out;
 }
 
 // The file back from PackDataUris' bytes, if they say it has `size` bytes. The entries are read
