@@ -334,8 +334,9 @@ Status ReadSourceRecord(std::span<const uint8_t> record,
     const Prefix prefix = PrefixOf(Kind(kind));
     if (prefix != kNoPrefix && prefixes[prefix].empty()) {
       prefixes[prefix] = MakePrefix(prefix, motion);
-      if (prefixes[prefix].empty())
+      if (prefixes[prefix].empty()) {
         return Damaged("'" + f.name + "': compressed against no motion");
+      }
     }
     std::string bytes;
     if (!ZstdDecompress(data, prefixes[prefix], content, &bytes)) {
