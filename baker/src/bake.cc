@@ -378,6 +378,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
       c.info.record_size = c.record.record.size();
       c.info.record_hash = fmt::Hash64(c.record.record);
       records.PutBytes(c.record.record);
+      if (c.info.source_format != 0) stats->source_bytes += c.record.record.size();
     }
     fmt::WriteClip(clip_table, c.info);
     fmt::WriteIndex(low, c.index);
@@ -473,7 +474,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   stats->bound_bytes = bounds.bytes().size();
   stats->index_bytes = low.bytes().size() + high.bytes().size();
   stats->compressed_bytes = data_size;
-  stats->format_bytes = tpl.bytes().size() + records.bytes().size();
+  stats->format_bytes = tpl.bytes().size() + records.bytes().size() - stats->source_bytes;
   stats->total_seconds = Seconds(t_start);
   return Status::Ok();
 }
@@ -526,6 +527,7 @@ std::string BakeStatsJson(const std::string& database, const BakeStats& stats) {
       {"section_bytes",
        {{"compressed", stats.compressed_bytes},
         {"format_records", stats.format_bytes},
+        {"gltf_sources", stats.source_bytes},
         {"index", stats.index_bytes},
         {"feature_bounds", stats.bound_bytes}}},
       // index and compress summed over the worker threads; total is wall time

@@ -240,6 +240,9 @@ TEST(SourceRecord, BakeKeepsGltfFilesAndTheirBuffersByteForByte) {
   BakeStats lean_stats;
   ASSERT_TRUE(Bake({dir + "/in"}, dir + "/lean.mocapdb", lean, &lean_stats).ok());
   EXPECT_LT(lean_stats.file_bytes, stats.file_bytes);
+  EXPECT_GT(stats.source_bytes, 0u);  // counted apart from the (BVH) format records
+  EXPECT_EQ(lean_stats.source_bytes, 0u);
+  EXPECT_EQ(lean_stats.format_bytes, stats.format_bytes);
   ASSERT_TRUE(Database::Open(dir + "/lean.mocapdb", {}, &db).ok());
   ASSERT_TRUE(db->ReadClipRecord(0, &record).ok());
   EXPECT_TRUE(record.empty());

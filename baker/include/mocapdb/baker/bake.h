@@ -40,8 +40,10 @@ struct BakeOptions {
 struct BakeStats {
   size_t files = 0, clips = 0, groups = 0;
   uint64_t frames = 0, original_bytes = 0, file_bytes = 0;
-  uint64_t index_bytes = 0, compressed_bytes = 0, format_bytes = 0;
-  uint64_t bound_bytes = 0;  // the feature bounds (FBND), beside the two-level index
+  uint64_t index_bytes = 0, compressed_bytes = 0;
+  uint64_t format_bytes = 0;  // BVH format records and header templates (section FREC, FTPL)
+  uint64_t source_bytes = 0;  // glTF source records (in FREC too; source_record.h)
+  uint64_t bound_bytes = 0;   // the feature bounds (FBND), beside the two-level index
   double index_seconds = 0, cluster_seconds = 0, compress_seconds = 0,
          total_seconds = 0;          // index and compress are summed over threads
   std::vector<std::string> skipped;  // with skip_failed: why each file left out was (file: ...)
