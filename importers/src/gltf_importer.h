@@ -26,17 +26,37 @@ inline double KeyTolerance(float t, double dt) {
   return tolerance < 0.25 * dt ? tolerance : -1;
 }
 
-// The step of key times that are uniform (each at its place of the grid, KeyTolerance), or 0
-// (fewer than two keys, or uneven): keys that are taken as frames, not resampled.
-inline double UniformGrid(const std::vector<float>& times) {
+// The step of the grid the keys lie on, or 0 where that grid would be more than a fifth missing
+// points (keys unevenly spaced, not a few dropped). The shortest interval is a step; the steps
+// are counted interval by interval (each a float rounding away from a whole number of them), so
+// that the step comes out exact over the whole span, however long.
+inline double GridOfKeys(const std::vector<float>& times) {
   if (times.size() < 2) return 0;
-  const double dt = (double(times.back()) - times.front()) / static_cast<double>(times.size() - 1);
-  if (!(dt > 0)) return 0;
-  for (size_t k = 0; k < times.size(); ++k) {
-    const double expected = times.front() + static_cast<double>(k) * dt;
-    if (std::fabs(times[k] - expected) > KeyTolerance(times[k], dt)) return 0;
+  double shortest = INFINITY;
+  for (size_t k = 0; k + 1 < times.size(); ++k) {
+    shortest = std::min(shortest, double(times[k + 1]) - times[k]);
   }
-  return dt;
+  if (!(shortest > 0)) return 0;
+  double steps = 0;
+  for (size_t k = 0; k + 1 < times.size(); ++k) {
+    steps += std::round((double(times[k + 1]) - times[k]) / shortest);
+  }
+  if (steps > 1.25 * double(times.size() - 1)) return 0;
+  return (double(times.back()) - times.front()) / steps;
+}
+
+// True if every key time lies on a point of the grid `origin + k * dt` (KeyTolerance), each on a
+// point of its own.
+inline bool OnKeyGrid(const std::vector<float>& times, double origin, double dt) {
+  double previous = -INFINITY;
+  for (const float t : times) {
+    const double k = std::round((double(t) - origin) / dt);
+    if (k <= previous || !(std::fabs(double(t) - (origin + k * dt)) <= KeyTolerance(t, dt))) {
+      return false;
+    }
+    previous = k;
+  }
+  return true;
 }
 
 enum Path : int { kTranslation = 0, kRotation = 1, kScale = 2, kPathCount = 3 };

@@ -158,25 +158,6 @@ Status ReadTracks(const Importer& im, const tinygltf::Animation& anim, const Ske
   return Status::Ok();
 }
 
-// The step of the grid the keys lie on, or 0 where that grid would be more than a fifth missing
-// points (keys unevenly spaced, not a few dropped). The shortest interval is a step; the steps
-// are counted interval by interval (each a float rounding away from a whole number of them), so
-// that the step comes out exact over the whole span, however long.
-double GridOfKeys(const std::vector<float>& times) {
-  if (times.size() < 2) return 0;
-  double shortest = INFINITY;
-  for (size_t k = 0; k + 1 < times.size(); ++k) {
-    shortest = std::min(shortest, double(times[k + 1]) - times[k]);
-  }
-  if (!(shortest > 0)) return 0;
-  double steps = 0;
-  for (size_t k = 0; k + 1 < times.size(); ++k) {
-    steps += std::round((double(times[k + 1]) - times[k]) / shortest);
-  }
-  if (steps > 1.25 * double(times.size() - 1)) return 0;
-  return (double(times.back()) - times.front()) / steps;
-}
-
 // Frame time of the uniform grid that every key of every track lies on, or 0. It is the grid of
 // the track with the most keys, which may miss a few of its points (an exporter drops the keys of
 // a channel while it holds still); the other tracks' keys must fall on it too (exporters leave a
@@ -188,16 +169,8 @@ double KeyGrid(const std::vector<Track>& tracks) {
   }
   const double dt = GridOfKeys(densest->times);
   if (dt <= 0) return 0;
-  const double origin = densest->times.front();
   for (const Track& tr : tracks) {
-    double previous = -INFINITY;  // each key on a point of its own
-    for (const float t : tr.times) {
-      const double k = std::round((double(t) - origin) / dt);
-      if (k <= previous || !(std::fabs(double(t) - (origin + k * dt)) <= KeyTolerance(t, dt))) {
-        return 0;
-      }
-      previous = k;
-    }
+    if (!OnKeyGrid(tr.times, densest->times.front(), dt)) return 0;
   }
   return dt;
 }

@@ -137,7 +137,10 @@ Status WriteGltf(const std::vector<Clip>& clips, const std::string& path, std::s
       if (std::from_chars(label->data(), end, start).ptr != end || !std::isfinite(start)) start = 0;
     }
     std::vector<float> times = KeyTimes(clip, start);
-    if (start != 0 && clip.frame_count > 1 && gltf_detail::UniformGrid(times) == 0) {
+    // The reader's test for one channel's keys (gltf_reader.cc, KeyGrid).
+    const double grid = gltf_detail::GridOfKeys(times);
+    if (start != 0 && clip.frame_count > 1 &&
+        (grid == 0 || !gltf_detail::OnKeyGrid(times, times.front(), grid))) {
       times = KeyTimes(clip, 0);
     }
     const int input = AddAccessor(&m, times, TINYGLTF_TYPE_SCALAR, times.size(), true);
