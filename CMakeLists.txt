@@ -35,6 +35,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TinyGLTF REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(meshoptimizer REQUIRED)
 
 if(MOCAPDB_SANITIZE)
   add_compile_options(-fsanitize=${MOCAPDB_SANITIZE} -fno-omit-frame-pointer

@@ -6,6 +6,7 @@ add_library(mocapdb_importers
   src/bvh_number.cc
   src/bvh_writer.cc
   src/file_io.cc
+  src/gltf_meshopt.cc
   src/gltf_reader.cc
   src/gltf_skeleton.cc
   src/gltf_writer.cc
@@ -16,4 +17,5 @@ add_library(mocapdb::importers ALIAS mocapdb_importers)
 target_include_directories(mocapdb_importers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(mocapdb_importers
   PUBLIC mocapdb::runtime
-  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json mocapdb_warnings)
+  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json meshoptimizer::meshoptimizer
+          mocapdb_warnings)

@@ -7,6 +7,7 @@ PACKAGES=(
   build-essential cmake pkg-config git clang-format
   libeigen3-dev          # runtime: linear algebra
   libtinygltf-dev        # importers: glTF
+  libmeshoptimizer-dev   # importers: glTF buffer views compressed by gltfpack (EXT_meshopt_compression)
   nlohmann-json3-dev     # JSON (tinygltf, CLI output)
   libstb-dev             # tinygltf's image headers
   libcli11-dev           # command-line options

@@ -6,7 +6,8 @@ add_library(mocapdb_test_support INTERFACE)
 target_include_directories(mocapdb_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(mocapdb_test_support INTERFACE
   MOCAPDB_SHARED_DATA="${MOCAPDB_SHARED_DATA}"
-  MOCAPDB_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")
+  MOCAPDB_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets"
+  MOCAPDB_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 add_executable(runtime_tests runtime/codec_test.cc runtime/kinematics_test.cc
   runtime/motion_index_test.cc runtime/skeleton_test.cc runtime/dtw_test.cc
@@ -26,12 +27,13 @@ add_executable(importers_tests
   importers/bvh_errors_test.cc
   importers/bvh_shared_data_test.cc
   importers/codec_shared_data_test.cc
+  importers/gltf_meshopt_test.cc
   importers/gltf_test.cc
   importers/import_test.cc
   importers/limits_test.cc
 )
 target_link_libraries(importers_tests PRIVATE mocapdb::importers mocapdb_test_support
-                      nlohmann_json::nlohmann_json
+                      nlohmann_json::nlohmann_json meshoptimizer::meshoptimizer
                       GTest::gtest_main mocapdb_warnings)
 gtest_discover_tests(importers_tests DISCOVERY_TIMEOUT 60)
 
@@ -151,9 +153,19 @@ set_tests_properties(cli.query_bad_up_axis PROPERTIES FIXTURES_REQUIRED cli_db
 add_test(NAME cli.verify COMMAND mocapdb verify ${DB})
 set_tests_properties(cli.verify PROPERTIES FIXTURES_REQUIRED cli_db)
 add_test(NAME cli.extract_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB=$<TARGET_FILE:mocapdb>
-  -DDB=${DB} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_extracted -DASSETS=${PROJECT_SOURCE_DIR}/assets
-  -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
+  -DDB=${DB} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_extracted
+  "-DORIGINALS=${PROJECT_SOURCE_DIR}/assets/bvh/*.bvh|${PROJECT_SOURCE_DIR}/assets/gltf/*.gltf"
+  -DMIN_COUNT=24 -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
 set_tests_properties(cli.extract_byte_exact PROPERTIES FIXTURES_REQUIRED cli_db)
+# gltfpack's files (external .bin buffers, a .glb, meshopt-compressed views) come back the same.
+set(GLTFPACK ${CMAKE_CURRENT_SOURCE_DIR}/data/gltfpack)
+add_test(NAME cli.bake_gltfpack COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/gltfpack.mocapdb ${GLTFPACK})
+set_tests_properties(cli.bake_gltfpack PROPERTIES FIXTURES_SETUP gltfpack_db)
+add_test(NAME cli.extract_gltfpack_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB=$<TARGET_FILE:mocapdb>
+  -DDB=${CMAKE_CURRENT_BINARY_DIR}/gltfpack.mocapdb -DOUT=${CMAKE_CURRENT_BINARY_DIR}/gltfpack_extracted
+  "-DORIGINALS=${GLTFPACK}/*.gltf|${GLTFPACK}/*.bin|${GLTFPACK}/*.glb"
+  -DMIN_COUNT=5 -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
+set_tests_properties(cli.extract_gltfpack_byte_exact PROPERTIES FIXTURES_REQUIRED gltfpack_db)
 # A glTF file given to the bake twice is two files in the database, each with its own record.
 add_test(NAME cli.bake_gltf_twice COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/gltf_twice.mocapdb
   ${PROJECT_SOURCE_DIR}/assets/gltf/walk_004.gltf ${PROJECT_SOURCE_DIR}/assets/gltf/walk_004.gltf)

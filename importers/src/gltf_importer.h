@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
+#include "gltf_meshopt.h"
 #include "mocapdb/importers/gltf.h"
 
 namespace mocapdb::importers::gltf_detail {
@@ -130,14 +132,20 @@ class Importer {
       return Error(where + ": buffer view " + std::to_string(view_index) + " does not exist");
     }
     const tinygltf::BufferView& v = m_.bufferViews[view_index];
-    if (v.buffer < 0 || v.buffer >= static_cast<int>(m_.buffers.size())) {
-      return Error(where + ": buffer " + std::to_string(v.buffer) + " does not exist");
-    }
-    const size_t buffer_size = m_.buffers[v.buffer].data.size();
-    if (v.byteOffset > buffer_size || v.byteLength > buffer_size - v.byteOffset) {
-      return Error(where + ": buffer view " + std::to_string(view_index) +
-                   " reaches past the end of buffer " + std::to_string(v.buffer) +
-                   " (missing or short buffer?)");
+    const unsigned char* view_data = nullptr;
+    if (const tinygltf::Value* ext = MeshoptExtension(v)) {
+      if (Status s = DecodedView(view_index, *ext, &view_data); !s.ok()) return s;
+    } else {
+      if (v.buffer < 0 || v.buffer >= static_cast<int>(m_.buffers.size())) {
+        return Error(where + ": buffer " + std::to_string(v.buffer) + " does not exist");
+      }
+      const size_t buffer_size = m_.buffers[v.buffer].data.size();
+      if (v.byteOffset > buffer_size || v.byteLength > buffer_size - v.byteOffset) {
+        return Error(where + ": buffer view " + std::to_string(view_index) +
+                     " reaches past the end of buffer " + std::to_string(v.buffer) +
+                     " (missing or short buffer?)");
+      }
+      view_data = m_.buffers[v.buffer].data.data() + v.byteOffset;
     }
     *stride = v.byteStride != 0 ? v.byteStride : element_size;
     if (*stride < element_size) return Error(where + ": byte stride smaller than an element");
@@ -146,7 +154,22 @@ class Importer {
       return Error(where + ": " + std::to_string(count) +
                    " elements reach past the end of buffer view " + std::to_string(view_index));
     }
-    *data = m_.buffers[v.buffer].data.data() + v.byteOffset + offset;
+    *data = view_data + offset;
+    return Status::Ok();
+  }
+
+  // A compressed view's bytes, decoded the first time an accessor reads it (only the views that
+  // hold motion and skins are: meshes are never decoded).
+  Status DecodedView(int index, const tinygltf::Value& ext, const unsigned char** data) const {
+    auto it = decoded_views_.find(index);
+    if (it == decoded_views_.end()) {
+      std::vector<unsigned char> bytes;
+      if (Status s = DecodeMeshoptView(m_, index, ext, &bytes); !s.ok()) {
+        return Error(s.message());
+      }
+      it = decoded_views_.emplace(index, std::move(bytes)).first;
+    }
+    *data = it->second.data();
     return Status::Ok();
   }
 
@@ -236,6 +259,7 @@ class Importer {
 
   const tinygltf::Model& m_;
   std::string file_;
+  mutable std::map<int, std::vector<unsigned char>> decoded_views_;
 };
 
 inline int PathIndex(const std::string& path) {

@@ -310,6 +310,8 @@ Status ReadGltf(std::string_view bytes, const std::string& file_name,
   std::string err, warn;
   const std::string base_dir = std::filesystem::path(file_name).parent_path().string();
   const bool binary = bytes.size() >= 4 && bytes.substr(0, 4) == "glTF";
+  std::string rewritten;  // the file as tinygltf reads it, where meshopt placeholders need one
+  if (StandInPlaceholderBuffers(bytes, binary, &rewritten)) bytes = rewritten;
   const auto size = static_cast<unsigned int>(bytes.size());
   const bool loaded =
       binary ? loader.LoadBinaryFromMemory(&model, &err, &warn,

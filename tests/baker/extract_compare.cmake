@@ -1,14 +1,15 @@
-# Extracts the database and compares every BVH and glTF file with the bundled original, byte for
-# byte.
+# Extracts the database and compares every original file (ORIGINALS: globs separated by '|', at
+# least MIN_COUNT files) with the extracted one of the same name, byte for byte.
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${MOCAPDB} extract ${DB} --out ${OUT} RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "extract failed: ${rc}")
 endif()
-file(GLOB originals ${ASSETS}/bvh/*.bvh ${ASSETS}/gltf/*.gltf)
+string(REPLACE "|" ";" globs "${ORIGINALS}")
+file(GLOB originals ${globs})
 list(LENGTH originals count)
-if(count LESS 24)
-  message(FATAL_ERROR "expected 18 BVH and 6 glTF assets, found ${count}")
+if(count LESS ${MIN_COUNT})
+  message(FATAL_ERROR "expected at least ${MIN_COUNT} files (${ORIGINALS}), found ${count}")
 endif()
 foreach(f ${originals})
   get_filename_component(name ${f} NAME)
@@ -17,4 +18,4 @@ foreach(f ${originals})
     message(FATAL_ERROR "${name} differs after bake + extract")
   endif()
 endforeach()
-message(STATUS "${count} BVH and glTF files byte-identical after bake + extract")
+message(STATUS "${count} files byte-identical after bake + extract")

@@ -74,19 +74,28 @@ struct GltfBuilder {
 
   int AddFloats(const std::vector<float>& v, const std::string& type, int component_type = 5126) {
     const size_t comps = type == "SCALAR" ? 1 : type == "VEC3" ? 3 : 4;
+    std::vector<uint8_t> bytes(v.size() * 4);
+    std::memcpy(bytes.data(), v.data(), bytes.size());
+    const int index = AddBytes(bytes, type, component_type, v.size() / comps);
+    if (type == "SCALAR") {
+      j["accessors"][index]["min"] = {v.front()};
+      j["accessors"][index]["max"] = {v.back()};
+    }
+    return index;
+  }
+  // An accessor of `count` elements over its own buffer view holding `bytes` (4-byte aligned).
+  int AddBytes(const std::vector<uint8_t>& bytes, const std::string& type, int component_type,
+               size_t count, bool normalized = false) {
+    while (bin.size() % 4) bin.push_back(0);
     const size_t offset = bin.size();
-    bin.resize(offset + v.size() * 4);
-    std::memcpy(bin.data() + offset, v.data(), v.size() * 4);
+    bin.insert(bin.end(), bytes.begin(), bytes.end());
     j["bufferViews"].push_back(
-        {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", v.size() * 4}});
+        {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", bytes.size()}});
     nlohmann::json acc = {{"bufferView", j["bufferViews"].size() - 1},
                           {"componentType", component_type},
-                          {"count", v.size() / comps},
+                          {"count", count},
                           {"type", type}};
-    if (type == "SCALAR") {
-      acc["min"] = {v.front()};
-      acc["max"] = {v.back()};
-    }
+    if (normalized) acc["normalized"] = true;
     j["accessors"].push_back(acc);
     return int(j["accessors"].size()) - 1;
   }
@@ -116,15 +125,21 @@ struct GltfBuilder {
     }
     j["animations"].push_back(anim);
   }
-  std::string Gltf() {
+  std::string Gltf() const {
     nlohmann::json out = j;
-    out["buffers"] = {{{"byteLength", bin.size()},
-                       {"uri", "data:application/octet-stream;base64," + Base64(bin)}}};
+    if (!out.contains("buffers")) out["buffers"] = nlohmann::json::array();
+    out["buffers"].insert(
+        out["buffers"].begin(),
+        nlohmann::json::object({{"byteLength", bin.size()},
+                                {"uri", "data:application/octet-stream;base64," + Base64(bin)}}));
     return out.dump();
   }
-  std::string Glb() {
+  // Buffer 0 is the binary chunk; buffers in `j` (if any) follow it.
+  std::string Glb() const {
     nlohmann::json out = j;
-    out["buffers"] = {{{"byteLength", bin.size()}}};
+    if (!out.contains("buffers")) out["buffers"] = nlohmann::json::array();
+    out["buffers"].insert(out["buffers"].begin(),
+                          nlohmann::json::object({{"byteLength", bin.size()}}));
     std::string json = out.dump();
     while (json.size() % 4) json += ' ';
     std::vector<uint8_t> payload = bin;
