@@ -487,6 +487,7 @@ int main(int argc, char** argv) {
                             {"general_channels", stats.general_channels},
                             {"fixed_channels", stats.fixed_channels},
                             {"float_channels", stats.float_channels},
+                            {"normalized_channels", stats.normalized_channels},
                             {"shared_length_channels", stats.shared_length_channels}};
     std::printf("(reference: the paper's Table 1 reports 10.24 MB for a 39 MB database, 26%%)\n");
     // Where the best mode's bytes go.
@@ -498,10 +499,10 @@ int main(int argc, char** argv) {
         double(stats.restart_bits) / varying, double(stats.choice_bits) / varying,
         8.0 * double(stats.header_bytes) / varying);
     std::printf(
-        "best mode, channels: %u constant, %u general decimal, %u fixed decimal, %u float bits; "
-        "%u of the varying ones code lengths with their clip's shared model\n",
+        "best mode, channels: %u constant, %u general decimal, %u fixed decimal, %u float bits, "
+        "%u normalized; %u of the varying ones code lengths with their clip's shared model\n",
         stats.constant_channels, stats.general_channels, stats.fixed_channels, stats.float_channels,
-        stats.shared_length_channels);
+        stats.normalized_channels, stats.shared_length_channels);
     const Result& best = results[0];
     std::printf(
         "best mode, decoding only the channels the features read (what a search does): %.3f s "

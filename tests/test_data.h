@@ -14,6 +14,9 @@ inline std::string SharedData(const std::string& sub) {
 inline std::string Assets(const std::string& sub) {
   return (std::filesystem::path(MOCAPDB_ASSETS_DIR) / sub).string();
 }
+inline std::string TestData(const std::string& sub) {
+  return (std::filesystem::path(MOCAPDB_TEST_DATA) / sub).string();
+}
 inline bool InCi() {
   const char* ci = std::getenv("CI");
   return ci != nullptr && std::string(ci) == "true";

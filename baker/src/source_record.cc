@@ -1,6 +1,8 @@
 #include "mocapdb/baker/source_record.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 
 #include "mocapdb/runtime/database_format.h"
 #include "zstd_frame.h"
@@ -13,9 +15,11 @@ namespace fmt = runtime::dbformat;
 namespace {
 
 constexpr uint32_t kMagic = 0x4352534Du;  // "MSRC"
-// Version 2 adds kinds 3 and 4 (data URIs decoded) and each file's content size; version 1
-// records (kinds 0-2, content = the file) are still read.
-constexpr uint8_t kVersion = 2;
+// Version 2 adds kinds 3 and 4 (data URIs decoded) and each file's content size; version 3 kinds 5
+// and 6 (the quantized prefix), written only where a file uses them (so that records of float
+// motion stay version 2, byte for byte); version 1 records (kinds 0-2, content = the file) are
+// still read.
+constexpr uint8_t kVersion = 3;
 // Level 15: a bake of glTF files with meshes runs at about 10 MB/s a core, level 9 at about 22,
 // but level 15's records are 5-14% smaller than level 9's, and at level 9 an animation-only
 // file's record is larger with its data URIs decoded than as text (docs/database.md).
@@ -24,17 +28,28 @@ constexpr int kLevel = 15;
 // whose base64 data URIs are stored decoded (base64 breaks the byte alignment of the floats and
 // meshes in them, so that they compress much worse as text), against the float prefix.
 // (kDataUrisAlone: the same without a prefix, where there is no motion to build one from).
+// kQuantized and kDataUrisQuantized are kFloatPrefix and kDataUris against the quantized prefix:
+// the floats, then the channel groups whose values are all normalized integers (gltfpack's 16-bit
+// rotations) as those integers, as the file holds them.
 enum Kind : uint8_t {
   kNoPrefix = 0,
   kFloatPrefix = 1,
   kBase64Prefix = 2,
   kDataUris = 3,
-  kDataUrisAlone = 4
+  kDataUrisAlone = 4,
+  kQuantized = 5,
+  kDataUrisQuantized = 6,
+  kKindCount = 7
 };
 using Prefix = Kind;
-constexpr bool HasDataUris(Kind kind) { return kind == kDataUris || kind == kDataUrisAlone; }
+constexpr bool HasDataUris(Kind kind) {
+  return kind == kDataUris || kind == kDataUrisAlone || kind == kDataUrisQuantized;
+}
 constexpr Prefix PrefixOf(Kind kind) {
-  return kind == kDataUris ? kFloatPrefix : kind == kDataUrisAlone ? kNoPrefix : kind;
+  return kind == kDataUris            ? kFloatPrefix
+         : kind == kDataUrisAlone     ? kNoPrefix
+         : kind == kDataUrisQuantized ? kQuantized
+                                      : kind;
 }
 // A data URI shorter than this stays text: its entry would cost more than decoding saves.
 constexpr size_t kMinPayloadChars = 256;
@@ -45,13 +60,12 @@ Status Damaged(const std::string& what) {
   return Status::Error("source record is damaged: " + what);
 }
 
-// The clips' channel groups (each joint's consecutive translation, rotation or scale channels)
-// one after the other, each frame after frame: how a glTF file lays out its sampler outputs.
-std::string MotionFloats(std::span<const runtime::Clip* const> motion) {
-  std::string out;
+// Calls group(clip, first channel, end channel) for the clips' channel groups (each joint's
+// consecutive translation, rotation or scale channels), in order.
+template <typename Group>
+void ForEachChannelGroup(std::span<const runtime::Clip* const> motion, const Group& group) {
   for (const runtime::Clip* clip : motion) {
     const runtime::Skeleton& sk = clip->skeleton;
-    const size_t channels = sk.channel_count();
     const auto kind = [&](uint32_t c) {
       const runtime::ChannelType t = sk.channels[c];
       return runtime::IsTranslation(t)  ? 0
@@ -63,14 +77,60 @@ std::string MotionFloats(std::span<const runtime::Clip* const> motion) {
       for (uint32_t c = sk.channel_begin[j]; c < sk.channel_begin[j + 1];) {
         uint32_t end = c + 1;
         while (end < sk.channel_begin[j + 1] && kind(end) == kind(c)) ++end;
-        for (int32_t f = 0; f < clip->frame_count; ++f) {
-          out.append(reinterpret_cast<const char*>(&clip->values[size_t(f) * channels + c]),
-                     (end - c) * sizeof(float));
-        }
+        group(*clip, c, end);
         c = end;
       }
     }
   }
+}
+
+// The groups one after the other, each frame after frame: how a glTF file lays out its sampler
+// outputs.
+std::string MotionFloats(std::span<const runtime::Clip* const> motion) {
+  std::string out;
+  ForEachChannelGroup(motion, [&](const runtime::Clip& clip, uint32_t c, uint32_t end) {
+    const size_t channels = clip.skeleton.channel_count();
+    for (int32_t f = 0; f < clip.frame_count; ++f) {
+      out.append(reinterpret_cast<const char*>(&clip.values[size_t(f) * channels + c]),
+                 (end - c) * sizeof(float));
+    }
+  });
+  return out;
+}
+
+// The groups whose every value is float(k) / N (a glTF normalized integer, as the importer reads
+// it) as those integers k, little-endian, in the layout of MotionFloats; the other groups are left
+// out. The first fitting type of short, unsigned short, byte, unsigned byte.
+std::string MotionIntegers(std::span<const runtime::Clip* const> motion) {
+  struct Type {
+    int64_t n;
+    int64_t lo;
+    size_t bytes;
+  };
+  constexpr Type kTypes[] = {{32767, -32768, 2}, {65535, 0, 2}, {127, -128, 1}, {255, 0, 1}};
+  std::string out;
+  ForEachChannelGroup(motion, [&](const runtime::Clip& clip, uint32_t c, uint32_t end) {
+    const size_t channels = clip.skeleton.channel_count();
+    for (const Type& type : kTypes) {
+      std::string ints;
+      bool fits = true;
+      for (int32_t f = 0; f < clip.frame_count && fits; ++f) {
+        for (uint32_t k = c; k < end && fits; ++k) {
+          const float v = clip.values[size_t(f) * channels + k];
+          const double scaled = std::floor(double(v) * double(type.n) + 0.5);
+          const float back = static_cast<float>(scaled) / static_cast<float>(type.n);
+          fits = scaled >= double(type.lo) && scaled <= double(type.n) &&
+                 std::memcmp(&back, &v, 4) == 0;  // bits: -0 is no integer's
+          const int64_t i = static_cast<int64_t>(scaled);
+          ints.append(reinterpret_cast<const char*>(&i), type.bytes);
+        }
+      }
+      if (fits) {
+        out += ints;
+        return;
+      }
+    }
+  });
   return out;
 }
 
@@ -195,6 +255,10 @@ std::string MakePrefix(Prefix kind, std::span<const runtime::Clip* const> motion
   std::string floats = MotionFloats(motion);
   if (floats.size() > kMaxPrefixBytes / 4) return {};
   if (kind == kFloatPrefix) return floats;
+  if (kind == kQuantized) {
+    const std::string ints = MotionIntegers(motion);
+    return ints.empty() ? std::string() : floats + ints;
+  }
   std::string text;
   for (int shift = 0; shift < 3; ++shift) text += Base64(std::string(size_t(shift), '\0') + floats);
   return text;
@@ -240,10 +304,11 @@ Status MakeSourceRecord(std::span<const SourceFile> files,
     return Status::Error("source record: " + std::to_string(files.size()) + " files, over " +
                          std::to_string(SourceRecordLimits::kMaxFiles));
   }
-  std::string prefixes[3];  // by kind, built when a file needs one
+  std::string prefixes[kKindCount];  // by prefix kind, built when a file needs one
+  bool quantized_built = false, quantized_used = false;
   fmt::ByteWriter w;
   w.Put<uint32_t>(kMagic);
-  w.Put<uint8_t>(kVersion);
+  w.Put<uint8_t>(kVersion);  // or 2, below
   w.Put<uint32_t>(uint32_t(files.size()));
   std::vector<uint8_t> best;
   for (const SourceFile& f : files) {
@@ -273,6 +338,14 @@ Status MakeSourceRecord(std::span<const SourceFile> files,
         return Status::Error("source record: '" + f.name + "': its data URIs do not come back");
       }
     }
+    if (kind == kFloatPrefix || kind == kDataUris) {  // the quantized prefix where it exists
+      if (!quantized_built) prefixes[kQuantized] = MakePrefix(kQuantized, motion);
+      quantized_built = true;
+      if (!prefixes[kQuantized].empty()) {
+        kind = kind == kFloatPrefix ? kQuantized : kDataUrisQuantized;
+        quantized_used = true;
+      }
+    }
     if (const Prefix prefix = PrefixOf(kind); prefix != kNoPrefix) {
       if (prefixes[prefix].empty()) prefixes[prefix] = MakePrefix(prefix, motion);
       if (prefixes[prefix].empty()) kind = HasDataUris(kind) ? kDataUrisAlone : kNoPrefix;
@@ -289,6 +362,7 @@ Status MakeSourceRecord(std::span<const SourceFile> files,
     w.Put<uint64_t>(best.size());
     w.PutBytes(best);
   }
+  if (!quantized_used) w.bytes()[4] = 2;
   *record = std::move(w.bytes());
   return Status::Ok();
 }
@@ -300,13 +374,13 @@ Status ReadSourceRecord(std::span<const uint8_t> record,
   fmt::ByteReader r(record);
   if (r.Get<uint32_t>() != kMagic) return Damaged("no MSRC tag");
   const uint8_t version = r.Get<uint8_t>();
-  if (version != 1 && version != kVersion) {
+  if (version < 1 || version > kVersion) {
     return Status::Error("source record version " + std::to_string(version) +
-                         ", this build reads 1 and " + std::to_string(kVersion));
+                         ", this build reads 1 to " + std::to_string(kVersion));
   }
   const uint32_t count = r.Get<uint32_t>();
   if (!r.ok() || count > SourceRecordLimits::kMaxFiles) return Damaged("file count");
-  std::string prefixes[3];
+  std::string prefixes[kKindCount];
   for (uint32_t i = 0; i < count; ++i) {
     SourceFile f;
     f.name = r.GetString();
@@ -319,7 +393,9 @@ Status ReadSourceRecord(std::span<const uint8_t> record,
     }
     // A kDataUris file's content is smaller than the file (its data URIs are long); any other's
     // is the file.
-    const Kind last = version == 1 ? kBase64Prefix : kDataUrisAlone;
+    const Kind last = version == 1   ? kBase64Prefix
+                      : version == 2 ? kDataUrisAlone
+                                     : kDataUrisQuantized;
     if (kind > last || size > SourceRecordLimits::kMaxFileBytes ||
         (HasDataUris(Kind(kind)) ? content > size : content != size) || packed > r.remaining()) {
       return Damaged("'" + f.name + "': kind or sizes");

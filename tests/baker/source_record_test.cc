@@ -115,8 +115,8 @@ TEST(SourceRecord, RoundTripsAndRefusesDamage) {
   ASSERT_TRUE(ReadSourceRecord(v1, {}, &back).ok());
   ASSERT_EQ(back.size(), 1u);
   EXPECT_EQ(back[0].bytes, binary);
-  v1[4] = 3;
-  EXPECT_NE(ReadSourceRecord(v1, {}, &back).message().find("version 3"), std::string::npos);
+  v1[4] = 4;
+  EXPECT_NE(ReadSourceRecord(v1, {}, &back).message().find("version 4"), std::string::npos);
 
   // A record naming a path outside its folder (written by hand: MakeSourceRecord refuses it).
   std::vector<uint8_t> escape;
@@ -150,6 +150,48 @@ TEST(SourceRecord, DataUrisAreStoredDecoded) {
   ASSERT_TRUE(ReadSourceRecord(decoded, {}, &back).ok());
   ASSERT_EQ(back.size(), 1u);
   EXPECT_EQ(back[0].bytes, JsonWithDataUris({uri}));
+}
+
+// A file and its buffers as the baker records them, with the clips they import to.
+struct Imported {
+  std::vector<SourceFile> files;
+  std::vector<runtime::Clip> clips;
+  std::vector<const runtime::Clip*> motion;
+};
+Imported Import(const std::string& path) {
+  Imported out;
+  importers::GltfSourceFiles source;
+  EXPECT_TRUE(importers::ReadGltfFile(path, {}, &out.clips, &source).ok()) << path;
+  out.files.push_back({std::filesystem::path(path).filename().string(), source.file});
+  for (const importers::GltfBufferFile& b : source.buffers) out.files.push_back({b.uri, b.bytes});
+  for (const runtime::Clip& c : out.clips) out.motion.push_back(&c);
+  return out;
+}
+
+// gltfpack's quantized keys (16-bit normalized rotations in a .bin) are found in the motion as
+// those integers: the record is version 3 and a tenth of what it is against the floats alone.
+// Motion of floats keeps version 2 records, byte for byte what they were.
+TEST(SourceRecord, QuantizedKeysAreFoundInTheMotion) {
+  const Imported q = Import(testing::TestData("gltfpack/walk_004_q.gltf"));
+  ASSERT_EQ(q.files.size(), 2u);  // the .gltf and its .bin
+  std::vector<uint8_t> record, alone;
+  ASSERT_TRUE(MakeSourceRecord(q.files, q.motion, &record).ok());
+  ASSERT_TRUE(MakeSourceRecord(q.files, {}, &alone).ok());
+  EXPECT_EQ(record[4], 3);
+  EXPECT_EQ(alone[4], 2);
+  EXPECT_LT(record.size() * 5, alone.size()) << record.size() << " " << alone.size();
+  std::vector<SourceFile> back;
+  ASSERT_TRUE(ReadSourceRecord(record, q.motion, &back).ok());
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[0].bytes, q.files[0].bytes);
+  EXPECT_EQ(back[1].bytes, q.files[1].bytes);
+  // Against other motion (the walk's floats, which have no integer groups): damaged, not wrong.
+  const Imported floats = Import(testing::Assets("gltf/walk_004.gltf"));
+  const runtime::Status s = ReadSourceRecord(record, floats.motion, &back);
+  EXPECT_NE(s.message().find("compressed against no motion"), std::string::npos) << s.message();
+  std::vector<uint8_t> float_record;
+  ASSERT_TRUE(MakeSourceRecord(floats.files, floats.motion, &float_record).ok());
+  EXPECT_EQ(float_record[4], 2);
 }
 
 // Base64 of a data: URI (the bundled glTF files embed their buffer so).

@@ -206,7 +206,7 @@ TEST(GltfMeshoptErrors, DamagedOrInconsistentViewsAreReported) {
 // Real files: gltfpack 0.18 (Debian's) run on the bundled walk_004.gltf, with and without
 // compression, and with its filters (tests/data/gltfpack/README.md).
 std::vector<Clip> ReadFile(const std::string& name) {
-  const std::string path = std::string(MOCAPDB_TEST_DATA) + "/gltfpack/" + name;
+  const std::string path = testing::TestData("gltfpack/" + name);
   std::vector<Clip> clips;
   const Status s = ReadGltfFile(path, {}, &clips);
   EXPECT_TRUE(s.ok()) << s.message();

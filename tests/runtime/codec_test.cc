@@ -172,7 +172,8 @@ TEST(Codec, RefusesOtherFormatVersions) {
   CodecInfo info;
   const Status s = ReadCodecInfo(blob, &info);
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("format version 5, this build reads version 6"), std::string::npos)
+  EXPECT_NE(s.message().find("format version 5, this build reads versions 6 to 7"),
+            std::string::npos)
       << s.message();
 }
 
@@ -212,6 +213,57 @@ TEST(Codec, DecimalValuesCompressBetterThanFloatBits) {
   ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), no_decimal, &floats).ok());
   EXPECT_LT(decimal.size() * 10, floats.size() * 9) << decimal.size() << " vs " << floats.size();
   ExpectBitExact(values, frames, channels);
+}
+
+// glTF's normalized integers (gltfpack writes rotations as 16-bit ones): float(k) / N coded in
+// steps of 1/N, bitstream version 7; a clip without them stays version 6.
+TEST(Codec, NormalizedIntegersCodeInTheirSteps) {
+  const uint32_t frames = 300;
+  const int channels = 6;
+  const float divisors[channels] = {32767, 32767, 32767, 65535, 127, 255};
+  std::vector<float> values(frames * channels);
+  for (uint32_t f = 0; f < frames; ++f) {
+    for (int c = 0; c < channels; ++c) {
+      const double x = c == 5 ? 0.5 + 0.5 * std::sin(0.05 * f) : std::sin(0.02 * f + c);
+      // As the importer converts an integer (never -0, which nearbyint would give).
+      values[f * channels + c] = float(std::lround(x * divisors[c])) / divisors[c];
+    }
+  }
+  values[17 * channels + 0] = -1.0f;  // the ends of the range
+  values[18 * channels + 1] = 1.0f;
+  std::vector<uint8_t> blob;
+  CodecStats stats;
+  ASSERT_TRUE(EncodeClipValues(values, frames, ChainLinks(channels), {}, &blob, &stats).ok());
+  EXPECT_EQ(stats.normalized_channels, uint32_t(channels));
+  EXPECT_EQ(blob[4] | blob[5] << 8, 7);
+  ExpectBitExact(values, frames, channels);
+  // One value a float ulp off its step in every channel: float bits, at twice the size.
+  std::vector<float> off = values;
+  for (int c = 0; c < channels; ++c)
+    off[100 * channels + c] = std::nextafter(off[100 * channels + c], 2.0f);
+  std::vector<uint8_t> float_blob;
+  CodecStats float_stats;
+  ASSERT_TRUE(
+      EncodeClipValues(off, frames, ChainLinks(channels), {}, &float_blob, &float_stats).ok());
+  EXPECT_EQ(float_stats.normalized_channels, 0u);
+  EXPECT_EQ(float_blob[4] | float_blob[5] << 8, 6);
+  EXPECT_LT(blob.size() * 2, float_blob.size()) << blob.size() << " vs " << float_blob.size();
+  ExpectBitExact(off, frames, channels);
+  // -0 is no integer's quotient: that channel is not normalized, and still exact.
+  std::vector<float> negative_zero = values;
+  negative_zero[50 * channels + 2] = -0.0f;
+  ASSERT_TRUE(
+      EncodeClipValues(negative_zero, frames, ChainLinks(channels), {}, &float_blob, &stats).ok());
+  EXPECT_EQ(stats.normalized_channels, uint32_t(channels - 1));
+  ExpectBitExact(negative_zero, frames, channels);
+  // A version 6 blob cannot hold the normalized system: refused, not misread.
+  blob[4] = 6;
+  const uint64_t h = dbformat::Hash64(std::span(blob).first(blob.size() - 8));
+  std::memcpy(blob.data() + blob.size() - 8, &h, 8);
+  std::vector<float> back;
+  CodecInfo info;
+  const Status s = DecodeClipValues(blob, &back, &info);
+  EXPECT_NE(s.message().find("channel table entry 0"), std::string::npos) << s.message();
 }
 
 TEST(Codec, ConstantChannelsCostNextToNothing) {

@@ -174,7 +174,9 @@ void WriteChannelHeader(const ChannelHeader& h, bool uses_shared, int channel, T
   const uint64_t parent = h.parent < 0 ? 0 : static_cast<uint64_t>(channel - h.parent);
   const uint64_t sibling = h.sibling < 0 ? 0 : static_cast<uint64_t>(channel - h.sibling);
   const bool same = parent == cursor->parent_delta && sibling == cursor->sibling_delta;
-  out->push_back(static_cast<uint8_t>(static_cast<uint8_t>(h.ns.system) | (h.ns.digits << 2) |
+  // A normalized system is a float-bits tag with its divisor's code in the digits.
+  const System tag_system = h.ns.system == System::kNormalized ? System::kFloatBits : h.ns.system;
+  out->push_back(static_cast<uint8_t>(static_cast<uint8_t>(tag_system) | (h.ns.digits << 2) |
                                       (same ? kSameLinks : 0) |
                                       (h.default_choice == kPredLinear ? kDefaultLinear : 0)));
   if (!same) {
@@ -193,7 +195,7 @@ void WriteChannelHeader(const ChannelHeader& h, bool uses_shared, int channel, T
 }
 
 bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const ClipModels& clip,
-                       TableCursor* cursor, ChannelHeader* h) {
+                       uint16_t version, TableCursor* cursor, ChannelHeader* h) {
   if (*p >= end) return false;
   const uint8_t tag = *(*p)++;
   h->ns.system = static_cast<System>(tag & 3);
@@ -210,7 +212,13 @@ bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const
       if (h->ns.digits > kMaxFixedDecimals) return false;
       break;
     case System::kFloatBits:
+      if (h->ns.digits != 0) {
+        if (version < 7 || h->ns.digits > kNormalizedCodes) return false;
+        h->ns.system = System::kNormalized;
+      }
       break;
+    case System::kNormalized:  // not a tag (2 bits)
+      return false;
   }
   uint64_t parent = cursor->parent_delta, sibling = cursor->sibling_delta, ref = 0;
   if (!(tag & kSameLinks)) {
@@ -283,10 +291,12 @@ Status ParseLayout(std::span<const uint8_t> blob, BlobLayout* layout) {
   const uint8_t* b = blob.data();
   if (GetLE<uint32_t>(b) != kTag) return Status::Error("compressed clip: wrong tag");
   const uint16_t version = GetLE<uint16_t>(b + 4);
-  if (version != kVersion) {
+  if (version < kOldestVersion || version > kVersion) {
     return Status::Error("compressed clip: format version " + std::to_string(version) +
-                         ", this build reads version " + std::to_string(kVersion));
+                         ", this build reads versions " + std::to_string(kOldestVersion) + " to " +
+                         std::to_string(kVersion));
   }
+  layout->version = version;
   CodecInfo& info = layout->info;
   if (b[6] > 1) return Status::Error("compressed clip: unknown mode");
   if (b[7] != 2 && b[7] != 4) return Status::Error("compressed clip: bad block index width");

@@ -15,8 +15,10 @@ namespace mocapdb::runtime::codec {
 
 constexpr uint32_t kTag = 0x4344434Du;  // "MCDC"
 // 3: static rANS for lengths and flags; 4: two rANS states; 5: clip-wide models, coded restarts;
-// 6: lead channels coded first in each block
-constexpr uint16_t kVersion = 6;
+// 6: lead channels coded first in each block; 7: the normalized number system (6 is still
+// written where no channel uses it)
+constexpr uint16_t kVersion = 7;
+constexpr uint16_t kOldestVersion = 6;
 constexpr size_t kFixedHeaderBytes = 28;  // then channel table, block index, data, hash
 constexpr size_t kHashBytes = 8;
 constexpr uint32_t kMaxChannels = CodecLimits::kMaxChannels;
@@ -234,7 +236,7 @@ struct TableCursor {
 void WriteChannelHeader(const ChannelHeader& h, bool uses_shared, int channel, TableCursor* cursor,
                         std::vector<uint8_t>* out);
 bool ReadChannelHeader(const uint8_t** p, const uint8_t* end, int channel, const ClipModels& clip,
-                       TableCursor* cursor, ChannelHeader* h);
+                       uint16_t version, TableCursor* cursor, ChannelHeader* h);
 
 // The lead channels, after the channel entries: a varint R, then R varint lengths of runs of
 // channels that alternate lead and not lead, starting with lead (a run may be 0); channels past
@@ -248,6 +250,7 @@ bool ReadLeadRuns(const uint8_t** p, const uint8_t* end, uint32_t channels, Chan
 // The parsed fixed part of a blob.
 struct BlobLayout {
   CodecInfo info;
+  uint16_t version = kVersion;
   uint16_t cluster_frames = 0;
   const uint8_t* channel_table = nullptr;
   uint32_t table_bytes = 0;
@@ -265,17 +268,18 @@ struct BlobLayout {
 // The scratch remembers the channel table it last parsed (its bytes), so that the windows of one
 // clip, decoded one after another through the same scratch (playback, streaming), parse it once.
 struct ParsedTable {
-  uint64_t magic;  // kParsedMagic once the headers after it are complete
+  uint64_t magic;  // Magic(version) once the headers after it are complete
   uint32_t channel_count, table_bytes, varying_count;
   uint32_t lead_count;  // the first lead_count varying channels of the order are the lead ones
   StaticModel restart;  // the clip's restart-length model
   bool Holds(const BlobLayout& L) const {
-    return magic == kParsedMagic && channel_count == L.info.channel_count &&
+    return magic == Magic(L.version) && channel_count == L.info.channel_count &&
            table_bytes == L.table_bytes &&
            std::memcmp(reinterpret_cast<const uint8_t*>(this) + sizeof(ParsedTable),
                        L.channel_table, L.table_bytes) == 0;
   }
-  static constexpr uint64_t kParsedMagic = 0x4C4241545344434Dull;  // "MCDCSTBL"
+  // "MCDCSTBL", with the blob's version: a table's bytes mean more in a later version.
+  static constexpr uint64_t Magic(uint16_t version) { return 0x4C4241545344434Dull ^ version; }
 };
 static_assert(sizeof(ParsedTable) % 8 == 0, "the table copy and headers after it stay aligned");
 

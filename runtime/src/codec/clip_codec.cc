@@ -41,6 +41,7 @@ void CodecStats::Add(const CodecStats& o) {
   float_channels += o.float_channels;
   general_channels += o.general_channels;
   fixed_channels += o.fixed_channels;
+  normalized_channels += o.normalized_channels;
   shared_length_channels += o.shared_length_channels;
 }
 

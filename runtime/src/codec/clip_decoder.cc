@@ -162,7 +162,8 @@ Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* tabl
   BuildModelFromNibbles(clip.restart, kRestartSymbols, &parsed->restart);
   TableCursor cursor;
   for (uint32_t c = 0; c < C; ++c) {
-    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), clip, &cursor, &headers[c])) {
+    if (!ReadChannelHeader(&p, table_end, static_cast<int>(c), clip, L.version, &cursor,
+                           &headers[c])) {
       return Status::Error("compressed clip is damaged: channel table entry " + std::to_string(c));
     }
   }
@@ -198,7 +199,7 @@ Status ParseChannelTable(const BlobLayout& L, ParsedTable* parsed, uint8_t* tabl
   parsed->table_bytes = L.table_bytes;
   parsed->varying_count = varying_count;
   parsed->lead_count = lead_count;
-  parsed->magic = ParsedTable::kParsedMagic;
+  parsed->magic = ParsedTable::Magic(L.version);
   return Status::Ok();
 }
 

@@ -128,7 +128,7 @@ struct Encoder {
       inv_step[size_t{f} * channels + c] = static_cast<float>(1.0 / StepNear(h.ns, v(f, c)));
     }
     h.ref = ix[0];
-    return h.ns.system != System::kFloatBits;
+    return h.ns.system == System::kGeneral || h.ns.system == System::kFixed;
   }
 
   std::vector<int> Candidates(uint32_t c) const {
@@ -559,7 +559,11 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
 
   blob->clear();
   PutLE<uint32_t>(blob, kTag);
-  PutLE<uint16_t>(blob, kVersion);
+  // Version 6 unless a channel needs 7's normalized system: such blobs stay byte for byte what
+  // they were, and readable by version 6 decoders.
+  bool normalized = false;
+  for (const ChannelHeader& h : e.headers) normalized |= h.ns.system == System::kNormalized;
+  PutLE<uint16_t>(blob, normalized ? kVersion : kOldestVersion);
   // Block index entries in 2 bytes where every offset fits (most clips), else 4.
   const uint8_t index_width = data.size() <= 0xFFFF ? 2 : 4;
   blob->push_back(static_cast<uint8_t>(options.mode));
@@ -589,6 +593,7 @@ Status EncodeClipValues(std::span<const float> values, uint32_t frame_count,
       e.stats.float_channels += h.ns.system == System::kFloatBits;
       e.stats.general_channels += h.ns.system == System::kGeneral;
       e.stats.fixed_channels += h.ns.system == System::kFixed;
+      e.stats.normalized_channels += h.ns.system == System::kNormalized;
     }
     for (bool shared : e.uses_shared) e.stats.shared_length_channels += shared;
     *stats = e.stats;

@@ -68,6 +68,13 @@ bool ExactIndex(NumberSystem ns, float value, const Decimal& decimal, int64_t* i
     *index = FloatBitsIndex(value);
     return true;
   }
+  if (ns.system == System::kNormalized) {
+    if (!(std::fabs(value) <= 1.0f)) return false;  // and NaN: outside every normalized range
+    const int64_t n = kNormalizedDivisors[ns.digits];
+    *index = static_cast<int64_t>(std::floor(double(value) * double(n) + 0.5));
+    float back = 0;
+    return IndexToFloat(ns, *index, &back) && std::memcmp(&back, &value, 4) == 0;
+  }
   if (!decimal.finite) return false;
   const bool negative = decimal.negative;
   const int64_t digits = decimal.digits;
@@ -117,7 +124,12 @@ bool ChooseNumberSystem(std::span<const float> values, size_t stride, uint32_t f
     max_decimals = std::max<int>(max_decimals, -decimals[f].exp);
   }
   std::vector<NumberSystem> candidates;
-  if (!decimal_only) candidates.push_back({System::kFloatBits, 0});
+  if (!decimal_only) {
+    candidates.push_back({System::kFloatBits, 0});
+    for (int code = 1; code <= kNormalizedCodes; ++code) {
+      candidates.push_back({System::kNormalized, static_cast<uint8_t>(code)});
+    }
+  }
   if (use_decimals) {
     if (max_count <= kMaxGeneralDigits) {
       candidates.push_back({System::kGeneral, static_cast<uint8_t>(std::max(max_count, 1))});
@@ -144,6 +156,7 @@ bool ChooseNumberSystem(std::span<const float> values, size_t stride, uint32_t f
 
 double StepNear(NumberSystem ns, float value) {
   if (ns.system == System::kFixed) return 1.0 / kPow10[ns.digits];
+  if (ns.system == System::kNormalized) return 1.0 / double(kNormalizedDivisors[ns.digits]);
   const double a = std::fabs(static_cast<double>(value));
   if (ns.system == System::kGeneral) {
     if (a == 0) return Pow10(kMinExp10);

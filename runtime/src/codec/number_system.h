@@ -1,11 +1,13 @@
 // How a channel's values map to integers. Residuals are differences of these indices, so they
 // count steps of the channel's own precision: decimal steps for values that came from decimal
-// text (a "%g"-style value with P significant digits, or a fixed value with D decimals), or float32
-// ulps for anything else. Every mapping is monotone in value (with -0 just below +0) and uses
+// text (a "%g"-style value with P significant digits, or a fixed value with D decimals), steps of
+// 1/N for glTF's normalized integers (gltfpack stores rotations as 16-bit ones), or float32 ulps
+// for anything else. Every mapping is monotone in value (with -0 just below +0) and uses
 // only IEEE arithmetic and fixed tables, never libm, so encoder and decoder agree on every
 // platform.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -19,12 +21,20 @@ enum class System : uint8_t {
   kFloatBits = 1,
   kGeneral = 2,  // m * 10^q, m < 10^P
   kFixed = 3,    // m * 10^-D
+  // float(m) / N, |m| <= N, with N the normalized integer's largest value, a code in `digits`:
+  // 1 byte (127), 2 unsigned byte (255), 3 short (32767), 4 unsigned short (65535). The quotient
+  // is the glTF importer's (and the spec's) conversion, one IEEE division. Stored as a float-bits
+  // tag with the code in its digits (bitstream version 7).
+  kNormalized = 4,
 };
 
 struct NumberSystem {
   System system = System::kFloatBits;
-  uint8_t digits = 0;  // P for kGeneral, D for kFixed
+  uint8_t digits = 0;  // P for kGeneral, D for kFixed, the divisor's code for kNormalized
 };
+
+constexpr int kNormalizedCodes = 4;
+inline constexpr int64_t kNormalizedDivisors[kNormalizedCodes + 1] = {1, 127, 255, 32767, 65535};
 
 constexpr int kMaxGeneralDigits = 8;
 constexpr int kMaxFixedDecimals = 12;
@@ -56,8 +66,9 @@ bool ExactIndex(NumberSystem ns, float value, const Decimal& decimal, int64_t* i
 // NormalDecimal refuses.
 bool DecimalReadsAs(int64_t digits, int exp, bool negative, float* value);
 
-// The encoder's choice for one channel: float bits (unless decimal_only) or a decimal system
-// that its values' decimals (`decimals`, one per frame; with use_decimals) fit exactly, the one
+// The encoder's choice for one channel: float bits or a normalized system (unless decimal_only),
+// or a decimal system that its values' decimals (`decimals`, one per frame; with use_decimals)
+// fit exactly: of the systems that code every value exactly, the one
 // whose indices extrapolate best in time (a proxy for the coded size). The values are
 // values[f * stride]; `index` receives each one's index. False if no candidate fits (only
 // possible with decimal_only).
@@ -180,7 +191,7 @@ inline int64_t FloatBitsIndex(float value) {
 // The float an index stands for (false for an index outside the system's range), and the
 // index's class: the values of one class are evenly spaced (a decimal exponent and sign of a
 // general system, a sign of a fixed one, a binade of float bits), so that in one class a time
-// prediction is exact integer arithmetic on indices.
+// prediction is exact integer arithmetic on indices (a normalized system is one class).
 inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value, int64_t* cls) {
   using namespace detail;  // NOLINT
   if (ns.system == System::kFloatBits) {
@@ -207,6 +218,12 @@ inline bool IndexToFloat(NumberSystem ns, int64_t index, float* value, int64_t* 
   } else if (ns.system == System::kFixed) {
     if (magnitude >= (int64_t{1} << 52)) return false;
     v = DecimalToFloat(magnitude, -ns.digits);
+  } else if (ns.system == System::kNormalized) {  // last: the decimal systems' path is hotter
+    const int64_t n = kNormalizedDivisors[ns.digits];
+    if (index < -n || index > n) return false;
+    *value = static_cast<float>(index) / static_cast<float>(n);
+    *cls = 0;
+    return true;
   } else {
     return false;
   }
@@ -270,6 +287,10 @@ inline void ClassBounds(NumberSystem ns, int64_t cls, int64_t* lo, int64_t* hi) 
     *lo = cls * (int64_t{1} << 23), *hi = *lo + (int64_t{1} << 23) - 1;
     return;
   }
+  if (ns.system == System::kNormalized) {
+    *lo = -kNormalizedDivisors[ns.digits], *hi = kNormalizedDivisors[ns.digits];
+    return;
+  }
   const int64_t sign = cls >> 63;  // masks, not branches: see IndexToFloat
   const int64_t k = cls ^ sign;    // class of the magnitude
   int64_t m_lo = 0, m_hi = 0;      // its magnitudes
@@ -290,6 +311,11 @@ inline int64_t PredictionIndex(NumberSystem ns, double prediction, int64_t fallb
     const float f = static_cast<float>(prediction);
     if (!std::isfinite(prediction) || !std::isfinite(f)) return fallback;
     return FloatBitsIndex(f);
+  }
+  if (ns.system == System::kNormalized) {  // the nearest of the range's values
+    if (!(std::fabs(prediction) < 1e6)) return fallback;
+    const int64_t n = kNormalizedDivisors[ns.digits];
+    return std::clamp(static_cast<int64_t>(std::floor(prediction * double(n) + 0.5)), -n, n);
   }
   if (!(std::fabs(prediction) < 1e30)) return fallback;
   const bool negative = prediction < 0;

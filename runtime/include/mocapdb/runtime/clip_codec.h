@@ -74,7 +74,8 @@ struct CodecStats {
   uint64_t mantissa_bits = 0;      // raw residual bits below the leading one
   uint64_t restart_bits = 0;       // raw bits of the first frame of each block
   uint64_t choice_bits = 0;        // raw predictor ids (and the paper's alpha indices)
-  uint32_t constant_channels = 0, float_channels = 0, general_channels = 0, fixed_channels = 0;
+  uint32_t constant_channels = 0, float_channels = 0, general_channels = 0, fixed_channels = 0,
+           normalized_channels = 0;
   uint32_t shared_length_channels = 0;  // varying channels coding lengths with the clip's model
   void Add(const CodecStats& o);
 };
