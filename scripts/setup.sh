@@ -8,6 +8,7 @@ PACKAGES=(
   libeigen3-dev          # runtime: linear algebra
   libtinygltf-dev        # importers: glTF
   libmeshoptimizer-dev   # importers: glTF buffer views compressed by gltfpack (EXT_meshopt_compression)
+  gltfpack               # tests: glTF files as gltfpack writes them, from the shared data
   nlohmann-json3-dev     # JSON (tinygltf, CLI output)
   libstb-dev             # tinygltf's image headers
   libcli11-dev           # command-line options

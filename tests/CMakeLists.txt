@@ -166,6 +166,17 @@ add_test(NAME cli.extract_gltfpack_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB
   "-DORIGINALS=${GLTFPACK}/*.gltf|${GLTFPACK}/*.bin|${GLTFPACK}/*.glb"
   -DMIN_COUNT=5 -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
 set_tests_properties(cli.extract_gltfpack_byte_exact PROPERTIES FIXTURES_REQUIRED gltfpack_db)
+# The same for the shared Fox, written by gltfpack when the test runs (scripts/setup.sh installs
+# it; without it the test is left out, except in CI).
+find_program(GLTFPACK_EXECUTABLE gltfpack)
+if(GLTFPACK_EXECUTABLE)
+  add_test(NAME cli.gltfpack_shared_fox COMMAND ${CMAKE_COMMAND} -DMOCAPDB=$<TARGET_FILE:mocapdb>
+    -DGLTFPACK=${GLTFPACK_EXECUTABLE} -DSHARED=${MOCAPDB_SHARED_DATA}
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/gltfpack_fox -P ${CMAKE_CURRENT_SOURCE_DIR}/importers/gltfpack_shared.cmake)
+  set_tests_properties(cli.gltfpack_shared_fox PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED")
+elseif("$ENV{CI}" STREQUAL "true")
+  message(FATAL_ERROR "gltfpack not found (scripts/setup.sh installs it)")
+endif()
 # A glTF file given to the bake twice is two files in the database, each with its own record.
 add_test(NAME cli.bake_gltf_twice COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/gltf_twice.mocapdb
   ${PROJECT_SOURCE_DIR}/assets/gltf/walk_004.gltf ${PROJECT_SOURCE_DIR}/assets/gltf/walk_004.gltf)

@@ -99,7 +99,8 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
   }
   const std::string stem = std::filesystem::path(path).stem().string();
   std::error_code ec;
-  const uint64_t file_bytes = std::filesystem::file_size(path, ec);
+  uint64_t file_bytes = std::filesystem::file_size(path, ec);
+  for (const importers::GltfBufferFile& b : source.buffers) file_bytes += b.bytes.size();  // .bin
   for (size_t k = 0; k < imported.size(); ++k) {
     importers::ImportedClip& ic = imported[k];
     runtime::Clip& clip = ic.clip;
