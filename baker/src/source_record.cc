@@ -117,10 +117,13 @@ std::string MotionIntegers(std::span<const runtime::Clip* const> motion) {
       for (int32_t f = 0; f < clip.frame_count && fits; ++f) {
         for (uint32_t k = c; k < end && fits; ++k) {
           const float v = clip.values[size_t(f) * channels + k];
+          if (!(std::fabs(v) <= 1.0f)) {  // NaN too; and no conversion of a huge value
+            fits = false;
+            break;
+          }
           const double scaled = std::floor(double(v) * double(type.n) + 0.5);
           const float back = static_cast<float>(scaled) / static_cast<float>(type.n);
-          fits = scaled >= double(type.lo) && scaled <= double(type.n) &&
-                 std::memcmp(&back, &v, 4) == 0;  // bits: -0 is no integer's
+          fits = scaled >= double(type.lo) && std::memcmp(&back, &v, 4) == 0;  // -0: no integer's
           const int64_t i = static_cast<int64_t>(scaled);
           ints.append(reinterpret_cast<const char*>(&i), type.bytes);
         }

@@ -167,6 +167,12 @@ class Importer {
       if (Status s = DecodeMeshoptView(m_, index, ext, &bytes); !s.ok()) {
         return Error(s.message());
       }
+      // Views may share their compressed bytes: the file's size bounds each, not their sum.
+      decoded_bytes_ += bytes.size();
+      if (decoded_bytes_ > GltfLimits::kMaxFileBytes) {
+        return Error("meshopt compressed views decode to more than " +
+                     std::to_string(GltfLimits::kMaxFileBytes) + " bytes in all");
+      }
       it = decoded_views_.emplace(index, std::move(bytes)).first;
     }
     *data = it->second.data();
@@ -260,6 +266,7 @@ class Importer {
   const tinygltf::Model& m_;
   std::string file_;
   mutable std::map<int, std::vector<unsigned char>> decoded_views_;
+  mutable uint64_t decoded_bytes_ = 0;
 };
 
 inline int PathIndex(const std::string& path) {
