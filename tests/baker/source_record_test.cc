@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -192,6 +193,16 @@ TEST(SourceRecord, QuantizedKeysAreFoundInTheMotion) {
   std::vector<uint8_t> float_record;
   ASSERT_TRUE(MakeSourceRecord(floats.files, floats.motion, &float_record).ok());
   EXPECT_EQ(float_record[4], 2);
+  // Motion far outside any normalized range (and NaN) is simply not an integer group.
+  runtime::Clip odd = q.clips[0];
+  const size_t channels = odd.skeleton.channel_count();
+  for (size_t c = 0; c < channels; ++c) {
+    odd.values[c] = c % 2 ? 1e30f : std::numeric_limits<float>::quiet_NaN();
+  }
+  const runtime::Clip* odd_motion[] = {&odd};
+  ASSERT_TRUE(MakeSourceRecord(q.files, odd_motion, &record).ok());
+  ASSERT_TRUE(ReadSourceRecord(record, odd_motion, &back).ok());
+  EXPECT_EQ(back[1].bytes, q.files[1].bytes);
 }
 
 // Base64 of a data: URI (the bundled glTF files embed their buffer so).
