@@ -162,11 +162,7 @@ std::string Edited(const GltfBuilder& packed, int view,
 }
 
 void ExpectError(const std::string& bytes, const std::string& needle) {
-  std::vector<Clip> clips;
-  const Status s = ReadGltf(bytes, "x.glb", {}, &clips);
-  ASSERT_FALSE(s.ok()) << needle;
-  EXPECT_EQ(s.message().rfind("x.glb: ", 0), 0u) << s.message();
-  EXPECT_NE(s.message().find(needle), std::string::npos) << s.message();
+  testing::ExpectGltfError(bytes, "x.glb", needle);
 }
 
 TEST(GltfMeshoptErrors, DamagedOrInconsistentViewsAreReported) {

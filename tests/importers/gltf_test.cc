@@ -278,20 +278,14 @@ TEST(Gltf, GlbFromMemory) {
   EXPECT_EQ(clips[0].name, "a");
 }
 
-void ExpectError(const std::string& text, const std::string& file, const std::string& needle) {
-  std::vector<Clip> clips;
-  const Status s = ReadGltf(text, file, {}, &clips);
-  ASSERT_FALSE(s.ok()) << needle;
-  EXPECT_EQ(s.message().rfind(file + ": ", 0), 0u) << s.message();
-  EXPECT_NE(s.message().find(needle), std::string::npos) << s.message();
-}
+using testing::ExpectGltfError;
 
 TEST(GltfErrors, MissingBuffer) {
   GltfBuilder b = OneNodeBuilder();
   b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
   nlohmann::json j = nlohmann::json::parse(b.Gltf());
   j["buffers"][0]["uri"] = "missing.bin";
-  ExpectError(j.dump(), "/tmp/mocapdb-no-such-dir/x.gltf", "missing.bin");
+  ExpectGltfError(j.dump(), "/tmp/mocapdb-no-such-dir/x.gltf", "missing.bin");
 }
 
 TEST(GltfErrors, AccessorOutOfRange) {
@@ -299,10 +293,10 @@ TEST(GltfErrors, AccessorOutOfRange) {
   b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
   nlohmann::json j = nlohmann::json::parse(b.Gltf());
   j["accessors"][1]["count"] = 1000;
-  ExpectError(j.dump(), "x.gltf", "reach past the end of buffer view");
+  ExpectGltfError(j.dump(), "x.gltf", "reach past the end of buffer view");
   j = nlohmann::json::parse(b.Gltf());
   j["animations"][0]["samplers"][0]["output"] = 99;
-  ExpectError(j.dump(), "x.gltf", "accessor 99 does not exist");
+  ExpectGltfError(j.dump(), "x.gltf", "accessor 99 does not exist");
 }
 
 TEST(GltfErrors, WrongComponentType) {
@@ -310,7 +304,7 @@ TEST(GltfErrors, WrongComponentType) {
   b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
   nlohmann::json j = nlohmann::json::parse(b.Gltf());
   j["accessors"][1]["componentType"] = 5123;  // UNSIGNED_SHORT translation
-  ExpectError(j.dump(), "x.gltf", "component type 5123 is not float");
+  ExpectGltfError(j.dump(), "x.gltf", "component type 5123 is not float");
 }
 
 TEST(GltfErrors, NodeCycleAndSharedChild) {
@@ -320,27 +314,27 @@ TEST(GltfErrors, NodeCycleAndSharedChild) {
   nlohmann::json j = nlohmann::json::parse(b.Gltf());
   j["nodes"][0]["children"] = {1};
   j["nodes"][1]["children"] = {0};
-  ExpectError(j.dump(), "x.gltf", "node cycle");
+  ExpectGltfError(j.dump(), "x.gltf", "node cycle");
   j["nodes"][1]["children"] = {1};
-  ExpectError(j.dump(), "x.gltf", "its own child");
+  ExpectGltfError(j.dump(), "x.gltf", "its own child");
   j = nlohmann::json::parse(b.Gltf());
   j["nodes"].push_back({{"name", "third"}, {"children", {1}}});
   j["nodes"][0]["children"] = {1};
-  ExpectError(j.dump(), "x.gltf", "two parents");
+  ExpectGltfError(j.dump(), "x.gltf", "two parents");
 }
 
 TEST(GltfErrors, DecreasingKeyTimesAndCountMismatch) {
   GltfBuilder b = OneNodeBuilder();
   b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f, 0.5f}, {1, 2, 3, 4, 5, 6, 7, 8, 9}}});
-  ExpectError(b.Gltf(), "x.gltf", "strictly increasing");
+  ExpectGltfError(b.Gltf(), "x.gltf", "strictly increasing");
   GltfBuilder c = OneNodeBuilder();
   c.AddAnimation("a", {{0, "translation", {0.0f, 1.0f, 2.0f}, {1, 2, 3, 4, 5, 6}}});
-  ExpectError(c.Gltf(), "x.gltf", "3 key times and 2 output elements");
+  ExpectGltfError(c.Gltf(), "x.gltf", "3 key times and 2 output elements");
 }
 
 TEST(GltfErrors, NotGltfAtAll) {
-  ExpectError("{ this is not json", "x.gltf", "x.gltf");
-  ExpectError(std::string("glTF\x02\0\0\0garbage", 15), "x.glb", "x.glb");
+  ExpectGltfError("{ this is not json", "x.gltf", "x.gltf");
+  ExpectGltfError(std::string("glTF\x02\0\0\0garbage", 15), "x.glb", "x.glb");
 }
 
 TEST(Gltf, WriterRoundTripsBitExact) {

@@ -1,5 +1,8 @@
-// Builds small glTF files in tests, and decodes accessors independently of tinygltf.
+// Builds small glTF files in tests, decodes accessors independently of tinygltf, and checks the
+// importer's errors.
 #pragma once
+
+#include <gtest/gtest.h>
 
 #include <cstdint>
 #include <cstring>
@@ -7,7 +10,19 @@
 #include <string>
 #include <vector>
 
+#include "mocapdb/importers/gltf.h"
+
 namespace mocapdb::testing {
+
+// Importing `text` as `file` fails with a message that starts with the file and holds `needle`.
+inline void ExpectGltfError(const std::string& text, const std::string& file,
+                            const std::string& needle) {
+  std::vector<runtime::Clip> clips;
+  const runtime::Status s = importers::ReadGltf(text, file, {}, &clips);
+  ASSERT_FALSE(s.ok()) << needle;
+  EXPECT_EQ(s.message().rfind(file + ": ", 0), 0u) << s.message();
+  EXPECT_NE(s.message().find(needle), std::string::npos) << s.message();
+}
 
 inline std::string Base64(const std::vector<uint8_t>& in) {
   static const char* kChars = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
