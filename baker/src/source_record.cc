@@ -251,17 +251,18 @@ bool UnpackDataUris(std::string_view packed, uint64_t size, std::string* file) {
   return true;
 }
 
-// The prefix of a kind: the motion's floats, or their base64 text after 0, 1 and 2 leading bytes
-// (a buffer's floats encode as one of the three, by their offset in it). Empty when too large.
+// The prefix of a kind: the motion's floats (kQuantized: then its integer groups, empty where it
+// has none), or their base64 text after 0, 1 and 2 leading bytes (a buffer's floats encode as one
+// of the three, by their offset in it). Empty when too large.
 std::string MakePrefix(Prefix kind, std::span<const runtime::Clip* const> motion) {
   if (kind == kNoPrefix) return {};
+  // The integer groups first: float motion has none, and then the floats are not copied for it.
+  const std::string ints = kind == kQuantized ? MotionIntegers(motion) : std::string();
+  if (kind == kQuantized && ints.empty()) return {};
   std::string floats = MotionFloats(motion);
   if (floats.size() > kMaxPrefixBytes / 4) return {};
   if (kind == kFloatPrefix) return floats;
-  if (kind == kQuantized) {
-    const std::string ints = MotionIntegers(motion);
-    return ints.empty() ? std::string() : floats + ints;
-  }
+  if (kind == kQuantized) return floats += ints;
   std::string text;
   for (int shift = 0; shift < 3; ++shift) text += Base64(std::string(size_t(shift), '\0') + floats);
   return text;
