@@ -1,6 +1,6 @@
 # The offline baker library (database construction) and the command-line tool.
 add_library(mocapdb_baker src/bake.cc src/bvh_record.cc src/clustering.cc src/source_record.cc
-            src/zstd_frame.cc)
+            src/takes.cc src/zstd_frame.cc)
 add_library(mocapdb::baker ALIAS mocapdb_baker)
 target_include_directories(mocapdb_baker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(Threads REQUIRED)

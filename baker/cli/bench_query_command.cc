@@ -20,6 +20,7 @@
 
 #include "commands.h"
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/takes.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/runtime/search.h"
 
@@ -42,8 +43,8 @@ struct ConfigResult {
   double map = 0;                         // mean AP@10
   double top5_overlap = 0;                // share of nofilter's top 5 found in this top 5
   std::vector<double> latency_ms;         // per query
-  double candidates = 0, matched = 0, bounded = 0, decode_ms = 0, features_ms = 0, dtw_ms = 0,
-         filter_ms = 0, bounds_ms = 0;
+  double candidates = 0, matched = 0, bounded = 0, partial = 0, decode_ms = 0, features_ms = 0,
+         dtw_ms = 0, filter_ms = 0, bounds_ms = 0;
   size_t queries = 0;
 };
 
@@ -63,19 +64,31 @@ struct SetResult {
   std::string name;
   size_t clips = 0, queries = 0;
   uint64_t original_bytes = 0, file_bytes = 0;
-  bool evaluated = true;  // false: latency only (synthetic set)
-  double prepare_ms = 0;  // mean query preparation (features and index of the query)
+  bool evaluated = true;     // false: latency only (synthetic set)
+  double prepare_ms = 0;     // mean query preparation (features and index of the query)
+  double query_seconds = 0;  // queries of this length from the middle of their clip (0: whole)
   std::vector<ConfigResult> configs;
 };
 
+// The frames a query takes of its clip: all of it, or `seconds` from the middle (a short query
+// against clips longer than it: subsequence matching).
+runtime::FrameRange QueryFrames(const runtime::DatabaseClip& clip, double seconds) {
+  if (!(seconds > 0) || !(clip.frame_time > 0)) return {};
+  const double wanted = std::max(2.0, std::round(seconds / clip.frame_time));
+  if (wanted >= double(clip.frame_count)) return {};
+  const uint32_t count = uint32_t(wanted), begin = (clip.frame_count - count) / 2;
+  return {begin, begin + count};
+}
+
 runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& configs,
-                       size_t max_queries, bool evaluate, SetResult* out) {
+                       size_t max_queries, double query_seconds, bool evaluate, SetResult* out) {
   std::unique_ptr<runtime::Database> db;
   if (runtime::Status s = runtime::Database::Open(db_path, {}, &db); !s.ok()) return s;
   out->clips = db->clips().size();
   out->file_bytes = db->file_size();
   for (const auto& c : db->clips()) out->original_bytes += c.original_bytes;
   out->evaluated = evaluate;
+  out->query_seconds = query_seconds;
   runtime::DecodedStore store;
   if (runtime::Status s = runtime::DecodedStore::Load(*db, &store); !s.ok()) return s;
   runtime::Searcher searcher(*db, &store);
@@ -86,7 +99,7 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
   std::vector<uint32_t> queries;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     const std::string content = Content(db->clips()[i]);
-    if (!content.empty() && per_content[content] > 1) queries.push_back(i);
+    if (!evaluate || (!content.empty() && per_content[content] > 1)) queries.push_back(i);
   }
   if (max_queries > 0 && queries.size() > max_queries) {
     std::vector<uint32_t> picked;
@@ -113,11 +126,12 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
   std::vector<std::vector<uint32_t>> top(configs.size());
   for (uint32_t q : queries) {
     const auto t0 = std::chrono::steady_clock::now();
-    if (runtime::Status s = runtime::PrepareQuery(*db, q, {}, &query); !s.ok()) return s;
+    const runtime::FrameRange range = QueryFrames(db->clips()[q], query_seconds);
+    if (runtime::Status s = runtime::PrepareQuery(*db, q, range, &query); !s.ok()) return s;
     out->prepare_ms +=
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const std::string content = Content(db->clips()[q]);
-    const double relevant = double(per_content[content] - 1);
+    const double relevant = std::max(1.0, double(per_content[content]) - 1);
     for (size_t c = 0; c < configs.size(); ++c) {
       runtime::SearchOptions options = configs[c].options;
       options.exclude_clip = int(q);
@@ -130,6 +144,7 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
       r.candidates += st.clips_passed;
       r.matched += st.clips_matched;
       r.bounded += st.clips_bounded;
+      r.partial += st.clips_partial;
       r.bounds_ms += st.bounds_ms;
       r.decode_ms += st.decode_ms;
       r.features_ms += st.features_ms;
@@ -169,7 +184,8 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
     r.map /= nq;
     r.top5_overlap /= nq;
     r.candidates /= nq, r.matched /= nq, r.decode_ms /= nq, r.features_ms /= nq;
-    r.dtw_ms /= nq, r.filter_ms /= nq, r.bounded /= nq, r.bounds_ms /= nq;
+    r.dtw_ms /= nq, r.filter_ms /= nq, r.bounded /= nq, r.partial /= nq;
+    r.bounds_ms /= nq;
   }
   return runtime::Status::Ok();
 }
@@ -276,25 +292,29 @@ std::string Svg(const std::vector<SetResult>& sets) {
 
 void PrintSet(const SetResult& s) {
   std::printf(
-      "\n%s: %zu clips, %.2f MB of BVH in a %.2f MB database, %zu queries%s; query "
+      "\n%s: %zu clips, %.2f MB of BVH in a %.2f MB database, %zu queries%s%s; query "
       "preparation %.3f ms mean\n",
       s.name.c_str(), s.clips, double(s.original_bytes) / 1e6, double(s.file_bytes) / 1e6,
-      s.queries, s.evaluated ? "" : " (latency only: repeated clips)", s.prepare_ms);
+      s.queries,
+      s.query_seconds > 0 ? (" of " + std::to_string(s.query_seconds).substr(0, 4) + " s").c_str()
+                          : "",
+      s.evaluated ? "" : " (latency only)", s.prepare_ms);
   std::printf("%-26s", "method");
   if (s.evaluated) {
     for (int k : kReportedK) std::printf("  P@%-2d  R@%-2d", k, k);
     std::printf("   MAP  top5/nf");
   }
-  std::printf("  p50 ms  p99 ms  cand  dtw'd  filt ms  bnd ms  dec ms  feat ms  dtw ms\n");
+  std::printf("  p50 ms  p99 ms  cand  dtw'd  part  filt ms  bnd ms  dec ms  feat ms  dtw ms\n");
   for (const ConfigResult& r : s.configs) {
     std::printf("%-26s", r.name.c_str());
     if (s.evaluated) {
       for (int k : kReportedK) std::printf(" %5.3f %5.3f", r.precision[k - 1], r.recall[k - 1]);
       std::printf(" %5.3f %7.3f", r.map, r.top5_overlap);
     }
-    std::printf(" %7.3f %7.3f %5.1f %6.1f %8.3f %7.3f %7.3f %8.3f %7.3f\n",
+    std::printf(" %7.3f %7.3f %5.1f %6.1f %5.1f %8.3f %7.3f %7.3f %8.3f %7.3f\n",
                 Percentile(r.latency_ms, 0.5), Percentile(r.latency_ms, 0.99), r.candidates,
-                r.matched, r.filter_ms, r.bounds_ms, r.decode_ms, r.features_ms, r.dtw_ms);
+                r.matched, r.partial, r.filter_ms, r.bounds_ms, r.decode_ms, r.features_ms,
+                r.dtw_ms);
   }
 }
 
@@ -312,7 +332,8 @@ nlohmann::json SetJson(const SetResult& s) {
                           {"mean_dtw", r.dtw_ms}}},
                         {"mean_candidates", r.candidates},
                         {"mean_matched", r.matched},
-                        {"mean_bounded", r.bounded}};
+                        {"mean_bounded", r.bounded},
+                        {"mean_partial", r.partial}};
     if (s.evaluated) {
       m["precision_at"] = r.precision;
       m["recall_at"] = r.recall;
@@ -324,6 +345,7 @@ nlohmann::json SetJson(const SetResult& s) {
   return {{"set", s.name},
           {"clips", s.clips},
           {"queries", s.queries},
+          {"query_seconds", s.query_seconds},
           {"original_bytes", s.original_bytes},
           {"file_bytes", s.file_bytes},
           {"evaluated", s.evaluated},
@@ -360,6 +382,8 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     std::vector<std::string> inputs;
     std::string labels, out_dir = "bench";
     size_t max_queries = 0, repeat_queries = 40;
+    double query_seconds = 0;
+    int takes = 20;
     int repeat = 4, threads = 0;
     runtime::SearchOptions options;
   };
@@ -379,6 +403,13 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
   q->add_option("--repeat-queries", a->repeat_queries, "Queries on the synthetic set");
   q->add_option("--threads", a->threads, "Baking threads (queries run on one)");
   q->add_option("--top", a->options.top_k, "Results per query")->check(CLI::Range(1, 1000));
+  q->add_option("--query-seconds", a->query_seconds,
+                "Each query is this many seconds from the middle of its clip (0: the whole clip)")
+      ->check(CLI::Range(0.0, 3600.0));
+  q->add_option("--takes", a->takes,
+                "Clips per take in a synthetic set of long takes, queried by 1-second excerpts "
+                "(0: no such set)")
+      ->check(CLI::Range(0, 100000));
   AddSearchOptions(q, &a->options, nullptr);
   q->callback([a, exit_code] {
     // glibc moves its mmap and trim thresholds as large blocks come and go, so whether a decoded
@@ -404,6 +435,12 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     runtime::SearchOptions ours = a->options;
     ours.top_k = std::max(ours.top_k, kRankDepth);
     configs.push_back({"proposed", ours});
+    // Candidates decoded whole: what matching long clips in parts buys (short queries).
+    if (ours.decode_parts) {
+      runtime::SearchOptions whole = ours;
+      whole.decode_parts = false;
+      configs.push_back({"proposed, whole candidates", whole});
+    }
     runtime::SearchOptions paper = ours;
     paper.group_threshold = 0.2, paper.clip_threshold = 0.45, paper.max_candidates = 0;
     if (paper.group_threshold != ours.group_threshold ||
@@ -437,21 +474,38 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       std::string name;
       std::vector<std::string> inputs;
       bool evaluate;
+      double query_seconds;
     };
     std::vector<Set> sets;
     for (const std::string& in : a->inputs) {
-      sets.push_back({std::filesystem::path(in).filename().string(), {in}, true});
+      sets.push_back({std::filesystem::path(in).filename().string(), {in}, true, a->query_seconds});
     }
     if (a->inputs.size() > 1) {
       std::string name;
       for (const Set& s : sets) name += (name.empty() ? "" : " + ") + s.name;
-      sets.push_back({name, a->inputs, true});
+      sets.push_back({name, a->inputs, true, a->query_seconds});
     }
     if (a->repeat > 1) {
-      Set synthetic{sets.back().name + " x" + std::to_string(a->repeat), {}, false};
+      Set synthetic{
+          sets.back().name + " x" + std::to_string(a->repeat), {}, false, a->query_seconds};
       for (int r = 0; r < a->repeat; ++r)
         synthetic.inputs.insert(synthetic.inputs.end(), a->inputs.begin(), a->inputs.end());
       sets.push_back(synthetic);
+    }
+    if (a->takes > 0) {
+      const std::filesystem::path dir = tmp / "takes";
+      size_t written = 0;
+      if (runtime::Status s = WriteJoinedTakes(a->inputs, a->takes, dir.string(), &written);
+          !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+      if (written > 1) {
+        sets.push_back({"long takes (" + std::to_string(a->takes) + " clips each)",
+                        {dir.string()},
+                        false,
+                        a->query_seconds > 0 ? a->query_seconds : 1.0});
+      }
     }
     std::vector<SetResult> results;
     for (size_t i = 0; i < sets.size(); ++i) {
@@ -467,7 +521,9 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       SetResult r;
       r.name = sets[i].name;
       const size_t max_queries = sets[i].evaluate ? a->max_queries : a->repeat_queries;
-      if (runtime::Status s = RunSet(path, configs, max_queries, sets[i].evaluate, &r); !s.ok()) {
+      if (runtime::Status s =
+              RunSet(path, configs, max_queries, sets[i].query_seconds, sets[i].evaluate, &r);
+          !s.ok()) {
         *exit_code = Fail(s);
         return;
       }
@@ -486,7 +542,8 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
                             {"band", ours.band},
                             {"dtw_step", ours.dtw_step},
                             {"lb_keogh", ours.lb_keogh},
-                            {"top_k", ours.top_k}}}};
+                            {"top_k", ours.top_k},
+                            {"query_seconds", a->query_seconds}}}};
     const std::filesystem::path dir(a->out_dir);
     for (const auto& [file, text] : {std::pair{"query_results.json", doc.dump(2) + "\n"},
                                      std::pair{"query_pr.svg", Svg(results)},

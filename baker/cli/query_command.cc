@@ -97,7 +97,8 @@ nlohmann::json SearchJson(const runtime::Database& db, const std::vector<runtime
             {"clips", st.clips_passed},
             {"clips_scored", st.clips_scored},
             {"clips_matched", st.clips_matched},
-            {"clips_bounded", st.clips_bounded}}},
+            {"clips_bounded", st.clips_bounded},
+            {"clips_partial", st.clips_partial}}},
           {"dtw_windows",
            {{"total", st.dtw.windows},
             {"pruned_lb_kim", st.dtw.pruned_kim},
@@ -123,6 +124,8 @@ void AddSearchOptions(CLI::App* cmd, runtime::SearchOptions* o, std::string* met
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--dtw-step", o->dtw_step, "DTW on every N-th frame")->check(CLI::Range(1, 64));
   cmd->add_flag("--lb-keogh", o->lb_keogh, "LB_Keogh before each DTW window (same results)");
+  cmd->add_flag("--whole-candidates{false}", o->decode_parts,
+                "Decode every candidate whole, not only the part its bound leaves (same results)");
 }
 
 void AddQueryCommand(CLI::App& app, int* exit_code) {

@@ -368,6 +368,34 @@ Status Database::DecodeWhole(uint32_t clip, bool lead_only,
   return DecodeAndCache(clip, key, *blob, 0, blob->info.frame_count, lead_only, values);
 }
 
+Status Database::DecodeFeatureFrames(uint32_t clip, uint32_t first, uint32_t count,
+                                     std::span<float> out) const {
+  if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));
+  const DatabaseClip& c = clips_[clip];
+  const size_t channels = size_t(skeletons_[c.skeleton].channel_count());
+  if (first > c.frame_count || count > c.frame_count - first ||
+      out.size() != size_t{count} * channels) {
+    return Status::Error("database: clip '" + c.name + "' has no frames [" + std::to_string(first) +
+                         ", " + std::to_string(uint64_t{first} + count) + ") of that size");
+  }
+  std::shared_ptr<const std::vector<float>> whole;
+  if (CacheLookup(clip, &whole) || CacheLookup(clip | kFeatureChannelsKey, &whole)) {
+    cache_hits_.fetch_add(1, std::memory_order_relaxed);
+    std::copy_n(whole->begin() + long(size_t{first} * channels), out.size(), out.begin());
+    return Status::Ok();
+  }
+  // The checked data stays cached, as for a clip being streamed: the next part of this clip
+  // costs its blocks, not another read and hash of the clip.
+  std::shared_ptr<const CheckedBlob> blob;
+  if (Status s = ReadCheckedBlob(clip, &blob); !s.ok()) return s;
+  if (Status s = DecodeFrames(clip, *blob, first, count, /*lead_only=*/true, out); !s.ok()) {
+    return s;
+  }
+  decodes_.fetch_add(1, std::memory_order_relaxed);
+  values_decoded_.fetch_add(out.size(), std::memory_order_relaxed);
+  return Status::Ok();
+}
+
 Status Database::DecodeUncached(uint32_t clip, std::vector<float>* values, bool lead_only,
                                 std::vector<ValueDecimal>* decimals) const {
   CheckedBlob blob;

@@ -237,6 +237,7 @@ double BoxBoundJob::Coarse() const {
 }
 
 double BoxBoundJob::Run() const {
+  if (group_bounds != nullptr) group_bounds->clear();
   if (boxes == nullptr || scratch == nullptr || boxes->segment == 0) return 0;
   const uint32_t st = std::max<uint32_t>(1, stride), L = boxes->segment;
   const uint32_t mq = uint32_t(query.size() / D), mc = boxes->samples, S = boxes->count();
@@ -303,7 +304,12 @@ double BoxBoundJob::Run() const {
       if (reached(b)) return limit;
     }
   }
-  return *std::min_element(s.sums.begin(), s.sums.end()) / double(n) * (1.0 - kFloatMargin);
+  const double scale = (1.0 - kFloatMargin) / double(n);
+  if (group_bounds != nullptr && clip_longer) {
+    group_bounds->resize(groups);
+    for (uint32_t g = 0; g < groups; ++g) (*group_bounds)[g] = s.sums[g] * scale;
+  }
+  return *std::min_element(s.sums.begin(), s.sums.end()) * scale;
 }
 
 }  // namespace mocapdb::runtime

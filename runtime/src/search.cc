@@ -1,18 +1,18 @@
 #include "mocapdb/runtime/search.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 
+#include "search_internal.h"
+
 namespace mocapdb::runtime {
 
-namespace {
+using search_detail::Clock;
+using search_detail::Ms;
+using search_detail::Strided;
 
-using Clock = std::chrono::steady_clock;
-double Ms(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
+namespace {
 
 constexpr const char* kMethodNames[] = {"proposed", "nofilter", "nodtw", "nocompress"};
 
@@ -229,19 +229,6 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
   return Status::Ok();
 }
 
-namespace {
-// Every stride-th frame of a curve from `phase` on, into `out`.
-std::span<const float> Strided(std::span<const float> curve, uint32_t stride, uint32_t phase,
-                               std::vector<float>* out) {
-  out->clear();
-  for (size_t f = phase; f < curve.size() / kFeatureDims; f += stride) {
-    const auto frame = curve.subspan(f * kFeatureDims, kFeatureDims);
-    out->insert(out->end(), frame.begin(), frame.end());
-  }
-  return *out;
-}
-}  // namespace
-
 Status Searcher::CandidateCurve(uint32_t clip_id, const SearchOptions& options, uint32_t step,
                                 std::span<const float>* curve, const float** box,
                                 SearchStats* stats) {
@@ -309,12 +296,14 @@ double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t cli
   return bound;
 }
 
+bool Searcher::BoundsApply(const SearchOptions& options) const {
+  return options.use_bounds && feature_store_ == nullptr &&
+         options.method != SearchMethod::kNoFilter && db_.bound_period() == reference_frame_time_;
+}
+
 bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchOptions& options) {
   bounds_ms_ = 0;
-  if (!options.use_bounds || feature_store_ != nullptr ||
-      options.method == SearchMethod::kNoFilter || db_.bound_period() != reference_frame_time_) {
-    return false;
-  }
+  if (!BoundsApply(options)) return false;
   const auto t0 = Clock::now();
   for (Candidate& cand : candidates_) {
     cand.bound = 0;
@@ -334,6 +323,35 @@ bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchO
   return true;
 }
 
+WindowMatch Searcher::MatchPhases(std::span<const float> shorter, std::span<const float> longer,
+                                  const float* longer_box, uint32_t first_phase, int64_t hint,
+                                  const SearchOptions& options, double threshold,
+                                  SearchStats* stats, uint32_t* phase) {
+  const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
+  const uint32_t samples = uint32_t(shorter.size() / kFeatureDims);
+  WindowMatch best;
+  if (threshold < std::numeric_limits<double>::infinity() &&
+      BoxBound(shorter, longer_box, longer_box + kFeatureDims, kFeatureDims) >=
+          threshold * double(samples)) {
+    ++stats->dtw.pruned_clips;  // no window of it can enter the results
+    return best;
+  }
+  for (uint32_t p = 0; p < stride; ++p) {
+    DtwMatchJob match;
+    match.hint = p == 0 ? hint : -1;
+    match.shorter = shorter;
+    match.longer = Strided(longer, stride, (first_phase + p) % stride, &longer_);
+    match.dims = kFeatureDims;
+    match.band = options.band;
+    match.lb_keogh = options.lb_keogh;
+    match.threshold = std::min(threshold, best.cost);
+    match.scratch = &dtw_;
+    match.counters = &stats->dtw;
+    if (const WindowMatch m = match.Run(); m.found()) best = m, *phase = (first_phase + p) % stride;
+  }
+  return best;
+}
+
 Status Searcher::MatchCandidate(const Query& query, std::span<const float> query_curve,
                                 const Candidate& cand, const SearchOptions& options,
                                 std::vector<SearchHit>* hits, SearchStats* stats,
@@ -348,59 +366,53 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
   const bool clip_is_longer =
       query_samples == 0 || SampleFrame(uint32_t(query_samples - 1), reference_frame_time_,
                                         clip.frame_time) < clip.frame_count;
-  // A shorter clip is compared at every stride-th sample only: only those get features.
-  std::span<const float> curve;
-  const float* box = nullptr;
-  if (Status s =
-          CandidateCurve(cand.clip, options, clip_is_longer ? 1 : stride, &curve, &box, stats);
-      !s.ok()) {
-    return s;
-  }
-  const auto t0 = Clock::now();
-  const std::span<const float> shorter =
-      clip_is_longer ? Strided(query_curve, stride, 0, &shorter_) : curve;
-  const uint64_t pruned_before = stats->dtw.pruned_clips;
   WindowMatch best;
-  uint32_t best_phase = 0;
-  const uint32_t samples = uint32_t(shorter.size() / kFeatureDims);
-  const float* longer_box = clip_is_longer ? box : query_box_;
-  if (*threshold < std::numeric_limits<double>::infinity() &&
-      BoxBound(shorter, longer_box, longer_box + kFeatureDims, kFeatureDims) >=
-          *threshold * double(samples)) {
-    ++stats->dtw.pruned_clips;  // no window of it can enter the results
+  uint32_t best_first = 0;  // the best window's first sample in the clip (clip_is_longer)
+  bool matched = false;
+  if (clip_is_longer) {
+    // A clip much longer than the query: matched part by part, only where windows can win.
+    if (Status s = MatchParts(query_curve, cand.clip, options, *threshold, &best, &best_first,
+                              stats, &matched);
+        !s.ok()) {
+      return s;
+    }
   }
-  // The expected window of the clip playing: its phase goes first, with it as the hint.
-  int64_t hint = -1;
-  uint32_t first_phase = 0;
-  if (int64_t(cand.clip) == options.first_clip && options.first_clip_frame >= 0 && clip_is_longer) {
-    const int64_t end =
-        std::llround(double(options.first_clip_frame) * clip.frame_time / reference_frame_time_);
-    const int64_t start = end + 1 - int64_t(query_samples);
-    if (start >= 0) first_phase = uint32_t(start % stride), hint = start / stride;
-  }
-  for (uint32_t p = 0; p < stride && stats->dtw.pruned_clips == pruned_before; ++p) {
-    const uint32_t phase = (first_phase + p) % stride;
-    DtwMatchJob match;
-    match.hint = p == 0 ? hint : -1;
-    match.shorter = shorter;
-    match.longer = Strided(clip_is_longer ? curve : query_curve, stride, phase, &longer_);
-    match.dims = kFeatureDims;
-    match.band = options.band;
-    match.lb_keogh = options.lb_keogh;
-    match.threshold = std::min(*threshold, best.cost);
-    match.scratch = &dtw_;
-    match.counters = &stats->dtw;
-    if (const WindowMatch m = match.Run(); m.found()) best = m, best_phase = phase;
+  if (!matched) {
+    // A shorter clip is compared at every stride-th sample only: only those get features.
+    std::span<const float> curve;
+    const float* box = nullptr;
+    if (Status s =
+            CandidateCurve(cand.clip, options, clip_is_longer ? 1 : stride, &curve, &box, stats);
+        !s.ok()) {
+      return s;
+    }
+    const auto t0 = Clock::now();
+    // The expected window of the clip playing: its phase goes first, with it as the hint.
+    int64_t hint = -1;
+    uint32_t first_phase = 0;
+    if (int64_t(cand.clip) == options.first_clip && options.first_clip_frame >= 0 &&
+        clip_is_longer) {
+      const int64_t end =
+          std::llround(double(options.first_clip_frame) * clip.frame_time / reference_frame_time_);
+      const int64_t start = end + 1 - int64_t(query_samples);
+      if (start >= 0) first_phase = uint32_t(start % stride), hint = start / stride;
+    }
+    uint32_t phase = 0;
+    best = clip_is_longer ? MatchPhases(Strided(query_curve, stride, 0, &shorter_), curve, box,
+                                        first_phase, hint, options, *threshold, stats, &phase)
+                          : MatchPhases(curve, query_curve, query_box_, first_phase, hint, options,
+                                        *threshold, stats, &phase);
+    best_first = phase + best.start * stride;
+    stats->dtw_ms += Ms(t0, Clock::now());
   }
   ++stats->clips_matched;
   if (best.found()) {
     SearchHit hit{cand.clip, cand.score, best.cost, 0, clip.frame_count};
     if (clip_is_longer) {
       // The window covers as many reference frames as the query.
-      const uint32_t first = best_phase + best.start * stride;
-      const uint32_t end = first + uint32_t(query_samples);
-      hit.start_frame =
-          std::min(clip.frame_count, SampleFrame(first, reference_frame_time_, clip.frame_time));
+      const uint32_t end = best_first + uint32_t(query_samples);
+      hit.start_frame = std::min(clip.frame_count,
+                                 SampleFrame(best_first, reference_frame_time_, clip.frame_time));
       hit.end_frame =
           std::min(clip.frame_count, SampleFrame(end, reference_frame_time_, clip.frame_time));
     }
@@ -408,7 +420,6 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
     if (int64_t(cand.clip) == options.first_clip) hit.dtw *= options.first_clip_factor;
     *threshold = Admit(hits, hit, size_t(options.top_k));
   }
-  stats->dtw_ms += Ms(t0, Clock::now());
   return Status::Ok();
 }
 
@@ -526,7 +537,8 @@ Status ResampleCurve(std::span<const float> curve, double frame_time, double per
 
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
-                       std::span<FeatureLanes> scratch, std::vector<float>* out, uint32_t step) {
+                       std::span<FeatureLanes> scratch, std::vector<float>* out, uint32_t step,
+                       SampleSpan samples) {
   const size_t channels = skeleton.channel_count();
   if (channels == 0 || values.size() % channels != 0 || !(period > 0)) {
     return Status::Error("features: values are not whole frames");
@@ -538,11 +550,11 @@ Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
   constexpr uint32_t kChunk = 256;
   uint32_t picked[kChunk];
   step = std::max<uint32_t>(1, step);
-  for (uint32_t k = 0, done = 0; !done;) {
+  for (uint32_t k = samples.begin, done = 0; !done;) {
     uint32_t n = 0;
     for (; n < kChunk; ++n, k += step) {
       const size_t f = SampleFrame(k, period, frame_time);
-      if (f >= frames) {
+      if (k >= samples.end || f >= frames) {
         done = 1;
         break;
       }

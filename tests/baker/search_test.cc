@@ -13,7 +13,9 @@
 
 #include "database_bytes.h"
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/takes.h"
 #include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/database_format.h"
 #include "mocapdb/runtime/feature_bounds.h"
 #include "test_data.h"
@@ -394,6 +396,61 @@ TEST(SearchSharedData, PrunedSearchMatchesBruteForceOnBandai) {
     EXPECT_EQ(hits[0].start_frame, 30u);
     // The bounds did the work: most windows never reached a full DTW.
     EXPECT_LT(st.dtw.completed * 10, st.dtw.windows);
+  }
+}
+
+// Long takes (bandai2-normal clips joined 10 at a time, about 40 s each) and 1-second queries:
+// the search matches each take in parts and decodes less, with the hits of whole takes and of
+// the brute force.
+TEST(SearchSharedData, LongClipsAreMatchedInPartsWithTheWholeClipsHits) {
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai2-normal");
+  std::vector<std::string> files;
+  ASSERT_TRUE(importers::FindMotionFiles(testing::SharedData("bandai2-normal"), &files).ok());
+  ASSERT_GE(files.size(), 60u);
+  files.resize(60);
+  const std::string dir = Temp("search_takes");
+  std::filesystem::remove_all(dir);
+  size_t written = 0;
+  ASSERT_TRUE(baker::WriteJoinedTakes(files, 10, dir, &written).ok());
+  ASSERT_EQ(written, 6u);
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({dir}, Temp("search_takes.mocapdb"), {}, &stats).ok());
+  const auto db = OpenDb(Temp("search_takes.mocapdb"));
+  ASSERT_NE(db, nullptr);
+  ASSERT_EQ(db->clips().size(), 6u);
+  Searcher searcher(*db);
+  SearchOptions proposed, exact;
+  proposed.top_k = exact.top_k = 3;
+  exact.group_threshold = exact.clip_threshold = 0;  // every take a candidate: the bounds alone
+  for (uint32_t c : {0u, 2u, 5u}) {
+    Query q;
+    ASSERT_TRUE(PrepareQuery(*db, c, {400, 430}, &q).ok());
+    for (SearchOptions o : {proposed, exact}) {
+      std::vector<SearchHit> parts, whole;
+      SearchStats in_parts, at_once;
+      db->ClearCache();
+      const uint64_t before = db->stats().values_decoded;
+      ASSERT_TRUE(searcher.Search(q, o, &parts, &in_parts).ok());
+      const uint64_t decoded_in_parts = db->stats().values_decoded - before;
+      o.decode_parts = false;
+      db->ClearCache();
+      ASSERT_TRUE(searcher.Search(q, o, &whole, &at_once).ok());
+      const uint64_t decoded_whole = db->stats().values_decoded - before - decoded_in_parts;
+      ExpectSameHits(parts, whole);
+      ASSERT_FALSE(parts.empty());
+      EXPECT_EQ(parts[0].clip, c);  // the window's own take, where it came from
+      EXPECT_EQ(parts[0].start_frame, 400u);
+      EXPECT_GT(in_parts.clips_partial, 0u);
+      EXPECT_EQ(at_once.clips_partial, 0u);
+      EXPECT_EQ(in_parts.clips_matched, at_once.clips_matched);
+      // The third best of six takes leaves much of each take to match: less than 4/5 decoded
+      // (about 3/5 to 3/4 measured).
+      EXPECT_LT(decoded_in_parts * 5, decoded_whole * 4) << "query " << c;
+    }
+    std::vector<SearchHit> hits;
+    SearchStats st;
+    ASSERT_TRUE(searcher.Search(q, exact, &hits, &st).ok());
+    ExpectSameHits(hits, Reference(*db, q, exact));
   }
 }
 

@@ -141,5 +141,57 @@ TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {
   EXPECT_GT(close * 2, cases);
 }
 
+TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
+  std::mt19937 rng(5);
+  int groups_seen = 0;
+  for (int t = 0; t < 200; ++t) {
+    const uint32_t stride = 1 + t % 3, nq = 4 + t % 17, nc = 40 + uint32_t(t) * 7 % 120;
+    const double band = (t % 4) * 0.1;
+    const std::vector<float> query = RandomWalk(rng, nq, 1.0f);
+    std::vector<float> clip = RandomWalk(rng, nc, 1.0f);
+    // Part of the clip is a noisy copy of the query: some windows are close, most are not.
+    const uint32_t at = uint32_t(t) % (nc - nq);
+    for (size_t i = 0; i < query.size(); ++i) clip[size_t(at) * D + i] = query[i] + 0.05f;
+    const FeatureBoxes boxes = Boxes(clip, 4);
+    BoxBoundScratch scratch;
+    std::vector<double> groups;
+    const double bound =
+        BoxBoundJob{query,  &boxes, stride, band, &scratch, std::numeric_limits<double>::infinity(),
+                    &groups}
+            .Run();
+    const uint32_t n = (nq + stride - 1) / stride, max_start = nc - 1 - stride * (n - 1);
+    ASSERT_EQ(groups.size(), max_start / 4 + 1) << "case " << t;
+    EXPECT_EQ(bound, *std::min_element(groups.begin(), groups.end())) << "case " << t;
+    // Every window against the plain DTW: the bound of its group is not above its cost.
+    std::vector<float> shorter, window;
+    for (uint32_t i = 0; i < nq; i += stride)
+      shorter.insert(shorter.end(), query.begin() + long(i * D), query.begin() + long((i + 1) * D));
+    for (uint32_t w = 0; w <= max_start; ++w) {
+      window.clear();
+      for (uint32_t j = 0; j < n; ++j) {
+        const size_t f = w + size_t{stride} * j;
+        window.insert(window.end(), clip.begin() + long(f * D), clip.begin() + long((f + 1) * D));
+      }
+      const double cost = DtwCost(shorter, window, D, BandRadius(band, n)) / double(n);
+      ASSERT_LE(groups[w / 4], cost * (1 + 1e-12) + 1e-12) << "case " << t << ", window " << w;
+    }
+    groups_seen += int(groups.size());
+    // Below a limit under every group's bound: stopped there (no group bounds), or every group
+    // reaches it.
+    const double limit = bound * 0.5;
+    if (BoxBoundJob{query, &boxes, stride, band, &scratch, limit, &groups}.Run() >= limit) {
+      for (const double g : groups) EXPECT_GE(g, limit) << "case " << t;
+    }
+    // The query the longer curve: no group bounds.
+    const FeatureBoxes query_boxes = Boxes(query, 4);
+    BoxBoundJob{clip,   &query_boxes, stride,
+                band,   &scratch,     std::numeric_limits<double>::infinity(),
+                &groups}
+        .Run();
+    EXPECT_TRUE(groups.empty()) << "case " << t;
+  }
+  EXPECT_GT(groups_seen, 1000);
+}
+
 }  // namespace
 }  // namespace mocapdb::runtime

@@ -104,6 +104,13 @@ class Database {
   // already there serves); clips baked without the split decode whole.
   Status DecodedFeatureChannels(uint32_t clip,
                                 std::shared_ptr<const std::vector<float>>* values) const;
+  // Frames [first, first + count) of what DecodedFeatureChannels gives (frame-major; channels
+  // it leaves out are not written), into the caller's `out` (count x channels): copied from a
+  // decode of the clip that the cache holds, else decoded alone (the restart blocks that hold
+  // them: about count frames plus one block of work), with the clip's checked compressed data
+  // cached as for streaming. What a search uses when it needs only parts of a long candidate.
+  Status DecodeFeatureFrames(uint32_t clip, uint32_t first, uint32_t count,
+                             std::span<float> out) const;
   // The clip decoded into the caller's `values` (frame-major), checked as DecodedClip checks it,
   // outside the cache: what one pass over every clip (a FeatureStore, a DecodedStore, a tool)
   // uses, so it leaves the cache alone. lead_only as DecodedFeatureChannels. With `decimals`,

@@ -60,6 +60,12 @@ struct BoxBoundJob {
   BoxBoundScratch* scratch = nullptr;
   // Stops as soon as the bound is known to reach `limit` (then returns a value >= limit).
   double limit = std::numeric_limits<double>::infinity();
+  // Optional, where the clip is the longer curve: the bound of each group of `segment` window
+  // starts (group g: starts g * segment to g * segment + segment - 1, the last group up to the
+  // last start), like the result. So the part of a long clip whose windows' bounds stay below a
+  // cost is all that can hold a window below it (Searcher decodes only that). Left empty when
+  // Run stops at `limit`, or when the query is the longer curve.
+  std::vector<double>* group_bounds = nullptr;
   double Run() const;
   // A looser bound in O(samples + boxes), from the box of all samples alone: the order in which
   // the search takes candidates.

@@ -31,6 +31,12 @@ struct Query {
 };
 
 // Frames [begin, end) of a clip; end = kAllFrames means to the clip's end.
+// Samples [begin, end) of a curve at the reference rate (end kAllSamples: to its end).
+constexpr uint32_t kAllSamples = UINT32_MAX;
+struct SampleSpan {
+  uint32_t begin = 0, end = kAllSamples;
+};
+
 struct FrameRange {
   static constexpr uint32_t kAllFrames = UINT32_MAX;
   uint32_t begin = 0;
@@ -75,10 +81,12 @@ inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
 Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
                      std::vector<float>* out);
 // The features of the frames nearest every `period` seconds of frame-major values, of every
-// step-th of those samples (0, step, 2 step, ...).
+// step-th of those samples (0, step, 2 step, ...); with `samples`, of samples.begin,
+// samples.begin + step, ... below samples.end only.
 Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
                        std::span<const float> values, double frame_time, double period,
-                       std::span<FeatureLanes> scratch, std::vector<float>* out, uint32_t step = 1);
+                       std::span<FeatureLanes> scratch, std::vector<float>* out, uint32_t step = 1,
+                       SampleSpan samples = {});
 
 enum class SearchMethod : uint8_t {
   kProposed,    // group filter, clip filter, decode the candidates, DTW
@@ -119,6 +127,11 @@ struct SearchOptions {
   // when the bound reaches the K-th best cost. The hits are the same; off: every candidate is
   // decoded (also when the database has no bounds).
   bool use_bounds = true;
+  // With the bounds, a candidate at least four windows long is decoded and matched in parts,
+  // lowest stored bound first, and only where a window can still beat the best: a short query
+  // against long clips decodes a part of each (docs/search.md). The same hits (among windows of
+  // exactly equal cost another may be reported); off: whole candidates.
+  bool decode_parts = true;
 };
 
 struct SearchHit {
@@ -135,6 +148,7 @@ struct SearchStats {
   uint32_t clips_scored = 0, clips_passed = 0;  // step 2 (clips of the passing groups)
   uint32_t clips_matched = 0;                   // step 3: decoded and matched by DTW
   uint32_t clips_bounded = 0;  // step 3: skipped by their stored bounds, never decoded
+  uint32_t clips_partial = 0;  // of clips_matched: matched in parts (decode_parts)
   DtwCounters dtw;
 };
 
@@ -174,7 +188,8 @@ class FeatureStore {
 // use one per thread. The Database (and the DecodedStore) are shared: any number of Searchers
 // on any threads may use the same ones at once (the database's decoded-clip cache is the only
 // shared mutable state, behind its mutex). After the first searches no heap allocation is made
-// per search, except what the database's cache does when it decodes a clip.
+// per search, except what the database does when it reads and decodes a clip (and a long
+// candidate's frames past kPartBufferKept bytes, which are not kept).
 class Searcher {
  public:
   // With a FeatureStore, step 3 matches the stored curves (nothing decoded, nothing computed):
@@ -201,6 +216,8 @@ class Searcher {
   // Fills each candidate's coarse bound from its stored feature boxes and sorts by it; false
   // when the bounds are not used (option, method, database without them).
   bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options);
+  // Whether the stored bounds are used (option, method, database, rate).
+  bool BoundsApply(const SearchOptions& options) const;
   // The candidate's boxes into boxes_ (false: none, or the clip playing).
   bool DecodeBoxes(uint32_t clip, const SearchOptions& options);
   // Its banded bound (BoxBoundJob::Run), abandoned at `limit`.
@@ -217,6 +234,27 @@ class Searcher {
   // computed, and its box (of every sample when step is 1: the only case that reads it).
   Status CandidateCurve(uint32_t clip, const SearchOptions& options, uint32_t step,
                         std::span<const float>* curve, const float** box, SearchStats* stats);
+  // Samples `part` of a clip matched in parts (MatchParts): the restart blocks and features it
+  // needs that are not in part_values_ and part_features_ yet decoded and computed.
+  Status PartCurve(uint32_t clip, const SearchOptions& options, SampleSpan part,
+                   std::span<const float>* curve, SearchStats* stats);
+  // The best window of `longer` (all samples, its box given) for `shorter` (every stride-th
+  // sample) through every phase, `first_phase` first with `hint`: not found() unless below
+  // `threshold`; *phase gets its phase.
+  WindowMatch MatchPhases(std::span<const float> shorter, std::span<const float> longer,
+                          const float* longer_box, uint32_t first_phase, int64_t hint,
+                          const SearchOptions& options, double threshold, SearchStats* stats,
+                          uint32_t* phase);
+  // A clip at least kPartsFrom windows long (SearchOptions::decode_parts): its windows in groups
+  // by their stored bounds, each part decoded and matched lowest bound first until the bound
+  // reaches the threshold or the clip's best so far. *matched is false where it does not apply
+  // (the caller matches the clip whole); else *best (below `threshold`, or not found) and
+  // *best_first, the window's first sample.
+  Status MatchParts(std::span<const float> query_curve, uint32_t clip, const SearchOptions& options,
+                    double threshold, WindowMatch* best, uint32_t* best_first, SearchStats* stats,
+                    bool* matched);
+  static constexpr uint32_t kPartsFrom = 16;
+  static constexpr size_t kPartBufferKept = size_t{16} << 20;  // bytes of part_values_ kept
 
   const Database& db_;
   const DecodedStore* store_;
@@ -226,6 +264,12 @@ class Searcher {
   std::vector<float> features_, query_features_, shorter_, longer_;
   std::vector<FeatureLanes> transforms_;
   std::shared_ptr<const std::vector<float>> decoded_;
+  // A clip matched in parts: its feature channels and features where decoded and computed.
+  std::vector<float> part_values_, part_features_;
+  std::vector<uint8_t> block_done_, sample_done_;
+  std::vector<double> group_bounds_;  // per group of window starts (BoxBoundJob)
+  std::vector<uint32_t> group_order_;
+  std::vector<uint8_t> covered_;
   float box_[2 * kFeatureDims], query_box_[2 * kFeatureDims];
   DtwScratch dtw_;
   FeatureBoxes boxes_;

@@ -1,0 +1,147 @@
+// Long candidates matched in parts (docs/search.md, "Long candidates: matched in parts"): a short
+// query against a long take decodes and matches only where a window can still win.
+
+#include <algorithm>
+#include <limits>
+
+#include "mocapdb/runtime/search.h"
+#include "search_internal.h"
+
+namespace mocapdb::runtime {
+
+using search_detail::Clock;
+using search_detail::Ms;
+using search_detail::Strided;
+
+Status Searcher::PartCurve(uint32_t clip_id, const SearchOptions& options, SampleSpan part,
+                           std::span<const float>* curve, SearchStats* stats) {
+  const DatabaseClip& clip = db_.clips()[clip_id];
+  const Skeleton& skeleton = db_.skeletons()[clip.skeleton];
+  const size_t channels = size_t(skeleton.channel_count());
+  const auto t0 = Clock::now();
+  std::span<const float> values;
+  if (options.method == SearchMethod::kNoCompress) {
+    values = store_->values(clip_id);
+  } else {
+    // The restart blocks that hold the part's frames, those not decoded yet in runs.
+    const uint32_t block = std::max<uint32_t>(1, db_.parameters().codec.block_frames());
+    const uint32_t first = SampleFrame(part.begin, reference_frame_time_, clip.frame_time);
+    const uint32_t last = SampleFrame(part.end - 1, reference_frame_time_, clip.frame_time);
+    for (uint32_t b = first / block; b <= std::min(last, clip.frame_count - 1) / block;) {
+      if (block_done_[b]) {
+        ++b;
+        continue;
+      }
+      uint32_t e = b;
+      while (e <= last / block && e < block_done_.size() && !block_done_[e]) block_done_[e++] = 1;
+      const uint32_t f0 = b * block, f1 = std::min(clip.frame_count, e * block);
+      if (Status s = db_.DecodeFeatureFrames(
+              clip_id, f0, f1 - f0,
+              std::span<float>(part_values_)
+                  .subspan(size_t{f0} * channels, size_t{f1 - f0} * channels));
+          !s.ok()) {
+        return s;
+      }
+      b = e;
+    }
+    values = part_values_;
+  }
+  const auto t1 = Clock::now();
+  // The part's samples that have no features yet, in runs.
+  transforms_.resize(size_t(skeleton.joint_count()));
+  for (uint32_t k = part.begin; k < part.end;) {
+    if (sample_done_[k]) {
+      ++k;
+      continue;
+    }
+    uint32_t e = k;
+    while (e < part.end && !sample_done_[e]) sample_done_[e++] = 1;
+    if (Status s =
+            SampledFeatures(skeleton, db_.feature_joints()[clip.skeleton], values, clip.frame_time,
+                            reference_frame_time_, transforms_, &features_, 1, {k, e});
+        !s.ok()) {
+      return s.Prefixed(clip.name);
+    }
+    if (features_.size() != size_t{e - k} * kFeatureDims) {
+      return Status::Error(clip.name + ": its stored bounds do not fit its frames (damaged)");
+    }
+    std::copy(features_.begin(), features_.end(),
+              part_features_.begin() + long(size_t{k} * kFeatureDims));
+    k = e;
+  }
+  *curve =
+      std::span<const float>(part_features_)
+          .subspan(size_t{part.begin} * kFeatureDims, size_t{part.end - part.begin} * kFeatureDims);
+  stats->decode_ms += Ms(t0, t1);
+  stats->features_ms += Ms(t1, Clock::now());
+  return Status::Ok();
+}
+
+Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id,
+                            const SearchOptions& options, double threshold, WindowMatch* best,
+                            uint32_t* best_first, SearchStats* stats, bool* matched) {
+  *matched = false;
+  const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
+  const uint32_t n = uint32_t((query_curve.size() / kFeatureDims + stride - 1) / stride);
+  const uint32_t span = stride * (n - 1) + 1;  // the samples one window compares with
+  const auto t0 = Clock::now();
+  if (n == 0 || !options.decode_parts || !BoundsApply(options) || !DecodeBoxes(clip_id, options) ||
+      boxes_.samples < kPartsFrom * span) {
+    return Status::Ok();
+  }
+  BoxBoundJob{query_curve,   &boxes_,         stride,
+              options.band,  &bound_scratch_, std::numeric_limits<double>::infinity(),
+              &group_bounds_}
+      .Run();
+  bounds_ms_ += Ms(t0, Clock::now());
+  const uint32_t L = boxes_.segment, samples = boxes_.samples, max_start = samples - span;
+  const uint32_t groups = uint32_t(group_bounds_.size());
+  if (groups != max_start / L + 1) return Status::Ok();  // not the layout the parts assume
+  *matched = true;
+  ++stats->clips_partial;
+  const DatabaseClip& clip = db_.clips()[clip_id];
+  const size_t channels = size_t(db_.skeletons()[clip.skeleton].channel_count());
+  const uint32_t block = std::max<uint32_t>(1, db_.parameters().codec.block_frames());
+  // What is decoded and computed is kept while the clip is matched: parts that meet share it.
+  part_values_.resize(size_t{clip.frame_count} * channels);
+  part_features_.resize(size_t{samples} * kFeatureDims);
+  block_done_.assign((clip.frame_count + block - 1) / block, 0);
+  sample_done_.assign(samples, 0);
+  // Groups lowest bound first; a part is a group and the uncovered ones after it, up to about
+  // two windows' worth of starts.
+  group_order_.resize(groups);
+  for (uint32_t g = 0; g < groups; ++g) group_order_[g] = g;
+  std::sort(group_order_.begin(), group_order_.end(), [&](uint32_t a, uint32_t b) {
+    return group_bounds_[a] != group_bounds_[b] ? group_bounds_[a] < group_bounds_[b] : a < b;
+  });
+  covered_.assign(groups, 0);
+  const uint32_t per_part = std::max<uint32_t>(1, (2 * span + L - 1) / L);
+  const std::span<const float> shorter = Strided(query_curve, stride, 0, &shorter_);
+  for (const uint32_t g : group_order_) {
+    // A hair below, as CandidateBound's: the bound's sums run in another order than DTW's.
+    const double limit = std::min(threshold, best->cost);
+    if (!(group_bounds_[g] * (1.0 - 1e-9) < limit)) break;  // nor any group after it
+    if (covered_[g]) continue;
+    uint32_t end = g;
+    for (; end < groups && end - g < per_part && !covered_[end]; ++end) covered_[end] = 1;
+    // From a multiple of the stride, so that the phases are those of the whole curve.
+    const uint32_t first = g * L - g * L % stride;
+    const SampleSpan part{first, std::min(max_start, end * L - 1) + span};
+    std::span<const float> curve;
+    if (Status s = PartCurve(clip_id, options, part, &curve, stats); !s.ok()) return s;
+    const auto t1 = Clock::now();
+    CurveBox(curve, kFeatureDims, box_, box_ + kFeatureDims);
+    uint32_t phase = 0;
+    const WindowMatch m = MatchPhases(shorter, curve, box_, 0, -1, options, limit, stats, &phase);
+    if (m.found()) *best = m, *best_first = first + phase + m.start * stride;
+    stats->dtw_ms += Ms(t1, Clock::now());
+  }
+  // The buffer stays for the next long candidate, unless it is large (a long take of a big
+  // skeleton): then it goes, as a whole clip's decode leaves the cache under its budget.
+  if (part_values_.capacity() * sizeof(float) > kPartBufferKept) {
+    part_values_ = std::vector<float>();
+  }
+  return Status::Ok();
+}
+
+}  // namespace mocapdb::runtime
