@@ -1,8 +1,10 @@
 // `mocapdb bench query`: the paper's retrieval evaluation (Figure 4, Table 2), leave-one-out.
 //
-// Each input folder is baked into a database of its own, all of them together into another, and
-// all of them repeated into a synthetic larger one (latency only: its clips repeat). Every clip of
-// a database is a query against the others; the relevant clips are those with its content label.
+// Each input folder is baked into a database of its own, all of them together into another, all
+// of them repeated into a synthetic larger one (latency only: its clips repeat), and their clips
+// joined into long takes (latency only, queried by a second of each: a take holds many contents).
+// Every clip of a database is a query against the others; the relevant clips are those with its
+// content label.
 
 #include <malloc.h>
 #include <unistd.h>
@@ -291,14 +293,13 @@ std::string Svg(const std::vector<SetResult>& sets) {
 }
 
 void PrintSet(const SetResult& s) {
+  char length[32] = "";  // of the queries, when they are parts of their clips
+  if (s.query_seconds > 0) std::snprintf(length, sizeof length, " of %g s", s.query_seconds);
   std::printf(
       "\n%s: %zu clips, %.2f MB of BVH in a %.2f MB database, %zu queries%s%s; query "
       "preparation %.3f ms mean\n",
       s.name.c_str(), s.clips, double(s.original_bytes) / 1e6, double(s.file_bytes) / 1e6,
-      s.queries,
-      s.query_seconds > 0 ? (" of " + std::to_string(s.query_seconds).substr(0, 4) + " s").c_str()
-                          : "",
-      s.evaluated ? "" : " (latency only)", s.prepare_ms);
+      s.queries, length, s.evaluated ? "" : " (latency only)", s.prepare_ms);
   std::printf("%-26s", "method");
   if (s.evaluated) {
     for (int k : kReportedK) std::printf("  P@%-2d  R@%-2d", k, k);

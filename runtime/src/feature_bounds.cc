@@ -304,12 +304,12 @@ double BoxBoundJob::Run() const {
       if (reached(b)) return limit;
     }
   }
-  const double scale = (1.0 - kFloatMargin) / double(n);
+  const auto bound = [&](double sum) { return sum / double(n) * (1.0 - kFloatMargin); };
   if (group_bounds != nullptr && clip_longer) {
     group_bounds->resize(groups);
-    for (uint32_t g = 0; g < groups; ++g) (*group_bounds)[g] = s.sums[g] * scale;
+    for (uint32_t g = 0; g < groups; ++g) (*group_bounds)[g] = bound(s.sums[g]);
   }
-  return *std::min_element(s.sums.begin(), s.sums.end()) * scale;
+  return bound(*std::min_element(s.sums.begin(), s.sums.end()));
 }
 
 }  // namespace mocapdb::runtime

@@ -327,16 +327,23 @@ TEST(Search, ADamagedClipFailsTheSearchWithAClearError) {
 
 TEST_F(AssetsSearch, ManyThreadsSearchOneDatabaseWithTheSingleThreadAnswers) {
   const auto db = OpenDb(path_, 200000);  // a small cache: clips are evicted while others search
-  std::vector<Query> queries(db->clips().size());
+  // Every clip whole, and six frames of it: a short query, so that long clips are matched in
+  // parts (each thread's own buffers, the database's checked clip data shared).
+  const uint32_t clips = uint32_t(db->clips().size());
+  std::vector<Query> queries(2 * clips);
   std::vector<std::vector<SearchHit>> want(queries.size());
   SearchOptions o;
   o.group_threshold = 0.1;
   Searcher single(*db);
-  for (uint32_t c = 0; c < queries.size(); ++c) {
-    ASSERT_TRUE(PrepareQuery(*db, c, {}, &queries[c]).ok());
+  uint32_t partial = 0;
+  for (uint32_t q = 0; q < queries.size(); ++q) {
+    const FrameRange range = q < clips ? FrameRange{} : FrameRange{10, 16};
+    ASSERT_TRUE(PrepareQuery(*db, q % clips, range, &queries[q]).ok());
     SearchStats st;
-    ASSERT_TRUE(single.Search(queries[c], o, &want[c], &st).ok());
+    ASSERT_TRUE(single.Search(queries[q], o, &want[q], &st).ok());
+    partial += st.clips_partial;
   }
+  EXPECT_GT(partial, 0u);
   std::atomic<int> mismatches{0}, failures{0};
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {

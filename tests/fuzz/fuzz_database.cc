@@ -85,14 +85,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
       (void)PrefetchClip(*db, c, 0.25 * seconds, 1.0);
     }
-    Query query;
-    if (clips > 0 && PrepareQuery(*db, 0, {}, &query).ok()) {
-      Searcher searcher(*db);
-      std::vector<SearchHit> hits;
-      SearchStats stats;
-      SearchOptions options;
-      options.top_k = 1;  // a threshold after one hit: the stored bounds of the others are used
-      (void)searcher.Search(query, options, &hits, &stats);
+    // The first clip whole, and four frames of it (clips much longer than that are matched in
+    // parts).
+    for (const FrameRange range : {FrameRange{}, FrameRange{0, 4}}) {
+      Query query;
+      if (clips > 0 && PrepareQuery(*db, 0, range, &query).ok()) {
+        Searcher searcher(*db);
+        std::vector<SearchHit> hits;
+        SearchStats stats;
+        SearchOptions options;
+        options.top_k = 1;  // a threshold after one hit: the stored bounds of the others are used
+        (void)searcher.Search(query, options, &hits, &stats);
+      }
     }
     // Motion matching: curves held in memory, a matcher fed the first clip's poses.
     FeatureStore store;

@@ -231,8 +231,9 @@ typedef struct mocapdb_database_stats {
                               open_memory's clips are decoded in place, not read */
   uint64_t bytes_read;     /* what those calls returned */
   uint64_t decodes;        /* whole clips, search channels and restart blocks decoded into
-                              the cache (the matchers' feature curves, decoded once from every
-                              clip, show in reads and feature_bytes) */
+                              the cache, and parts of long clips a search decodes (the
+                              matchers' feature curves, decoded once from every clip, show in
+                              reads and feature_bytes) */
   uint64_t values_decoded; /* the floats those decodes wrote */
   uint64_t cache_hits;     /* decoded values served from the cache instead */
   uint64_t evictions;      /* cache entries pushed out by the budget or trim_cache */

@@ -147,8 +147,9 @@ class Database {
                                   // source holds in memory are viewed, not read)
     uint64_t bytes_read = 0;      // what they returned
     uint64_t decodes = 0;         // whole clips, feature channels and restart blocks decoded
-                                  // into the cache (a FeatureStore's or DecodedStore's one
-                                  // pass over every clip shows in the reads, not here)
+                                  // into the cache, and runs of blocks of long candidates a
+                                  // search decodes in parts (a FeatureStore's or DecodedStore's
+                                  // one pass over every clip shows in the reads, not here)
     uint64_t values_decoded = 0;  // the floats those decodes wrote
     uint64_t cache_hits = 0;      // decoded values served from the cache instead
     uint64_t evictions = 0;       // entries the budget or TrimCache pushed out

@@ -30,13 +30,13 @@ struct Query {
   uint32_t frame_count() const { return uint32_t(features.size() / kFeatureDims); }
 };
 
-// Frames [begin, end) of a clip; end = kAllFrames means to the clip's end.
 // Samples [begin, end) of a curve at the reference rate (end kAllSamples: to its end).
 constexpr uint32_t kAllSamples = UINT32_MAX;
 struct SampleSpan {
   uint32_t begin = 0, end = kAllSamples;
 };
 
+// Frames [begin, end) of a clip; end = kAllFrames means to the clip's end.
 struct FrameRange {
   static constexpr uint32_t kAllFrames = UINT32_MAX;
   uint32_t begin = 0;
@@ -127,7 +127,8 @@ struct SearchOptions {
   // when the bound reaches the K-th best cost. The hits are the same; off: every candidate is
   // decoded (also when the database has no bounds).
   bool use_bounds = true;
-  // With the bounds, a candidate at least four windows long is decoded and matched in parts,
+  // With the bounds, a candidate at least 16 windows long (Searcher::kPartsFrom; a window: the
+  // samples one alignment with the query spans) is decoded and matched in parts,
   // lowest stored bound first, and only where a window can still beat the best: a short query
   // against long clips decodes a part of each (docs/search.md). The same hits (among windows of
   // exactly equal cost another may be reported); off: whole candidates.
