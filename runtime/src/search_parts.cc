@@ -44,7 +44,7 @@ Status Searcher::PartCurve(uint32_t clip_id, const SearchOptions& options, Sampl
       }
       b = e;
     }
-    values = part_values_;
+    values = std::span<const float>(part_values_).first(size_t{clip.frame_count} * channels);
   }
   const auto t1 = Clock::now();
   // The part's samples that have no features yet, in runs.
@@ -103,7 +103,10 @@ Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id
   const size_t channels = size_t(db_.skeletons()[clip.skeleton].channel_count());
   const uint32_t block = std::max<uint32_t>(1, db_.parameters().codec.block_frames());
   // What is decoded and computed is kept while the clip is matched: parts that meet share it.
-  part_values_.resize(size_t{clip.frame_count} * channels);
+  // Grown, never shrunk: growing zeroes the new floats, which a long take pays once.
+  if (part_values_.size() < size_t{clip.frame_count} * channels) {
+    part_values_.resize(size_t{clip.frame_count} * channels);
+  }
   part_features_.resize(size_t{samples} * kFeatureDims);
   block_done_.assign((clip.frame_count + block - 1) / block, 0);
   sample_done_.assign(samples, 0);
