@@ -13,6 +13,25 @@ using search_detail::Clock;
 using search_detail::Ms;
 using search_detail::Strided;
 
+namespace {
+// Calls f(b, e) for every run [b, e) of entries in [begin, end) that are not done yet, marking
+// them done first: the restart blocks, or the samples, that a part still needs.
+template <typename F>
+Status ForEachMissingRun(std::vector<uint8_t>* done, uint32_t begin, uint32_t end, F f) {
+  for (uint32_t b = begin; b < end;) {
+    if ((*done)[b]) {
+      ++b;
+      continue;
+    }
+    uint32_t e = b;
+    while (e < end && !(*done)[e]) (*done)[e++] = 1;
+    if (Status s = f(b, e); !s.ok()) return s;
+    b = e;
+  }
+  return Status::Ok();
+}
+}  // namespace
+
 Status Searcher::PartCurve(uint32_t clip_id, const SearchOptions& options, SampleSpan part,
                            std::span<const float>* curve, SearchStats* stats) {
   const DatabaseClip& clip = db_.clips()[clip_id];
@@ -26,48 +45,44 @@ Status Searcher::PartCurve(uint32_t clip_id, const SearchOptions& options, Sampl
     // The restart blocks that hold the part's frames, those not decoded yet in runs.
     const uint32_t block = std::max<uint32_t>(1, db_.parameters().codec.block_frames());
     const uint32_t first = SampleFrame(part.begin, reference_frame_time_, clip.frame_time);
-    const uint32_t last = SampleFrame(part.end - 1, reference_frame_time_, clip.frame_time);
-    for (uint32_t b = first / block; b <= std::min(last, clip.frame_count - 1) / block;) {
-      if (block_done_[b]) {
-        ++b;
-        continue;
-      }
-      uint32_t e = b;
-      while (e <= last / block && e < block_done_.size() && !block_done_[e]) block_done_[e++] = 1;
-      const uint32_t f0 = b * block, f1 = std::min(clip.frame_count, e * block);
-      if (Status s = db_.DecodeFeatureFrames(
-              clip_id, f0, f1 - f0,
-              std::span<float>(part_values_)
-                  .subspan(size_t{f0} * channels, size_t{f1 - f0} * channels));
-          !s.ok()) {
-        return s;
-      }
-      b = e;
+    const uint32_t last = std::min(
+        clip.frame_count - 1, SampleFrame(part.end - 1, reference_frame_time_, clip.frame_time));
+    if (Status s = ForEachMissingRun(
+            &block_done_, first / block, last / block + 1,
+            [&](uint32_t b, uint32_t e) {
+              const uint32_t f0 = b * block, f1 = std::min(clip.frame_count, e * block);
+              return db_.DecodeFeatureFrames(
+                  clip_id, f0, f1 - f0,
+                  std::span<float>(part_values_)
+                      .subspan(size_t{f0} * channels, size_t{f1 - f0} * channels));
+            });
+        !s.ok()) {
+      return s;
     }
     values = std::span<const float>(part_values_).first(size_t{clip.frame_count} * channels);
   }
   const auto t1 = Clock::now();
   // The part's samples that have no features yet, in runs.
   transforms_.resize(size_t(skeleton.joint_count()));
-  for (uint32_t k = part.begin; k < part.end;) {
-    if (sample_done_[k]) {
-      ++k;
-      continue;
-    }
-    uint32_t e = k;
-    while (e < part.end && !sample_done_[e]) sample_done_[e++] = 1;
-    if (Status s =
-            SampledFeatures(skeleton, db_.feature_joints()[clip.skeleton], values, clip.frame_time,
-                            reference_frame_time_, transforms_, &features_, 1, {k, e});
-        !s.ok()) {
-      return s.Prefixed(clip.name);
-    }
-    if (features_.size() != size_t{e - k} * kFeatureDims) {
-      return Status::Error(clip.name + ": its stored bounds do not fit its frames (damaged)");
-    }
-    std::copy(features_.begin(), features_.end(),
-              part_features_.begin() + long(size_t{k} * kFeatureDims));
-    k = e;
+  if (Status s = ForEachMissingRun(
+          &sample_done_, part.begin, part.end,
+          [&](uint32_t k, uint32_t e) {
+            if (Status f = SampledFeatures(skeleton, db_.feature_joints()[clip.skeleton], values,
+                                           clip.frame_time, reference_frame_time_, transforms_,
+                                           &features_, 1, {k, e});
+                !f.ok()) {
+              return f.Prefixed(clip.name);
+            }
+            if (features_.size() != size_t{e - k} * kFeatureDims) {
+              return Status::Error(clip.name +
+                                   ": its stored bounds do not fit its frames (damaged)");
+            }
+            std::copy(features_.begin(), features_.end(),
+                      part_features_.begin() + long(size_t{k} * kFeatureDims));
+            return Status::Ok();
+          });
+      !s.ok()) {
+    return s;
   }
   *curve =
       std::span<const float>(part_features_)
