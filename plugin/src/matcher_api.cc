@@ -30,9 +30,12 @@ mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher
   return Guard([&] {
     MOCAPDB_REQUIRE(d != nullptr && options != nullptr && matcher != nullptr,
                     "matcher_create: database, options or matcher is null");
-    MOCAPDB_REQUIRE(
-        options->struct_size >= sizeof(mocapdb_matcher_options) && ValidOptions(&options->search),
-        "matcher_create: bad options (struct_size, search)");
+    // The search options end the struct: a caller's older header makes both shorter.
+    constexpr size_t search_at = offsetof(mocapdb_matcher_options, search);
+    MOCAPDB_REQUIRE(options->struct_size >= search_at + kSearchOptionsMinSize &&
+                        options->search.struct_size <= options->struct_size - search_at &&
+                        ValidOptions(&options->search),
+                    "matcher_create: bad options (struct_size, search)");
     MOCAPDB_REQUIRE(options->search.method != MOCAPDB_METHOD_NODTW,
                     "matcher_create: the matcher ranks by DTW (method proposed or nofilter)");
     *matcher = nullptr;

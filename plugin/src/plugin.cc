@@ -79,13 +79,19 @@ mocapdb_status mocapdb_set_allocator(const mocapdb_allocator* allocator) {
 void mocapdb_default_search_options(mocapdb_search_options* o) {
   if (o == nullptr) return;
   const rt::SearchOptions s;
-  *o = {sizeof(mocapdb_search_options),
-        MOCAPDB_METHOD_PROPOSED,
-        s.group_threshold,
-        s.clip_threshold,
-        uint32_t(s.top_k),
-        s.band,
-        -1};
+  *o = {};
+  o->struct_size = sizeof(mocapdb_search_options);
+  o->method = MOCAPDB_METHOD_PROPOSED;
+  o->group_threshold = s.group_threshold;
+  o->clip_threshold = s.clip_threshold;
+  o->top_k = uint32_t(s.top_k);
+  o->band = s.band;
+  o->exclude_clip = -1;
+  o->max_candidates = uint32_t(s.max_candidates);
+  o->dtw_step = uint32_t(s.dtw_step);
+  o->flags = (s.use_bounds ? 0 : MOCAPDB_SEARCH_NO_BOUNDS) |
+             (s.decode_parts ? 0 : MOCAPDB_SEARCH_WHOLE_CANDIDATES) |
+             (s.lb_keogh ? MOCAPDB_SEARCH_LB_KEOGH : 0);
 }
 
 void mocapdb_default_matcher_options(mocapdb_matcher_options* o) {

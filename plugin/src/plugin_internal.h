@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <mutex>
@@ -102,6 +104,20 @@ inline void ToRuntime(const mocapdb_transform& t, rt::JointTransform* out) {
   out->scale = Eigen::Vector3f::Ones();
 }
 
+// The smallest options struct a caller may pass (minor 4's fields; its sizeof was larger where
+// padding followed exclude_clip), and the size that holds minor 5's fields.
+inline constexpr size_t kSearchOptionsMinSize = offsetof(mocapdb_search_options, reserved);
+inline constexpr size_t kSearchOptionsMinor5Size =
+    offsetof(mocapdb_search_options, flags) + sizeof(uint32_t);
+inline constexpr uint32_t kSearchFlags =
+    MOCAPDB_SEARCH_NO_BOUNDS | MOCAPDB_SEARCH_WHOLE_CANDIDATES | MOCAPDB_SEARCH_LB_KEOGH;
+// A larger step compares too few frames to rank anything.
+inline constexpr uint32_t kMaxDtwStep = 64;
+
+inline bool HasMinor5(const mocapdb_search_options* o) {
+  return o->struct_size >= kSearchOptionsMinor5Size;
+}
+
 inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
   rt::SearchOptions s;
   if (o == nullptr) return s;
@@ -113,13 +129,26 @@ inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
   s.top_k = int(o->top_k);
   s.band = o->band;
   s.exclude_clip = o->exclude_clip;
+  if (HasMinor5(o)) {
+    s.max_candidates = int(o->max_candidates);
+    s.dtw_step = int(o->dtw_step);
+    s.use_bounds = (o->flags & MOCAPDB_SEARCH_NO_BOUNDS) == 0;
+    s.decode_parts = (o->flags & MOCAPDB_SEARCH_WHOLE_CANDIDATES) == 0;
+    s.lb_keogh = (o->flags & MOCAPDB_SEARCH_LB_KEOGH) != 0;
+  }
   return s;
 }
 
+// The limits keep the int conversions above exact.
 inline bool ValidOptions(const mocapdb_search_options* o) {
-  return o == nullptr || (o->struct_size >= sizeof(mocapdb_search_options) && o->top_k >= 1 &&
-                          o->method <= MOCAPDB_METHOD_NODTW && o->band >= 0 &&
-                          std::isfinite(o->group_threshold) && std::isfinite(o->clip_threshold));
+  if (o == nullptr) return true;
+  if (o->struct_size < kSearchOptionsMinSize || o->top_k < 1 || o->top_k > INT32_MAX ||
+      o->method > MOCAPDB_METHOD_NODTW || !(o->band >= 0) || !std::isfinite(o->group_threshold) ||
+      !std::isfinite(o->clip_threshold)) {
+    return false;
+  }
+  return !HasMinor5(o) || (o->reserved == 0 && o->max_candidates <= INT32_MAX && o->dtw_step >= 1 &&
+                           o->dtw_step <= kMaxDtwStep && (o->flags & ~kSearchFlags) == 0);
 }
 
 }  // namespace mocapdb::plugin

@@ -59,7 +59,7 @@ PIN_SIZE(mocapdb_transform, 28, 4);
 PIN(mocapdb_transform, translation, 0);
 PIN(mocapdb_transform, rotation, 12);
 
-PIN_SIZE(mocapdb_search_options, 48, 8);
+PIN_SIZE(mocapdb_search_options, 64, 8);
 PIN(mocapdb_search_options, struct_size, 0);
 PIN(mocapdb_search_options, method, 4);
 PIN(mocapdb_search_options, group_threshold, 8);
@@ -67,6 +67,10 @@ PIN(mocapdb_search_options, clip_threshold, 16);
 PIN(mocapdb_search_options, top_k, 24);
 PIN(mocapdb_search_options, band, 32);
 PIN(mocapdb_search_options, exclude_clip, 40);
+PIN(mocapdb_search_options, reserved, 44);
+PIN(mocapdb_search_options, max_candidates, 48);
+PIN(mocapdb_search_options, dtw_step, 52);
+PIN(mocapdb_search_options, flags, 56);
 
 PIN_SIZE(mocapdb_search_hit, 32, 8);
 PIN(mocapdb_search_hit, clip, 0);
@@ -86,7 +90,7 @@ PIN(mocapdb_search_stats, groups_passed, 44);
 PIN(mocapdb_search_stats, clips_passed, 48);
 PIN(mocapdb_search_stats, clips_matched, 52);
 
-PIN_SIZE(mocapdb_matcher_options, 96, 8);
+PIN_SIZE(mocapdb_matcher_options, 112, 8);
 PIN(mocapdb_matcher_options, struct_size, 0);
 PIN(mocapdb_matcher_options, skeleton, 4);
 PIN(mocapdb_matcher_options, window_seconds, 8);

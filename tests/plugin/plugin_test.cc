@@ -7,9 +7,11 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "mocapdb/baker/bake.h"
@@ -283,6 +285,100 @@ TEST_F(Plugin, SearchByClipFileAndPoses) {
   EXPECT_EQ(mocapdb_search_poses(db_, 7, poses.data(), joints_, 61, 1.0 / 60, &o, hits, 8, &count,
                                  nullptr),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+namespace {
+// The hits of one search, as comparable values.
+std::vector<std::tuple<uint32_t, double, uint32_t, uint32_t>> Hits(const mocapdb_search_hit* h,
+                                                                   uint32_t count) {
+  std::vector<std::tuple<uint32_t, double, uint32_t, uint32_t>> out;
+  for (uint32_t i = 0; i < count; ++i) {
+    out.emplace_back(h[i].clip, h[i].dtw, h[i].start_frame, h[i].end_frame);
+  }
+  return out;
+}
+}  // namespace
+
+// API 0.5's fields reach the search, and a struct from an older header (shorter struct_size, its
+// padding anything) gets their defaults.
+TEST_F(Plugin, SearchOptionsOfMinor5AndOfOlderHeaders) {
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  EXPECT_EQ(o.max_candidates, 0u);
+  EXPECT_EQ(o.dtw_step, 2u);
+  EXPECT_EQ(o.flags, 0u);
+  o.exclude_clip = int32_t(clip_);
+  o.clip_threshold = 0;  // every clip a candidate, so that the cap and the bounds show
+  o.group_threshold = 0;
+  mocapdb_search_hit hits[8];
+  uint32_t count = 0;
+  mocapdb_search_stats st{};
+  auto search = [&](const mocapdb_search_options& options) {
+    count = 0;
+    st = {};
+    return mocapdb_search_clip(db_, clip_, 0, 0, &options, hits, 8, &count, &st);
+  };
+  ASSERT_EQ(search(o), MOCAPDB_OK) << mocapdb_last_error();
+  const auto base = Hits(hits, count);
+  const mocapdb_search_stats base_stats = st;
+  ASSERT_GE(base_stats.clips_passed, 3u);
+  ASSERT_LT(base_stats.clips_matched, base_stats.clips_passed);  // the bounds skip some
+
+  mocapdb_search_options x = o;
+  x.max_candidates = 1;
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(count, 1u);
+  EXPECT_EQ(st.clips_matched, 1u);
+  x = o;
+  x.flags = MOCAPDB_SEARCH_NO_BOUNDS;
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(st.clips_matched, st.clips_passed);
+  EXPECT_EQ(Hits(hits, count), base);
+  for (uint32_t flags : {MOCAPDB_SEARCH_WHOLE_CANDIDATES, MOCAPDB_SEARCH_LB_KEOGH}) {
+    x.flags = flags;
+    ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+    EXPECT_EQ(Hits(hits, count), base) << flags;
+  }
+  x = o;
+  x.dtw_step = 1;  // every frame compared: other costs
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_NE(Hits(hits, count), base);
+
+  // A struct from a minor-4 header: as long as the fields it has (the x86-64 sizeof, padding
+  // included, or just past exclude_clip), whatever lies beyond is not read.
+  for (uint32_t size : {48u, uint32_t(offsetof(mocapdb_search_options, reserved))}) {
+    x = o;
+    x.struct_size = size;
+    x.reserved = 0xdeadbeef, x.max_candidates = 1, x.dtw_step = 0, x.flags = 0xff;
+    ASSERT_EQ(search(x), MOCAPDB_OK) << size << ": " << mocapdb_last_error();
+    EXPECT_EQ(Hits(hits, count), base) << size;
+    EXPECT_EQ(st.clips_matched, base_stats.clips_matched) << size;
+  }
+  // Bad values of the new fields.
+  for (int bad = 0; bad < 4; ++bad) {
+    x = o;
+    if (bad == 0) x.reserved = 1;
+    if (bad == 1) x.dtw_step = 0;
+    if (bad == 2) x.dtw_step = 65;
+    if (bad == 3) x.flags = 8;
+    EXPECT_EQ(search(x), MOCAPDB_ERROR_INVALID_ARGUMENT) << bad;
+    EXPECT_NE(std::string(mocapdb_last_error()).find("bad options"), std::string::npos);
+  }
+
+  // The matcher's options end with the search options, so an older header makes both shorter.
+  mocapdb_matcher_options mo;
+  mocapdb_default_matcher_options(&mo);
+  mo.skeleton = info_.skeleton;
+  mo.search.struct_size = 48;
+  mo.struct_size = uint32_t(offsetof(mocapdb_matcher_options, search)) + 48;
+  mocapdb_matcher* m = nullptr;
+  ASSERT_EQ(mocapdb_matcher_create(db_, &mo, &m), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
+  m = nullptr;
+  mo.search.struct_size = sizeof(mocapdb_search_options);  // more than the struct holds
+  EXPECT_EQ(mocapdb_matcher_create(db_, &mo, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(m, nullptr);
 }
 
 TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {

@@ -20,8 +20,8 @@ extern "C" {
 
 #define MOCAPDB_VERSION_MAJOR 0
 /* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
- * trim_cache. */
-#define MOCAPDB_VERSION_MINOR 4
+ * trim_cache; 5: search options max_candidates, dtw_step and flags. */
+#define MOCAPDB_VERSION_MINOR 5
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -138,7 +138,22 @@ typedef struct mocapdb_search_options {
   uint32_t top_k;         /* 5 */
   double band;            /* Sakoe-Chiba radius, fraction of the matched length: 0.1 */
   int32_t exclude_clip;   /* -1: none */
+  /* Minor 5. Read only when struct_size covers all four (a struct from an older header gets
+   * their defaults), so what was padding in minor 4 never counts. */
+  uint32_t reserved;       /* 0 */
+  uint32_t max_candidates; /* at most this many candidates, the best EigenDis scores, reach DTW;
+                            * 0: all that pass the thresholds. The latency knob (README,
+                            * configuration "fast") */
+  uint32_t dtw_step;       /* DTW compares every dtw_step-th frame of the shorter curve: 2 */
+  uint32_t flags;          /* MOCAPDB_SEARCH_*: 0 */
 } mocapdb_search_options;
+
+/* mocapdb_search_options.flags. The defaults give the hits plain DTW gives; NO_BOUNDS and
+ * WHOLE_CANDIDATES only cost time (to measure what the bounds and partial decoding buy), and
+ * LB_KEOGH adds a bound before each window's DTW (the same hits; slower on the Bandai sets). */
+#define MOCAPDB_SEARCH_NO_BOUNDS 1u        /* decode every candidate: no stored-bound skipping */
+#define MOCAPDB_SEARCH_WHOLE_CANDIDATES 2u /* decode long candidates whole, not in parts */
+#define MOCAPDB_SEARCH_LB_KEOGH 4u         /* LB_Keogh before each window's DTW */
 
 typedef struct mocapdb_search_hit {
   uint32_t clip;
