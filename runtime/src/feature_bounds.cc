@@ -263,7 +263,73 @@ double BoxBoundJob::Run() const {
   // The windows' last start: a compared sample meets only the part of the other curve that the
   // windows' bands reach, and only that part gets distances.
   const uint32_t last_start = starts(groups - 1).second;
-  if (clip_longer) {
+  const uint32_t W = (L + st * std::min(n - 1, 2 * r)) / L + 2;  // a row's boxes in one group
+  if (clip_longer && size_t(groups) * W <= staircase_cells) {
+    // A window's path is a staircase through (compared query sample, box) cells, from the
+    // window's first sample to its last, each cell at least the sample's distance to the box:
+    // a DTW on the boxes, per group over the boxes its windows' bands reach. Boxes follow each
+    // other without a gap when no box lies between two compared samples (st <= L). Else each
+    // row is represented by the first sample it meets (the last row by the window's last), in
+    // boxes that never decrease.
+    const bool skips = st > L;
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    s.path.assign(size_t(groups) * W, kInf);
+    s.next_path.assign(size_t(groups) * W, kInf);
+    const auto reach = [&](uint32_t i, uint32_t g) {  // the boxes of row i in group g
+      const auto [w0, w1] = starts(g);
+      const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
+      return std::pair<uint32_t, uint32_t>{(w0 + before) / L,
+                                           (w1 + (skips && i == 0 ? 0 : after)) / L};
+    };
+    for (uint32_t i = 0; i < n; ++i) {
+      const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
+      const uint32_t first = before / L, count = (last_start + after) / L - first + 1;
+      SquaredDistances<false>(&query[size_t(i) * st * D], 1, boxes->upper.data() + first,
+                              boxes->lower.data() + first, S, count, &s);
+      double least = kInf;
+      for (uint32_t g = 0; g < groups; ++g) {
+        const auto [lo, hi] = reach(i, g);
+        const double* prev = &s.path[size_t(g) * W];
+        double* cur = &s.next_path[size_t(g) * W];
+        double left = kInf;
+        if (i == 0) {
+          const uint32_t start_hi = starts(g).second / L;  // a window's first box
+          for (uint32_t b = lo; b <= hi; ++b) {
+            cur[b - lo] = left = double(s.distance[b - first]) + (b <= start_hi ? 0.0 : left);
+          }
+        } else {
+          const auto [plo, phi] = reach(i - 1, g);
+          const auto up = [&](uint32_t b) { return b >= plo && b <= phi ? prev[b - plo] : kInf; };
+          double running = kInf;
+          uint32_t pb = plo;
+          for (uint32_t b = lo; b <= hi; ++b) {
+            double from;
+            if (skips) {
+              for (; pb <= std::min(b, phi); ++pb) running = std::min(running, prev[pb - plo]);
+              from = running;
+            } else {
+              from = std::min({up(b), b > 0 ? up(b - 1) : kInf, left});
+            }
+            cur[b - lo] = left = double(s.distance[b - first]) + from;
+          }
+        }
+        double row_min = kInf;
+        for (uint32_t b = lo; b <= hi; ++b) row_min = std::min(row_min, cur[b - lo]);
+        least = std::min(least, row_min);
+      }
+      std::swap(s.path, s.next_path);
+      if (least >= stop) return limit;  // a row's least only grows
+    }
+    for (uint32_t g = 0; g < groups; ++g) {  // the paths that end in a window's last box
+      const auto [w0, w1] = starts(g);
+      const uint32_t lo = reach(n - 1, g).first;
+      double end = kInf;
+      for (uint32_t b = (w0 + st * (n - 1)) / L; b <= (w1 + st * (n - 1)) / L; ++b) {
+        end = std::min(end, s.path[size_t(g) * W + (b - lo)]);
+      }
+      s.sums[g] = end;
+    }
+  } else if (clip_longer) {
     // Compared query sample i meets clip samples W + st * j, |i - j| <= r: the boxes over them.
     for (uint32_t i = 0; i < n; ++i) {
       const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);

@@ -128,13 +128,17 @@ TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {
     BoxBoundScratch scratch;
     for (uint32_t segment : {1u, 4u}) {
       const FeatureBoxes boxes = Boxes(clip, segment);
-      const double bound = BoxBoundJob{query, &boxes, stride, band, &scratch}.Run();
       const double cost = SearchCost(query, clip, stride, band);
-      ASSERT_LE(bound, cost * (1 + 1e-12) + 1e-12)
-          << "case " << t << ": " << nq << " vs " << nc << " samples, stride " << stride
-          << ", band " << band << ", segment " << segment;
-      ++cases;
-      close += bound > 0.5 * cost;
+      for (size_t cells : {size_t{1} << 19, size_t{0}}) {  // along the paths, and without
+        BoxBoundJob job{query, &boxes, stride, band, &scratch};
+        job.staircase_cells = cells;
+        const double bound = job.Run();
+        ASSERT_LE(bound, cost * (1 + 1e-12) + 1e-12)
+            << "case " << t << ": " << nq << " vs " << nc << " samples, stride " << stride
+            << ", band " << band << ", segment " << segment << ", cells " << cells;
+        ++cases;
+        close += bound > 0.5 * cost;
+      }
     }
   }
   // The bound is useful, not just valid: it is above half the cost in most cases.
@@ -155,25 +159,29 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
     const FeatureBoxes boxes = Boxes(clip, 4);
     BoxBoundScratch scratch;
     std::vector<double> groups;
-    const double bound =
-        BoxBoundJob{query,  &boxes, stride, band, &scratch, std::numeric_limits<double>::infinity(),
-                    &groups}
-            .Run();
     const uint32_t n = (nq + stride - 1) / stride, max_start = nc - 1 - stride * (n - 1);
-    ASSERT_EQ(groups.size(), max_start / 4 + 1) << "case " << t;
-    EXPECT_EQ(bound, *std::min_element(groups.begin(), groups.end())) << "case " << t;
-    // Every window against the plain DTW: the bound of its group is not above its cost.
     std::vector<float> shorter, window;
     for (uint32_t i = 0; i < nq; i += stride)
       shorter.insert(shorter.end(), query.begin() + long(i * D), query.begin() + long((i + 1) * D));
-    for (uint32_t w = 0; w <= max_start; ++w) {
-      window.clear();
-      for (uint32_t j = 0; j < n; ++j) {
-        const size_t f = w + size_t{stride} * j;
-        window.insert(window.end(), clip.begin() + long(f * D), clip.begin() + long((f + 1) * D));
+    double bound = 0;
+    for (size_t cells : {size_t{0}, size_t{1} << 19}) {  // without the staircase, then with it
+      BoxBoundJob job{
+          query, &boxes, stride, band, &scratch, std::numeric_limits<double>::infinity(), &groups};
+      job.staircase_cells = cells;
+      bound = job.Run();
+      ASSERT_EQ(groups.size(), max_start / 4 + 1) << "case " << t;
+      EXPECT_EQ(bound, *std::min_element(groups.begin(), groups.end())) << "case " << t;
+      // Every window against the plain DTW: the bound of its group is not above its cost.
+      for (uint32_t w = 0; w <= max_start; ++w) {
+        window.clear();
+        for (uint32_t j = 0; j < n; ++j) {
+          const size_t f = w + size_t{stride} * j;
+          window.insert(window.end(), clip.begin() + long(f * D), clip.begin() + long((f + 1) * D));
+        }
+        const double cost = DtwCost(shorter, window, D, BandRadius(band, n)) / double(n);
+        ASSERT_LE(groups[w / 4], cost * (1 + 1e-12) + 1e-12)
+            << "case " << t << ", window " << w << ", cells " << cells;
       }
-      const double cost = DtwCost(shorter, window, D, BandRadius(band, n)) / double(n);
-      ASSERT_LE(groups[w / 4], cost * (1 + 1e-12) + 1e-12) << "case " << t << ", window " << w;
     }
     groups_seen += int(groups.size());
     // Below a limit under every group's bound: stopped there (no group bounds), or every group
@@ -191,6 +199,32 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
     EXPECT_TRUE(groups.empty()) << "case " << t;
   }
   EXPECT_GT(groups_seen, 1000);
+}
+
+// A window's path runs forward through both curves, and the bound follows it: a motion played
+// backwards has every query sample inside some box of the clip (a bound from each sample's nearest
+// box alone would be 0 without a band), but no path that starts at the clip's start and moves
+// forward meets them in order.
+TEST(BoxBound, FollowsTheOrderOfTheWindowsPath) {
+  const uint32_t n = 40;
+  std::vector<float> query(size_t(n) * D), clip(size_t(n) * D);
+  for (uint32_t i = 0; i < n; ++i) {
+    for (int k = 0; k < D; ++k) {
+      query[size_t(i) * D + k] = float(i) / n;
+      clip[size_t(i) * D + k] = float(n - 1 - i) / n;
+    }
+  }
+  const FeatureBoxes boxes = Boxes(clip, 4);
+  BoxBoundScratch scratch;
+  for (uint32_t stride : {1u, 2u, 3u, 5u}) {  // 5: past the box size, boxes may be skipped
+    BoxBoundJob job{query, &boxes, stride, 1.0, &scratch};
+    const double bound = job.Run();
+    const double cost = SearchCost(query, clip, stride, 1.0);
+    EXPECT_LE(bound, cost) << stride;
+    EXPECT_GT(bound, 0.25 * cost) << stride;
+    job.staircase_cells = 0;  // each sample's nearest box alone
+    EXPECT_EQ(job.Run(), 0.0) << stride;
+  }
 }
 
 }  // namespace

@@ -43,7 +43,7 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
 
 struct BoxBoundScratch {
   std::vector<float> distance, points;
-  std::vector<double> sums;
+  std::vector<double> sums, path, next_path;
   std::vector<uint32_t> queue;
 };
 
@@ -66,6 +66,11 @@ struct BoxBoundJob {
   // cost is all that can hold a window below it (Searcher decodes only that). Left empty when
   // Run stops at `limit`, or when the query is the longer curve.
   std::vector<double>* group_bounds = nullptr;
+  // Where the clip is the longer curve, each group's windows are bounded along their paths (a
+  // DTW on the boxes, two rows of cells per group in the scratch) up to this many cells a row;
+  // past it (a long query against a far longer take) by the sum of each compared sample's
+  // nearest box, which is looser.
+  size_t staircase_cells = size_t{1} << 19;
   double Run() const;
   // A looser bound in O(samples + boxes), from the box of all samples alone: the order in which
   // the search takes candidates.
