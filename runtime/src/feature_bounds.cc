@@ -101,6 +101,95 @@ void SquaredDistances(const float* points, size_t point_step, const float* upper
   }
 }
 
+// The windows of one bound: the shorter curve's n compared samples (rows), against windows of
+// the longer one that start at any sample up to max_start, in groups of L starts; compared
+// sample j of the window at W is the longer curve's sample W + st j, |i - j| <= r on a path.
+struct Grid {
+  uint32_t n, r, st, L, max_start, groups;
+  uint32_t width;  // the most boxes (runs of L samples of the longer curve) a row of a group meets
+  std::pair<uint32_t, uint32_t> starts(uint32_t g) const {
+    return {g * L, std::min(max_start, g * L + L - 1)};
+  }
+  // The first and the last sample of the longer curve that row i meets in the window at 0.
+  uint32_t before(uint32_t i) const { return st * (i > r ? i - r : 0); }
+  uint32_t after(uint32_t i) const { return st * std::min(n - 1, i + r); }
+};
+
+// s->sums[g] = the cheapest path of group g's windows through (row, box) cells, each cell the
+// least distance of the row's compared sample from the box's samples (row_costs(i, first, count)
+// gives row i's costs of boxes first .. first + count - 1), so at most each window's DTW: a
+// window's path runs from its first sample to its last through cells that each hold one of its
+// cells. Boxes follow each other without a gap when no box lies between two compared samples
+// (st <= L); else each row is represented by the first sample it meets (the last row by the
+// window's last), in boxes that never decrease. False when every group reached `stop`.
+template <typename RowCosts>
+bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundScratch* s) {
+  const auto [n, r, st, L, max_start, groups, W] = grid;
+  const bool skips = st > L;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  s->path.assign(size_t(groups) * W, kInf);
+  s->next_path.assign(size_t(groups) * W, kInf);
+  const auto reach = [&](uint32_t i, uint32_t g) {  // the boxes of row i in group g
+    const auto [w0, w1] = grid.starts(g);
+    return std::pair<uint32_t, uint32_t>{(w0 + grid.before(i)) / L,
+                                         (w1 + (skips && i == 0 ? 0 : grid.after(i))) / L};
+  };
+  const uint32_t last_start = grid.starts(groups - 1).second;
+  for (uint32_t i = 0; i < n; ++i) {
+    const uint32_t first = grid.before(i) / L;
+    const float* cost = row_costs(i, first, (last_start + grid.after(i)) / L - first + 1);
+    double least = kInf;
+    for (uint32_t g = 0; g < groups; ++g) {
+      const auto [lo, hi] = reach(i, g);
+      const double* prev = &s->path[size_t(g) * W];
+      double* cur = &s->next_path[size_t(g) * W];
+      double left = kInf;
+      if (i == 0) {
+        const uint32_t start_hi = grid.starts(g).second / L;  // a window's first box
+        for (uint32_t b = lo; b <= hi; ++b) {
+          cur[b - lo] = left = double(cost[b - first]) + (b <= start_hi ? 0.0 : left);
+        }
+      } else {
+        const auto [plo, phi] = reach(i - 1, g);
+        const auto up = [&](uint32_t b) { return b >= plo && b <= phi ? prev[b - plo] : kInf; };
+        double running = kInf;
+        uint32_t pb = plo;
+        for (uint32_t b = lo; b <= hi; ++b) {
+          double from;
+          if (skips) {
+            for (; pb <= std::min(b, phi); ++pb) running = std::min(running, prev[pb - plo]);
+            from = running;
+          } else {
+            from = std::min({up(b), b > 0 ? up(b - 1) : kInf, left});
+          }
+          cur[b - lo] = left = double(cost[b - first]) + from;
+        }
+      }
+      for (uint32_t b = lo; b <= hi; ++b) least = std::min(least, cur[b - lo]);
+    }
+    std::swap(s->path, s->next_path);
+    if (least >= stop) return false;  // a row's least only grows
+  }
+  for (uint32_t g = 0; g < groups; ++g) {  // the paths that end in a window's last box
+    const auto [w0, w1] = grid.starts(g);
+    const uint32_t lo = reach(n - 1, g).first;
+    double end = kInf;
+    for (uint32_t b = (w0 + st * (n - 1)) / L; b <= (w1 + st * (n - 1)) / L; ++b) {
+      end = std::min(end, s->path[size_t(g) * W + (b - lo)]);
+    }
+    s->sums[g] = end;
+  }
+  return true;
+}
+
+// The query dimension by dimension, as SquaredDistances<true> reads points.
+void TransposeQuery(std::span<const float> query, uint32_t samples, std::vector<float>* out) {
+  out->resize(size_t(samples) * D);
+  for (uint32_t i = 0; i < samples; ++i) {
+    for (int k = 0; k < D; ++k) (*out)[size_t(k) * samples + i] = query[size_t(i) * D + k];
+  }
+}
+
 }  // namespace
 
 size_t FeatureBoxesBytes(uint32_t samples, uint32_t segment) {
@@ -247,100 +336,63 @@ double BoxBoundJob::Run() const {
   const bool clip_longer = mc >= mq;
   const uint32_t n = ((clip_longer ? mq : mc) + st - 1) / st;
   const double stop = limit * double(n) / (1.0 - kFloatMargin);  // in sums
-  // Every group's partial sum only grows: once all reach the limit, so does the bound.
-  const auto reached = [&](uint32_t step) {
-    return step % 8 == 7 && *std::min_element(scratch->sums.begin(), scratch->sums.end()) >= stop;
-  };
-  const uint32_t m_long = clip_longer ? mc : mq;
   const uint32_t r = uint32_t(BandRadius(band, n));
-  const uint32_t max_start = m_long - 1 - st * (n - 1);
+  const uint32_t max_start = (clip_longer ? mc : mq) - 1 - st * (n - 1);
   const uint32_t groups = max_start / L + 1;  // window starts [g L, g L + L - 1]
-  const auto starts = [&](uint32_t g) {
-    return std::pair<uint32_t, uint32_t>{g * L, std::min(max_start, g * L + L - 1)};
-  };
+  const Grid grid{n, r, st, L, max_start, groups, (L + st * std::min(n - 1, 2 * r)) / L + 2};
   BoxBoundScratch& s = *scratch;
   s.sums.assign(groups, 0.0);
+  // Every group's partial sum only grows: once all reach the limit, so does the bound.
+  const auto reached = [&](uint32_t step) {
+    return step % 8 == 7 && *std::min_element(s.sums.begin(), s.sums.end()) >= stop;
+  };
   // The windows' last start: a compared sample meets only the part of the other curve that the
   // windows' bands reach, and only that part gets distances.
-  const uint32_t last_start = starts(groups - 1).second;
-  const uint32_t W = (L + st * std::min(n - 1, 2 * r)) / L + 2;  // a row's boxes in one group
-  if (clip_longer && size_t(groups) * W <= staircase_cells) {
-    // A window's path is a staircase through (compared query sample, box) cells, from the
-    // window's first sample to its last, each cell at least the sample's distance to the box:
-    // a DTW on the boxes, per group over the boxes its windows' bands reach. Boxes follow each
-    // other without a gap when no box lies between two compared samples (st <= L). Else each
-    // row is represented by the first sample it meets (the last row by the window's last), in
-    // boxes that never decrease.
-    const bool skips = st > L;
-    constexpr double kInf = std::numeric_limits<double>::infinity();
-    s.path.assign(size_t(groups) * W, kInf);
-    s.next_path.assign(size_t(groups) * W, kInf);
-    const auto reach = [&](uint32_t i, uint32_t g) {  // the boxes of row i in group g
-      const auto [w0, w1] = starts(g);
-      const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
-      return std::pair<uint32_t, uint32_t>{(w0 + before) / L,
-                                           (w1 + (skips && i == 0 ? 0 : after)) / L};
-    };
-    for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
-      const uint32_t first = before / L, count = (last_start + after) / L - first + 1;
-      SquaredDistances<false>(&query[size_t(i) * st * D], 1, boxes->upper.data() + first,
-                              boxes->lower.data() + first, S, count, &s);
-      double least = kInf;
-      for (uint32_t g = 0; g < groups; ++g) {
-        const auto [lo, hi] = reach(i, g);
-        const double* prev = &s.path[size_t(g) * W];
-        double* cur = &s.next_path[size_t(g) * W];
-        double left = kInf;
-        if (i == 0) {
-          const uint32_t start_hi = starts(g).second / L;  // a window's first box
-          for (uint32_t b = lo; b <= hi; ++b) {
-            cur[b - lo] = left = double(s.distance[b - first]) + (b <= start_hi ? 0.0 : left);
-          }
-        } else {
-          const auto [plo, phi] = reach(i - 1, g);
-          const auto up = [&](uint32_t b) { return b >= plo && b <= phi ? prev[b - plo] : kInf; };
-          double running = kInf;
-          uint32_t pb = plo;
-          for (uint32_t b = lo; b <= hi; ++b) {
-            double from;
-            if (skips) {
-              for (; pb <= std::min(b, phi); ++pb) running = std::min(running, prev[pb - plo]);
-              from = running;
-            } else {
-              from = std::min({up(b), b > 0 ? up(b - 1) : kInf, left});
-            }
-            cur[b - lo] = left = double(s.distance[b - first]) + from;
+  const uint32_t last_start = grid.starts(groups - 1).second;
+  // Compared query sample i to clip boxes first .. first + count - 1.
+  const auto query_row = [&](uint32_t i, uint32_t first, uint32_t count) {
+    SquaredDistances<false>(&query[size_t(i) * st * D], 1, boxes->upper.data() + first,
+                            boxes->lower.data() + first, S, count, &s);
+    return s.distance.data();
+  };
+  if (!clip_longer) TransposeQuery(query, mq, &s.points);
+  if (size_t(groups) * grid.width <= staircase_cells) {
+    if (clip_longer) {
+      if (!StaircaseSums(grid, stop, query_row, &s)) return limit;
+    } else {
+      // Row k: compared clip sample k, in its box c, to the query's runs of L samples: the
+      // least distance of box c from a sample of the run, computed once per box for the runs
+      // its rows reach.
+      uint32_t cached = UINT32_MAX, cached_first = 0;
+      const auto clip_row = [&](uint32_t k, uint32_t first, uint32_t count) {
+        const uint32_t c = st * k / L;
+        if (c != cached || first < cached_first ||
+            first + count > cached_first + uint32_t(s.run_minima.size())) {
+          const uint32_t k_last = std::min(n - 1, (c * L + L - 1) / st);  // box c's last row
+          const uint32_t last_run = (last_start + grid.after(k_last)) / L;
+          cached = c, cached_first = first;
+          const uint32_t x0 = first * L, x1 = std::min(mq, (last_run + 1) * L);
+          SquaredDistances<true>(s.points.data() + x0, mq, &boxes->upper[c], &boxes->lower[c], S,
+                                 x1 - x0, &s);
+          s.run_minima.assign(last_run - first + 1, std::numeric_limits<float>::infinity());
+          for (uint32_t x = x0; x < x1; ++x) {
+            float& m = s.run_minima[x / L - first];
+            m = std::min(m, s.distance[x - x0]);
           }
         }
-        double row_min = kInf;
-        for (uint32_t b = lo; b <= hi; ++b) row_min = std::min(row_min, cur[b - lo]);
-        least = std::min(least, row_min);
-      }
-      std::swap(s.path, s.next_path);
-      if (least >= stop) return limit;  // a row's least only grows
-    }
-    for (uint32_t g = 0; g < groups; ++g) {  // the paths that end in a window's last box
-      const auto [w0, w1] = starts(g);
-      const uint32_t lo = reach(n - 1, g).first;
-      double end = kInf;
-      for (uint32_t b = (w0 + st * (n - 1)) / L; b <= (w1 + st * (n - 1)) / L; ++b) {
-        end = std::min(end, s.path[size_t(g) * W + (b - lo)]);
-      }
-      s.sums[g] = end;
+        return s.run_minima.data() + (first - cached_first);
+      };
+      if (!StaircaseSums(grid, stop, clip_row, &s)) return limit;
     }
   } else if (clip_longer) {
     // Compared query sample i meets clip samples W + st * j, |i - j| <= r: the boxes over them.
     for (uint32_t i = 0; i < n; ++i) {
-      const uint32_t before = st * (i > r ? i - r : 0), after = st * std::min(n - 1, i + r);
+      const uint32_t before = grid.before(i), after = grid.after(i);
       const uint32_t first = before / L, count = (last_start + after) / L - first + 1;
-      SquaredDistances<false>(&query[size_t(i) * st * D], 1, boxes->upper.data() + first,
-                              boxes->lower.data() + first, S, count,
-                              &s);  // query sample i to the boxes it reaches
       AddSlidingMinima(
-          s.distance.data(), groups,
+          query_row(i, first, count), groups,
           [&](uint32_t g) {
-            const auto [w0, w1] = starts(g);
+            const auto [w0, w1] = grid.starts(g);
             return std::pair<uint32_t, uint32_t>{(w0 + before) / L - first,
                                                  (w1 + after) / L - first};
           },
@@ -349,21 +401,17 @@ double BoxBoundJob::Run() const {
     }
   } else {
     // Compared clip samples st * k of box b meet query samples W + st * j, |k - j| <= r.
-    s.points.resize(size_t(mq) * D);  // the query, dimension by dimension
-    for (uint32_t i = 0; i < mq; ++i) {
-      for (int k = 0; k < D; ++k) s.points[size_t(k) * mq + i] = query[size_t(i) * D + k];
-    }
     for (uint32_t b = 0; b < S; ++b) {
       const uint32_t k0 = (b * L + st - 1) / st, k1 = std::min(n - 1, (b * L + L - 1) / st);
       if (k0 > k1) continue;  // no compared sample in this box
-      const uint32_t before = st * (k0 > r ? k0 - r : 0), after = st * std::min(n - 1, k1 + r);
+      const uint32_t before = grid.before(k0), after = grid.after(k1);
       const uint32_t count = last_start + after - before + 1;
       SquaredDistances<true>(s.points.data() + before, mq, &boxes->upper[b], &boxes->lower[b], S,
                              count, &s);  // the query samples box b reaches, to box b
       AddSlidingMinima(
           s.distance.data(), groups,
           [&](uint32_t g) {
-            const auto [w0, w1] = starts(g);
+            const auto [w0, w1] = grid.starts(g);
             return std::pair<uint32_t, uint32_t>{w0, w1 + after - before};
           },
           double(k1 - k0 + 1), s.sums.data(), s.queue, count);

@@ -201,29 +201,33 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
   EXPECT_GT(groups_seen, 1000);
 }
 
-// A window's path runs forward through both curves, and the bound follows it: a motion played
-// backwards has every query sample inside some box of the clip (a bound from each sample's nearest
-// box alone would be 0 without a band), but no path that starts at the clip's start and moves
-// forward meets them in order.
+// A window's path runs forward through both curves, and the bound follows it: in a motion played
+// backwards every compared sample lies in or near some box of the other curve (a bound from each
+// sample's nearest box alone is next to 0 without a band), but no path that starts at both
+// curves' starts and moves forward meets them in order.
 TEST(BoxBound, FollowsTheOrderOfTheWindowsPath) {
-  const uint32_t n = 40;
-  std::vector<float> query(size_t(n) * D), clip(size_t(n) * D);
-  for (uint32_t i = 0; i < n; ++i) {
-    for (int k = 0; k < D; ++k) {
-      query[size_t(i) * D + k] = float(i) / n;
-      clip[size_t(i) * D + k] = float(n - 1 - i) / n;
+  const auto ramp = [](uint32_t samples, bool backwards) {
+    std::vector<float> curve(size_t(samples) * D);
+    for (uint32_t i = 0; i < samples; ++i) {
+      for (int k = 0; k < D; ++k)
+        curve[size_t(i) * D + k] = float(backwards ? samples - 1 - i : i) / float(samples);
     }
-  }
-  const FeatureBoxes boxes = Boxes(clip, 4);
+    return curve;
+  };
   BoxBoundScratch scratch;
-  for (uint32_t stride : {1u, 2u, 3u, 5u}) {  // 5: past the box size, boxes may be skipped
-    BoxBoundJob job{query, &boxes, stride, 1.0, &scratch};
-    const double bound = job.Run();
-    const double cost = SearchCost(query, clip, stride, 1.0);
-    EXPECT_LE(bound, cost) << stride;
-    EXPECT_GT(bound, 0.25 * cost) << stride;
-    job.staircase_cells = 0;  // each sample's nearest box alone
-    EXPECT_EQ(job.Run(), 0.0) << stride;
+  // The clip the longer curve, then the query.
+  for (const auto& [nq, nc] : {std::pair{40u, 40u}, std::pair{40u, 28u}}) {
+    const std::vector<float> query = ramp(nq, false), clip = ramp(nc, true);
+    const FeatureBoxes boxes = Boxes(clip, 4);
+    for (uint32_t stride : {1u, 2u, 3u, 5u}) {  // 5: past the box size, boxes may be skipped
+      BoxBoundJob job{query, &boxes, stride, 1.0, &scratch};
+      const double bound = job.Run();
+      const double cost = SearchCost(query, clip, stride, 1.0);
+      EXPECT_LE(bound, cost) << nc << " " << stride;
+      EXPECT_GT(bound, 0.25 * cost) << nc << " " << stride;
+      job.staircase_cells = 0;  // each sample's nearest box alone: next to nothing
+      EXPECT_LT(job.Run(), 0.01 * bound) << nc << " " << stride;
+    }
   }
 }
 

@@ -42,16 +42,19 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
                         FeatureBoxes* out);
 
 struct BoxBoundScratch {
-  std::vector<float> distance, points;
+  std::vector<float> distance, points, run_minima;
   std::vector<double> sums, path, next_path;
   std::vector<uint32_t> queue;
 };
 
 // A lower bound on the cost the search's DTW (DtwMatchJob through every window and phase, see
 // Searcher) gives a candidate whose curve lies in `boxes`, for `query` (all samples, at the same
-// rate): per compared frame, like WindowMatch::cost. Each compared frame of the shorter curve
-// meets, inside the band, frames of the longer one that lie in known boxes, so it costs at least
-// its distance to the nearest of them; windows are taken in groups of `segment` starts.
+// rate): per compared frame, like WindowMatch::cost. Windows are taken in groups of `segment`
+// starts. A window's warping path runs from its first cell to its last, and each of its cells
+// pairs a compared frame of the shorter curve with a frame of the longer one inside the band,
+// which lies in a known box (of the clip, or of `segment` query frames where the query is the
+// longer curve). So the path costs at least the cheapest path through (frame, box) cells that
+// each cost the least distance of the frame from the box: a DTW on the boxes, per group.
 struct BoxBoundJob {
   std::span<const float> query;
   const FeatureBoxes* boxes = nullptr;
@@ -66,10 +69,9 @@ struct BoxBoundJob {
   // cost is all that can hold a window below it (Searcher decodes only that). Left empty when
   // Run stops at `limit`, or when the query is the longer curve.
   std::vector<double>* group_bounds = nullptr;
-  // Where the clip is the longer curve, each group's windows are bounded along their paths (a
-  // DTW on the boxes, two rows of cells per group in the scratch) up to this many cells a row;
-  // past it (a long query against a far longer take) by the sum of each compared sample's
-  // nearest box, which is looser.
+  // The DTW on the boxes keeps two rows of cells per group in the scratch, up to this many cells
+  // a row. Past it (a long query against a far longer take) each compared frame costs its
+  // distance to the nearest box it can meet, in any order: looser.
   size_t staircase_cells = size_t{1} << 19;
   double Run() const;
   // A looser bound in O(samples + boxes), from the box of all samples alone: the order in which
