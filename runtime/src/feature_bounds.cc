@@ -107,6 +107,9 @@ void SquaredDistances(const float* points, size_t point_step, const float* upper
 struct Grid {
   uint32_t n, r, st, L, max_start, groups;
   uint32_t width;  // the most boxes (runs of L samples of the longer curve) a row of a group meets
+  // The compared samples of a window that every whole box holds at least (st <= L): a path
+  // visits each as a cell of its own, so a box is that many columns.
+  uint32_t slots;
   std::pair<uint32_t, uint32_t> starts(uint32_t g) const {
     return {g * L, std::min(max_start, g * L + L - 1)};
   }
@@ -115,67 +118,90 @@ struct Grid {
   uint32_t after(uint32_t i) const { return st * std::min(n - 1, i + r); }
 };
 
-// s->sums[g] = the cheapest path of group g's windows through (row, box) cells, each cell the
-// least distance of the row's compared sample from the box's samples (row_costs(i, first, count)
-// gives row i's costs of boxes first .. first + count - 1), so at most each window's DTW: a
-// window's path runs from its first sample to its last through cells that each hold one of its
-// cells. Boxes follow each other without a gap when no box lies between two compared samples
-// (st <= L); else each row is represented by the first sample it meets (the last row by the
-// window's last), in boxes that never decrease. False when every group reached `stop`.
+// s->sums[g] = the cheapest path of group g's windows through a grid of rows by cells, a box of
+// the longer curve being `slots` cells, each costing the least distance of the row's compared
+// sample from the box's samples (row_costs(i, first, count): row i's costs of boxes first ..
+// first + count - 1). That is at most each window's DTW. A window's path runs from its first
+// cell to its last through every compared sample of both curves, and a box inside the window
+// holds at least `slots` of the window's: taking the samples of the window's first box as that
+// box's last cells, and those of any box after its first `slots` - 1 as its last cell, maps the
+// path's cells onto grid cells, consecutive ones onto the same or neighbouring ones, each no
+// dearer. So the grid's path may start and end anywhere in the windows' first and last boxes.
+// When a box may lie between two compared samples (st > L), each row is represented by the
+// first sample it meets (the last row by the window's last), in boxes that never decrease.
+// False when every group reached `stop`.
 template <typename RowCosts>
 bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundScratch* s) {
-  const auto [n, r, st, L, max_start, groups, W] = grid;
+  const auto [n, r, st, L, max_start, groups, width, q] = grid;
   const bool skips = st > L;
+  const uint32_t W = width * q;  // a group's cells in a row
   constexpr double kInf = std::numeric_limits<double>::infinity();
   s->path.assign(size_t(groups) * W, kInf);
   s->next_path.assign(size_t(groups) * W, kInf);
-  const auto reach = [&](uint32_t i, uint32_t g) {  // the boxes of row i in group g
+  const auto reach = [&](uint32_t i, uint32_t g) {  // the cells of row i in group g
     const auto [w0, w1] = grid.starts(g);
-    return std::pair<uint32_t, uint32_t>{(w0 + grid.before(i)) / L,
-                                         (w1 + (skips && i == 0 ? 0 : grid.after(i))) / L};
+    return std::pair<uint32_t, uint32_t>{
+        (w0 + grid.before(i)) / L * q,
+        (w1 + (skips && i == 0 ? 0 : grid.after(i))) / L * q + q - 1};
   };
   const uint32_t last_start = grid.starts(groups - 1).second;
+  // s->sums[g]: the least cost of group g's paths through the rows so far, which only grows; a
+  // group that reached `stop` is left there.
   for (uint32_t i = 0; i < n; ++i) {
     const uint32_t first = grid.before(i) / L;
-    const float* cost = row_costs(i, first, (last_start + grid.after(i)) / L - first + 1);
+    const float* box_cost = row_costs(i, first, (last_start + grid.after(i)) / L - first + 1);
     double least = kInf;
     for (uint32_t g = 0; g < groups; ++g) {
-      const auto [lo, hi] = reach(i, g);
+      if (s->sums[g] >= stop) continue;
+      const auto [lo, hi] = reach(i, g);  // cells: whole boxes, lo / q to hi / q
       const double* prev = &s->path[size_t(g) * W];
       double* cur = &s->next_path[size_t(g) * W];
-      double left = kInf;
+      double left = kInf, row_min = kInf;
       if (i == 0) {
         const uint32_t start_hi = grid.starts(g).second / L;  // a window's first box
-        for (uint32_t b = lo; b <= hi; ++b) {
-          cur[b - lo] = left = double(cost[b - first]) + (b <= start_hi ? 0.0 : left);
+        for (uint32_t b = lo / q, c = lo; b <= hi / q; ++b) {
+          const double cost = box_cost[b - first];
+          for (uint32_t k = 0; k < q; ++k, ++c) {
+            cur[c - lo] = left = cost + (b <= start_hi ? 0.0 : left);
+            row_min = std::min(row_min, left);
+          }
+        }
+      } else if (skips) {  // one cell a box
+        const auto [plo, phi] = reach(i - 1, g);
+        double running = kInf;
+        uint32_t pc = plo;
+        for (uint32_t c = lo; c <= hi; ++c) {
+          for (; pc <= std::min(c, phi); ++pc) running = std::min(running, prev[pc - plo]);
+          cur[c - lo] = left = double(box_cost[c - first]) + running;
+          row_min = std::min(row_min, left);
         }
       } else {
+        // From the cell above, the one above-left or the one to the left; plo <= lo <= phi + 1.
         const auto [plo, phi] = reach(i - 1, g);
-        const auto up = [&](uint32_t b) { return b >= plo && b <= phi ? prev[b - plo] : kInf; };
-        double running = kInf;
-        uint32_t pb = plo;
-        for (uint32_t b = lo; b <= hi; ++b) {
-          double from;
-          if (skips) {
-            for (; pb <= std::min(b, phi); ++pb) running = std::min(running, prev[pb - plo]);
-            from = running;
-          } else {
-            from = std::min({up(b), b > 0 ? up(b - 1) : kInf, left});
+        double diagonal = lo > plo ? prev[lo - 1 - plo] : kInf;
+        for (uint32_t b = lo / q, c = lo; b <= hi / q; ++b) {
+          const double cost = box_cost[b - first];
+          for (uint32_t k = 0; k < q; ++k, ++c) {
+            const double up = c <= phi ? prev[c - plo] : kInf;
+            cur[c - lo] = left = cost + std::min({up, diagonal, left});
+            diagonal = up;
+            row_min = std::min(row_min, left);
           }
-          cur[b - lo] = left = double(cost[b - first]) + from;
         }
       }
-      for (uint32_t b = lo; b <= hi; ++b) least = std::min(least, cur[b - lo]);
+      s->sums[g] = row_min;
+      least = std::min(least, row_min);
     }
     std::swap(s->path, s->next_path);
-    if (least >= stop) return false;  // a row's least only grows
+    if (least >= stop) return false;
   }
   for (uint32_t g = 0; g < groups; ++g) {  // the paths that end in a window's last box
+    if (s->sums[g] >= stop) continue;
     const auto [w0, w1] = grid.starts(g);
     const uint32_t lo = reach(n - 1, g).first;
     double end = kInf;
-    for (uint32_t b = (w0 + st * (n - 1)) / L; b <= (w1 + st * (n - 1)) / L; ++b) {
-      end = std::min(end, s->path[size_t(g) * W + (b - lo)]);
+    for (uint32_t c = (w0 + st * (n - 1)) / L * q; c < ((w1 + st * (n - 1)) / L + 1) * q; ++c) {
+      end = std::min(end, s->path[size_t(g) * W + (c - lo)]);
     }
     s->sums[g] = end;
   }
@@ -339,7 +365,14 @@ double BoxBoundJob::Run() const {
   const uint32_t r = uint32_t(BandRadius(band, n));
   const uint32_t max_start = (clip_longer ? mc : mq) - 1 - st * (n - 1);
   const uint32_t groups = max_start / L + 1;  // window starts [g L, g L + L - 1]
-  const Grid grid{n, r, st, L, max_start, groups, (L + st * std::min(n - 1, 2 * r)) / L + 2};
+  const Grid grid{n,
+                  r,
+                  st,
+                  L,
+                  max_start,
+                  groups,
+                  (L + st * std::min(n - 1, 2 * r)) / L + 2,
+                  st > L ? 1 : L / st};
   BoxBoundScratch& s = *scratch;
   s.sums.assign(groups, 0.0);
   // Every group's partial sum only grows: once all reach the limit, so does the bound.
@@ -356,7 +389,7 @@ double BoxBoundJob::Run() const {
     return s.distance.data();
   };
   if (!clip_longer) TransposeQuery(query, mq, &s.points);
-  if (size_t(groups) * grid.width <= staircase_cells) {
+  if (size_t(groups) * grid.width * grid.slots <= staircase_cells) {
     if (clip_longer) {
       if (!StaircaseSums(grid, stop, query_row, &s)) return limit;
     } else {

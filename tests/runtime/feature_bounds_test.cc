@@ -138,6 +138,11 @@ TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {
             << ", band " << band << ", segment " << segment << ", cells " << cells;
         ++cases;
         close += bound > 0.5 * cost;
+        // With a limit: the same bound below it, at least the limit at or above it.
+        job.limit = bound * 1.5 + 1e-9;
+        ASSERT_EQ(job.Run(), bound) << "case " << t << ", cells " << cells;
+        job.limit = bound * 0.5;
+        ASSERT_GE(job.Run(), job.limit) << "case " << t << ", cells " << cells;
       }
     }
   }
