@@ -368,16 +368,20 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
                                         clip.frame_time) < clip.frame_count;
   WindowMatch best;
   uint32_t best_first = 0;  // the best window's first sample in the clip (clip_is_longer)
-  bool matched = false;
+  PartsResult parts = PartsResult::kWhole;
   if (clip_is_longer) {
     // A clip much longer than the query: matched part by part, only where windows can win.
     if (Status s = MatchParts(query_curve, cand.clip, options, *threshold, &best, &best_first,
-                              stats, &matched);
+                              stats, &parts);
         !s.ok()) {
       return s;
     }
+    if (parts == PartsResult::kBounded) {
+      ++stats->clips_bounded;
+      return Status::Ok();
+    }
   }
-  if (!matched) {
+  if (parts == PartsResult::kWhole) {
     // A shorter clip is compared at every stride-th sample only: only those get features.
     std::span<const float> curve;
     const float* box = nullptr;

@@ -94,8 +94,8 @@ Status Searcher::PartCurve(uint32_t clip_id, const SearchOptions& options, Sampl
 
 Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id,
                             const SearchOptions& options, double threshold, WindowMatch* best,
-                            uint32_t* best_first, SearchStats* stats, bool* matched) {
-  *matched = false;
+                            uint32_t* best_first, SearchStats* stats, PartsResult* result) {
+  *result = PartsResult::kWhole;
   const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
   const uint32_t n = uint32_t((query_curve.size() / kFeatureDims + stride - 1) / stride);
   const uint32_t span = stride * (n - 1) + 1;  // the samples one window compares with
@@ -104,15 +104,20 @@ Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id
       boxes_.samples < kPartsFrom * span) {
     return Status::Ok();
   }
-  BoxBoundJob{query_curve,   &boxes_,         stride,
-              options.band,  &bound_scratch_, std::numeric_limits<double>::infinity(),
-              &group_bounds_}
-      .Run();
+  // Abandoned at the threshold: the groups that reach it are never matched, and where all do
+  // (it may have fallen since the candidate's bound was taken) nothing is decoded.
+  const double bound = BoxBoundJob{query_curve,     &boxes_,   stride,        options.band,
+                                   &bound_scratch_, threshold, &group_bounds_}
+                           .Run();
   bounds_ms_ += Ms(t0, Clock::now());
+  if (threshold < std::numeric_limits<double>::infinity() && bound >= threshold) {
+    *result = PartsResult::kBounded;
+    return Status::Ok();
+  }
   const uint32_t L = boxes_.segment, samples = boxes_.samples, max_start = samples - span;
   const uint32_t groups = uint32_t(group_bounds_.size());
   if (groups != max_start / L + 1) return Status::Ok();  // not the layout the parts assume
-  *matched = true;
+  *result = PartsResult::kMatched;
   ++stats->clips_partial;
   const DatabaseClip& clip = db_.clips()[clip_id];
   const size_t channels = size_t(db_.skeletons()[clip.skeleton].channel_count());

@@ -189,6 +189,22 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
       }
     }
     groups_seen += int(groups.size());
+    // A limit between the groups' bounds: the groups below it keep their bounds, the others
+    // get at least the limit (the search never matches those).
+    std::vector<double> sorted = groups, limited;
+    std::sort(sorted.begin(), sorted.end());
+    const double middle = sorted[sorted.size() / 2];
+    BoxBoundJob{query, &boxes, stride, band, &scratch, middle, &limited}.Run();
+    if (middle > bound) {
+      ASSERT_EQ(limited.size(), groups.size()) << "case " << t;
+      for (size_t g = 0; g < groups.size(); ++g) {
+        if (groups[g] < middle) {
+          EXPECT_EQ(limited[g], groups[g]) << "case " << t << ", group " << g;
+        } else {
+          EXPECT_GE(limited[g], middle) << "case " << t << ", group " << g;
+        }
+      }
+    }
     // Below a limit under every group's bound: stopped there (no group bounds), or every group
     // reaches it.
     const double limit = bound * 0.5;

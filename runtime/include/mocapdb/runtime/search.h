@@ -248,12 +248,14 @@ class Searcher {
                           uint32_t* phase);
   // A clip at least kPartsFrom windows long (SearchOptions::decode_parts): its windows in groups
   // by their stored bounds, each part decoded and matched lowest bound first until the bound
-  // reaches the threshold or the clip's best so far. *matched is false where it does not apply
-  // (the caller matches the clip whole); else *best (below `threshold`, or not found) and
-  // *best_first, the window's first sample.
+  // reaches the threshold or the clip's best so far. kWhole where it does not apply (the caller
+  // matches the clip whole); kBounded where every group's bound reaches `threshold` (nothing
+  // decoded); else kMatched, with *best (below `threshold`, or not found) and *best_first, the
+  // window's first sample.
+  enum class PartsResult : uint8_t { kWhole, kMatched, kBounded };
   Status MatchParts(std::span<const float> query_curve, uint32_t clip, const SearchOptions& options,
                     double threshold, WindowMatch* best, uint32_t* best_first, SearchStats* stats,
-                    bool* matched);
+                    PartsResult* result);
   static constexpr uint32_t kPartsFrom = 16;
   static constexpr size_t kPartBufferKept = size_t{16} << 20;  // bytes of part_values_ kept
 
