@@ -45,7 +45,9 @@ mocapdb_status PooledSearch(mocapdb_database* d, const mocapdb_search_options* o
   MOCAPDB_REQUIRE(d != nullptr, "search: database is null");
   MOCAPDB_REQUIRE(count != nullptr && (hits != nullptr || capacity == 0),
                   "search: hits or count is null");
-  MOCAPDB_REQUIRE(ValidOptions(options), "search: bad options (struct_size, top_k, method)");
+  MOCAPDB_REQUIRE(
+      ValidOptions(options),
+      "search: bad options (struct_size, top_k, method, band, thresholds, dtw_step, flags)");
   std::unique_ptr<Workspace> w = d->Acquire();
   mocapdb_status status = prepare(*w);
   if (status == MOCAPDB_OK) status = Search(*w, options, hits, capacity, count, stats);

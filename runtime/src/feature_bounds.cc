@@ -132,7 +132,9 @@ struct Grid {
 // False when every group reached `stop`.
 template <typename RowCosts>
 bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundScratch* s) {
-  const auto [n, r, st, L, max_start, groups, width, q] = grid;
+  // Plain copies: lambdas may not capture structured bindings before C++20 (clang's fuzz build).
+  const uint32_t n = grid.n, st = grid.st, L = grid.L, groups = grid.groups, q = grid.slots;
+  const uint32_t width = grid.width;
   const bool skips = st > L;
   const uint32_t W = width * q;  // a group's cells in a row
   constexpr double kInf = std::numeric_limits<double>::infinity();
