@@ -138,8 +138,9 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
   const bool skips = st > L;
   const uint32_t W = width * q;  // a group's cells in a row
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  s->path.assign(size_t(groups) * W, kInf);
-  s->next_path.assign(size_t(groups) * W, kInf);
+  // No fill: a row reads only the previous row's cells of its group, which that row wrote.
+  s->path.resize(size_t(groups) * W);
+  s->next_path.resize(size_t(groups) * W);
   const auto reach = [&](uint32_t i, uint32_t g) {  // the cells of row i in group g
     const auto [w0, w1] = grid.starts(g);
     return std::pair<uint32_t, uint32_t>{
