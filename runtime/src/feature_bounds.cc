@@ -130,82 +130,88 @@ struct Grid {
 // When a box may lie between two compared samples (st > L), each row is represented by the
 // first sample it meets (the last row by the window's last), in boxes that never decrease.
 // False when every group reached `stop`.
+//
+// Every group's row has one shape, shifted by one box per group: group g's row i is cells
+// g q + lo(i) .. g q + hi(i), the last group's too (its windows past the last start would meet
+// boxes past the row's, which cost infinity). The cells are stored cell by cell with the groups
+// side by side, and a row is computed a cell at a time for all live groups: the minima and sums
+// of one group's row form a chain that would leave the core waiting, those of neighbouring
+// groups are independent (and the loops vectorize).
 template <typename RowCosts>
 bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundScratch* s) {
-  // Plain copies: lambdas may not capture structured bindings before C++20 (clang's fuzz build).
-  const uint32_t n = grid.n, st = grid.st, L = grid.L, groups = grid.groups, q = grid.slots;
-  const uint32_t width = grid.width;
+  const uint32_t n = grid.n, st = grid.st, L = grid.L, G = grid.groups, q = grid.slots;
   const bool skips = st > L;
-  const uint32_t W = width * q;  // a group's cells in a row
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  // No fill: a row reads only the previous row's cells of its group, which that row wrote.
-  s->path.resize(size_t(groups) * W);
-  s->next_path.resize(size_t(groups) * W);
-  const auto reach = [&](uint32_t i, uint32_t g) {  // the cells of row i in group g
-    const auto [w0, w1] = grid.starts(g);
-    return std::pair<uint32_t, uint32_t>{
-        (w0 + grid.before(i)) / L * q,
-        (w1 + (skips && i == 0 ? 0 : grid.after(i))) / L * q + q - 1};
+  const auto lo = [&](uint32_t i) { return grid.before(i) / L * q; };  // group 0's first cell
+  const auto cells = [&](uint32_t i) {                                 // a group's cells in row i
+    return (L - 1 + (skips && i == 0 ? 0 : grid.after(i))) / L * q + q - lo(i);
   };
-  const uint32_t last_start = grid.starts(groups - 1).second;
-  // s->sums[g]: the least cost of group g's paths through the rows so far, which only grows; a
-  // group that reached `stop` is left there.
+  // No fill: a row reads only the previous row's cells of its live groups, which that row wrote.
+  s->path.resize(size_t(G) * grid.width * q);
+  s->next_path.resize(s->path.size());
+  s->row_min.resize(G);
+  s->running.resize(G);
+  s->infinities.assign(G, kInf);
+  s->zeros.assign(G, 0.0);
+  const double* const inf_row = s->infinities.data();
+  // s->sums[g]: the least cost of group g's paths through the rows so far, which only grows; the
+  // groups g_lo .. g_hi are computed, the ones outside reached `stop` and are left there (a
+  // dead group inside goes on, harmlessly).
+  uint32_t g_lo = 0, g_hi = G - 1;
   for (uint32_t i = 0; i < n; ++i) {
-    const uint32_t first = grid.before(i) / L;
-    const float* box_cost = row_costs(i, first, (last_start + grid.after(i)) / L - first + 1);
-    double least = kInf;
-    for (uint32_t g = 0; g < groups; ++g) {
-      if (s->sums[g] >= stop) continue;
-      const auto [lo, hi] = reach(i, g);  // cells: whole boxes, lo / q to hi / q
-      const double* prev = &s->path[size_t(g) * W];
-      double* cur = &s->next_path[size_t(g) * W];
-      double left = kInf, row_min = kInf;
-      if (i == 0) {
-        const uint32_t start_hi = grid.starts(g).second / L;  // a window's first box
-        for (uint32_t b = lo / q, c = lo; b <= hi / q; ++b) {
-          const double cost = box_cost[b - first];
-          for (uint32_t k = 0; k < q; ++k, ++c) {
-            cur[c - lo] = left = cost + (b <= start_hi ? 0.0 : left);
-            row_min = std::min(row_min, left);
-          }
+    const uint32_t live = g_hi - g_lo + 1, row_cells = cells(i);
+    // The boxes the live groups' cells lie in, relative to the first: group g_lo + j, cell c is
+    // box j + c / q; past the row's last box, infinity.
+    const uint32_t first = grid.before(i) / L + g_lo;
+    const uint32_t count = (grid.starts(g_hi).second + grid.after(i)) / L - first + 1;
+    const float* box_cost = row_costs(i, first, count);
+    s->row_cost.resize(live + (row_cells - 1) / q);
+    for (uint32_t b = 0; b < s->row_cost.size(); ++b) {
+      s->row_cost[b] = b < count ? double(box_cost[b]) : kInf;
+    }
+    double* const prev = s->path.data();
+    double* const cur = s->next_path.data();
+    double* const row_min = s->row_min.data() + g_lo;
+    std::fill_n(row_min, live, kInf);
+    const auto at = [&](double* row, uint32_t c) { return row + size_t(c) * G + g_lo; };
+    const uint32_t d = i == 0 ? 0 : lo(i) - lo(i - 1), prev_cells = i == 0 ? 0 : cells(i - 1);
+    double* const running = s->running.data() + g_lo;
+    if (skips) std::fill_n(running, live, kInf);
+    for (uint32_t c = 0, pc = 0; c < row_cells; ++c) {
+      const double* cost = s->row_cost.data() + c / q;
+      double* out = at(cur, c);
+      if (i == 0) {  // paths start in a window's first box
+        const double* left = c < q ? s->zeros.data() + g_lo : at(cur, c - 1);
+        for (uint32_t j = 0; j < live; ++j) out[j] = cost[j] + left[j];
+      } else if (skips) {  // one cell a box: from any cell above up to this one
+        for (; pc < prev_cells && pc <= c + d; ++pc) {
+          const double* above = at(prev, pc);
+          for (uint32_t j = 0; j < live; ++j) running[j] = std::min(running[j], above[j]);
         }
-      } else if (skips) {  // one cell a box
-        const auto [plo, phi] = reach(i - 1, g);
-        double running = kInf;
-        uint32_t pc = plo;
-        for (uint32_t c = lo; c <= hi; ++c) {
-          for (; pc <= std::min(c, phi); ++pc) running = std::min(running, prev[pc - plo]);
-          cur[c - lo] = left = double(box_cost[c - first]) + running;
-          row_min = std::min(row_min, left);
-        }
-      } else {
-        // From the cell above, the one above-left or the one to the left; plo <= lo <= phi + 1.
-        const auto [plo, phi] = reach(i - 1, g);
-        double diagonal = lo > plo ? prev[lo - 1 - plo] : kInf;
-        for (uint32_t b = lo / q, c = lo; b <= hi / q; ++b) {
-          const double cost = box_cost[b - first];
-          for (uint32_t k = 0; k < q; ++k, ++c) {
-            const double up = c <= phi ? prev[c - plo] : kInf;
-            cur[c - lo] = left = cost + std::min({up, diagonal, left});
-            diagonal = up;
-            row_min = std::min(row_min, left);
-          }
+        for (uint32_t j = 0; j < live; ++j) out[j] = cost[j] + running[j];
+      } else {  // from the cell above, the one above-left or the one to the left
+        const double* up = c + d < prev_cells ? at(prev, c + d) : inf_row;
+        const double* diagonal =
+            c + d >= 1 && c + d - 1 < prev_cells ? at(prev, c + d - 1) : inf_row;
+        const double* left = c > 0 ? at(cur, c - 1) : inf_row;
+        for (uint32_t j = 0; j < live; ++j) {
+          out[j] = cost[j] + std::min(std::min(up[j], diagonal[j]), left[j]);
         }
       }
-      s->sums[g] = row_min;
-      least = std::min(least, row_min);
+      for (uint32_t j = 0; j < live; ++j) row_min[j] = std::min(row_min[j], out[j]);
     }
+    std::copy_n(row_min, live, s->sums.data() + g_lo);
     std::swap(s->path, s->next_path);
-    if (least >= stop) return false;
+    while (g_lo <= g_hi && s->sums[g_lo] >= stop) ++g_lo;
+    while (g_hi > g_lo && s->sums[g_hi] >= stop) --g_hi;
+    if (g_lo > g_hi) return false;
   }
-  for (uint32_t g = 0; g < groups; ++g) {  // the paths that end in a window's last box
+  // The paths that end in a window's last box.
+  const uint32_t last = n - 1, e0 = st * last / L * q - lo(last), e1 = cells(last);
+  for (uint32_t g = g_lo; g <= g_hi; ++g) {
     if (s->sums[g] >= stop) continue;
-    const auto [w0, w1] = grid.starts(g);
-    const uint32_t lo = reach(n - 1, g).first;
     double end = kInf;
-    for (uint32_t c = (w0 + st * (n - 1)) / L * q; c < ((w1 + st * (n - 1)) / L + 1) * q; ++c) {
-      end = std::min(end, s->path[size_t(g) * W + (c - lo)]);
-    }
+    for (uint32_t c = e0; c < e1; ++c) end = std::min(end, s->path[size_t(c) * G + g]);
     s->sums[g] = end;
   }
   return true;
