@@ -304,28 +304,32 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
     }
   }
   const float margin = 1e-5f * (scale + 1.0f);
-  std::fill(std::begin(out->all_upper), std::end(out->all_upper), -kInf);
-  std::fill(std::begin(out->all_lower), std::end(out->all_lower), kInf);
-  for (uint32_t b = 0; b < boxes; ++b, p += 2 * D) {
-    for (int k = 0; k < D; ++k) {
-      if (p[k] > p[D + k]) return false;
-      float& lower = out->lower[size_t(k) * boxes + b];
-      float& upper = out->upper[size_t(k) * boxes + b];
-      if (!(step[k] >= 0) || !std::isfinite(lo[k]) || !std::isfinite(step[k])) {
-        lower = -kInf, upper = kInf;  // no bound on this dimension
-        continue;
-      }
-      lower = Dequantize(lo[k], step[k], p[k]);
-      upper = Dequantize(lo[k], step[k], p[D + k]);
-      lower -= margin;
-      upper += margin;
+  // Dimension by dimension, as the boxes are laid out: one test of the dimension's step, then
+  // a plain loop over its boxes' codes (box b's at p + b * 2D).
+  bool ordered = true;
+  for (int k = 0; k < D; ++k) {
+    float* lower = out->lower.data() + size_t(k) * boxes;
+    float* upper = out->upper.data() + size_t(k) * boxes;
+    const uint8_t* codes = p + k;
+    for (uint32_t b = 0; b < boxes; ++b) ordered &= codes[b * 2 * D] <= codes[b * 2 * D + D];
+    if (!(step[k] >= 0) || !std::isfinite(lo[k]) || !std::isfinite(step[k])) {
+      std::fill_n(lower, boxes, -kInf);  // no bound on this dimension
+      std::fill_n(upper, boxes, kInf);
+      out->all_lower[k] = boxes > 0 ? -kInf : kInf;
+      out->all_upper[k] = boxes > 0 ? kInf : -kInf;
+      continue;
     }
-    for (int k = 0; k < D; ++k) {
-      out->all_upper[k] = std::max(out->all_upper[k], out->upper_of(b, k));
-      out->all_lower[k] = std::min(out->all_lower[k], out->lower_of(b, k));
+    float all_lower = kInf, all_upper = -kInf;
+    for (uint32_t b = 0; b < boxes; ++b) {
+      lower[b] = Dequantize(lo[k], step[k], codes[b * 2 * D]) - margin;
+      upper[b] = Dequantize(lo[k], step[k], codes[b * 2 * D + D]) + margin;
+      all_lower = std::min(all_lower, lower[b]);
+      all_upper = std::max(all_upper, upper[b]);
     }
+    out->all_lower[k] = all_lower;
+    out->all_upper[k] = all_upper;
   }
-  return true;
+  return ordered;
 }
 
 double BoxBoundJob::Coarse() const {
@@ -343,8 +347,10 @@ double BoxBoundJob::Coarse() const {
   }
   // Each compared clip sample, in its box, meets query samples, inside the query's box: at
   // least the gap between the two boxes.
-  float q_upper[D], q_lower[D];
-  CurveBox(query, D, q_upper, q_lower);
+  float computed[2 * D];
+  if (query_box == nullptr) CurveBox(query, D, computed, computed + D);
+  const float* q_upper = query_box != nullptr ? query_box : computed;
+  const float* q_lower = q_upper + D;
   const uint32_t n = (mc + st - 1) / st;
   for (uint32_t b = 0; b < boxes->count(); ++b) {
     const uint32_t k0 = (b * L + st - 1) / st, k1 = std::min(n - 1, (b * L + L - 1) / st);

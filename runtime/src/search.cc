@@ -308,10 +308,9 @@ bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchO
   for (Candidate& cand : candidates_) {
     cand.bound = 0;
     if (DecodeBoxes(cand.clip, options)) {
-      cand.bound =
-          BoxBoundJob{query_curve, &boxes_, uint32_t(std::max(1, options.dtw_step)), options.band}
-              .Coarse() *
-          (1.0 - 1e-9);
+      BoxBoundJob job{query_curve, &boxes_, uint32_t(std::max(1, options.dtw_step)), options.band};
+      job.query_box = query_box_;
+      cand.bound = job.Coarse() * (1.0 - 1e-9);
     }
   }
   // Lowest bound first (the clip playing stays first): likely matches tighten the threshold early.

@@ -79,6 +79,16 @@ TEST(FeatureBoxes, HoldEverySampleOfTheirRun) {
           slack += boxes.upper_of(uint32_t(b), k) - boxes.lower_of(uint32_t(b), k);
       }
       EXPECT_GT(slack, 0.0);
+      // The box of all samples is the union of the boxes.
+      for (int k = 0; k < D; ++k) {
+        float lower = std::numeric_limits<float>::infinity(), upper = -lower;
+        for (uint32_t b = 0; b < boxes.count(); ++b) {
+          lower = std::min(lower, boxes.lower_of(b, k));
+          upper = std::max(upper, boxes.upper_of(b, k));
+        }
+        EXPECT_EQ(boxes.all_lower[k], lower);
+        EXPECT_EQ(boxes.all_upper[k], upper);
+      }
     }
   }
 }
@@ -95,6 +105,9 @@ TEST(FeatureBoxes, NonFiniteFeaturesGiveNoBoundAndDamageIsRefused) {
       EXPECT_EQ(boxes.upper_of(uint32_t(b), k), std::numeric_limits<float>::infinity());
     }
   }
+  EXPECT_EQ(boxes.all_lower[2], -std::numeric_limits<float>::infinity());
+  EXPECT_EQ(boxes.all_upper[4], std::numeric_limits<float>::infinity());
+  EXPECT_TRUE(std::isfinite(boxes.all_lower[3]) && std::isfinite(boxes.all_upper[3]));
   std::vector<uint8_t> bytes;
   EncodeFeatureBoxes(curve, 4, &bytes);
   FeatureBoxes out;
@@ -129,6 +142,14 @@ TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {
     for (uint32_t segment : {1u, 4u}) {
       const FeatureBoxes boxes = Boxes(clip, segment);
       const double cost = SearchCost(query, clip, stride, band);
+      // The coarse bound, the query's box computed or given: the same, never above the cost.
+      BoxBoundJob coarse{query, &boxes, stride, band};
+      const double whole = coarse.Coarse();
+      ASSERT_LE(whole, cost * (1 + 1e-12) + 1e-12) << "case " << t << ", segment " << segment;
+      float query_box[2 * D];
+      CurveBox(query, D, query_box, query_box + D);
+      coarse.query_box = query_box;
+      ASSERT_EQ(coarse.Coarse(), whole) << "case " << t << ", segment " << segment;
       for (size_t cells : {size_t{1} << 19, size_t{0}}) {  // along the paths, and without
         BoxBoundJob job{query, &boxes, stride, band, &scratch};
         job.staircase_cells = cells;

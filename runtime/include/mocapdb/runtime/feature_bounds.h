@@ -74,6 +74,9 @@ struct BoxBoundJob {
   // a row. Past it (a long query against a far longer take) each compared frame costs its
   // distance to the nearest box it can meet, in any order: looser.
   size_t staircase_cells = size_t{1} << 19;
+  // Optional: the box of all of `query`'s samples (CurveBox: upper, then lower), which Coarse
+  // otherwise computes on every call (a search has it once for all candidates).
+  const float* query_box = nullptr;
   double Run() const;
   // A looser bound in O(samples + boxes), from the box of all samples alone: the order in which
   // the search takes candidates.
