@@ -422,10 +422,13 @@ double BoxBoundJob::Run() const {
           const uint32_t x0 = first * L, x1 = std::min(mq, (last_run + 1) * L);
           SquaredDistances<true>(s.points.data() + x0, mq, &boxes->upper[c], &boxes->lower[c], S,
                                  x1 - x0, &s);
-          s.run_minima.assign(last_run - first + 1, std::numeric_limits<float>::infinity());
-          for (uint32_t x = x0; x < x1; ++x) {
-            float& m = s.run_minima[x / L - first];
-            m = std::min(m, s.distance[x - x0]);
+          s.run_minima.resize(last_run - first + 1);
+          for (uint32_t run = 0; run < s.run_minima.size(); ++run) {  // x0 starts a run
+            float m = std::numeric_limits<float>::infinity();
+            for (uint32_t x = run * L; x < std::min(x1 - x0, run * L + L); ++x) {
+              m = std::min(m, s.distance[x]);
+            }
+            s.run_minima[run] = m;
           }
         }
         return s.run_minima.data() + (first - cached_first);
