@@ -281,7 +281,7 @@ void EncodeFeatureBoxes(std::span<const float> curve, uint32_t segment, std::vec
 }
 
 bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32_t segment,
-                        FeatureBoxes* out) {
+                        FeatureBoxes* out, bool whole_box_only) {
   if (segment == 0 || bytes.size() != FeatureBoxesBytes(samples, segment)) return false;
   float lo[D], step[D];
   std::memcpy(lo, bytes.data(), sizeof lo);
@@ -290,8 +290,8 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
   const uint32_t boxes = BoxCount(samples, segment);
   out->samples = samples;
   out->segment = segment;
-  out->upper.resize(size_t(boxes) * D);
-  out->lower.resize(size_t(boxes) * D);
+  out->upper.resize(whole_box_only ? 0 : size_t(boxes) * D);
+  out->lower.resize(whole_box_only ? 0 : size_t(boxes) * D);
   constexpr float kInf = std::numeric_limits<float>::infinity();
   // Features computed by another build (compiler, FMA contraction, a change of the kinematics'
   // arithmetic) may differ by float rounding, which grows with the size of the skeleton, not of
@@ -305,29 +305,38 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
   }
   const float margin = 1e-5f * (scale + 1.0f);
   // Dimension by dimension, as the boxes are laid out: one test of the dimension's step, then
-  // a plain loop over its boxes' codes (box b's at p + b * 2D).
+  // plain loops over its boxes' codes (box b's at p + b * 2D). Dequantizing is monotone, so
+  // the box of all samples comes from the least and the greatest code.
   bool ordered = true;
   for (int k = 0; k < D; ++k) {
+    const uint8_t* codes = p + k;
+    uint8_t least = 255, greatest = 0;
+    for (uint32_t b = 0; b < boxes; ++b) {
+      const uint8_t low = codes[b * 2 * D], high = codes[b * 2 * D + D];
+      ordered &= low <= high;
+      least = std::min(least, low), greatest = std::max(greatest, high);
+    }
+    const bool bounded = step[k] >= 0 && std::isfinite(lo[k]) && std::isfinite(step[k]);
+    if (boxes == 0) {
+      out->all_lower[k] = kInf, out->all_upper[k] = -kInf;
+    } else if (!bounded) {  // no bound on this dimension
+      out->all_lower[k] = -kInf, out->all_upper[k] = kInf;
+    } else {
+      out->all_lower[k] = Dequantize(lo[k], step[k], least) - margin;
+      out->all_upper[k] = Dequantize(lo[k], step[k], greatest) + margin;
+    }
+    if (whole_box_only) continue;
     float* lower = out->lower.data() + size_t(k) * boxes;
     float* upper = out->upper.data() + size_t(k) * boxes;
-    const uint8_t* codes = p + k;
-    for (uint32_t b = 0; b < boxes; ++b) ordered &= codes[b * 2 * D] <= codes[b * 2 * D + D];
-    if (!(step[k] >= 0) || !std::isfinite(lo[k]) || !std::isfinite(step[k])) {
-      std::fill_n(lower, boxes, -kInf);  // no bound on this dimension
+    if (!bounded) {
+      std::fill_n(lower, boxes, -kInf);
       std::fill_n(upper, boxes, kInf);
-      out->all_lower[k] = boxes > 0 ? -kInf : kInf;
-      out->all_upper[k] = boxes > 0 ? kInf : -kInf;
       continue;
     }
-    float all_lower = kInf, all_upper = -kInf;
     for (uint32_t b = 0; b < boxes; ++b) {
       lower[b] = Dequantize(lo[k], step[k], codes[b * 2 * D]) - margin;
       upper[b] = Dequantize(lo[k], step[k], codes[b * 2 * D + D]) + margin;
-      all_lower = std::min(all_lower, lower[b]);
-      all_upper = std::max(all_upper, upper[b]);
     }
-    out->all_lower[k] = all_lower;
-    out->all_upper[k] = all_upper;
   }
   return ordered;
 }
@@ -368,7 +377,10 @@ double BoxBoundJob::Coarse() const {
 
 double BoxBoundJob::Run() const {
   if (group_bounds != nullptr) group_bounds->clear();
-  if (boxes == nullptr || scratch == nullptr || boxes->segment == 0) return 0;
+  if (boxes == nullptr || scratch == nullptr || boxes->segment == 0 ||
+      boxes->count() != BoxCount(boxes->samples, boxes->segment)) {
+    return 0;  // no boxes, or only the box of all samples (DecodeFeatureBoxes' whole_box_only)
+  }
   const uint32_t st = std::max<uint32_t>(1, stride), L = boxes->segment;
   const uint32_t mq = uint32_t(query.size() / D), mc = boxes->samples, S = boxes->count();
   if (mq == 0 || mc == 0) return 0;

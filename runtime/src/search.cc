@@ -271,12 +271,13 @@ bool ByBound(const Searcher::Candidate& a, const Searcher::Candidate& b) {
 }
 }  // namespace
 
-bool Searcher::DecodeBoxes(uint32_t clip, const SearchOptions& options) {
+bool Searcher::DecodeBoxes(uint32_t clip, const SearchOptions& options, uint32_t whole_box_from) {
   std::span<const uint8_t> bytes;
   uint32_t samples = 0;
   // The clip playing gets no bound: its cost is scaled by first_clip_factor.
   return int64_t(clip) != options.first_clip && db_.FeatureBoundsOf(clip, &bytes, &samples) &&
-         DecodeFeatureBoxes(bytes, samples, db_.bound_segment(), &boxes_);
+         DecodeFeatureBoxes(bytes, samples, db_.bound_segment(), &boxes_,
+                            samples >= whole_box_from);
 }
 
 double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t clip,
@@ -307,7 +308,8 @@ bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchO
   const auto t0 = Clock::now();
   for (Candidate& cand : candidates_) {
     cand.bound = 0;
-    if (DecodeBoxes(cand.clip, options)) {
+    // Where the clip is the longer curve, the coarse bound reads only the box of all samples.
+    if (DecodeBoxes(cand.clip, options, uint32_t(query_curve.size() / kFeatureDims))) {
       BoxBoundJob job{query_curve, &boxes_, uint32_t(std::max(1, options.dtw_step)), options.band};
       job.query_box = query_box_;
       cand.bound = job.Coarse() * (1.0 - 1e-9);

@@ -89,6 +89,20 @@ TEST(FeatureBoxes, HoldEverySampleOfTheirRun) {
         EXPECT_EQ(boxes.all_lower[k], lower);
         EXPECT_EQ(boxes.all_upper[k], upper);
       }
+      // That box alone, from the codes: the same bits, no boxes, and no bound from Run.
+      std::vector<uint8_t> bytes;
+      EncodeFeatureBoxes(curve, segment, &bytes);
+      FeatureBoxes whole;
+      ASSERT_TRUE(DecodeFeatureBoxes(bytes, samples, segment, &whole, /*whole_box_only=*/true));
+      EXPECT_EQ(whole.count(), 0u);
+      for (int k = 0; k < D; ++k) {
+        EXPECT_EQ(whole.all_lower[k], boxes.all_lower[k]);
+        EXPECT_EQ(whole.all_upper[k], boxes.all_upper[k]);
+      }
+      const std::vector<float> far(curve.size(), 1e4f);
+      BoxBoundScratch scratch;
+      EXPECT_GT((BoxBoundJob{far, &boxes, 1, 1.0, &scratch}.Run()), 0.0);
+      EXPECT_EQ((BoxBoundJob{far, &whole, 1, 1.0, &scratch}.Run()), 0.0);
     }
   }
 }
@@ -116,6 +130,7 @@ TEST(FeatureBoxes, NonFiniteFeaturesGiveNoBoundAndDamageIsRefused) {
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 0, &out));
   bytes[2 * D * 4 + 1] = 200, bytes[2 * D * 4 + D + 1] = 100;  // lower code above upper
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out));
+  EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out, /*whole_box_only=*/true));
 }
 
 TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {

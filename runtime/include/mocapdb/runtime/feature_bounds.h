@@ -37,9 +37,11 @@ struct FeatureBoxes {
 };
 // False if the bytes are not the boxes of `samples` samples (damage). Widens every box by a
 // margin far above float rounding, so that features computed by another build of the library
-// (another compiler, FMA contraction) still lie inside.
+// (another compiler, FMA contraction) still lie inside. With whole_box_only, only the box of all
+// samples (what BoxBoundJob::Coarse reads where the clip is the longer curve): upper and lower
+// are left empty, and BoxBoundJob::Run gives no bound from them.
 bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32_t segment,
-                        FeatureBoxes* out);
+                        FeatureBoxes* out, bool whole_box_only = false);
 
 struct BoxBoundScratch {
   std::vector<float> distance, points, run_minima;

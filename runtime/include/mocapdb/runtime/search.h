@@ -219,8 +219,10 @@ class Searcher {
   bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options);
   // Whether the stored bounds are used (option, method, database, rate).
   bool BoundsApply(const SearchOptions& options) const;
-  // The candidate's boxes into boxes_ (false: none, or the clip playing).
-  bool DecodeBoxes(uint32_t clip, const SearchOptions& options);
+  // The candidate's boxes into boxes_ (false: none, or the clip playing). Only the box of all
+  // samples where the clip has at least `whole_box_from` samples (BoxBoundJob::Coarse's need).
+  bool DecodeBoxes(uint32_t clip, const SearchOptions& options,
+                   uint32_t whole_box_from = UINT32_MAX);
   // Its banded bound (BoxBoundJob::Run), abandoned at `limit`.
   double CandidateBound(std::span<const float> query_curve, uint32_t clip,
                         const SearchOptions& options, double limit);
