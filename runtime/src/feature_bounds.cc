@@ -102,16 +102,17 @@ void SquaredDistances(const float* points, size_t point_step, const float* upper
 }
 
 // The windows of one bound: the shorter curve's n compared samples (rows), against windows of
-// the longer one that start at any sample up to max_start, in groups of L starts; compared
-// sample j of the window at W is the longer curve's sample W + st j, |i - j| <= r on a path.
+// the longer one that start at any sample up to max_start, in groups of GS starts (a multiple of
+// the box length L); compared sample j of the window at W is the longer curve's sample W + st j,
+// |i - j| <= r on a path.
 struct Grid {
-  uint32_t n, r, st, L, max_start, groups;
+  uint32_t n, r, st, L, GS, max_start, groups;
   uint32_t width;  // the most boxes (runs of L samples of the longer curve) a row of a group meets
   // The compared samples of a window that every whole box holds at least (st <= L): a path
   // visits each as a cell of its own, so a box is that many columns.
   uint32_t slots;
   std::pair<uint32_t, uint32_t> starts(uint32_t g) const {
-    return {g * L, std::min(max_start, g * L + L - 1)};
+    return {g * GS, std::min(max_start, g * GS + GS - 1)};
   }
   // The first and the last sample of the longer curve that row i meets in the window at 0.
   uint32_t before(uint32_t i) const { return st * (i > r ? i - r : 0); }
@@ -131,20 +132,21 @@ struct Grid {
 // first sample it meets (the last row by the window's last), in boxes that never decrease.
 // False when every group reached `stop`.
 //
-// Every group's row has one shape, shifted by one box per group: group g's row i is cells
-// g q + lo(i) .. g q + hi(i), the last group's too (its windows past the last start would meet
-// boxes past the row's, which cost infinity). The cells are stored cell by cell with the groups
-// side by side, and a row is computed a cell at a time for all live groups: the minima and sums
-// of one group's row form a chain that would leave the core waiting, those of neighbouring
+// Every group's row has one shape, shifted by GS / L boxes per group: group g's row i is cells
+// g GS / L q + lo(i) .. g GS / L q + hi(i), the last group's too (its windows past the last start
+// would meet boxes past the row's, which cost infinity). The cells are stored cell by cell with the
+// groups side by side, and a row is computed a cell at a time for all live groups: the minima and
+// sums of one group's row form a chain that would leave the core waiting, those of neighbouring
 // groups are independent (and the loops vectorize).
 template <typename RowCosts>
 bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundScratch* s) {
   const uint32_t n = grid.n, st = grid.st, L = grid.L, G = grid.groups, q = grid.slots;
+  const uint32_t shift = grid.GS / L;  // boxes from one group to the next
   const bool skips = st > L;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const auto lo = [&](uint32_t i) { return grid.before(i) / L * q; };  // group 0's first cell
   const auto cells = [&](uint32_t i) {                                 // a group's cells in row i
-    return (L - 1 + (skips && i == 0 ? 0 : grid.after(i))) / L * q + q - lo(i);
+    return (grid.GS - 1 + (skips && i == 0 ? 0 : grid.after(i))) / L * q + q - lo(i);
   };
   // No fill: a row reads only the previous row's cells of its live groups, which that row wrote.
   s->path.resize(size_t(G) * grid.width * q);
@@ -161,13 +163,18 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
   for (uint32_t i = 0; i < n; ++i) {
     const uint32_t live = g_hi - g_lo + 1, row_cells = cells(i);
     // The boxes the live groups' cells lie in, relative to the first: group g_lo + j, cell c is
-    // box j + c / q; past the row's last box, infinity.
-    const uint32_t first = grid.before(i) / L + g_lo;
+    // box j shift + c / q; past the row's last box, infinity. Stored in `shift` rows, row m
+    // holding boxes m, m + shift, ..., so that one cell's costs for all groups are contiguous.
+    const uint32_t first = grid.before(i) / L + g_lo * shift;
     const uint32_t count = (grid.starts(g_hi).second + grid.after(i)) / L - first + 1;
     const float* box_cost = row_costs(i, first, count);
-    s->row_cost.resize(live + (row_cells - 1) / q);
-    for (uint32_t b = 0; b < s->row_cost.size(); ++b) {
-      s->row_cost[b] = b < count ? double(box_cost[b]) : kInf;
+    const uint32_t per_row = live + (row_cells - 1) / q / shift;
+    s->row_cost.resize(size_t(shift) * per_row);
+    for (uint32_t m = 0; m < shift; ++m) {
+      for (uint32_t k = 0; k < per_row; ++k) {
+        const uint32_t b = k * shift + m;
+        s->row_cost[size_t(m) * per_row + k] = b < count ? double(box_cost[b]) : kInf;
+      }
     }
     double* const prev = s->path.data();
     double* const cur = s->next_path.data();
@@ -178,10 +185,11 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
     double* const running = s->running.data() + g_lo;
     if (skips) std::fill_n(running, live, kInf);
     for (uint32_t c = 0, pc = 0; c < row_cells; ++c) {
-      const double* cost = s->row_cost.data() + c / q;
+      const uint32_t box = c / q;
+      const double* cost = s->row_cost.data() + size_t(box % shift) * per_row + box / shift;
       double* out = at(cur, c);
       if (i == 0) {  // paths start in a window's first box
-        const double* left = c < q ? s->zeros.data() + g_lo : at(cur, c - 1);
+        const double* left = c < shift * q ? s->zeros.data() + g_lo : at(cur, c - 1);
         for (uint32_t j = 0; j < live; ++j) out[j] = cost[j] + left[j];
       } else if (skips) {  // one cell a box: from any cell above up to this one
         for (; pc < prev_cells && pc <= c + d; ++pc) {
@@ -391,14 +399,16 @@ double BoxBoundJob::Run() const {
   const double stop = limit * double(n) / (1.0 - kFloatMargin);  // in sums
   const uint32_t r = uint32_t(BandRadius(band, n));
   const uint32_t max_start = (clip_longer ? mc : mq) - 1 - st * (n - 1);
-  const uint32_t groups = max_start / L + 1;  // window starts [g L, g L + L - 1]
+  const uint32_t GS = BoundGroupStarts(L);
+  const uint32_t groups = max_start / GS + 1;  // window starts [g GS, g GS + GS - 1]
   const Grid grid{n,
                   r,
                   st,
                   L,
+                  GS,
                   max_start,
                   groups,
-                  (L + st * std::min(n - 1, 2 * r)) / L + 2,
+                  (GS + st * std::min(n - 1, 2 * r)) / L + 2,
                   st > L ? 1 : L / st};
   BoxBoundScratch& s = *scratch;
   s.sums.assign(groups, 0.0);

@@ -114,9 +114,11 @@ Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id
     *result = PartsResult::kBounded;
     return Status::Ok();
   }
-  const uint32_t L = boxes_.segment, samples = boxes_.samples, max_start = samples - span;
+  // Groups of GS window starts, as the bound took them.
+  const uint32_t GS = BoundGroupStarts(boxes_.segment), samples = boxes_.samples;
+  const uint32_t max_start = samples - span;
   const uint32_t groups = uint32_t(group_bounds_.size());
-  if (groups != max_start / L + 1) return Status::Ok();  // not the layout the parts assume
+  if (groups != max_start / GS + 1) return Status::Ok();  // not the layout the parts assume
   *result = PartsResult::kMatched;
   ++stats->clips_partial;
   const DatabaseClip& clip = db_.clips()[clip_id];
@@ -138,7 +140,7 @@ Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id
     return group_bounds_[a] != group_bounds_[b] ? group_bounds_[a] < group_bounds_[b] : a < b;
   });
   covered_.assign(groups, 0);
-  const uint32_t per_part = std::max<uint32_t>(1, (2 * span + L - 1) / L);
+  const uint32_t per_part = std::max<uint32_t>(1, (2 * span + GS - 1) / GS);
   const std::span<const float> shorter = Strided(query_curve, stride, 0, &shorter_);
   for (const uint32_t g : group_order_) {
     // A hair below, as CandidateBound's: the bound's sums run in another order than DTW's.
@@ -148,8 +150,8 @@ Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id
     uint32_t end = g;
     for (; end < groups && end - g < per_part && !covered_[end]; ++end) covered_[end] = 1;
     // From a multiple of the stride, so that the phases are those of the whole curve.
-    const uint32_t first = g * L - g * L % stride;
-    const SampleSpan part{first, std::min(max_start, end * L - 1) + span};
+    const uint32_t first = g * GS - g * GS % stride;
+    const SampleSpan part{first, std::min(max_start, end * GS - 1) + span};
     std::span<const float> curve;
     if (Status s = PartCurve(clip_id, options, part, &curve, stats); !s.ok()) return s;
     const auto t1 = Clock::now();

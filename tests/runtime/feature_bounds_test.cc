@@ -154,7 +154,7 @@ TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {
       }
     }
     BoxBoundScratch scratch;
-    for (uint32_t segment : {1u, 4u}) {
+    for (uint32_t segment : {1u, 2u, 4u}) {  // groups of 4 starts over 4, 2 or 1 boxes
       const FeatureBoxes boxes = Boxes(clip, segment);
       const double cost = SearchCost(query, clip, stride, band);
       // The coarse bound, the query's box computed or given: the same, never above the cost.
@@ -197,7 +197,10 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
     // Part of the clip is a noisy copy of the query: some windows are close, most are not.
     const uint32_t at = uint32_t(t) % (nc - nq);
     for (size_t i = 0; i < query.size(); ++i) clip[size_t(at) * D + i] = query[i] + 0.05f;
-    const FeatureBoxes boxes = Boxes(clip, 4);
+    // Boxes of 4 samples, or of 2 (groups of 4 starts over two boxes each).
+    const uint32_t segment = t % 2 == 0 ? 4 : 2, GS = BoundGroupStarts(segment);
+    ASSERT_EQ(GS, 4u);
+    const FeatureBoxes boxes = Boxes(clip, segment);
     BoxBoundScratch scratch;
     std::vector<double> groups;
     const uint32_t n = (nq + stride - 1) / stride, max_start = nc - 1 - stride * (n - 1);
@@ -210,7 +213,7 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
           query, &boxes, stride, band, &scratch, std::numeric_limits<double>::infinity(), &groups};
       job.staircase_cells = cells;
       bound = job.Run();
-      ASSERT_EQ(groups.size(), max_start / 4 + 1) << "case " << t;
+      ASSERT_EQ(groups.size(), max_start / GS + 1) << "case " << t;
       EXPECT_EQ(bound, *std::min_element(groups.begin(), groups.end())) << "case " << t;
       // Every window against the plain DTW: the bound of its group is not above its cost.
       for (uint32_t w = 0; w <= max_start; ++w) {
@@ -220,7 +223,7 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
           window.insert(window.end(), clip.begin() + long(f * D), clip.begin() + long((f + 1) * D));
         }
         const double cost = DtwCost(shorter, window, D, BandRadius(band, n)) / double(n);
-        ASSERT_LE(groups[w / 4], cost * (1 + 1e-12) + 1e-12)
+        ASSERT_LE(groups[w / GS], cost * (1 + 1e-12) + 1e-12)
             << "case " << t << ", window " << w << ", cells " << cells;
       }
     }
@@ -248,7 +251,7 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
       for (const double g : groups) EXPECT_GE(g, limit) << "case " << t;
     }
     // The query the longer curve: no group bounds.
-    const FeatureBoxes query_boxes = Boxes(query, 4);
+    const FeatureBoxes query_boxes = Boxes(query, segment);
     BoxBoundJob{clip,   &query_boxes, stride,
                 band,   &scratch,     std::numeric_limits<double>::infinity(),
                 &groups}
@@ -275,15 +278,17 @@ TEST(BoxBound, FollowsTheOrderOfTheWindowsPath) {
   // The clip the longer curve, then the query.
   for (const auto& [nq, nc] : {std::pair{40u, 40u}, std::pair{40u, 28u}}) {
     const std::vector<float> query = ramp(nq, false), clip = ramp(nc, true);
-    const FeatureBoxes boxes = Boxes(clip, 4);
-    for (uint32_t stride : {1u, 2u, 3u, 5u}) {  // 5: past the box size, boxes may be skipped
-      BoxBoundJob job{query, &boxes, stride, 1.0, &scratch};
-      const double bound = job.Run();
-      const double cost = SearchCost(query, clip, stride, 1.0);
-      EXPECT_LE(bound, cost) << nc << " " << stride;
-      EXPECT_GT(bound, 0.25 * cost) << nc << " " << stride;
-      job.staircase_cells = 0;  // each sample's nearest box alone: next to nothing
-      EXPECT_LT(job.Run(), 0.01 * bound) << nc << " " << stride;
+    for (uint32_t segment : {2u, 4u}) {
+      const FeatureBoxes boxes = Boxes(clip, segment);
+      for (uint32_t stride : {1u, 2u, 3u, 5u}) {  // past the box size, boxes may be skipped
+        BoxBoundJob job{query, &boxes, stride, 1.0, &scratch};
+        const double bound = job.Run();
+        const double cost = SearchCost(query, clip, stride, 1.0);
+        EXPECT_LE(bound, cost) << nc << " " << segment << " " << stride;
+        EXPECT_GT(bound, 0.25 * cost) << nc << " " << segment << " " << stride;
+        job.staircase_cells = 0;  // each sample's nearest box alone: next to nothing
+        EXPECT_LT(job.Run(), 0.01 * bound) << nc << " " << segment << " " << stride;
+      }
     }
   }
 }

@@ -24,6 +24,13 @@ void EncodeFeatureBoxes(std::span<const float> curve, uint32_t segment, std::vec
 // Bytes EncodeFeatureBoxes writes for a curve of `samples` samples.
 size_t FeatureBoxesBytes(uint32_t samples, uint32_t segment);
 
+// Window starts per group of BoxBoundJob (and of its group_bounds): 4, or the segment where
+// that is longer (a multiple of the segment). Groups of fewer starts bound a little closer and
+// cost as many more grid cells.
+inline uint32_t BoundGroupStarts(uint32_t segment) {
+  return segment >= 4 || segment == 0 ? segment : segment * (4 / segment);
+}
+
 // One clip's boxes, decoded: box b covers samples [b * segment, (b + 1) * segment). Dimension
 // by dimension (upper[k * count() + b]), so that the bound's inner loop runs over boxes in SIMD.
 struct FeatureBoxes {
@@ -51,7 +58,7 @@ struct BoxBoundScratch {
 
 // A lower bound on the cost the search's DTW (DtwMatchJob through every window and phase, see
 // Searcher) gives a candidate whose curve lies in `boxes`, for `query` (all samples, at the same
-// rate): per compared frame, like WindowMatch::cost. Windows are taken in groups of `segment`
+// rate): per compared frame, like WindowMatch::cost. Windows are taken in groups of GS
 // starts. A window's warping path runs from its first cell to its last, and each of its cells
 // pairs a compared frame of the shorter curve with a frame of the longer one inside the band,
 // which lies in a known box (of the clip, or of `segment` query frames where the query is the
@@ -65,9 +72,9 @@ struct BoxBoundJob {
   BoxBoundScratch* scratch = nullptr;
   // Stops as soon as the bound is known to reach `limit` (then returns a value >= limit).
   double limit = std::numeric_limits<double>::infinity();
-  // Optional, where the clip is the longer curve: the bound of each group of `segment` window
-  // starts (group g: starts g * segment to g * segment + segment - 1, the last group up to the
-  // last start), like the result. So the part of a long clip whose windows' bounds stay below a
+  // Optional, where the clip is the longer curve: the bound of each group of GS window starts
+  // (GS = BoundGroupStarts(segment); group g: starts g GS to g GS + GS - 1, the last group up to
+  // the last start), like the result. So the part of a long clip whose windows' bounds stay below a
   // cost is all that can hold a window below it (Searcher decodes only that). A group whose
   // bound reaches `limit` may get any value from `limit` up. Left empty when Run stops at
   // `limit`, or when the query is the longer curve.
