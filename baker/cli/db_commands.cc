@@ -90,6 +90,7 @@ int RunInfo(const std::string& path, bool json, bool clips) {
       {"file_bytes", db->file_size()},
       {"index_bytes", index_bytes},
       {"bound_bytes", SectionBytes(*db, f::kFeatureBounds)},
+      {"bound_segment", db->bound_segment()},
       {"compressed_bytes", SectionBytes(*db, f::kData)},
       {"parameters",
        {{"acc_threshold", p.acc_threshold},
@@ -129,9 +130,12 @@ int RunInfo(const std::string& path, bool json, bool clips) {
               static_cast<unsigned long long>(original),
               static_cast<unsigned long long>(db->file_size()),
               original ? 100.0 * double(db->file_size()) / double(original) : 0.0);
-  std::printf("index %llu bytes, feature bounds %llu bytes, compressed data %llu bytes\n",
+  const std::string boxes = db->bound_segment() > 0
+                                ? " (boxes of " + std::to_string(db->bound_segment()) + " samples)"
+                                : "";
+  std::printf("index %llu bytes, feature bounds %llu bytes%s, compressed data %llu bytes\n",
               static_cast<unsigned long long>(index_bytes),
-              static_cast<unsigned long long>(SectionBytes(*db, f::kFeatureBounds)),
+              static_cast<unsigned long long>(SectionBytes(*db, f::kFeatureBounds)), boxes.c_str(),
               static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
   for (const nlohmann::json& sk : skeletons) {
     std::printf("skeleton of %d joints, features on", sk["joints"].get<int>());
@@ -393,6 +397,10 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_option("--labels", bake->options.labels_csv, "Labels CSV (file,<key>,...)");
   b->add_flag("!--no-feature-bounds", bake->options.feature_bounds,
               "Leave out the feature boxes that let searches skip decoding (a smaller database)");
+  b->add_option("--bound-segment", bake->options.bound_segment,
+                "Samples per feature box (default 2; 4 halves the section, and searches decode "
+                "more candidates)")
+      ->check(CLI::Range(1u, runtime::kMaxBoundSegment));
   b->add_flag("!--no-gltf-sources", bake->options.gltf_sources,
               "Leave out the glTF files' own bytes: extract then writes their clips as new glTF "
               "files (a smaller database)");

@@ -200,6 +200,11 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   if (!fraction(p.acc_threshold) || !fraction(p.join_threshold) || !fraction(p.simplify_ratio)) {
     return Status::Error("bake: AccThr, ClstThr and the simplification ratio must be in [0, 1]");
   }
+  if (options.bound_segment < 1 || options.bound_segment > runtime::kMaxBoundSegment) {
+    return Status::Error("bake: the feature boxes' length must be 1 to " +
+                         std::to_string(runtime::kMaxBoundSegment) + " samples, not " +
+                         std::to_string(options.bound_segment));
+  }
   if (!p.codec.sizes_valid()) {
     return Status::Error(
         "bake: the codec's cluster and restart sizes must be at least 1, their "
@@ -392,7 +397,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     std::vector<double> frame_times;
     for (const BakedClip& c : clips) frame_times.push_back(c.info.frame_time);
     const double period = runtime::ReferenceFrameTime(frame_times);
-    bounds.Put<uint32_t>(runtime::kBoundSegment);
+    bounds.Put<uint32_t>(options.bound_segment);
     bounds.Put<double>(period);
     bounds.Put<uint32_t>(static_cast<uint32_t>(clips.size()));
     std::vector<float> curve;
@@ -403,7 +408,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
         curve.clear();
       c.features = {};  // needed no more
       boxes.clear();
-      runtime::EncodeFeatureBoxes(curve, runtime::kBoundSegment, &boxes);
+      runtime::EncodeFeatureBoxes(curve, options.bound_segment, &boxes);
       bounds.Put<uint32_t>(static_cast<uint32_t>(curve.size() / runtime::kFeatureDims));
       bounds.PutBytes(boxes);
     }

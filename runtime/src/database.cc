@@ -186,8 +186,8 @@ Status Database::Parse() {
     bound_period_ = bounds.Get<double>();
     // At most 64 samples a box: a box of 30 bytes then stands for few samples, so the checks
     // below are bounded by the section's size.
-    if (bounds.Get<uint32_t>() != clip_count || bound_segment_ == 0 || bound_segment_ > 64 ||
-        !(bound_period_ > 0)) {
+    if (bounds.Get<uint32_t>() != clip_count || bound_segment_ == 0 ||
+        bound_segment_ > kMaxBoundSegment || !(bound_period_ > 0)) {
       return bad("bad feature bounds section");
     }
     bound_at_.resize(clip_count);

@@ -262,6 +262,37 @@ TEST(Database, FeatureBoundsAreOptionalAndCheckedAgainstTheClips) {
     EXPECT_EQ(hits_a[i].dtw, hits_b[i].dtw);
   }
 
+  // Boxes of another length (the bake's option): the same hits again, from a section of that
+  // length; lengths outside 1 to 64 are refused before anything is written.
+  BakeOptions longer;
+  longer.bound_segment = 2 * runtime::kBoundSegment;
+  const std::string coarse = Temp("bounds_coarse.mocapdb");
+  BakeStats coarse_stats;
+  ASSERT_TRUE(Bake({testing::Assets("bvh")}, coarse, longer, &coarse_stats).ok());
+  EXPECT_LT(coarse_stats.bound_bytes, stats.bound_bytes);
+  std::unique_ptr<Database> d;
+  ASSERT_TRUE(Database::Open(coarse, {}, &d).ok());
+  EXPECT_EQ(d->bound_segment(), 2 * runtime::kBoundSegment);
+  EXPECT_EQ(b->bound_segment(), runtime::kBoundSegment);
+  std::vector<runtime::SearchHit> hits_d;
+  runtime::SearchStats st_d;
+  runtime::Searcher sd(*d);
+  ASSERT_TRUE(sd.Search(q, o, &hits_d, &st_d).ok());
+  ASSERT_EQ(hits_d.size(), hits_b.size());
+  for (size_t i = 0; i < hits_d.size(); ++i) {
+    EXPECT_EQ(hits_d[i].clip, hits_b[i].clip);
+    EXPECT_EQ(hits_d[i].dtw, hits_b[i].dtw);
+  }
+  for (const uint32_t bad : {0u, runtime::kMaxBoundSegment + 1}) {
+    BakeOptions refused;
+    refused.bound_segment = bad;
+    const std::string never = Temp("bounds_refused.mocapdb");
+    const runtime::Status s = Bake({testing::Assets("bvh")}, never, refused, &coarse_stats);
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.message().find("feature boxes' length"), std::string::npos) << s.message();
+    EXPECT_FALSE(std::filesystem::exists(never));
+  }
+
   // A bound section whose sample count disagrees with its clip's frames (checksums fixed up, as
   // a buggy writer would leave it) is refused, saying which clip.
   std::string file = Bytes(bounded);

@@ -144,7 +144,8 @@ typedef struct mocapdb_search_options {
   uint32_t max_candidates; /* at most this many candidates, the best EigenDis scores, reach DTW;
                             * 0: all that pass the thresholds. The latency knob (README,
                             * configuration "fast") */
-  uint32_t dtw_step;       /* DTW compares every dtw_step-th frame of the shorter curve: 2 */
+  uint32_t dtw_step;       /* DTW compares every dtw_step-th frame of the shorter curve, 1 to
+                            * 64 (others are refused): 2 */
   uint32_t flags;          /* MOCAPDB_SEARCH_*: 0 */
 } mocapdb_search_options;
 

@@ -8,6 +8,7 @@
 
 #include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/database.h"
+#include "mocapdb/runtime/feature_bounds.h"
 
 namespace mocapdb::baker {
 
@@ -26,6 +27,9 @@ struct BakeOptions {
   // Store each clip's feature boxes (section FBND), so that searches skip candidates without
   // decoding them; off: a smaller database whose searches decode every candidate.
   bool feature_bounds = true;
+  // Samples per feature box (1 to 64): shorter boxes bound closer, so searches decode fewer
+  // candidates, for a larger section (docs/search.md, "Box length").
+  uint32_t bound_segment = runtime::kBoundSegment;
   // Keep each glTF file's bytes (and its external buffers'), compressed, so that extract gives
   // them back byte for byte; off: extract writes the clips as a new glTF file, and the database
   // holds only their motion (baker/source_record.h).

@@ -13,9 +13,11 @@
 
 namespace mocapdb::runtime {
 
-// Samples per box: 4 keeps the bound close (on bandai1 it prunes about as much as LB_Keogh on
-// 2-sample envelopes) at 30 bytes per box, 3% of a Bandai database.
-constexpr uint32_t kBoundSegment = 4;
+// Samples per box, by default: at the search's default step of 2 a box holds one compared
+// sample of every window, which keeps the bound close (on bandai1 a third fewer candidates are
+// decoded than with boxes of 4) at 30 bytes per box, 10% of a Bandai database.
+constexpr uint32_t kBoundSegment = 2;
+constexpr uint32_t kMaxBoundSegment = 64;  // what a database may hold
 
 // The boxes of one curve (samples x kFeatureDims), stored as the curve's per-dimension minimum
 // and a step (2 x 15 floats), then per box 15 lower and 15 upper codes of one byte, rounded
