@@ -20,6 +20,21 @@ mocapdb_status Search(Workspace& w, const mocapdb_search_options* options, mocap
   if (rt::Status s = w.searcher.Search(w.query, o, &w.hits, &st); !s.ok()) {
     return RuntimeFailure(s);
   }
+  g_search_details = {sizeof(mocapdb_search_details),
+                      st.groups,
+                      st.groups_passed,
+                      st.clips_scored,
+                      st.clips_passed,
+                      st.clips_matched,
+                      st.clips_bounded,
+                      st.clips_partial,
+                      st.group_filter_ms,
+                      st.clip_filter_ms,
+                      st.bounds_ms,
+                      st.decode_ms,
+                      st.features_ms,
+                      st.dtw_ms,
+                      st.total_ms};
   if (w.hits.size() > capacity) {
     *count = uint32_t(w.hits.size());
     return Fail(MOCAPDB_ERROR_BUFFER_TOO_SMALL, "search: " + std::to_string(w.hits.size()) +
@@ -42,6 +57,7 @@ template <typename Prepare>
 mocapdb_status PooledSearch(mocapdb_database* d, const mocapdb_search_options* options,
                             mocapdb_search_hit* hits, uint32_t capacity, uint32_t* count,
                             mocapdb_search_stats* stats, Prepare&& prepare) {
+  g_search_details = {};  // until this search has run
   MOCAPDB_REQUIRE(d != nullptr, "search: database is null");
   MOCAPDB_REQUIRE(count != nullptr && (hits != nullptr || capacity == 0),
                   "search: hits or count is null");
@@ -298,6 +314,19 @@ mocapdb_status mocapdb_search_poses(mocapdb_database* d, uint32_t skeleton,
   });
 }
 
+mocapdb_status mocapdb_last_search_details(mocapdb_search_details* details) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(details != nullptr, "last_search_details: details is null");
+    MOCAPDB_REQUIRE(details->struct_size >= offsetof(mocapdb_search_details, groups_passed),
+                    "last_search_details: struct_size is too small");
+    mocapdb_search_details out = g_search_details;
+    out.struct_size = details->struct_size;
+    // A caller built against an older header has a shorter struct: only what fits is written.
+    std::memcpy(details, &out, std::min<size_t>(details->struct_size, sizeof out));
+    return MOCAPDB_OK;
+  });
+}
+
 mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
   static const mocapdb_api table = {mocapdb_version(),
                                     mocapdb_version,
@@ -330,7 +359,8 @@ mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
                                     mocapdb_open_memory,
                                     mocapdb_open_reader,
                                     mocapdb_get_stats,
-                                    mocapdb_trim_cache};
+                                    mocapdb_trim_cache,
+                                    mocapdb_last_search_details};
   if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
   *api = nullptr;
   const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;

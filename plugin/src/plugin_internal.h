@@ -22,6 +22,8 @@ namespace mocapdb::plugin {
 
 // A fixed buffer per thread: no allocation and no destructor to register.
 inline thread_local char g_error[1024];
+// The thread's last search (mocapdb_last_search_details); trivial, as g_error.
+inline thread_local mocapdb_search_details g_search_details;
 
 inline mocapdb_status Fail(mocapdb_status code, const std::string& message) {
   std::snprintf(g_error, sizeof g_error, "%s", message.c_str());

@@ -90,6 +90,23 @@ PIN(mocapdb_search_stats, groups_passed, 44);
 PIN(mocapdb_search_stats, clips_passed, 48);
 PIN(mocapdb_search_stats, clips_matched, 52);
 
+PIN_SIZE(mocapdb_search_details, 88, 8);
+PIN(mocapdb_search_details, struct_size, 0);
+PIN(mocapdb_search_details, groups, 4);
+PIN(mocapdb_search_details, groups_passed, 8);
+PIN(mocapdb_search_details, clips_scored, 12);
+PIN(mocapdb_search_details, clips_passed, 16);
+PIN(mocapdb_search_details, clips_matched, 20);
+PIN(mocapdb_search_details, clips_bounded, 24);
+PIN(mocapdb_search_details, clips_partial, 28);
+PIN(mocapdb_search_details, group_filter_ms, 32);
+PIN(mocapdb_search_details, clip_filter_ms, 40);
+PIN(mocapdb_search_details, bounds_ms, 48);
+PIN(mocapdb_search_details, decode_ms, 56);
+PIN(mocapdb_search_details, features_ms, 64);
+PIN(mocapdb_search_details, dtw_ms, 72);
+PIN(mocapdb_search_details, total_ms, 80);
+
 PIN_SIZE(mocapdb_matcher_options, 112, 8);
 PIN(mocapdb_matcher_options, struct_size, 0);
 PIN(mocapdb_matcher_options, skeleton, 4);
@@ -124,7 +141,7 @@ PIN(mocapdb_database_stats, cache_budget, 72);
 PIN(mocapdb_database_stats, feature_bytes, 80);
 PIN(mocapdb_database_stats, scratch_bytes, 88);
 
-PIN_SIZE(mocapdb_api, 256, 8);
+PIN_SIZE(mocapdb_api, 264, 8);
 PIN(mocapdb_api, version, 0);
 PIN(mocapdb_api, version_fn, 8);
 PIN(mocapdb_api, last_error, 16);
@@ -157,6 +174,7 @@ PIN(mocapdb_api, open_memory, 224);
 PIN(mocapdb_api, open_reader, 232);
 PIN(mocapdb_api, get_stats, 240);
 PIN(mocapdb_api, trim_cache, 248);
+PIN(mocapdb_api, last_search_details, 256);
 #endif
 
 int main(void) {

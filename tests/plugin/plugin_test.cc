@@ -65,6 +65,7 @@ TEST(PluginApi, VersionTableAndMismatches) {
   EXPECT_EQ(api->open_reader, &mocapdb_open_reader);
   EXPECT_EQ(api->get_stats, &mocapdb_get_stats);  // API 0.4's, at the end
   EXPECT_EQ(api->trim_cache, &mocapdb_trim_cache);
+  EXPECT_EQ(api->last_search_details, &mocapdb_last_search_details);  // API 0.6's
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + (1 << 16), &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(api, nullptr);
   EXPECT_NE(std::string(mocapdb_last_error())
@@ -301,6 +302,79 @@ std::vector<std::tuple<uint32_t, double, uint32_t, uint32_t>> Hits(const mocapdb
 
 // API 0.5's fields reach the search, and a struct from an older header (shorter struct_size, its
 // padding anything) gets their defaults.
+TEST_F(Plugin, LastSearchDetailsGiveEveryStepOfTheThreadsLastSearch) {
+  const auto details = [] {
+    mocapdb_search_details d;
+    std::memset(&d, 0xAB, sizeof d);
+    d.struct_size = sizeof d;
+    EXPECT_EQ(mocapdb_last_search_details(&d), MOCAPDB_OK) << mocapdb_last_error();
+    return d;
+  };
+  std::thread([&] {  // a thread that has not searched: zeros
+    const mocapdb_search_details d = details();
+    EXPECT_EQ(d.struct_size, sizeof d);
+    EXPECT_EQ(d.clips_passed, 0u);
+    EXPECT_EQ(d.total_ms, 0.0);
+  })
+      .join();
+  // Every clip a candidate, one hit: most are skipped by their bounds.
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  o.group_threshold = 0, o.clip_threshold = 0, o.top_k = 1;
+  mocapdb_search_hit hits[4];
+  uint32_t count = 0;
+  mocapdb_search_stats st{};
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 4, &count, &st), MOCAPDB_OK)
+      << mocapdb_last_error();
+  mocapdb_search_details d = details();
+  EXPECT_EQ(d.groups, st.groups);
+  EXPECT_EQ(d.groups_passed, st.groups_passed);
+  EXPECT_EQ(d.clips_passed, st.clips_passed);
+  EXPECT_EQ(d.clips_matched, st.clips_matched);
+  EXPECT_EQ(d.total_ms, st.total_ms);
+  EXPECT_EQ(d.decode_ms, st.decode_ms);
+  EXPECT_EQ(d.dtw_ms, st.dtw_ms);
+  EXPECT_EQ(d.group_filter_ms, st.group_filter_ms);
+  EXPECT_EQ(d.clip_filter_ms, st.clip_filter_ms);
+  EXPECT_GE(d.clips_scored, d.clips_passed);
+  EXPECT_GT(d.clips_bounded, 0u);
+  EXPECT_EQ(d.clips_matched + d.clips_bounded, d.clips_passed);
+  EXPECT_EQ(d.clips_partial, 0u);  // no clip of the assets is much longer than the query
+  EXPECT_GT(d.bounds_ms, 0.0);
+  EXPECT_GT(d.features_ms, 0.0);
+  EXPECT_LE(d.bounds_ms + d.decode_ms + d.features_ms + d.dtw_ms, d.total_ms + 1e-9);
+  // Another thread's search leaves this thread's details alone.
+  std::thread([&] {
+    mocapdb_search_hit there[8];
+    uint32_t n = 0;
+    mocapdb_search_stats st2{};
+    ASSERT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, nullptr, there, 8, &n, &st2), MOCAPDB_OK);
+    EXPECT_EQ(details().total_ms, st2.total_ms);
+  }).join();
+  EXPECT_EQ(details().total_ms, d.total_ms);
+  EXPECT_EQ(details().clips_bounded, d.clips_bounded);
+  // A search whose hits do not fit still ran; one that failed leaves zeros.
+  o.top_k = 3;
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 1, &count, nullptr),
+            MOCAPDB_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_GT(details().clips_matched, 0u);
+  EXPECT_EQ(mocapdb_search_clip(db_, 1u << 30, 0, 0, &o, hits, 4, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(details().clips_passed, 0u);
+  EXPECT_EQ(details().total_ms, 0.0);
+  // A host built against an older header: only its struct is written.
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 4, &count, nullptr), MOCAPDB_OK);
+  mocapdb_search_details old;
+  std::memset(&old, 0xAB, sizeof old);
+  old.struct_size = uint32_t(offsetof(mocapdb_search_details, clips_scored));
+  ASSERT_EQ(mocapdb_last_search_details(&old), MOCAPDB_OK);
+  EXPECT_EQ(old.groups_passed, details().groups_passed);
+  EXPECT_EQ(old.clips_scored, 0xABABABABu);
+  old.struct_size = 4;
+  EXPECT_EQ(mocapdb_last_search_details(&old), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_last_search_details(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
 TEST_F(Plugin, SearchOptionsOfMinor5AndOfOlderHeaders) {
   mocapdb_search_options o;
   mocapdb_default_search_options(&o);

@@ -20,8 +20,8 @@ extern "C" {
 
 #define MOCAPDB_VERSION_MAJOR 0
 /* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
- * trim_cache; 5: search options max_candidates, dtw_step and flags. */
-#define MOCAPDB_VERSION_MINOR 5
+ * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details. */
+#define MOCAPDB_VERSION_MINOR 6
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -170,6 +170,23 @@ typedef struct mocapdb_search_stats {
   uint32_t groups, groups_passed, clips_passed, clips_matched;
 } mocapdb_search_stats;
 
+/* The calling thread's last search, every step (API 0.6): what mocapdb_search_stats holds and
+ * what it has no room for (it has no struct_size, so it cannot grow). Set struct_size to
+ * sizeof(mocapdb_search_details): a later library appends fields and writes only those that fit.
+ * Each mocapdb_search_clip, _file and _poses call sets it, to its search's numbers when the
+ * search ran (also when its hits did not fit the buffer), to zeros when it failed; zeros before
+ * the first. Matchers' lookups do not set it. */
+typedef struct mocapdb_search_details {
+  uint32_t struct_size;
+  uint32_t groups, groups_passed; /* in the index; kept by the group filter */
+  uint32_t clips_scored;          /* clips of the kept groups, scored by the clip filter */
+  uint32_t clips_passed;          /* candidates: kept by both filters */
+  uint32_t clips_matched;         /* decoded (whole or in parts) and matched by DTW */
+  uint32_t clips_bounded;         /* skipped by the bounds stored in the database, never decoded */
+  uint32_t clips_partial;         /* of clips_matched, long ones matched only in parts */
+  double group_filter_ms, clip_filter_ms, bounds_ms, decode_ms, features_ms, dtw_ms, total_ms;
+} mocapdb_search_details;
+
 typedef struct mocapdb_matcher_options {
   uint32_t struct_size;     /* sizeof(mocapdb_matcher_options) */
   uint32_t skeleton;        /* the database skeleton the poses are on: 0 */
@@ -289,6 +306,8 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_search_poses(mocapdb_database* database, u
                                                    mocapdb_search_hit* hits, uint32_t capacity,
                                                    uint32_t* count, mocapdb_search_stats* stats);
 
+MOCAPDB_EXPORT mocapdb_status mocapdb_last_search_details(mocapdb_search_details* details);
+
 /* Motion matching. Feed the character's pose (local transforms on the skeleton) every frame. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_create(mocapdb_database* database,
                                                      const mocapdb_matcher_options* options,
@@ -362,6 +381,8 @@ typedef struct mocapdb_api {
   /* API 0.4 */
   mocapdb_status (*get_stats)(const mocapdb_database*, mocapdb_database_stats*);
   mocapdb_status (*trim_cache)(mocapdb_database*, size_t);
+  /* API 0.6 */
+  mocapdb_status (*last_search_details)(mocapdb_search_details*);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library
