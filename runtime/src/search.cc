@@ -281,12 +281,15 @@ bool Searcher::DecodeBoxes(uint32_t clip, const SearchOptions& options, uint32_t
 }
 
 double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t clip,
-                                const SearchOptions& options, double limit) {
+                                const SearchOptions& options, double limit,
+                                std::vector<double>* groups) {
   const auto t0 = Clock::now();
   double bound = 0;
+  if (groups != nullptr) groups->clear();
   if (DecodeBoxes(clip, options)) {
     bound = BoxBoundJob{query_curve,  &boxes_,         uint32_t(std::max(1, options.dtw_step)),
-                        options.band, &bound_scratch_, limit}
+                        options.band, &bound_scratch_, limit,
+                        groups}
                 .Run();
     // A hair below (the bound's sums run in another order than DTW's), unless it stopped at the
     // limit: Run stops there only with its float margin, and lowering it could put it under the
@@ -372,8 +375,12 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
   PartsResult parts = PartsResult::kWhole;
   if (clip_is_longer) {
     // A clip much longer than the query: matched part by part, only where windows can win.
-    if (Status s = MatchParts(query_curve, cand.clip, options, *threshold, &best, &best_first,
-                              stats, &parts);
+    const std::vector<double>* known =
+        cand.groups >= 0 && !kept_groups_[size_t(cand.groups)].empty()
+            ? &kept_groups_[size_t(cand.groups)]
+            : nullptr;
+    if (Status s = MatchParts(query_curve, cand.clip, options, *threshold, known, &best,
+                              &best_first, stats, &parts);
         !s.ok()) {
       return s;
     }
@@ -430,6 +437,7 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
 
 Status Searcher::MatchCandidates(const Query& query, const SearchOptions& options,
                                  std::vector<SearchHit>* hits, SearchStats* stats) {
+  kept_used_ = 0;
   double threshold = std::numeric_limits<double>::infinity();
   // The query at the reference rate, as the candidates' curves are.
   const double query_frame_time = query.frame_time > 0 ? query.frame_time : reference_frame_time_;
@@ -469,7 +477,16 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
       break;
     }
     if (!top.refined) {
-      top.bound = std::max(top.bound, CandidateBound(query_curve, top.clip, options, threshold));
+      // A clip matched in parts keeps its group bounds for MatchParts (valid at any lower
+      // threshold: a group at or above this one's may have any value above it).
+      std::vector<double>* groups = nullptr;
+      if (PartsSamples(top.clip, query_curve.size() / kFeatureDims, options) > 0) {
+        if (kept_used_ == kept_groups_.size()) kept_groups_.emplace_back();
+        top.groups = int32_t(kept_used_);
+        groups = &kept_groups_[kept_used_++];
+      }
+      top.bound =
+          std::max(top.bound, CandidateBound(query_curve, top.clip, options, threshold, groups));
       top.refined = true;
       std::push_heap(heap, candidates_.end(), after);
       continue;

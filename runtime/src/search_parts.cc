@@ -92,30 +92,52 @@ Status Searcher::PartCurve(uint32_t clip_id, const SearchOptions& options, Sampl
   return Status::Ok();
 }
 
+uint32_t Searcher::PartsSamples(uint32_t clip, size_t query_samples,
+                                const SearchOptions& options) const {
+  const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
+  const uint32_t n = uint32_t((query_samples + stride - 1) / stride);
+  std::span<const uint8_t> bytes;
+  uint32_t samples = 0;
+  // The clip playing gets no bound (DecodeBoxes), so it is matched whole.
+  if (n == 0 || !options.decode_parts || !BoundsApply(options) ||
+      int64_t(clip) == options.first_clip || !db_.FeatureBoundsOf(clip, &bytes, &samples)) {
+    return 0;
+  }
+  const uint32_t span = stride * (n - 1) + 1;  // the samples one window compares with
+  return samples >= kPartsFrom * span ? samples : 0;
+}
+
 Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id,
-                            const SearchOptions& options, double threshold, WindowMatch* best,
+                            const SearchOptions& options, double threshold,
+                            const std::vector<double>* known_groups, WindowMatch* best,
                             uint32_t* best_first, SearchStats* stats, PartsResult* result) {
   *result = PartsResult::kWhole;
   const uint32_t stride = uint32_t(std::max(1, options.dtw_step));
   const uint32_t n = uint32_t((query_curve.size() / kFeatureDims + stride - 1) / stride);
   const uint32_t span = stride * (n - 1) + 1;  // the samples one window compares with
+  const uint32_t samples = PartsSamples(clip_id, query_curve.size() / kFeatureDims, options);
+  if (samples == 0) return Status::Ok();
   const auto t0 = Clock::now();
-  if (n == 0 || !options.decode_parts || !BoundsApply(options) || !DecodeBoxes(clip_id, options) ||
-      boxes_.samples < kPartsFrom * span) {
-    return Status::Ok();
+  double bound = 0;
+  if (known_groups != nullptr) {
+    // The candidate's banded bound kept them: at its threshold, so at this lower one too.
+    group_bounds_.assign(known_groups->begin(), known_groups->end());
+    bound = *std::min_element(group_bounds_.begin(), group_bounds_.end());
+  } else {
+    if (!DecodeBoxes(clip_id, options)) return Status::Ok();
+    // Abandoned at the threshold: the groups that reach it are never matched, and where all do
+    // (it may have fallen since the candidate's bound was taken) nothing is decoded.
+    bound = BoxBoundJob{query_curve,     &boxes_,   stride,        options.band,
+                        &bound_scratch_, threshold, &group_bounds_}
+                .Run();
   }
-  // Abandoned at the threshold: the groups that reach it are never matched, and where all do
-  // (it may have fallen since the candidate's bound was taken) nothing is decoded.
-  const double bound = BoxBoundJob{query_curve,     &boxes_,   stride,        options.band,
-                                   &bound_scratch_, threshold, &group_bounds_}
-                           .Run();
   bounds_ms_ += Ms(t0, Clock::now());
   if (threshold < std::numeric_limits<double>::infinity() && bound >= threshold) {
     *result = PartsResult::kBounded;
     return Status::Ok();
   }
   // Groups of GS window starts, as the bound took them.
-  const uint32_t GS = BoundGroupStarts(boxes_.segment), samples = boxes_.samples;
+  const uint32_t GS = BoundGroupStarts(db_.bound_segment());
   const uint32_t max_start = samples - span;
   const uint32_t groups = uint32_t(group_bounds_.size());
   if (groups != max_start / GS + 1) return Status::Ok();  // not the layout the parts assume

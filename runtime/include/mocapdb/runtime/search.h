@@ -211,6 +211,9 @@ class Searcher {
     double score;
     double bound = 0;      // lower bound on its DTW cost: coarse, then banded (0: none)
     bool refined = false;  // `bound` is the banded one
+    // A clip matched in parts: its window groups' bounds from the banded bound, in
+    // kept_groups_[groups] (-1: none), so that MatchParts does not compute them again.
+    int32_t groups = -1;
   };
 
  private:
@@ -224,8 +227,10 @@ class Searcher {
   bool DecodeBoxes(uint32_t clip, const SearchOptions& options,
                    uint32_t whole_box_from = UINT32_MAX);
   // Its banded bound (BoxBoundJob::Run), abandoned at `limit`.
+  // With `groups`, also the bound of each group of window starts (BoxBoundJob::group_bounds).
   double CandidateBound(std::span<const float> query_curve, uint32_t clip,
-                        const SearchOptions& options, double limit);
+                        const SearchOptions& options, double limit,
+                        std::vector<double>* groups = nullptr);
   // Decodes one candidate, matches it by DTW and admits its hit; *threshold is the cost a hit
   // must beat, lowered as hits come in.
   Status MatchCandidate(const Query& query, std::span<const float> query_curve,
@@ -255,9 +260,14 @@ class Searcher {
   // decoded); else kMatched, with *best (below `threshold`, or not found) and *best_first, the
   // window's first sample.
   enum class PartsResult : uint8_t { kWhole, kMatched, kBounded };
+  // `known_groups`: the clip's group bounds, computed at a threshold at least `threshold` (the
+  // candidate's banded bound), or null.
   Status MatchParts(std::span<const float> query_curve, uint32_t clip, const SearchOptions& options,
-                    double threshold, WindowMatch* best, uint32_t* best_first, SearchStats* stats,
-                    PartsResult* result);
+                    double threshold, const std::vector<double>* known_groups, WindowMatch* best,
+                    uint32_t* best_first, SearchStats* stats, PartsResult* result);
+  // The samples of `clip`'s stored bounds when MatchParts matches it in parts (it is at least
+  // kPartsFrom of the query's windows long), else 0.
+  uint32_t PartsSamples(uint32_t clip, size_t query_samples, const SearchOptions& options) const;
   static constexpr uint32_t kPartsFrom = 16;
   static constexpr size_t kPartBufferKept = size_t{16} << 20;  // bytes of part_values_ kept
 
@@ -273,6 +283,10 @@ class Searcher {
   std::vector<float> part_values_, part_features_;
   std::vector<uint8_t> block_done_, sample_done_;
   std::vector<double> group_bounds_;  // per group of window starts (BoxBoundJob)
+  // Candidates' group bounds (Candidate::groups), kept_used_ of them this search; kept
+  // between searches, so that a steady state allocates nothing.
+  std::vector<std::vector<double>> kept_groups_;
+  size_t kept_used_ = 0;
   std::vector<uint32_t> group_order_;
   std::vector<uint8_t> covered_;
   float box_[2 * kFeatureDims], query_box_[2 * kFeatureDims];
