@@ -17,6 +17,7 @@ set(MOCAPDB_RUNTIME_SOURCES
   src/matcher.cc
   src/sampling.cc
   src/search.cc
+  src/search_bounds.cc
   src/search_parts.cc
   src/skeleton.cc
   src/up_axis.cc

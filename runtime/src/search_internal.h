@@ -1,4 +1,5 @@
-// What the search's sources share (search.cc, search_parts.cc): step timing and strided copies.
+// What the search's sources share (search.cc, search_bounds.cc, search_parts.cc): step timing,
+// strided copies and the candidates' order.
 #pragma once
 
 #include <chrono>
@@ -7,6 +8,7 @@
 #include <vector>
 
 #include "mocapdb/runtime/motion_index.h"
+#include "mocapdb/runtime/search.h"
 
 namespace mocapdb::runtime::search_detail {
 
@@ -24,6 +26,12 @@ inline std::span<const float> Strided(std::span<const float> curve, uint32_t str
     out->insert(out->end(), frame.begin(), frame.end());
   }
   return *out;
+}
+
+// Lowest bound first, then clip: a total order (std::sort, unlike std::stable_sort, allocates
+// nothing).
+inline bool ByBound(const Searcher::Candidate& a, const Searcher::Candidate& b) {
+  return a.bound != b.bound ? a.bound < b.bound : a.clip < b.clip;
 }
 
 }  // namespace mocapdb::runtime::search_detail

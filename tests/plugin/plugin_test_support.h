@@ -1,11 +1,14 @@
-// What the plugin's test files share: a temporary folder and the bundled assets baked once.
+// What the plugin's test files share: a temporary folder, the bundled assets baked once and a
+// fixture with their database open.
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/mocapdb.h"
 #include "test_data.h"
 
 namespace mocapdb::plugin_testing {
@@ -22,5 +25,32 @@ inline const std::string& AssetsDb() {
   }();
   return path;
 }
+
+// A test with the assets' database open and one of its clips (kick_002) at hand.
+class Plugin : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { path_ = AssetsDb(); }
+  void SetUp() override {
+    ASSERT_EQ(mocapdb_open(path_.c_str(), nullptr, &db_), MOCAPDB_OK) << mocapdb_last_error();
+    ASSERT_EQ(mocapdb_find_clip(db_, "kick_002", &clip_), MOCAPDB_OK);
+    ASSERT_EQ(mocapdb_get_clip_info(db_, clip_, &info_), MOCAPDB_OK);
+    ASSERT_EQ(mocapdb_joint_count(db_, info_.skeleton, &joints_), MOCAPDB_OK);
+  }
+  void TearDown() override {
+    if (db_ != nullptr) {
+      EXPECT_EQ(mocapdb_close(db_), MOCAPDB_OK);
+    }
+  }
+  std::vector<mocapdb_transform> Pose(double t) {
+    std::vector<mocapdb_transform> pose(joints_);
+    EXPECT_EQ(mocapdb_sample_clip(db_, clip_, t, pose.data(), joints_), MOCAPDB_OK)
+        << mocapdb_last_error();
+    return pose;
+  }
+  static inline std::string path_;
+  mocapdb_database* db_ = nullptr;
+  uint32_t clip_ = 0, joints_ = 0;
+  mocapdb_clip_info info_{};
+};
 
 }  // namespace mocapdb::plugin_testing

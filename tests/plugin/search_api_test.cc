@@ -1,0 +1,272 @@
+// The C interface's searches: by clip, file and poses, the thread's last search details, and the
+// search options of every minor version, against the bundled assets' database.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstddef>
+#include <cstring>
+#include <thread>
+#include <vector>
+
+#include "mocapdb/mocapdb.h"
+#include "plugin_test_support.h"
+#include "test_data.h"
+
+namespace {
+
+using mocapdb::plugin_testing::Plugin;
+
+TEST_F(Plugin, SearchByClipFileAndPoses) {
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  EXPECT_EQ(o.top_k, 5u);
+  EXPECT_EQ(o.group_threshold, 0.2);
+  mocapdb_search_hit hits[8];
+  uint32_t count = 0;
+  mocapdb_search_stats st{};
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 8, &count, &st), MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_EQ(hits[0].clip, clip_);
+  EXPECT_EQ(hits[0].start_frame, 20u);
+  EXPECT_EQ(hits[0].end_frame, 50u);
+  EXPECT_GE(st.total_ms, 0.0);
+  EXPECT_GE(st.clips_matched, 1u);  // the others were skipped by their stored bounds
+  EXPECT_LE(st.clips_matched, st.clips_passed);
+  // A file (BVH).
+  ASSERT_EQ(mocapdb_search_file(db_, mocapdb::testing::Assets("bvh/kick_002.bvh").c_str(), nullptr,
+                                hits, 8, &count, nullptr),
+            MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_EQ(hits[0].clip, clip_);
+  EXPECT_EQ(hits[0].dtw, 0.0);
+  // The caller's poses: one second of the clip, sampled at 60 Hz.
+  std::vector<mocapdb_transform> poses;
+  for (int f = 0; f <= 60; ++f) {
+    const auto p = Pose(0.5 + f / 60.0);
+    poses.insert(poses.end(), p.begin(), p.end());
+  }
+  ASSERT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_, 61, 1.0 / 60, &o, hits,
+                                 8, &count, nullptr),
+            MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_EQ(hits[0].clip, clip_);
+  EXPECT_NEAR(double(hits[0].start_frame), 0.5 / info_.frame_time, 2.0);
+  // No DTW: EigenDis only, dtw is NaN.
+  o.method = MOCAPDB_METHOD_NODTW;
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &o, hits, 8, &count, nullptr), MOCAPDB_OK);
+  EXPECT_TRUE(std::isnan(hits[0].dtw));
+  o.method = MOCAPDB_METHOD_NOFILTER;
+  o.exclude_clip = int32_t(clip_);
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &o, hits, 8, &count, nullptr), MOCAPDB_OK);
+  for (uint32_t i = 0; i < count; ++i) EXPECT_NE(hits[i].clip, clip_);
+  // Errors: a buffer too small says how many there are; bad options, ranges, files, poses.
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &o, hits, 1, &count, nullptr),
+            MOCAPDB_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_EQ(count, 5u);
+  mocapdb_search_options bad = o;
+  bad.struct_size = 4;
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &bad, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  bad = o;
+  bad.top_k = 0;
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, &bad, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 30, 30, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("empty frame range"), std::string::npos);
+  EXPECT_EQ(mocapdb_search_clip(db_, 99, 0, 0, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_clip(nullptr, 0, 0, 0, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_clip(db_, 0, 0, 0, &o, hits, 8, nullptr, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_file(db_, "/nonexistent.bvh", &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_IO);
+  EXPECT_EQ(mocapdb_search_file(db_, nullptr, &o, hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_ - 1, 61, 1.0 / 60, &o,
+                                 hits, 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_, 1, 1.0 / 60, &o, hits,
+                                 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_, 61, 0, &o, hits, 8,
+                                 &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_search_poses(db_, 7, poses.data(), joints_, 61, 1.0 / 60, &o, hits, 8, &count,
+                                 nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+namespace {
+// The hits of one search, as comparable values.
+std::vector<std::tuple<uint32_t, double, uint32_t, uint32_t>> Hits(const mocapdb_search_hit* h,
+                                                                   uint32_t count) {
+  std::vector<std::tuple<uint32_t, double, uint32_t, uint32_t>> out;
+  for (uint32_t i = 0; i < count; ++i) {
+    out.emplace_back(h[i].clip, h[i].dtw, h[i].start_frame, h[i].end_frame);
+  }
+  return out;
+}
+}  // namespace
+
+// API 0.5's fields reach the search, and a struct from an older header (shorter struct_size, its
+// padding anything) gets their defaults.
+TEST_F(Plugin, LastSearchDetailsGiveEveryStepOfTheThreadsLastSearch) {
+  const auto details = [] {
+    mocapdb_search_details d;
+    std::memset(&d, 0xAB, sizeof d);
+    d.struct_size = sizeof d;
+    EXPECT_EQ(mocapdb_last_search_details(&d), MOCAPDB_OK) << mocapdb_last_error();
+    return d;
+  };
+  std::thread([&] {  // a thread that has not searched: zeros
+    const mocapdb_search_details d = details();
+    EXPECT_EQ(d.struct_size, sizeof d);
+    EXPECT_EQ(d.clips_passed, 0u);
+    EXPECT_EQ(d.total_ms, 0.0);
+  })
+      .join();
+  // Every clip a candidate, one hit: most are skipped by their bounds.
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  o.group_threshold = 0, o.clip_threshold = 0, o.top_k = 1;
+  mocapdb_search_hit hits[4];
+  uint32_t count = 0;
+  mocapdb_search_stats st{};
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 4, &count, &st), MOCAPDB_OK)
+      << mocapdb_last_error();
+  mocapdb_search_details d = details();
+  EXPECT_EQ(d.groups, st.groups);
+  EXPECT_EQ(d.groups_passed, st.groups_passed);
+  EXPECT_EQ(d.clips_passed, st.clips_passed);
+  EXPECT_EQ(d.clips_matched, st.clips_matched);
+  EXPECT_EQ(d.total_ms, st.total_ms);
+  EXPECT_EQ(d.decode_ms, st.decode_ms);
+  EXPECT_EQ(d.dtw_ms, st.dtw_ms);
+  EXPECT_EQ(d.group_filter_ms, st.group_filter_ms);
+  EXPECT_EQ(d.clip_filter_ms, st.clip_filter_ms);
+  EXPECT_GE(d.clips_scored, d.clips_passed);
+  EXPECT_GT(d.clips_bounded, 0u);
+  EXPECT_EQ(d.clips_matched + d.clips_bounded, d.clips_passed);
+  EXPECT_EQ(d.clips_partial, 0u);  // no clip of the assets is much longer than the query
+  EXPECT_GT(d.bounds_ms, 0.0);
+  EXPECT_GT(d.features_ms, 0.0);
+  EXPECT_LE(d.bounds_ms + d.decode_ms + d.features_ms + d.dtw_ms, d.total_ms + 1e-9);
+  // Another thread's search leaves this thread's details alone.
+  std::thread([&] {
+    mocapdb_search_hit there[8];
+    uint32_t n = 0;
+    mocapdb_search_stats st2{};
+    ASSERT_EQ(mocapdb_search_clip(db_, clip_, 0, 0, nullptr, there, 8, &n, &st2), MOCAPDB_OK);
+    EXPECT_EQ(details().total_ms, st2.total_ms);
+  }).join();
+  EXPECT_EQ(details().total_ms, d.total_ms);
+  EXPECT_EQ(details().clips_bounded, d.clips_bounded);
+  // A search whose hits do not fit still ran; one that failed leaves zeros.
+  o.top_k = 3;
+  EXPECT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 1, &count, nullptr),
+            MOCAPDB_ERROR_BUFFER_TOO_SMALL);
+  EXPECT_GT(details().clips_matched, 0u);
+  EXPECT_EQ(mocapdb_search_clip(db_, 1u << 30, 0, 0, &o, hits, 4, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(details().clips_passed, 0u);
+  EXPECT_EQ(details().total_ms, 0.0);
+  // A host built against an older header: only its struct is written.
+  ASSERT_EQ(mocapdb_search_clip(db_, clip_, 20, 50, &o, hits, 4, &count, nullptr), MOCAPDB_OK);
+  mocapdb_search_details old;
+  std::memset(&old, 0xAB, sizeof old);
+  old.struct_size = uint32_t(offsetof(mocapdb_search_details, clips_scored));
+  ASSERT_EQ(mocapdb_last_search_details(&old), MOCAPDB_OK);
+  EXPECT_EQ(old.groups_passed, details().groups_passed);
+  EXPECT_EQ(old.clips_scored, 0xABABABABu);
+  old.struct_size = 4;
+  EXPECT_EQ(mocapdb_last_search_details(&old), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_last_search_details(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+TEST_F(Plugin, SearchOptionsOfMinor5AndOfOlderHeaders) {
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  EXPECT_EQ(o.max_candidates, 0u);
+  EXPECT_EQ(o.dtw_step, 2u);
+  EXPECT_EQ(o.flags, 0u);
+  o.exclude_clip = int32_t(clip_);
+  o.clip_threshold = 0;  // every clip a candidate, so that the cap and the bounds show
+  o.group_threshold = 0;
+  mocapdb_search_hit hits[8];
+  uint32_t count = 0;
+  mocapdb_search_stats st{};
+  auto search = [&](const mocapdb_search_options& options) {
+    count = 0;
+    st = {};
+    return mocapdb_search_clip(db_, clip_, 0, 0, &options, hits, 8, &count, &st);
+  };
+  ASSERT_EQ(search(o), MOCAPDB_OK) << mocapdb_last_error();
+  const auto base = Hits(hits, count);
+  const mocapdb_search_stats base_stats = st;
+  ASSERT_GE(base_stats.clips_passed, 3u);
+  ASSERT_LT(base_stats.clips_matched, base_stats.clips_passed);  // the bounds skip some
+
+  mocapdb_search_options x = o;
+  x.max_candidates = 1;
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(count, 1u);
+  EXPECT_EQ(st.clips_matched, 1u);
+  x = o;
+  x.flags = MOCAPDB_SEARCH_NO_BOUNDS;
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(st.clips_matched, st.clips_passed);
+  EXPECT_EQ(Hits(hits, count), base);
+  for (uint32_t flags : {MOCAPDB_SEARCH_WHOLE_CANDIDATES, MOCAPDB_SEARCH_LB_KEOGH}) {
+    x.flags = flags;
+    ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+    EXPECT_EQ(Hits(hits, count), base) << flags;
+  }
+  x = o;
+  x.dtw_step = 1;  // every frame compared: other costs
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  ASSERT_GE(count, 1u);
+  EXPECT_NE(Hits(hits, count), base);
+
+  // A struct from a minor-4 header: as long as the fields it has (the x86-64 sizeof, padding
+  // included, or just past exclude_clip), whatever lies beyond is not read.
+  for (uint32_t size : {48u, uint32_t(offsetof(mocapdb_search_options, reserved))}) {
+    x = o;
+    x.struct_size = size;
+    x.reserved = 0xdeadbeef, x.max_candidates = 1, x.dtw_step = 0, x.flags = 0xff;
+    ASSERT_EQ(search(x), MOCAPDB_OK) << size << ": " << mocapdb_last_error();
+    EXPECT_EQ(Hits(hits, count), base) << size;
+    EXPECT_EQ(st.clips_matched, base_stats.clips_matched) << size;
+  }
+  // Bad values of the new fields.
+  for (int bad = 0; bad < 4; ++bad) {
+    x = o;
+    if (bad == 0) x.reserved = 1;
+    if (bad == 1) x.dtw_step = 0;
+    if (bad == 2) x.dtw_step = 65;
+    if (bad == 3) x.flags = 8;
+    EXPECT_EQ(search(x), MOCAPDB_ERROR_INVALID_ARGUMENT) << bad;
+    EXPECT_NE(std::string(mocapdb_last_error()).find("bad options"), std::string::npos);
+  }
+
+  // The matcher's options end with the search options, so an older header makes both shorter.
+  mocapdb_matcher_options mo;
+  mocapdb_default_matcher_options(&mo);
+  mo.skeleton = info_.skeleton;
+  mo.search.struct_size = 48;
+  mo.struct_size = uint32_t(offsetof(mocapdb_matcher_options, search)) + 48;
+  mocapdb_matcher* m = nullptr;
+  ASSERT_EQ(mocapdb_matcher_create(db_, &mo, &m), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
+  m = nullptr;
+  mo.search.struct_size = sizeof(mocapdb_search_options);  // more than the struct holds
+  EXPECT_EQ(mocapdb_matcher_create(db_, &mo, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(m, nullptr);
+}
+
+}  // namespace
