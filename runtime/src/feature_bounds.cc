@@ -134,7 +134,8 @@ struct Grid {
 //
 // Every group's row has one shape, shifted by GS / L boxes per group: group g's row i is cells
 // g GS / L q + lo(i) .. g GS / L q + hi(i), the last group's too (its windows past the last start
-// would meet boxes past the row's, which cost infinity). The cells are stored cell by cell with the
+// would meet boxes past the row's, which cost infinity; its paths start only in the boxes of its
+// real starts). The cells are stored cell by cell with the
 // groups side by side, and a row is computed a cell at a time for all live groups: the minima and
 // sums of one group's row form a chain that would leave the core waiting, those of neighbouring
 // groups are independent (and the loops vectorize).
@@ -160,6 +161,9 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
   // groups g_lo .. g_hi are computed, the ones outside reached `stop` and are left there (a
   // dead group inside goes on, harmlessly).
   uint32_t g_lo = 0, g_hi = G - 1;
+  // The last group's first row: paths start in the boxes of its starts, the cells after them
+  // are reached from the left.
+  const uint32_t last_starts = (grid.starts(G - 1).second / L - (G - 1) * shift + 1) * q;
   for (uint32_t i = 0; i < n; ++i) {
     const uint32_t live = g_hi - g_lo + 1, row_cells = cells(i);
     // The boxes the live groups' cells lie in, relative to the first: group g_lo + j, cell c is
@@ -191,6 +195,9 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
       if (i == 0) {  // paths start in a window's first box
         const double* left = c < shift * q ? s->zeros.data() + g_lo : at(cur, c - 1);
         for (uint32_t j = 0; j < live; ++j) out[j] = cost[j] + left[j];
+        if (c >= last_starts && c < shift * q) {
+          out[G - 1 - g_lo] = cost[G - 1 - g_lo] + at(cur, c - 1)[G - 1 - g_lo];
+        }
       } else if (skips) {  // one cell a box: from any cell above up to this one
         for (; pc < prev_cells && pc <= c + d; ++pc) {
           const double* above = at(prev, pc);
