@@ -365,7 +365,8 @@ double BoxBoundJob::Coarse() const {
   if (mc >= mq) {  // each compared query sample meets clip samples, inside the clip's box
     const uint32_t n = (mq + st - 1) / st;
     for (uint32_t i = 0; i < n; ++i) {
-      sum += BoxDistance(&query[size_t(i) * st * D], boxes->all_upper, boxes->all_lower, D);
+      sum += detail::BoxDistanceT<D>(&query[size_t(i) * st * D], boxes->all_upper, boxes->all_lower,
+                                     D);
     }
     return sum / double(n);
   }
