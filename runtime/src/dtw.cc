@@ -361,12 +361,24 @@ void CurveBox(std::span<const float> curve, int dims, float* upper, float* lower
   }
 }
 
-double BoxBound(std::span<const float> shorter, const float* upper, const float* lower, int dims) {
+namespace {
+template <int kDims>
+double BoxBoundT(std::span<const float> shorter, const float* upper, const float* lower, int dims,
+                 uint32_t step) {
   double sum = 0;
-  for (size_t i = 0; i + size_t(dims) <= shorter.size(); i += size_t(dims)) {
-    sum += BoxDistance(&shorter[i], upper, lower, dims);
+  const size_t stride = size_t(dims) * std::max<uint32_t>(1, step);
+  for (size_t i = 0; i + size_t(dims) <= shorter.size(); i += stride) {
+    sum += detail::BoxDistanceT<kDims>(&shorter[i], upper, lower, dims);
   }
   return sum;
+}
+}  // namespace
+
+double BoxBound(std::span<const float> shorter, const float* upper, const float* lower, int dims,
+                uint32_t step) {
+  // The search's 15 features with the count known at compile time: the same sums, unrolled.
+  return dims == 15 ? BoxBoundT<15>(shorter, upper, lower, dims, step)
+                    : BoxBoundT<0>(shorter, upper, lower, dims, step);
 }
 
 double DtwCost(std::span<const float> a, std::span<const float> b, int dims, int radius) {

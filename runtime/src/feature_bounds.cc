@@ -155,7 +155,6 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
   s->row_min.resize(G);
   s->running.resize(G);
   s->infinities.assign(G, kInf);
-  s->zeros.assign(G, 0.0);
   const double* const inf_row = s->infinities.data();
   // s->sums[g]: the least cost of group g's paths through the rows so far, which only grows; the
   // groups g_lo .. g_hi are computed, the ones outside reached `stop` and are left there (a
@@ -193,8 +192,12 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
       const double* cost = s->row_cost.data() + size_t(box % shift) * per_row + box / shift;
       double* out = at(cur, c);
       if (i == 0) {  // paths start in a window's first box
-        const double* left = c < shift * q ? s->zeros.data() + g_lo : at(cur, c - 1);
-        for (uint32_t j = 0; j < live; ++j) out[j] = cost[j] + left[j];
+        if (c < shift * q) {
+          std::copy_n(cost, live, out);
+        } else {
+          const double* left = at(cur, c - 1);
+          for (uint32_t j = 0; j < live; ++j) out[j] = cost[j] + left[j];
+        }
         if (c >= last_starts && c < shift * q) {
           out[G - 1 - g_lo] = cost[G - 1 - g_lo] + at(cur, c - 1)[G - 1 - g_lo];
         }
@@ -361,15 +364,11 @@ double BoxBoundJob::Coarse() const {
   const uint32_t st = std::max<uint32_t>(1, stride), L = boxes->segment;
   const uint32_t mq = uint32_t(query.size() / D), mc = boxes->samples;
   if (mq == 0 || mc == 0) return 0;
-  double sum = 0;
   if (mc >= mq) {  // each compared query sample meets clip samples, inside the clip's box
     const uint32_t n = (mq + st - 1) / st;
-    for (uint32_t i = 0; i < n; ++i) {
-      sum += detail::BoxDistanceT<D>(&query[size_t(i) * st * D], boxes->all_upper, boxes->all_lower,
-                                     D);
-    }
-    return sum / double(n);
+    return BoxBound(query, boxes->all_upper, boxes->all_lower, D, st) / double(n);
   }
+  double sum = 0;
   // Each compared clip sample, in its box, meets query samples, inside the query's box: at
   // least the gap between the two boxes.
   float computed[2 * D];

@@ -122,10 +122,12 @@ struct DtwMatchJob {
 
 // The per-dimension range of a curve's frames: upper and lower, `dims` floats each.
 void CurveBox(std::span<const float> curve, int dims, float* upper, float* lower);
-// A bound on the cost (sum) of matching `shorter` whole with any window of a curve whose frames
-// lie in the box [lower, upper]: each of its frames meets some frame of that curve, so at least
-// its distance to the box. O(frames): decides for a whole clip whether any window can compete.
-double BoxBound(std::span<const float> shorter, const float* upper, const float* lower, int dims);
+// A bound on the cost (sum) of matching `shorter` whole (its every step-th frame, from the
+// first) with any window of a curve whose frames lie in the box [lower, upper]: each of those
+// frames meets some frame of that curve, so at least its distance to the box. O(frames):
+// decides for a whole clip whether any window can compete.
+double BoxBound(std::span<const float> shorter, const float* upper, const float* lower, int dims,
+                uint32_t step = 1);
 
 // Plain banded DTW cost (sum, not divided) of two curves of equal length: the reference the
 // pruned search is tested against, and the cost of one window.

@@ -54,7 +54,7 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
 
 struct BoxBoundScratch {
   std::vector<float> distance, points, run_minima;
-  std::vector<double> sums, path, next_path, row_cost, row_min, running, infinities, zeros;
+  std::vector<double> sums, path, next_path, row_cost, row_min, running, infinities;
   std::vector<uint32_t> queue;
 };
 
