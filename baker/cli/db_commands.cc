@@ -398,8 +398,8 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
   b->add_flag("!--no-feature-bounds", bake->options.feature_bounds,
               "Leave out the feature boxes that let searches skip decoding (a smaller database)");
   b->add_option("--bound-segment", bake->options.bound_segment,
-                "Samples per feature box (default 2; 4 halves the section, and searches decode "
-                "more candidates)")
+                "Samples per feature box (default " + std::to_string(runtime::kBoundSegment) +
+                    "; longer boxes make a smaller section, and searches decode more candidates)")
       ->check(CLI::Range(1u, runtime::kMaxBoundSegment));
   b->add_flag("!--no-gltf-sources", bake->options.gltf_sources,
               "Leave out the glTF files' own bytes: extract then writes their clips as new glTF "
