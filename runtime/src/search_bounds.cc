@@ -1,6 +1,5 @@
 // The stored feature bounds in the search (docs/search.md, "Stored bounds: candidates skipped
-// without decoding"): each candidate's coarse bound and order, its banded bound when the heap
-// asks for it.
+// without decoding"): each candidate's coarse bound, its banded bound when the heap asks for it.
 
 #include <algorithm>
 
@@ -9,7 +8,6 @@
 
 namespace mocapdb::runtime {
 
-using search_detail::ByBound;
 using search_detail::Clock;
 using search_detail::Ms;
 
@@ -60,11 +58,6 @@ bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchO
       cand.bound = job.Coarse() * (1.0 - 1e-9);
     }
   }
-  // Lowest bound first (the clip playing stays first): likely matches tighten the threshold early.
-  const auto begin =
-      candidates_.begin() +
-      (!candidates_.empty() && int64_t(candidates_.front().clip) == options.first_clip);
-  std::sort(begin, candidates_.end(), ByBound);
   bounds_ms_ = Ms(t0, Clock::now());
   return true;
 }

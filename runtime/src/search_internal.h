@@ -28,8 +28,7 @@ inline std::span<const float> Strided(std::span<const float> curve, uint32_t str
   return *out;
 }
 
-// Lowest bound first, then clip: a total order (std::sort, unlike std::stable_sort, allocates
-// nothing).
+// Lowest bound first, then clip: a total order (the candidates' heap).
 inline bool ByBound(const Searcher::Candidate& a, const Searcher::Candidate& b) {
   return a.bound != b.bound ? a.bound < b.bound : a.clip < b.clip;
 }

@@ -507,10 +507,10 @@ TEST(SearchSharedData, StoredBoundsAreBelowEveryClipsCostAndSkipDecoding) {
   EXPECT_GT(bounded * 5, passed);  // more than a fifth of the candidates never decoded
 }
 
-// The bounds-only search (thresholds 0: every other clip a candidate) decodes the first K
-// candidates in the order of their coarse bounds, then the rest in the order of their banded
-// bounds until one reaches the K-th cost: exactly as many as a reference that computes every
-// bound first. A candidate decoded when its bound already reached the threshold shows up here.
+// The bounds-only search (thresholds 0: every other clip a candidate) decodes the candidates in
+// the order of their banded bounds until one reaches the K-th cost: exactly as many as a
+// reference that computes every bound first. A candidate decoded when its bound already reached
+// the threshold, or one whose bound was stopped early and then taken as its bound, shows up here.
 TEST(SearchSharedData, BoundsDecodeOnlyTheCandidatesBestFirstOrderNeeds) {
   MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
   BakeBandai1("search_bandai1_order.mocapdb");
@@ -520,7 +520,6 @@ TEST(SearchSharedData, BoundsDecodeOnlyTheCandidatesBestFirstOrderNeeds) {
   FeatureBoxes boxes;
   BoxBoundScratch scratch;
   const uint32_t clips = uint32_t(db->clips().size());
-  const size_t k = 10;
   uint64_t bounded = 0;
   for (uint32_t c = 5; c < clips; c += 17) {
     Query q;
@@ -554,27 +553,28 @@ TEST(SearchSharedData, BoundsDecodeOnlyTheCandidatesBestFirstOrderNeeds) {
         return key(a) != key(b) ? key(a) < key(b) : a.clip < b.clip;
       };
     };
-    std::sort(order.begin(), order.end(), by([](const Bounded& b) { return b.coarse; }));
-    std::vector<double> best;  // the K lowest costs matched so far
-    const auto match = [&](uint32_t clip) {
-      best.insert(std::upper_bound(best.begin(), best.end(), cost[clip]), cost[clip]);
-      if (best.size() > k) best.pop_back();
-    };
-    for (size_t i = 0; i < k; ++i) match(order[i].clip);
-    std::sort(order.begin() + k, order.end(), by([](const Bounded& b) { return b.banded; }));
-    uint32_t expected = uint32_t(k);
-    for (size_t i = k; i < order.size() && order[i].banded < best.back(); ++i, ++expected) {
-      match(order[i].clip);
+    std::sort(order.begin(), order.end(), by([](const Bounded& b) { return b.banded; }));
+    // K = 1 and 3 as well: with few hits, more bounds are stopped early before the K-th cost
+    // is known.
+    for (const size_t k : {size_t{1}, size_t{3}, size_t{10}}) {
+      std::vector<double> best;  // the K lowest costs matched so far
+      uint32_t expected = 0;
+      for (size_t i = 0; i < order.size() && (best.size() < k || order[i].banded < best.back());
+           ++i, ++expected) {
+        const double d = cost[order[i].clip];
+        best.insert(std::upper_bound(best.begin(), best.end(), d), d);
+        if (best.size() > k) best.pop_back();
+      }
+      SearchOptions o;
+      o.group_threshold = o.clip_threshold = 0;
+      o.top_k = int(k);
+      o.exclude_clip = int(c);
+      ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
+      ASSERT_EQ(st.clips_passed, clips - 1) << "query " << c;
+      EXPECT_EQ(st.clips_matched, expected) << "query " << c << ", K " << k;
+      EXPECT_EQ(st.clips_matched + st.clips_bounded, st.clips_passed) << "query " << c;
+      bounded += st.clips_bounded;
     }
-    SearchOptions o;
-    o.group_threshold = o.clip_threshold = 0;
-    o.top_k = int(k);
-    o.exclude_clip = int(c);
-    ASSERT_TRUE(searcher.Search(q, o, &hits, &st).ok());
-    ASSERT_EQ(st.clips_passed, clips - 1) << "query " << c;
-    EXPECT_EQ(st.clips_matched, expected) << "query " << c;
-    EXPECT_EQ(st.clips_matched + st.clips_bounded, st.clips_passed) << "query " << c;
-    bounded += st.clips_bounded;
   }
   EXPECT_GT(bounded, 0u);
 }

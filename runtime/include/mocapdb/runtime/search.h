@@ -209,16 +209,17 @@ class Searcher {
   struct Candidate {
     uint32_t clip;
     double score;
-    double bound = 0;      // lower bound on its DTW cost: coarse, then banded (0: none)
-    bool refined = false;  // `bound` is the banded one
+    double bound = 0;  // lower bound on its DTW cost: coarse, then banded (0: none)
+    // `bound` is the banded one (else coarse, or where the banded one was stopped early)
+    bool refined = false;
     // A clip matched in parts: its window groups' bounds from the banded bound, in
     // kept_groups_[groups] (-1: none), so that MatchParts does not compute them again.
     int32_t groups = -1;
   };
 
  private:
-  // Fills each candidate's coarse bound from its stored feature boxes and sorts by it; false
-  // when the bounds are not used (option, method, database without them).
+  // Fills each candidate's coarse bound from its stored feature boxes; false when the bounds are
+  // not used (option, method, database without them).
   bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options);
   // Whether the stored bounds are used (option, method, database, rate).
   bool BoundsApply(const SearchOptions& options) const;
@@ -287,6 +288,9 @@ class Searcher {
   // between searches, so that a steady state allocates nothing.
   std::vector<std::vector<double>> kept_groups_;
   size_t kept_used_ = 0;
+  // Until K hits are in: the K least banded bounds so far (a max-heap), whose largest sets how far
+  // a banded bound is computed (MatchCandidates).
+  std::vector<double> least_bounds_;
   std::vector<uint32_t> group_order_;
   std::vector<uint8_t> covered_;
   float box_[2 * kFeatureDims], query_box_[2 * kFeatureDims];
