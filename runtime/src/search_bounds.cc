@@ -47,7 +47,10 @@ bool Searcher::BoundsApply(const SearchOptions& options) const {
 
 bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchOptions& options) {
   bounds_ms_ = 0;
-  if (!BoundsApply(options)) return false;
+  // With at most K candidates every one is matched: no bound could skip any.
+  if (!BoundsApply(options) || candidates_.size() <= size_t(std::max(0, options.top_k))) {
+    return false;
+  }
   const auto t0 = Clock::now();
   for (Candidate& cand : candidates_) {
     cand.bound = 0;

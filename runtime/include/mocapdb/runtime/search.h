@@ -219,7 +219,8 @@ class Searcher {
 
  private:
   // Fills each candidate's coarse bound from its stored feature boxes; false when the bounds are
-  // not used (option, method, database without them).
+  // not used (option, method, database without them) or could skip nothing (at most K
+  // candidates).
   bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options);
   // Whether the stored bounds are used (option, method, database, rate).
   bool BoundsApply(const SearchOptions& options) const;
