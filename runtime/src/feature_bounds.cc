@@ -5,7 +5,7 @@
 #include <cstring>
 #include <limits>
 #if defined(__SSE2__)
-#include <xmmintrin.h>
+#include <emmintrin.h>
 #endif
 
 #include "mocapdb/runtime/dtw.h"
@@ -235,6 +235,55 @@ bool StaircaseSums(const Grid& grid, double stop, RowCosts row_costs, BoxBoundSc
   return true;
 }
 
+// Per dimension, the least lower and the greatest upper code of `boxes` boxes (each D lower codes,
+// then D upper ones); false if a box has a lower code above its upper one. The coarse pass
+// decodes only this for most candidates: in SSE2 all dimensions at once, a box per step.
+bool CodeRange(const uint8_t* p, uint32_t boxes, uint8_t* least, uint8_t* greatest) {
+  std::fill_n(least, D, uint8_t{255});
+  std::fill_n(greatest, D, uint8_t{0});
+  bool ordered = true;
+  uint32_t b = 0;
+#if defined(__SSE2__)
+  static_assert(D < 16, "a box's lower codes fit one register");
+  if (boxes > 0) {
+    __m128i low_min = _mm_set1_epi8(char(255)), high_max = _mm_setzero_si128();
+    __m128i in_order = _mm_set1_epi8(char(255));
+    // 16 bytes from each half: lane D of the lower half is the first upper code and lane D of
+    // the upper half the next box's first lower code (the last box's is read from a copy, so as
+    // not to read past the boxes); both are left out below.
+    const auto step = [&](const uint8_t* box) {
+      const __m128i low = _mm_loadu_si128(reinterpret_cast<const __m128i*>(box));
+      const __m128i high = _mm_loadu_si128(reinterpret_cast<const __m128i*>(box + D));
+      low_min = _mm_min_epu8(low_min, low);
+      high_max = _mm_max_epu8(high_max, high);
+      in_order = _mm_and_si128(in_order, _mm_cmpeq_epi8(_mm_min_epu8(low, high), low));
+    };
+    for (; b + 1 < boxes; ++b) step(p + size_t(b) * 2 * D);
+    uint8_t last[2 * D + 1] = {};
+    std::memcpy(last, p + size_t(b) * 2 * D, 2 * D);
+    step(last);
+    ++b;
+    uint8_t lows[16], highs[16], order[16];
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(lows), low_min);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(highs), high_max);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(order), in_order);
+    for (int k = 0; k < D; ++k) {
+      least[k] = lows[k], greatest[k] = highs[k];
+      ordered &= order[k] != 0;
+    }
+  }
+#endif
+  for (; b < boxes; ++b) {
+    for (int k = 0; k < D; ++k) {
+      const uint8_t low = p[size_t(b) * 2 * D + size_t(k)],
+                    high = p[size_t(b) * 2 * D + D + size_t(k)];
+      ordered &= low <= high;
+      least[k] = std::min(least[k], low), greatest[k] = std::max(greatest[k], high);
+    }
+  }
+  return ordered;
+}
+
 // The query dimension by dimension, as SquaredDistances<true> reads points.
 void TransposeQuery(std::span<const float> query, uint32_t samples, std::vector<float>* out) {
   out->resize(size_t(samples) * D);
@@ -322,26 +371,21 @@ bool DecodeFeatureBoxes(std::span<const uint8_t> bytes, uint32_t samples, uint32
     }
   }
   const float margin = 1e-5f * (scale + 1.0f);
-  // Dimension by dimension, as the boxes are laid out: one test of the dimension's step, then
-  // plain loops over its boxes' codes (box b's at p + b * 2D). Dequantizing is monotone, so
-  // the box of all samples comes from the least and the greatest code.
-  bool ordered = true;
+  // Dequantizing is monotone, so the box of all samples comes from the least and the greatest
+  // code; then dimension by dimension, as the boxes are laid out: one test of the dimension's
+  // step, then plain loops over its boxes' codes (box b's at p + b * 2D).
+  uint8_t least[D], greatest[D];
+  const bool ordered = CodeRange(p, boxes, least, greatest);
   for (int k = 0; k < D; ++k) {
     const uint8_t* codes = p + k;
-    uint8_t least = 255, greatest = 0;
-    for (uint32_t b = 0; b < boxes; ++b) {
-      const uint8_t low = codes[b * 2 * D], high = codes[b * 2 * D + D];
-      ordered &= low <= high;
-      least = std::min(least, low), greatest = std::max(greatest, high);
-    }
     const bool bounded = step[k] >= 0 && std::isfinite(lo[k]) && std::isfinite(step[k]);
     if (boxes == 0) {
       out->all_lower[k] = kInf, out->all_upper[k] = -kInf;
     } else if (!bounded) {  // no bound on this dimension
       out->all_lower[k] = -kInf, out->all_upper[k] = kInf;
     } else {
-      out->all_lower[k] = Dequantize(lo[k], step[k], least) - margin;
-      out->all_upper[k] = Dequantize(lo[k], step[k], greatest) + margin;
+      out->all_lower[k] = Dequantize(lo[k], step[k], least[k]) - margin;
+      out->all_upper[k] = Dequantize(lo[k], step[k], greatest[k]) + margin;
     }
     if (whole_box_only) continue;
     float* lower = out->lower.data() + size_t(k) * boxes;

@@ -128,9 +128,17 @@ TEST(FeatureBoxes, NonFiniteFeaturesGiveNoBoundAndDamageIsRefused) {
   EXPECT_FALSE(DecodeFeatureBoxes(std::span(bytes).first(bytes.size() - 1), 12, 4, &out));
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 13, 4, &out));  // another sample count
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 0, &out));
+  const std::vector<uint8_t> good = bytes;
   bytes[2 * D * 4 + 1] = 200, bytes[2 * D * 4 + D + 1] = 100;  // lower code above upper
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out));
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out, /*whole_box_only=*/true));
+  // The same in the last box's last dimension (the codes are read several boxes at a time).
+  bytes = good;
+  const size_t last_box = 2 * D * 4 + 2 * (2 * D);
+  bytes[last_box + D - 1] = 201, bytes[last_box + 2 * D - 1] = 101;
+  EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out));
+  EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out, /*whole_box_only=*/true));
+  EXPECT_TRUE(DecodeFeatureBoxes(good, 12, 4, &out, /*whole_box_only=*/true));
 }
 
 TEST(BoxBound, NeverAboveTheSearchCostAndOftenClose) {
