@@ -397,25 +397,12 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
     candidates_.clear();
   }
   // Lowest bound first, from a heap: a candidate's banded bound is computed when its coarse bound
-  // comes up, and it is matched when its banded bound comes up again. The candidates are matched
-  // in the order of their banded bounds, as if all were computed first (the first K too, so the
-  // K-th cost is low from the start); the ones whose coarse bound reaches the final threshold
-  // never need theirs. A banded bound stops at the threshold of that moment (which only falls);
-  // until K hits are in, at kProvisional times the K-th least banded bound so far: one stopped
-  // there is a lower bound still, computed again if it comes up.
-  constexpr double kProvisional = 1.5;
+  // comes up (RefineBound), and it is matched when its banded bound comes up again. The
+  // candidates are matched in the order of their banded bounds, as if all were computed first
+  // (the first K too, so the K-th cost is low from the start); the ones whose coarse bound
+  // reaches the final threshold never need theirs.
   least_bounds_.clear();
-  const auto keep_least = [&](double bound) {
-    if (least_bounds_.size() < size_t(options.top_k)) {
-      least_bounds_.push_back(bound);
-    } else if (bound < least_bounds_.front()) {
-      std::pop_heap(least_bounds_.begin(), least_bounds_.end());
-      least_bounds_.back() = bound;
-    } else {
-      return;
-    }
-    std::push_heap(least_bounds_.begin(), least_bounds_.end());
-  };
+  double ratio = 0;  // the largest cost / bound of the hits so far, until K are in
   const auto after = [](const Candidate& a, const Candidate& b) { return ByBound(b, a); };
   const auto heap = candidates_.begin();
   std::make_heap(heap, candidates_.end(), after);
@@ -428,34 +415,7 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
       break;
     }
     if (!top.refined) {
-      // A clip matched in parts keeps its group bounds for MatchParts (valid at any lower
-      // threshold: a group at or above this one's may have any value above it).
-      std::vector<double>* groups = nullptr;
-      if (PartsSamples(top.clip, query_curve.size() / kFeatureDims, options) > 0) {
-        if (top.groups < 0) {
-          if (kept_used_ == kept_groups_.size()) kept_groups_.emplace_back();
-          top.groups = int32_t(kept_used_++);
-        }
-        groups = &kept_groups_[size_t(top.groups)];
-      }
-      const bool provisional = threshold == std::numeric_limits<double>::infinity() &&
-                               least_bounds_.size() == size_t(options.top_k);
-      // Above the candidate's bound, so that each computation raises it.
-      const double limit =
-          provisional ? std::max(least_bounds_.front() * kProvisional, top.bound * 1.25 + 1e-300)
-                      : threshold;
-      const double bound = CandidateBound(query_curve, top.clip, options, limit, groups);
-      if (bound < limit) {
-        top.bound = std::max(top.bound, bound);
-        top.refined = true;
-        if (threshold == std::numeric_limits<double>::infinity()) keep_least(top.bound);
-      } else if (provisional) {
-        // A hair below the limit, as a finished bound would be.
-        top.bound = std::max(top.bound, limit * (1.0 - 1e-9));
-      } else {
-        top.bound = std::max(top.bound, bound);  // at the threshold: never matched
-        top.refined = true;
-      }
+      RefineBound(query_curve, options, threshold, ratio, &top);
       std::push_heap(heap, candidates_.end(), after);
       continue;
     }
@@ -464,6 +424,11 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
     if (Status s = MatchCandidate(query, query_curve, cand, options, hits, stats, &threshold);
         !s.ok()) {
       return s;
+    }
+    if (threshold == std::numeric_limits<double>::infinity() && cand.bound > 0) {
+      for (const SearchHit& h : *hits) {
+        if (h.clip == cand.clip) ratio = std::max(ratio, h.dtw / cand.bound);
+      }
     }
   }
   decoded_.reset();  // the cache decides what stays decoded

@@ -2,6 +2,7 @@
 // without decoding"): each candidate's coarse bound, its banded bound when the heap asks for it.
 
 #include <algorithm>
+#include <limits>
 
 #include "mocapdb/runtime/search.h"
 #include "search_internal.h"
@@ -38,6 +39,51 @@ double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t cli
   }
   bounds_ms_ += Ms(t0, Clock::now());
   return bound;
+}
+
+void Searcher::RefineBound(std::span<const float> query_curve, const SearchOptions& options,
+                           double threshold, double ratio, Candidate* cand) {
+  // A clip matched in parts keeps its group bounds for MatchParts (valid at any lower
+  // threshold: a group at or above this one's may have any value above it).
+  std::vector<double>* groups = nullptr;
+  if (PartsSamples(cand->clip, query_curve.size() / kFeatureDims, options) > 0) {
+    if (cand->groups < 0) {
+      if (kept_used_ == kept_groups_.size()) kept_groups_.emplace_back();
+      cand->groups = int32_t(kept_used_++);
+    }
+    groups = &kept_groups_[size_t(cand->groups)];
+  }
+  // The bound stops at the threshold (which only falls). Until K hits are in there is none, and
+  // it stops at a guess at the K-th cost: the K-th least banded bound so far times the largest
+  // ratio of cost to bound among the hits so far (at least 1.25, at most 3; 1.5 before the
+  // first hit), or 1.25 times the candidate's bound if that is more, so that each computation
+  // raises it. A bound stopped there is a lower bound still, computed again if it comes up.
+  const bool no_cost = threshold == std::numeric_limits<double>::infinity();
+  const bool guess = no_cost && least_bounds_.size() == size_t(options.top_k);
+  const double factor = ratio > 0 ? std::clamp(ratio, 1.25, 3.0) : 1.5;
+  const double limit =
+      guess ? std::max(least_bounds_.front() * factor, cand->bound * 1.25 + 1e-300) : threshold;
+  const double bound = CandidateBound(query_curve, cand->clip, options, limit, groups);
+  if (bound < limit) {
+    cand->bound = std::max(cand->bound, bound);
+    cand->refined = true;
+    if (no_cost) {  // the K least banded bounds so far, in a max-heap
+      if (least_bounds_.size() < size_t(options.top_k)) {
+        least_bounds_.push_back(cand->bound);
+      } else if (cand->bound < least_bounds_.front()) {
+        std::pop_heap(least_bounds_.begin(), least_bounds_.end());
+        least_bounds_.back() = cand->bound;
+      } else {
+        return;
+      }
+      std::push_heap(least_bounds_.begin(), least_bounds_.end());
+    }
+  } else if (guess) {
+    cand->bound = std::max(cand->bound, limit * (1.0 - 1e-9));  // a hair below, as a finished one
+  } else {
+    cand->bound = std::max(cand->bound, bound);  // at the threshold: never matched
+    cand->refined = true;
+  }
 }
 
 bool Searcher::BoundsApply(const SearchOptions& options) const {

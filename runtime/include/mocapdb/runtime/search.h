@@ -222,6 +222,10 @@ class Searcher {
   // not used (option, method, database without them) or could skip nothing (at most K
   // candidates).
   bool BoundCandidates(std::span<const float> query_curve, const SearchOptions& options);
+  // The candidate's banded bound, or one step toward it (search_bounds.cc): `ratio` is the
+  // largest cost / bound of the hits so far while fewer than K are in.
+  void RefineBound(std::span<const float> query_curve, const SearchOptions& options,
+                   double threshold, double ratio, Candidate* cand);
   // Whether the stored bounds are used (option, method, database, rate).
   bool BoundsApply(const SearchOptions& options) const;
   // The candidate's boxes into boxes_ (false: none, or the clip playing). Only the box of all
