@@ -531,7 +531,11 @@ TEST(SearchSharedData, BoundsDecodeOnlyTheCandidatesBestFirstOrderNeeds) {
     SearchStats st;
     ASSERT_TRUE(searcher.Search(q, all, &hits, &st).ok());
     std::vector<double> cost(clips, std::numeric_limits<double>::infinity());
-    for (const SearchHit& h : hits) cost[h.clip] = h.dtw;
+    std::vector<SearchHit> others;  // every other clip's hit, best first
+    for (const SearchHit& h : hits) {
+      cost[h.clip] = h.dtw;
+      if (h.clip != c) others.push_back(h);
+    }
     // The reference, with the search's bounds (a hair below, as it takes them).
     struct Bounded {
       uint32_t clip;
@@ -573,6 +577,9 @@ TEST(SearchSharedData, BoundsDecodeOnlyTheCandidatesBestFirstOrderNeeds) {
       ASSERT_EQ(st.clips_passed, clips - 1) << "query " << c;
       EXPECT_EQ(st.clips_matched, expected) << "query " << c << ", K " << k;
       EXPECT_EQ(st.clips_matched + st.clips_bounded, st.clips_passed) << "query " << c;
+      // The hits are the brute force's best K.
+      ExpectSameHits(hits, std::vector<SearchHit>(
+                               others.begin(), others.begin() + long(std::min(k, others.size()))));
       bounded += st.clips_bounded;
     }
   }

@@ -132,7 +132,8 @@ TEST(FeatureBoxes, NonFiniteFeaturesGiveNoBoundAndDamageIsRefused) {
   bytes[2 * D * 4 + 1] = 200, bytes[2 * D * 4 + D + 1] = 100;  // lower code above upper
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out));
   EXPECT_FALSE(DecodeFeatureBoxes(bytes, 12, 4, &out, /*whole_box_only=*/true));
-  // The same in the last box's last dimension (the codes are read several boxes at a time).
+  // The same in the last box's last dimension (the codes are read a box at a time in SIMD, the
+  // last box from a copy).
   bytes = good;
   const size_t last_box = 2 * D * 4 + 2 * (2 * D);
   bytes[last_box + D - 1] = 201, bytes[last_box + 2 * D - 1] = 101;
