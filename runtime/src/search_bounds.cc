@@ -43,8 +43,8 @@ double Searcher::CandidateBound(std::span<const float> query_curve, uint32_t cli
 
 void Searcher::RefineBound(std::span<const float> query_curve, const SearchOptions& options,
                            double threshold, double ratio, Candidate* cand) {
-  // A clip matched in parts keeps its group bounds for MatchParts (valid at any lower
-  // threshold: a group at or above this one's may have any value above it).
+  // A clip matched in parts keeps its group bounds for MatchParts: each is a bound of its group
+  // whatever the limit (BoxBoundJob::group_bounds), so they hold at any threshold.
   std::vector<double>* groups = nullptr;
   if (PartsSamples(cand->clip, query_curve.size() / kFeatureDims, options) > 0) {
     if (cand->groups < 0) {

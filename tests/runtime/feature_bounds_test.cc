@@ -238,7 +238,8 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
     }
     groups_seen += int(groups.size());
     // A limit between the groups' bounds: the groups below it keep their bounds, the others
-    // get at least the limit (the search never matches those).
+    // get at least the limit and at most their bound, so they stay bounds at any cost (the
+    // search keeps them for a candidate's parts, whatever the limit they were computed at).
     std::vector<double> sorted = groups, limited;
     std::sort(sorted.begin(), sorted.end());
     const double middle = sorted[sorted.size() / 2];
@@ -250,6 +251,7 @@ TEST(BoxBound, GroupBoundsAreBelowEachOfTheirWindows) {
           EXPECT_EQ(limited[g], groups[g]) << "case " << t << ", group " << g;
         } else {
           EXPECT_GE(limited[g], middle) << "case " << t << ", group " << g;
+          EXPECT_LE(limited[g], groups[g]) << "case " << t << ", group " << g;
         }
       }
     }

@@ -78,8 +78,9 @@ struct BoxBoundJob {
   // (GS = BoundGroupStarts(segment); group g: starts g GS to g GS + GS - 1, the last group up to
   // the last start), like the result. So the part of a long clip whose windows' bounds stay below a
   // cost is all that can hold a window below it (Searcher decodes only that). A group whose
-  // bound reaches `limit` may get any value from `limit` up. Left empty when Run stops at
-  // `limit`, or when the query is the longer curve.
+  // bound reaches `limit` may get any value from `limit` up to its bound (the part of its sums
+  // computed when it reached the limit), so every value is a bound of its group. Left empty
+  // when Run stops at `limit`, or when the query is the longer curve.
   std::vector<double>* group_bounds = nullptr;
   // The DTW on the boxes keeps two rows of cells per group in the scratch, up to this many cells
   // a row. Past it (a long query against a far longer take) each compared frame costs its

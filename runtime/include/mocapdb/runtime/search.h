@@ -266,8 +266,8 @@ class Searcher {
   // decoded); else kMatched, with *best (below `threshold`, or not found) and *best_first, the
   // window's first sample.
   enum class PartsResult : uint8_t { kWhole, kMatched, kBounded };
-  // `known_groups`: the clip's group bounds, computed at a threshold at least `threshold` (the
-  // candidate's banded bound), or null.
+  // `known_groups`: the clip's group bounds from the candidate's banded bound (each a bound of
+  // its group, whatever the limit that bound stopped at), or null.
   Status MatchParts(std::span<const float> query_curve, uint32_t clip, const SearchOptions& options,
                     double threshold, const std::vector<double>* known_groups, WindowMatch* best,
                     uint32_t* best_first, SearchStats* stats, PartsResult* result);
