@@ -37,10 +37,14 @@ struct Config {
   std::string name;
   runtime::SearchOptions options;
   bool cold = true;  // clear the decoded-clip cache before every query
+  // Fewer than kRankDepth results (what fewer results cost): latency only, no precision.
+  bool ranked() const { return options.top_k >= kRankDepth; }
 };
 
 struct ConfigResult {
   std::string name;
+  int top_k = 0;
+  bool ranked = true;                     // Config::ranked: precision, recall and overlap hold
   std::vector<double> precision, recall;  // at K = 1..kRankDepth, mean over queries
   double map = 0;                         // mean AP@10
   double top5_overlap = 0;                // share of nofilter's top 5 found in this top 5
@@ -113,6 +117,8 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
   out->configs.assign(configs.size(), ConfigResult());
   for (size_t c = 0; c < configs.size(); ++c) {
     out->configs[c].name = configs[c].name;
+    out->configs[c].top_k = configs[c].options.top_k;
+    out->configs[c].ranked = configs[c].ranked();
     out->configs[c].precision.assign(kRankDepth, 0);
     out->configs[c].recall.assign(kRankDepth, 0);
   }
@@ -255,6 +261,7 @@ std::string Svg(const std::vector<SetResult>& sets) {
     svg += buf;
     for (size_t c = 0; c < s.configs.size(); ++c) {
       const ConfigResult& r = s.configs[c];
+      if (!r.ranked) continue;
       std::string points;
       for (int k = 0; k < kRankDepth; ++k) {
         std::snprintf(buf, sizeof buf, "%.1f,%.1f ", X(r.recall[k]), Y(r.precision[k]));
@@ -273,13 +280,14 @@ std::string Svg(const std::vector<SetResult>& sets) {
   }
   // Legend under the panels.
   if (!shown.empty()) {
-    for (size_t c = 0; c < shown[0]->configs.size(); ++c) {
+    for (size_t c = 0, slot = 0; c < shown[0]->configs.size(); ++c) {
+      if (!shown[0]->configs[c].ranked) continue;
+      const int col = int(slot % 3), row = int(slot++ / 3);
       std::snprintf(buf, sizeof buf,
                     "<rect x=\"%d\" y=\"%d\" width=\"12\" height=\"4\" fill=\"%s\"/>"
                     "<text x=\"%d\" y=\"%d\">%s</text>\n",
-                    pad + int(c % 3) * 260, h + 20 + int(c / 3) * 18, colors[c % kColors],
-                    pad + int(c % 3) * 260 + 18, h + 26 + int(c / 3) * 18,
-                    XmlEscaped(shown[0]->configs[c].name).c_str());
+                    pad + col * 260, h + 20 + row * 18, colors[c % kColors], pad + col * 260 + 18,
+                    h + 26 + row * 18, XmlEscaped(shown[0]->configs[c].name).c_str());
       svg += buf;
     }
     std::snprintf(buf, sizeof buf,
@@ -308,9 +316,11 @@ void PrintSet(const SetResult& s) {
   std::printf("  p50 ms  p99 ms  cand  dtw'd  part  filt ms  bnd ms  dec ms  feat ms  dtw ms\n");
   for (const ConfigResult& r : s.configs) {
     std::printf("%-26s", r.name.c_str());
-    if (s.evaluated) {
+    if (s.evaluated && r.ranked) {
       for (int k : kReportedK) std::printf(" %5.3f %5.3f", r.precision[k - 1], r.recall[k - 1]);
       std::printf(" %5.3f %7.3f", r.map, r.top5_overlap);
+    } else if (s.evaluated) {
+      std::printf("%*s", int(std::size(kReportedK)) * 12 + 14, "");
     }
     std::printf(" %7.3f %7.3f %5.1f %6.1f %5.1f %8.3f %7.3f %7.3f %8.3f %7.3f\n",
                 Percentile(r.latency_ms, 0.5), Percentile(r.latency_ms, 0.99), r.candidates,
@@ -323,6 +333,7 @@ nlohmann::json SetJson(const SetResult& s) {
   nlohmann::json methods = nlohmann::json::array();
   for (const ConfigResult& r : s.configs) {
     nlohmann::json m = {{"name", r.name},
+                        {"top_k", r.top_k},
                         {"latency_ms",
                          {{"p50", Percentile(r.latency_ms, 0.5)},
                           {"p99", Percentile(r.latency_ms, 0.99)},
@@ -335,7 +346,7 @@ nlohmann::json SetJson(const SetResult& s) {
                         {"mean_matched", r.matched},
                         {"mean_bounded", r.bounded},
                         {"mean_partial", r.partial}};
-    if (s.evaluated) {
+    if (s.evaluated && r.ranked) {
       m["precision_at"] = r.precision;
       m["recall_at"] = r.recall;
       m["map"] = r.map;
@@ -436,6 +447,12 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     runtime::SearchOptions ours = a->options;
     ours.top_k = std::max(ours.top_k, kRankDepth);
     configs.push_back({"proposed", ours});
+    // What fewer results cost (a motion-matching lookup wants one): latency only.
+    for (const int k : {1, 5}) {
+      runtime::SearchOptions fewer = ours;
+      fewer.top_k = k;
+      configs.push_back({"proposed, top " + std::to_string(k), fewer});
+    }
     // Candidates decoded whole: what matching long clips in parts buys (short queries).
     if (ours.decode_parts) {
       runtime::SearchOptions whole = ours;
