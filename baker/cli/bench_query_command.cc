@@ -259,9 +259,10 @@ std::string Svg(const std::vector<SetResult>& sets) {
                   "text-anchor=\"middle\">precision</text>\n",
                   X(0.5), y0 + 32, x0 - 35, Y(0.5), x0 - 35, Y(0.5));
     svg += buf;
-    for (size_t c = 0; c < s.configs.size(); ++c) {
+    for (size_t c = 0, slot = 0; c < s.configs.size(); ++c) {
       const ConfigResult& r = s.configs[c];
       if (!r.ranked) continue;
+      const char* color = colors[slot++ % kColors];  // as the legend's
       std::string points;
       for (int k = 0; k < kRankDepth; ++k) {
         std::snprintf(buf, sizeof buf, "%.1f,%.1f ", X(r.recall[k]), Y(r.precision[k]));
@@ -269,11 +270,11 @@ std::string Svg(const std::vector<SetResult>& sets) {
       }
       std::snprintf(buf, sizeof buf,
                     "<polyline points=\"%s\" fill=\"none\" stroke=\"%s\" stroke-width=\"1.5\"/>\n",
-                    points.c_str(), colors[c % kColors]);
+                    points.c_str(), color);
       svg += buf;
       for (int k = 0; k < kRankDepth; ++k) {
         std::snprintf(buf, sizeof buf, "<circle cx=\"%.1f\" cy=\"%.1f\" r=\"2.5\" fill=\"%s\"/>\n",
-                      X(r.recall[k]), Y(r.precision[k]), colors[c % kColors]);
+                      X(r.recall[k]), Y(r.precision[k]), color);
         svg += buf;
       }
     }
@@ -282,11 +283,12 @@ std::string Svg(const std::vector<SetResult>& sets) {
   if (!shown.empty()) {
     for (size_t c = 0, slot = 0; c < shown[0]->configs.size(); ++c) {
       if (!shown[0]->configs[c].ranked) continue;
+      const char* color = colors[slot % kColors];
       const int col = int(slot % 3), row = int(slot++ / 3);
       std::snprintf(buf, sizeof buf,
                     "<rect x=\"%d\" y=\"%d\" width=\"12\" height=\"4\" fill=\"%s\"/>"
                     "<text x=\"%d\" y=\"%d\">%s</text>\n",
-                    pad + col * 260, h + 20 + row * 18, colors[c % kColors], pad + col * 260 + 18,
+                    pad + col * 260, h + 20 + row * 18, color, pad + col * 260 + 18,
                     h + 26 + row * 18, XmlEscaped(shown[0]->configs[c].name).c_str());
       svg += buf;
     }
