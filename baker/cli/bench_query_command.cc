@@ -37,14 +37,13 @@ struct Config {
   std::string name;
   runtime::SearchOptions options;
   bool cold = true;  // clear the decoded-clip cache before every query
-  // Fewer than kRankDepth results (what fewer results cost): latency only, no precision.
-  bool ranked() const { return options.top_k >= kRankDepth; }
 };
 
 struct ConfigResult {
   std::string name;
   int top_k = 0;
-  bool ranked = true;                     // Config::ranked: precision, recall and overlap hold
+  // Fewer than kRankDepth results (what fewer results cost): latency only, no precision.
+  bool ranked() const { return top_k >= kRankDepth; }
   std::vector<double> precision, recall;  // at K = 1..kRankDepth, mean over queries
   double map = 0;                         // mean AP@10
   double top5_overlap = 0;                // share of nofilter's top 5 found in this top 5
@@ -118,7 +117,6 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
   for (size_t c = 0; c < configs.size(); ++c) {
     out->configs[c].name = configs[c].name;
     out->configs[c].top_k = configs[c].options.top_k;
-    out->configs[c].ranked = configs[c].ranked();
     out->configs[c].precision.assign(kRankDepth, 0);
     out->configs[c].recall.assign(kRankDepth, 0);
   }
@@ -261,7 +259,7 @@ std::string Svg(const std::vector<SetResult>& sets) {
     svg += buf;
     for (size_t c = 0, slot = 0; c < s.configs.size(); ++c) {
       const ConfigResult& r = s.configs[c];
-      if (!r.ranked) continue;
+      if (!r.ranked()) continue;
       const char* color = colors[slot++ % kColors];  // as the legend's
       std::string points;
       for (int k = 0; k < kRankDepth; ++k) {
@@ -282,7 +280,7 @@ std::string Svg(const std::vector<SetResult>& sets) {
   // Legend under the panels.
   if (!shown.empty()) {
     for (size_t c = 0, slot = 0; c < shown[0]->configs.size(); ++c) {
-      if (!shown[0]->configs[c].ranked) continue;
+      if (!shown[0]->configs[c].ranked()) continue;
       const char* color = colors[slot % kColors];
       const int col = int(slot % 3), row = int(slot++ / 3);
       std::snprintf(buf, sizeof buf,
@@ -318,11 +316,11 @@ void PrintSet(const SetResult& s) {
   std::printf("  p50 ms  p99 ms  cand  dtw'd  part  filt ms  bnd ms  dec ms  feat ms  dtw ms\n");
   for (const ConfigResult& r : s.configs) {
     std::printf("%-26s", r.name.c_str());
-    if (s.evaluated && r.ranked) {
+    if (s.evaluated && r.ranked()) {
       for (int k : kReportedK) std::printf(" %5.3f %5.3f", r.precision[k - 1], r.recall[k - 1]);
       std::printf(" %5.3f %7.3f", r.map, r.top5_overlap);
     } else if (s.evaluated) {
-      std::printf("%*s", int(std::size(kReportedK)) * 12 + 14, "");
+      std::printf("%*s", int(std::size(kReportedK)) * 12 + 14, "");  // the columns above, blank
     }
     std::printf(" %7.3f %7.3f %5.1f %6.1f %5.1f %8.3f %7.3f %7.3f %8.3f %7.3f\n",
                 Percentile(r.latency_ms, 0.5), Percentile(r.latency_ms, 0.99), r.candidates,
@@ -348,7 +346,7 @@ nlohmann::json SetJson(const SetResult& s) {
                         {"mean_matched", r.matched},
                         {"mean_bounded", r.bounded},
                         {"mean_partial", r.partial}};
-    if (s.evaluated && r.ranked) {
+    if (s.evaluated && r.ranked()) {
       m["precision_at"] = r.precision;
       m["recall_at"] = r.recall;
       m["map"] = r.map;
