@@ -27,6 +27,8 @@ add_executable(importers_tests
   importers/bvh_errors_test.cc
   importers/bvh_shared_data_test.cc
   importers/codec_shared_data_test.cc
+  importers/file_io_test.cc
+  importers/gltf_accessors_test.cc
   importers/gltf_meshopt_test.cc
   importers/gltf_test.cc
   importers/import_test.cc

@@ -96,28 +96,6 @@ TEST_F(LabelCsv, ErrorsNameTheLine) {
   EXPECT_NE(s.message().find("labels.csv:2: unterminated quoted field"), std::string::npos);
 }
 
-TEST(FileIo, AtomicWriteReplacesAndLeavesNoTemporary) {
-  const std::string dir = ::testing::TempDir() + "/atomic_test";
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/f.txt";
-  ASSERT_TRUE(WriteFileAtomic(path, "old").ok());
-  ASSERT_TRUE(WriteFileAtomic(path, "new contents").ok());
-  std::string back;
-  ASSERT_TRUE(ReadFile(path, 1 << 20, &back).ok());
-  EXPECT_EQ(back, "new contents");
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), {}), 1);
-  EXPECT_FALSE(ReadFile(path, 3, &back).ok());  // over the size limit
-  EXPECT_FALSE(WriteFileAtomic(dir + "/no/such/dir/f.txt", "x").ok());
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), {}), 1);
-  // In pieces (empty ones too), in order, as one file.
-  const std::string_view pieces[] = {"a database ", "", "in ", "pieces"};
-  ASSERT_TRUE(WriteFileAtomic(path, pieces).ok());
-  ASSERT_TRUE(ReadFile(path, 1 << 20, &back).ok());
-  EXPECT_EQ(back, "a database in pieces");
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), {}), 1);
-}
-
 }  // namespace
 }  // namespace mocapdb::importers
 
