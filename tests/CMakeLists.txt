@@ -49,6 +49,9 @@ add_test(NAME assets.regenerate_matches_committed
 add_test(NAME cli.list_assets COMMAND mocapdb list ${PROJECT_SOURCE_DIR}/assets)
 set_tests_properties(cli.list_assets PROPERTIES PASS_REGULAR_EXPRESSION
   "walk_001 +21 +66 +61 +30\\.00 +2\\.000s +bvh +content=walk take=001")
+add_test(NAME cli.list_assets_json COMMAND mocapdb list ${PROJECT_SOURCE_DIR}/assets --json)
+set_tests_properties(cli.list_assets_json PROPERTIES PASS_REGULAR_EXPRESSION
+  "\"frames\": 61,[^}]*\"joints\": 21,[^}]*\"content\": \"walk\",[^}]*},[^{]*\"name\": \"walk_001\".*\"format\": \"gltf\"")
 add_test(NAME cli.list_bad_file COMMAND mocapdb list ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh)
 set_tests_properties(cli.list_bad_file PROPERTIES WILL_FAIL TRUE)
 
