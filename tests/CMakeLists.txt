@@ -114,7 +114,7 @@ add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_for
 add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/damage_test.cc
   baker/database_format_test.cc baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc
   baker/feature_frame_test.cc baker/database_source_test.cc baker/source_record_test.cc
-  baker/bvh_record_test.cc)
+  baker/bvh_record_test.cc baker/unindexed_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
                       mocapdb_warnings)
@@ -173,6 +173,19 @@ add_test(NAME cli.extract_gltfpack_byte_exact COMMAND ${CMAKE_COMMAND} -DMOCAPDB
   "-DORIGINALS=${GLTFPACK}/*.gltf|${GLTFPACK}/*.bin|${GLTFPACK}/*.glb"
   -DMIN_COUNT=5 -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
 set_tests_properties(cli.extract_gltfpack_byte_exact PROPERTIES FIXTURES_REQUIRED gltfpack_db)
+# The shared glTF samples, RiggedSimple among them (two bones: no hands, feet or head, stored
+# unindexed), all bake and come back byte for byte.
+if(EXISTS ${MOCAPDB_SHARED_DATA}/gltf/RiggedSimple.gltf OR "$ENV{CI}" STREQUAL "true")
+  add_test(NAME cli.bake_shared_gltf
+    COMMAND mocapdb bake ${CMAKE_CURRENT_BINARY_DIR}/shared_gltf.mocapdb ${MOCAPDB_SHARED_DATA}/gltf)
+  set_tests_properties(cli.bake_shared_gltf PROPERTIES FIXTURES_SETUP shared_gltf_db)
+  add_test(NAME cli.extract_shared_gltf_byte_exact COMMAND ${CMAKE_COMMAND}
+    -DMOCAPDB=$<TARGET_FILE:mocapdb> -DDB=${CMAKE_CURRENT_BINARY_DIR}/shared_gltf.mocapdb
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/shared_gltf_extracted
+    "-DORIGINALS=${MOCAPDB_SHARED_DATA}/gltf/*.gltf" -DMIN_COUNT=3
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
+  set_tests_properties(cli.extract_shared_gltf_byte_exact PROPERTIES FIXTURES_REQUIRED shared_gltf_db)
+endif()
 # The same for the shared Fox, written by gltfpack when the test runs (scripts/setup.sh installs
 # it; without it the test is left out, except in CI).
 find_program(GLTFPACK_EXECUTABLE gltfpack)

@@ -99,12 +99,18 @@ runtime::Status RunSet(const std::string& db_path, const std::vector<Config>& co
   runtime::Searcher searcher(*db, &store);
 
   // Queries: clips with at least one other clip of their content, evenly spread if capped.
+  // Unindexed clips (no hands, feet and head) are neither queries nor relevant: no search sees
+  // them.
   std::map<std::string, size_t> per_content;
-  for (const auto& c : db->clips()) ++per_content[Content(c)];
+  for (uint32_t i = 0; i < db->clips().size(); ++i) {
+    if (db->indexed(i)) ++per_content[Content(db->clips()[i])];
+  }
   std::vector<uint32_t> queries;
   for (uint32_t i = 0; i < db->clips().size(); ++i) {
     const std::string content = Content(db->clips()[i]);
-    if (!evaluate || (!content.empty() && per_content[content] > 1)) queries.push_back(i);
+    if (db->indexed(i) && (!evaluate || (!content.empty() && per_content[content] > 1))) {
+      queries.push_back(i);
+    }
   }
   if (max_queries > 0 && queries.size() > max_queries) {
     std::vector<uint32_t> picked;

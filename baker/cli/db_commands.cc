@@ -110,8 +110,11 @@ int RunInfo(const std::string& path, bool json, bool clips) {
   for (size_t k = 0; k < db->skeletons().size(); ++k) {
     const runtime::Skeleton& sk = db->skeletons()[k];
     nlohmann::json row = {{"joints", sk.joint_count()}};
+    const runtime::FeatureJoints& joints = db->feature_joints()[k];
+    row["indexed"] = joints.indexed();  // false: its clips are stored but not searched
     for (int e = 0; e < runtime::kEndEffectorCount; ++e) {
-      row[kEffectorKeys[e]] = sk.joint_names[db->feature_joints()[k].effectors[e]];
+      row[kEffectorKeys[e]] = joints.indexed() ? nlohmann::json(sk.joint_names[joints.effectors[e]])
+                                               : nlohmann::json(nullptr);
     }
     row["up"] = runtime::UpAxisName(db->feature_joints()[k].up);
     row["leg_length"] = db->feature_joints()[k].leg_length;
@@ -138,6 +141,11 @@ int RunInfo(const std::string& path, bool json, bool clips) {
               static_cast<unsigned long long>(SectionBytes(*db, f::kFeatureBounds)), boxes.c_str(),
               static_cast<unsigned long long>(SectionBytes(*db, f::kData)));
   for (const nlohmann::json& sk : skeletons) {
+    if (!sk["indexed"].get<bool>()) {
+      std::printf("skeleton of %d joints, no features (its clips are not indexed)\n",
+                  sk["joints"].get<int>());
+      continue;
+    }
     std::printf("skeleton of %d joints, features on", sk["joints"].get<int>());
     for (const char* key : kEffectorKeys) {
       std::printf(" %s '%s'", key, sk[key].get<std::string>().c_str());
@@ -442,6 +450,9 @@ void AddDatabaseCommands(CLI::App& app, int* exit_code) {
       return;
     }
     for (const std::string& why : stats.skipped) std::fprintf(stderr, "skipped: %s\n", why.c_str());
+    for (const std::string& why : stats.unindexed) {
+      std::fprintf(stderr, "not indexed (stored, never searched): %s\n", why.c_str());
+    }
     if (!stats.skipped.empty()) {
       std::fprintf(stderr, "skipped %zu of %zu files\n", stats.skipped.size(), stats.files);
     }

@@ -45,11 +45,13 @@ struct BakedClip {
   // file the record of its source files (header_template empty).
   bool has_record = false;
   importers::SerializedBvhFormat record;
+  bool indexed() const { return joints.indexed(); }
 };
 
 struct FileResult {
   Status status;
   std::vector<BakedClip> clips;
+  std::string unindexed;  // why the file's clips have no index, or empty
   double index_seconds = 0, compress_seconds = 0;
 };
 
@@ -118,32 +120,37 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
 
     auto t0 = Clock::now();
     runtime::FeatureJoints joints;
+    // A skeleton without hands, feet and head is stored unindexed rather than refused: a
+    // library holds props and cameras too, and they stream and extract as any clip.
     if (Status s = runtime::FindFeatureJoints(clip.skeleton, options.end_effectors, &joints);
         !s.ok()) {
-      out.status = s.Prefixed(path);
-      return out;
+      joints = runtime::FeatureJoints::None();
+      out.unindexed = s.Prefixed(path).message();
     }
     joints.up = BakeUpAxis(options, decided, clip.skeleton);
-    if (Status s = options.up_axis ? Status::Ok()  // given: nothing to decide
-                                   : runtime::MeasureUpEvidence(clip.skeleton, joints, clip.values,
-                                                                &b.up_evidence);
-        !s.ok()) {
-      out.status = s.Prefixed(path);
-      return out;
-    }
-    std::vector<float> features(size_t(clip.frame_count) * runtime::kFeatureDims);
-    std::vector<runtime::FeatureLanes> scratch(clip.skeleton.joint_count());
-    if (Status s =
-            runtime::FeatureJob{&clip.skeleton, &joints, clip.values, features, scratch, {}}.Run();
-        !s.ok()) {
-      out.status = s.Prefixed(path);
-      return out;
-    }
-    b.index = runtime::IndexFeatureCurve(features, options.parameters.simplify_ratio,
-                                         options.parameters.acc_threshold, &b.cluster.covariance,
-                                         &b.cluster.frames);
     b.joints = joints;
-    if (options.feature_bounds) b.features = std::move(features);
+    if (joints.indexed()) {
+      if (Status s = options.up_axis ? Status::Ok()  // given: nothing to decide
+                                     : runtime::MeasureUpEvidence(clip.skeleton, joints,
+                                                                  clip.values, &b.up_evidence);
+          !s.ok()) {
+        out.status = s.Prefixed(path);
+        return out;
+      }
+      std::vector<float> features(size_t(clip.frame_count) * runtime::kFeatureDims);
+      std::vector<runtime::FeatureLanes> scratch(clip.skeleton.joint_count());
+      if (Status s =
+              runtime::FeatureJob{&clip.skeleton, &joints, clip.values, features, scratch, {}}
+                  .Run();
+          !s.ok()) {
+        out.status = s.Prefixed(path);
+        return out;
+      }
+      b.index = runtime::IndexFeatureCurve(features, options.parameters.simplify_ratio,
+                                           options.parameters.acc_threshold, &b.cluster.covariance,
+                                           &b.cluster.frames);
+      if (options.feature_bounds) b.features = std::move(features);
+    }
     out.index_seconds += Seconds(t0);
 
     t0 = Clock::now();
@@ -153,9 +160,11 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     const std::vector<runtime::ValueDecimal> decimals =
         bvh ? importers::BvhExceptionDecimals(ic.bvh, clip) : std::vector<runtime::ValueDecimal>{};
     std::vector<uint64_t> carried;
-    if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob, nullptr,
-                                       runtime::FeatureChannels(clip.skeleton, joints), decimals,
-                                       &carried);
+    const std::vector<uint8_t> lead = joints.indexed()
+                                          ? runtime::FeatureChannels(clip.skeleton, joints)
+                                          : std::vector<uint8_t>{};  // nothing read alone
+    if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob, nullptr, lead,
+                                       decimals, &carried);
         !s.ok()) {
       out.status = s.Prefixed(path);
       return out;
@@ -295,6 +304,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
       stats->skipped.push_back(r.status.message());
       continue;
     }
+    if (!r.unindexed.empty()) stats->unindexed.push_back(r.unindexed);
     stats->index_seconds += r.index_seconds;
     stats->compress_seconds += r.compress_seconds;
     for (BakedClip& c : r.clips) clips.push_back(std::move(c));
@@ -349,11 +359,21 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   }
   const auto t_cluster = Clock::now();
   std::vector<ClusterInput> cluster_inputs;
-  for (const BakedClip& c : clips) cluster_inputs.push_back(c.cluster);
+  std::vector<uint32_t> indexed;  // the clips clustered, by their number among the clips
+  for (uint32_t i = 0; i < clips.size(); ++i) {
+    if (!clips[i].indexed()) continue;
+    cluster_inputs.push_back(clips[i].cluster);
+    indexed.push_back(i);
+  }
   ClusterOptions cluster_options;
   cluster_options.join_threshold = options.parameters.join_threshold;
   cluster_options.acc_threshold = options.parameters.acc_threshold;
-  const Clustering clustering = ClusterClips(cluster_inputs, cluster_options);
+  Clustering clustering = ClusterClips(cluster_inputs, cluster_options);
+  std::vector<uint32_t> group_of(clips.size(), runtime::kNoGroup);
+  for (size_t k = 0; k < indexed.size(); ++k) group_of[indexed[k]] = clustering.group_of[k];
+  for (ClusterGroup& g : clustering.groups) {
+    for (uint32_t& m : g.members) m = indexed[m];
+  }
   stats->cluster_seconds = Seconds(t_cluster);
 
   // Sections.
@@ -373,7 +393,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   clip_table.Put<uint32_t>(static_cast<uint32_t>(clips.size()));
   for (size_t i = 0; i < clips.size(); ++i) {
     BakedClip& c = clips[i];
-    c.info.group = clustering.group_of[i];
+    c.info.group = group_of[i];
     c.info.data_offset = data_size;
     c.info.data_size = c.blob.size();
     c.info.data_hash = fmt::Hash64(c.blob);
@@ -394,8 +414,10 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   // Feature boxes of each clip's curve at the search's reference rate (the frames it compares).
   fmt::ByteWriter bounds;
   if (options.feature_bounds) {
-    std::vector<double> frame_times;
-    for (const BakedClip& c : clips) frame_times.push_back(c.info.frame_time);
+    std::vector<double> frame_times;  // of the clips searches compare
+    for (const BakedClip& c : clips) {
+      if (c.indexed()) frame_times.push_back(c.info.frame_time);
+    }
     const double period = runtime::ReferenceFrameTime(frame_times);
     bounds.Put<uint32_t>(options.bound_segment);
     bounds.Put<double>(period);
@@ -403,8 +425,10 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     std::vector<float> curve;
     std::vector<uint8_t> boxes;
     for (BakedClip& c : clips) {
-      // A clip too far from the reference rate gets no boxes: searches decode it.
-      if (!runtime::ResampleCurve(c.features, c.info.frame_time, period, &curve).ok())
+      // A clip too far from the reference rate gets no boxes: searches decode it. An unindexed
+      // one gets none either: no search compares it.
+      if (!c.indexed() ||
+          !runtime::ResampleCurve(c.features, c.info.frame_time, period, &curve).ok())
         curve.clear();
       c.features = {};  // needed no more
       boxes.clear();
@@ -523,6 +547,9 @@ std::string BakeStatsJson(const std::string& database, const BakeStats& stats) {
       {"files_skipped", stats.skipped.size()},
       {"skipped", stats.skipped},  // "file: why"
       {"files_rebaked", stats.files_rebaked},
+      {"files_unindexed", stats.unindexed.size()},
+      {"unindexed", stats.unindexed},  // "file: why"
+
       {"clips", stats.clips},
       {"groups", stats.groups},
       {"frames", stats.frames},

@@ -160,8 +160,11 @@ Status Database::Parse() {
   if (Status s = load(kLowIndex, &bytes); !s.ok()) return s;
   ByteReader low(bytes);
   clip_indexes_.resize(clip_count);
-  for (MotionIndex& m : clip_indexes_) {
-    if (!ReadIndex(low, &m)) return bad("bad low-level index");
+  for (uint32_t i = 0; i < clip_count; ++i) {
+    MotionIndex& m = clip_indexes_[i];
+    if (!ReadIndex(low, &m) || (!indexed(i) && m.length() != 0)) {
+      return bad("bad low-level index");
+    }
   }
   if (!low.done()) return bad("bad low-level index");
 
@@ -173,9 +176,16 @@ Status Database::Parse() {
     if (!ReadGroup(high, clip_count, &groups_.back())) return bad("bad high-level index");
   }
   if (!high.done()) return bad("bad high-level index");
-  for (const DatabaseClip& c : clips_) {
-    if (c.group >= groups_.size())
+  // Only indexed clips are in groups; the others in none.
+  for (uint32_t i = 0; i < clip_count; ++i) {
+    const DatabaseClip& c = clips_[i];
+    if (indexed(i) ? c.group >= groups_.size() : c.group != kNoGroup)
       return bad("clip '" + c.name + "' in a group that does not exist");
+  }
+  for (const DatabaseGroup& g : groups_) {
+    for (const uint32_t m : g.members) {
+      if (!indexed(m)) return bad("unindexed clip '" + clips_[m].name + "' in a group");
+    }
   }
 
   // Optional: a database without feature bounds is searched by decoding every candidate.
@@ -204,7 +214,7 @@ Status Database::Parse() {
              SampleFrame(k, bound_period_, clips_[i].frame_time) < clips_[i].frame_count) {
         ++k;
       }
-      if (k != samples)
+      if (k != samples && (indexed(i) || samples != 0))
         return bad("feature bounds of clip " + std::to_string(i) + " off its frames");
     }
     if (!bounds.done()) return bad("bad feature bounds section");

@@ -1,5 +1,7 @@
 #include "mocapdb/runtime/database_format.h"
 
+#include <algorithm>
+
 #include "mocapdb/runtime/database.h"
 
 namespace mocapdb::runtime::dbformat {
@@ -67,12 +69,12 @@ bool ReadSkeleton(ByteReader& r, Skeleton* s) {
 }
 
 void WriteFeatureJoints(ByteWriter& w, const FeatureJoints& f) {
-  for (int e : f.effectors) w.Put<int32_t>(e);
-  w.Put<int32_t>(f.root);
-  w.Put<int32_t>(f.left_hip);
-  w.Put<int32_t>(f.right_hip);
+  for (int e : f.effectors) w.Put<int32_t>(f.indexed() ? e : -1);
+  w.Put<int32_t>(f.indexed() ? f.root : -1);
+  w.Put<int32_t>(f.indexed() ? f.left_hip : -1);
+  w.Put<int32_t>(f.indexed() ? f.right_hip : -1);
   w.Put<uint8_t>(uint8_t(f.up));
-  w.Put<float>(f.leg_length);
+  w.Put<float>(f.indexed() ? f.leg_length : 0.0f);
 }
 
 bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, FeatureJoints* f) {
@@ -87,10 +89,14 @@ bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, Feature
     f->up = UpAxis(up);
   }
   f->leg_length = 1.0f;
-  if (version >= 4) {
-    f->leg_length = r.Get<float>();
-    if (!ValidLegLength(f->leg_length)) return false;  // RestLegLength gives no other
+  if (version >= 4) f->leg_length = r.Get<float>();
+  // Version 5: no feature joints at all, exactly as WriteFeatureJoints writes it.
+  const auto none = [&](int j) { return j == -1; };
+  if (version >= 5 && std::all_of(f->effectors.begin(), f->effectors.end(), none) &&
+      none(f->root) && none(f->left_hip) && none(f->right_hip)) {
+    return r.ok() && f->leg_length == 0.0f;
   }
+  if (version >= 4 && !ValidLegLength(f->leg_length)) return false;  // RestLegLength gives no other
   const auto in_range = [&](int j) { return j >= 0 && j < joint_count; };
   for (int e : f->effectors) {
     if (!in_range(e)) return false;

@@ -37,11 +37,21 @@ Matcher::~Matcher() {
   if (worker_.joinable()) worker_.join();
 }
 
-Status Matcher::Validate() const {
+// The poses' skeleton must be the database's and have feature joints.
+Status Matcher::CheckSkeleton() const {
   if (options_.skeleton >= db_.skeletons().size()) {
     return Status::Error("matcher: the database has no skeleton " +
                          std::to_string(options_.skeleton));
   }
+  if (!db_.feature_joints()[options_.skeleton].indexed()) {
+    return Status::Error("matcher: skeleton " + std::to_string(options_.skeleton) +
+                         " has no feature joints (no hands, feet and head were found on it)");
+  }
+  return Status::Ok();
+}
+
+Status Matcher::Validate() const {
+  if (Status s = CheckSkeleton(); !s.ok()) return s;
   if (!(options_.window_seconds > 0) || !std::isfinite(options_.window_seconds)) {
     return Status::Error("matcher: the window must be a positive number of seconds");
   }
@@ -56,6 +66,7 @@ Status Matcher::Validate() const {
 }
 
 Status Matcher::PushPose(std::span<const JointTransform> locals, double dt) {
+  if (Status s = CheckSkeleton(); !s.ok()) return s;
   const Skeleton& skeleton = db_.skeletons()[options_.skeleton];
   if (locals.size() != size_t(skeleton.joint_count()) || globals_.size() != locals.size()) {
     return Status::Error("matcher: a pose has " + std::to_string(locals.size()) +

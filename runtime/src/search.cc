@@ -122,6 +122,11 @@ Status PrepareQuery(const Database& db, const Clip& clip,
 
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out) {
   if (clip >= db.clips().size()) return Status::Error("query: no clip " + std::to_string(clip));
+  if (!db.indexed(clip)) {
+    return Status::Error("query: clip '" + db.clips()[clip].name +
+                         "' has no motion index (its skeleton's hands, feet and head were not "
+                         "found when it was baked)");
+  }
   std::shared_ptr<const std::vector<float>> values;
   if (Status s = db.DecodedFeatureChannels(clip, &values); !s.ok()) return s;
   const uint32_t skeleton = db.clips()[clip].skeleton;
@@ -162,7 +167,7 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
     return Status::Error("search: method nocompress needs the clips loaded (DecodedStore)");
   }
   const auto wanted = [&](uint32_t c) {
-    return int64_t(c) != options.exclude_clip &&
+    return db_.indexed(c) && int64_t(c) != options.exclude_clip &&
            (options.eligible.empty() || options.eligible[c] != 0);
   };
 
@@ -437,8 +442,10 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
 }
 
 double ReferenceFrameTime(const Database& db) {
-  std::vector<double> frame_times;
-  for (const DatabaseClip& c : db.clips()) frame_times.push_back(c.frame_time);
+  std::vector<double> frame_times;  // of the clips searches compare, as the baker takes them
+  for (uint32_t c = 0; c < db.clips().size(); ++c) {
+    if (db.indexed(c)) frame_times.push_back(db.clips()[c].frame_time);
+  }
   return ReferenceFrameTime(frame_times);
 }
 
@@ -534,6 +541,7 @@ Status FeatureStore::Build(const Database& db, FeatureStore* out) {
   std::vector<FeatureLanes> scratch;
   for (uint32_t c = 0; c < db.clips().size(); ++c) {
     const DatabaseClip& clip = db.clips()[c];
+    if (!db.indexed(c)) continue;  // never searched: no curve
     if (Status s = db.DecodeUncached(c, &values, /*lead_only=*/true); !s.ok()) return s;
     const Skeleton& skeleton = db.skeletons()[clip.skeleton];
     scratch.resize(size_t(skeleton.joint_count()));

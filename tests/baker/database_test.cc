@@ -233,30 +233,6 @@ TEST(Database, TruncatedWrongVersionAndForeignFiles) {
             std::string::npos);
 }
 
-TEST(Database, BakeNamesTheFileWhoseJointsCannotBeFound) {
-  const std::string dir = Temp("nohands");
-  std::filesystem::create_directories(dir);
-  ASSERT_TRUE(
-      importers::WriteFileAtomic(
-          dir + "/stick.bvh",
-          "HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 1 Xposition\n}\nMOTION\nFrames: 2\n"
-          "Frame Time: 0.1\n1\n2\n")
-          .ok());
-  BakeStats stats;
-  const runtime::Status s = Bake({dir}, Temp("nohands.mocapdb"), {}, &stats);
-  ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.message().find("stick.bvh"), std::string::npos) << s.message();
-  EXPECT_NE(s.message().find("cannot find the left hand"), std::string::npos) << s.message();
-  EXPECT_FALSE(std::filesystem::exists(Temp("nohands.mocapdb")));
-
-  // With every end effector named, the same file bakes.
-  BakeOptions named;
-  named.end_effectors = {"a", "a", "a", "a", "a"};
-  // One joint cannot carry two leg chains: the error says so instead of baking nonsense.
-  const runtime::Status one = Bake({dir}, Temp("nohands.mocapdb"), named, &stats);
-  EXPECT_NE(one.message().find("two separate leg chains"), std::string::npos) << one.message();
-}
-
 // --skip-failed: the files that fail are reported and left out, the others baked as without them.
 TEST(Database, SkipFailedLeavesOutWhatFailsAndSaysWhy) {
   const std::string dir = Temp("mixed");
@@ -267,6 +243,9 @@ TEST(Database, SkipFailedLeavesOutWhatFailsAndSaysWhy) {
                   "Frames: 2\nFrame Time: 0.1\n1\n2\n")
                   .ok());
   ASSERT_TRUE(importers::WriteFileAtomic(dir + "/cut.bvh", "HIERARCHY\nROOT a\n{\n OFFSET 0").ok());
+  const std::string cut_only = Temp("cut_only");
+  std::filesystem::create_directories(cut_only);
+  ASSERT_TRUE(importers::WriteFileAtomic(cut_only + "/cut.bvh", "HIERARCHY\nROOT").ok());
   const std::vector<std::string> inputs = {testing::Assets("bvh/walk_001.bvh"), dir,
                                            testing::Assets("bvh/wave_002.bvh")};
   std::filesystem::remove(Temp("mixed.mocapdb"));  // from an earlier run
@@ -278,19 +257,22 @@ TEST(Database, SkipFailedLeavesOutWhatFailsAndSaysWhy) {
   BakeOptions skip;
   skip.skip_failed = true;
   ASSERT_TRUE(Bake(inputs, Temp("mixed.mocapdb"), skip, &stats).ok());
-  ASSERT_EQ(stats.skipped.size(), 2u);
+  ASSERT_EQ(stats.skipped.size(), 1u);
   EXPECT_NE(stats.skipped[0].find("cut.bvh"), std::string::npos) << stats.skipped[0];
-  EXPECT_NE(stats.skipped[1].find("stick.bvh"), std::string::npos) << stats.skipped[1];
-  EXPECT_NE(stats.skipped[1].find("cannot find the left hand"), std::string::npos);
-  EXPECT_EQ(stats.clips, 2u);
+  // The stick has no hands: stored unindexed (unindexed_test.cc), not skipped.
+  ASSERT_EQ(stats.unindexed.size(), 1u);
+  EXPECT_NE(stats.unindexed[0].find("stick.bvh"), std::string::npos) << stats.unindexed[0];
+  EXPECT_EQ(stats.clips, 3u);
   // The database is the one the good files alone give.
-  ASSERT_TRUE(Bake({inputs[0], inputs[2]}, Temp("good.mocapdb"), {}, &stats).ok());
+  ASSERT_TRUE(
+      Bake({inputs[0], dir + "/stick.bvh", inputs[2]}, Temp("good.mocapdb"), {}, &stats).ok());
   EXPECT_TRUE(stats.skipped.empty());
   EXPECT_TRUE(Bytes(Temp("mixed.mocapdb")) == Bytes(Temp("good.mocapdb")));
 
   // Nothing left to bake is still an error.
-  EXPECT_NE(Bake({dir}, Temp("none.mocapdb"), skip, &stats).message().find("every file failed"),
-            std::string::npos);
+  EXPECT_NE(
+      Bake({cut_only}, Temp("none.mocapdb"), skip, &stats).message().find("every file failed"),
+      std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(Temp("none.mocapdb")));
 }
 

@@ -6,8 +6,11 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <filesystem>
 #include <thread>
 #include <vector>
+
+#include "mocapdb/importers/file_io.h"
 
 #include "mocapdb/mocapdb.h"
 #include "plugin_test_support.h"
@@ -267,6 +270,72 @@ TEST_F(Plugin, SearchOptionsOfMinor5AndOfOlderHeaders) {
   mo.search.struct_size = sizeof(mocapdb_search_options);  // more than the struct holds
   EXPECT_EQ(mocapdb_matcher_create(db_, &mo, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(m, nullptr);
+}
+
+// A clip whose skeleton has no hands, feet and head (a two-bone prop, stored unindexed) plays
+// like any clip, but searches from it and a matcher on its skeleton are errors, not crashes.
+TEST(PluginUnindexed, PlaysButIsNeverSearched) {
+  const std::string dir = mocapdb::plugin_testing::Temp("plugin_unindexed");
+  std::filesystem::create_directories(dir);
+  std::string bvh =
+      "HIERARCHY\nROOT box\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n"
+      " JOINT lid\n {\n  OFFSET 0 1 0\n  CHANNELS 1 Zrotation\n  End Site\n  {\n   OFFSET 0 0 1"
+      "\n  }\n }\n}\nMOTION\nFrames: 30\nFrame Time: 0.0333333\n";
+  for (int f = 0; f < 30; ++f) bvh += std::to_string(f) + " 0 0 " + std::to_string(f * 3) + "\n";
+  ASSERT_TRUE(mocapdb::importers::WriteFileAtomic(dir + "/prop.bvh", bvh).ok());
+  mocapdb::baker::BakeStats stats;
+  const std::string path = dir + "/db.mocapdb";
+  ASSERT_TRUE(
+      mocapdb::baker::Bake({dir + "/prop.bvh", mocapdb::testing::Assets("bvh/walk_001.bvh")}, path,
+                           {}, &stats)
+          .ok());
+  mocapdb_database* db = nullptr;
+  ASSERT_EQ(mocapdb_open(path.c_str(), nullptr, &db), MOCAPDB_OK) << mocapdb_last_error();
+  uint32_t prop = 0;
+  ASSERT_EQ(mocapdb_find_clip(db, "prop", &prop), MOCAPDB_OK);
+  mocapdb_clip_info info{};
+  ASSERT_EQ(mocapdb_get_clip_info(db, prop, &info), MOCAPDB_OK);
+  mocapdb_feature_joints joints{};
+  ASSERT_EQ(mocapdb_get_feature_joints(db, info.skeleton, &joints), MOCAPDB_OK);
+  for (const int32_t j : joints.joints) EXPECT_EQ(j, -1);
+  EXPECT_EQ(joints.leg_length, 0.0f);
+  uint32_t joint_count = 0;
+  ASSERT_EQ(mocapdb_joint_count(db, info.skeleton, &joint_count), MOCAPDB_OK);
+  ASSERT_EQ(joint_count, 3u);  // box, lid and the lid's end site
+  mocapdb_transform pose[3];
+  ASSERT_EQ(mocapdb_sample_clip(db, prop, 0.5, pose, 3), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_NEAR(pose[0].translation[0], 15.0f, 1e-3f);
+
+  mocapdb_search_hit hits[4];
+  uint32_t count = 0;
+  EXPECT_EQ(mocapdb_search_clip(db, prop, 0, 0, nullptr, hits, 4, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::strstr(mocapdb_last_error(), "has no motion index"), nullptr)
+      << mocapdb_last_error();
+  const mocapdb_transform poses[6] = {pose[0], pose[1], pose[2], pose[0], pose[1], pose[2]};
+  EXPECT_NE(mocapdb_search_poses(db, info.skeleton, poses, 3, 2, 1.0 / 30, nullptr, hits, 4, &count,
+                                 nullptr),
+            MOCAPDB_OK);
+  EXPECT_NE(std::strstr(mocapdb_last_error(), "has no feature joints"), nullptr)
+      << mocapdb_last_error();
+  mocapdb_matcher_options mo;
+  mocapdb_default_matcher_options(&mo);
+  mo.skeleton = info.skeleton;
+  mocapdb_matcher* m = nullptr;
+  EXPECT_EQ(mocapdb_matcher_create(db, &mo, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(m, nullptr);
+  // The walk beside it is found as ever, and the prop never.
+  uint32_t walk = 0;
+  ASSERT_EQ(mocapdb_find_clip(db, "walk_001", &walk), MOCAPDB_OK);
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  o.method = MOCAPDB_METHOD_NOFILTER;
+  ASSERT_EQ(mocapdb_search_clip(db, walk, 0, 0, &o, hits, 4, &count, nullptr), MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_EQ(count, 1u);
+  EXPECT_EQ(hits[0].clip, walk);
+  EXPECT_EQ(mocapdb_close(db), MOCAPDB_OK);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -111,7 +111,9 @@ typedef enum mocapdb_up_axis {
 /* What a database skeleton's features are measured on (docs/motion_index.md): its joints (indices)
  * left hand, right hand, left foot, right foot, head, pelvis (the features' origin), left hip and
  * right hip, in that order; its up axis (mocapdb_up_axis); its leg length, the features' unit
- * (pelvis to foot along the bones, in the skeleton's units). */
+ * (pelvis to foot along the bones, in the skeleton's units). A skeleton on which the baker found
+ * no hands, feet and head (a prop, a camera) has all eight joints -1 and leg length 0: its clips
+ * play and stream but are never searched, and a matcher on it cannot be created. */
 typedef struct mocapdb_feature_joints {
   int32_t joints[8];
   int32_t up_axis;

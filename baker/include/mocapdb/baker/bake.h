@@ -52,6 +52,11 @@ struct BakeStats {
          total_seconds = 0;          // index and compress are summed over threads
   std::vector<std::string> skipped;  // with skip_failed: why each file left out was (file: ...)
   size_t files_rebaked = 0;  // baked twice: their skeleton's up axis turned out not to be +Y
+  // Files whose clips are stored without a motion index, and why (file: ...): no hands, feet and
+  // head were found on their skeleton (a prop, a camera, a creature the heuristic does not read;
+  // end_effectors can name them). Their clips stream and extract as any other, but no search
+  // finds them.
+  std::vector<std::string> unindexed;
 };
 
 // Bakes the motion files under `inputs` (files or folders, recursively) into one database file,

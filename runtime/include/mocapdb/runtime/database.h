@@ -27,12 +27,14 @@ struct DatabaseClip {
   uint32_t frame_count = 0;
   double frame_time = 0;
   uint8_t source_format = 0;  // 0 BVH, 1 glTF
-  uint32_t group = 0;
+  uint32_t group = 0;  // kNoGroup for a clip of an unindexed skeleton (FeatureJoints::indexed)
   uint64_t original_bytes = 0;                                   // size of the source file
   uint64_t data_offset = 0, data_size = 0, data_hash = 0;        // within DATA
   uint32_t format_template = UINT32_MAX;                         // BVH header template, or none
   uint64_t record_offset = 0, record_size = 0, record_hash = 0;  // within FREC
 };
+
+constexpr uint32_t kNoGroup = UINT32_MAX;
 
 struct DatabaseGroup {
   MotionIndex center;
@@ -85,6 +87,11 @@ class Database {
   // Whether the features are in leg lengths (format version 4 on), as a query's must then be.
   bool features_in_leg_lengths() const { return format_version_ >= 4; }
   int FindClip(const std::string& name) const;
+  // Whether the clip has a motion index (its skeleton's hands, feet and head were found): only
+  // such clips are in groups, have feature bounds and take part in searches.
+  bool indexed(uint32_t clip) const {
+    return clip < clips_.size() && feature_joints_[clips_[clip].skeleton].indexed();
+  }
   // The clip's feature boxes as stored (DecodeFeatureBoxes reads them; `samples` of the curve at
   // bound_period() seconds apart, bound_segment() per box), or false when the database has none
   // (baked without them, or before they existed): the search then decodes every candidate.

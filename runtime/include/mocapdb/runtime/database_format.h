@@ -23,8 +23,9 @@ static_assert(std::endian::native == std::endian::little,
 namespace mocapdb::runtime::dbformat {
 
 constexpr uint32_t kMagic = 0x4244434Du;  // "MCDB"
-// 2: feature joints in SKEL; 3: their up axis; 4: their leg length (the features' unit).
-constexpr uint16_t kVersion = 4;
+// 2: feature joints in SKEL; 3: their up axis; 4: their leg length (the features' unit); 5: a
+// skeleton may have none (all -1, leg length 0), its clips stored without an index.
+constexpr uint16_t kVersion = 5;
 // Older versions are read with what their features assumed: up +Y (2), the skeleton's own units.
 constexpr uint16_t kOldestReadableVersion = 2;
 constexpr size_t kHeaderBytes = 32;

@@ -70,6 +70,7 @@ class Matcher {
   Status Poll(MatchResult* out);
 
  private:
+  Status CheckSkeleton() const;  // the poses' skeleton exists and has feature joints
   Status Run(const Query& query, const SearchOptions& options, int current, int64_t frame,
              Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const;
   void WorkerLoop();

@@ -37,6 +37,14 @@ struct FeatureJoints {
   // skeletons of other sizes or units (cm, m, inches) compare by their shape. 1 keeps the
   // skeleton's own units: where the rest pose has no legs, and in databases before version 4.
   float leg_length = 1.0f;
+  // False for a skeleton whose hands, feet and head were not found (a prop, a camera, a tail):
+  // its clips are stored and streamed, but have no motion index and are never searched.
+  bool indexed() const { return effectors[0] >= 0; }
+  static FeatureJoints None() {
+    FeatureJoints f;
+    f.effectors.fill(-1);
+    return f;
+  }
 };
 
 // Finds the joints from their names (case-insensitive): hand or wrist, foot or ankle (toe as a
