@@ -313,6 +313,18 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     return Status::Error("bake: every file failed (" + std::to_string(stats->skipped.size()) +
                          "), the first: " + stats->skipped.front());
   }
+  // A skeleton without a named joint is stored unindexed (a prop beside the humanoids), but a
+  // name that no skeleton of the bake has is a typo, not a prop: it would leave every clip
+  // unsearchable.
+  for (const std::string& name : options.end_effectors) {
+    if (name.empty()) continue;
+    const bool found = std::any_of(clips.begin(), clips.end(), [&](const BakedClip& c) {
+      return c.skeleton.FindJoint(name) >= 0;
+    });
+    if (!found && !clips.empty()) {
+      return Status::Error("bake: the end effector '" + name + "' names no joint of any skeleton");
+    }
+  }
   std::set<std::string> names;
   std::vector<runtime::Skeleton> skeletons;
   std::vector<runtime::FeatureJoints> skeleton_joints;
@@ -549,7 +561,6 @@ std::string BakeStatsJson(const std::string& database, const BakeStats& stats) {
       {"files_rebaked", stats.files_rebaked},
       {"files_unindexed", stats.unindexed.size()},
       {"unindexed", stats.unindexed},  // "file: why"
-
       {"clips", stats.clips},
       {"groups", stats.groups},
       {"frames", stats.frames},

@@ -217,5 +217,29 @@ TEST(Unindexed, EndEffectorsThatMakeNoHumanoidSayWhy) {
   std::filesystem::remove_all(dir);
 }
 
+// Named end effectors a prop lacks leave it unindexed beside the humanoids that have them; a
+// name that no skeleton has is a typo, and fails the bake rather than leave nothing searchable.
+TEST(Unindexed, NamedEndEffectorsAPropLacksAndATypo) {
+  const std::string dir = Temp("unindexed_typo_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/prop.bvh", PropBvh()).ok());
+  const std::vector<std::string> inputs = {dir + "/prop.bvh", testing::Assets("bvh/walk_001.bvh")};
+  BakeOptions named;
+  named.end_effectors = {"LeftHand", "RightHand", "", "", ""};
+  BakeStats stats;
+  ASSERT_TRUE(Bake(inputs, dir + "/db.mocapdb", named, &stats).ok());
+  ASSERT_EQ(stats.unindexed.size(), 1u);
+  EXPECT_NE(stats.unindexed[0].find("prop.bvh: feature joints: the left hand override 'LeftHand'"),
+            std::string::npos)
+      << stats.unindexed[0];
+  named.end_effectors = {"LeftHnad", "", "", "", ""};
+  const runtime::Status typo = Bake(inputs, dir + "/typo.mocapdb", named, &stats);
+  ASSERT_FALSE(typo.ok());
+  EXPECT_EQ(typo.message(), "bake: the end effector 'LeftHnad' names no joint of any skeleton");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/typo.mocapdb"));
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace mocapdb::baker

@@ -18,7 +18,8 @@ struct BakeOptions {
   runtime::DatabaseParameters parameters;
   importers::ImportOptions import;
   // Joint names for left hand, right hand, left foot, right foot and head; an empty name leaves
-  // that one to FindFeatureJoints' heuristic.
+  // that one to FindFeatureJoints' heuristic. A skeleton that lacks a named joint is stored
+  // unindexed (BakeStats::unindexed); a name that no skeleton of the bake has fails it (a typo).
   std::array<std::string, runtime::kEndEffectorCount> end_effectors;
   // The world's up axis of every skeleton; unset: decided per skeleton from its clips' motion
   // (runtime::DecideUpAxis on the evidence of all of them; +Y, the BVH and glTF convention, when
