@@ -160,11 +160,9 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
     const std::vector<runtime::ValueDecimal> decimals =
         bvh ? importers::BvhExceptionDecimals(ic.bvh, clip) : std::vector<runtime::ValueDecimal>{};
     std::vector<uint64_t> carried;
-    const std::vector<uint8_t> lead = joints.indexed()
-                                          ? runtime::FeatureChannels(clip.skeleton, joints)
-                                          : std::vector<uint8_t>{};  // nothing read alone
-    if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob, nullptr, lead,
-                                       decimals, &carried);
+    if (Status s = runtime::EncodeClip(clip, options.parameters.codec, &b.blob, nullptr,
+                                       runtime::FeatureChannels(clip.skeleton, joints), decimals,
+                                       &carried);
         !s.ok()) {
       out.status = s.Prefixed(path);
       return out;

@@ -120,7 +120,8 @@ struct FeatureJob {
 
 // Per channel of the skeleton, 1 where FeatureJob reads it (every channel of the joints above
 // the feature joints, the translation channels of those), else 0: the baker codes these first
-// (ChannelLinks::lead), so a search decodes only them.
+// (ChannelLinks::lead), so a search decodes only them. Empty (no split) for joints that are not
+// the skeleton's, such as FeatureJoints::None.
 std::vector<uint8_t> FeatureChannels(const Skeleton& skeleton, const FeatureJoints& joints);
 
 // The features of one pose from its joints' global transforms (kFeatureDims floats to `out`).
