@@ -185,6 +185,10 @@ if(EXISTS ${MOCAPDB_SHARED_DATA}/gltf/RiggedSimple.gltf OR "$ENV{CI}" STREQUAL "
     "-DORIGINALS=${MOCAPDB_SHARED_DATA}/gltf/*.gltf" -DMIN_COUNT=3
     -P ${CMAKE_CURRENT_SOURCE_DIR}/baker/extract_compare.cmake)
   set_tests_properties(cli.extract_shared_gltf_byte_exact PROPERTIES FIXTURES_REQUIRED shared_gltf_db)
+  add_test(NAME cli.info_shared_gltf_unindexed
+    COMMAND mocapdb info ${CMAKE_CURRENT_BINARY_DIR}/shared_gltf.mocapdb --clips)
+  set_tests_properties(cli.info_shared_gltf_unindexed PROPERTIES FIXTURES_REQUIRED shared_gltf_db
+    PASS_REGULAR_EXPRESSION "skeleton of 4 joints, no features.*\nRiggedSimple +- +2 +50 ")
 endif()
 # The same for the shared Fox, written by gltfpack when the test runs (scripts/setup.sh installs
 # it; without it the test is left out, except in CI).

@@ -45,7 +45,8 @@ nlohmann::json ClipTable(const runtime::Database& db) {
          {"source", c.source_path},
          {"format", c.source_format == 0 ? "bvh" : "gltf"},
          {"skeleton", c.skeleton},
-         {"group", c.group},
+         {"group", c.group == runtime::kNoGroup ? nlohmann::json(nullptr)  // unindexed
+                                                : nlohmann::json(c.group)},
          {"frames", c.frame_count},
          {"fps", c.frame_time > 0 ? 1.0 / c.frame_time : 0.0},
          {"original_bytes", c.original_bytes},
@@ -62,9 +63,11 @@ void PrintClipTable(const runtime::Database& db, const nlohmann::json& rows) {
               "fps", "original", "data", "record", "%", "labels");
   for (size_t i = 0; i < rows.size(); ++i) {
     const nlohmann::json& r = rows[i];
-    std::printf("%-32s %5u %4u %7u %7.2f %11llu %9llu %7llu %6.2f%%  %s\n",
-                r["name"].get<std::string>().c_str(), r["group"].get<unsigned>(),
-                r["skeleton"].get<unsigned>(), r["frames"].get<unsigned>(), r["fps"].get<double>(),
+    const std::string group =
+        r["group"].is_null() ? "-" : std::to_string(r["group"].get<unsigned>());  // unindexed: -
+    std::printf("%-32s %5s %4u %7u %7.2f %11llu %9llu %7llu %6.2f%%  %s\n",
+                r["name"].get<std::string>().c_str(), group.c_str(), r["skeleton"].get<unsigned>(),
+                r["frames"].get<unsigned>(), r["fps"].get<double>(),
                 static_cast<unsigned long long>(r["original_bytes"].get<uint64_t>()),
                 static_cast<unsigned long long>(r["data_bytes"].get<uint64_t>()),
                 static_cast<unsigned long long>(r["record_bytes"].get<uint64_t>()),
