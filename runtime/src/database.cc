@@ -214,7 +214,8 @@ Status Database::Parse() {
              SampleFrame(k, bound_period_, clips_[i].frame_time) < clips_[i].frame_count) {
         ++k;
       }
-      if (k != samples && (indexed(i) || samples != 0))
+      // None at all: an unindexed clip, or one the baker could not sample (searches decode it).
+      if (samples != 0 && (k != samples || !indexed(i)))
         return bad("feature bounds of clip " + std::to_string(i) + " off its frames");
     }
     if (!bounds.done()) return bad("bad feature bounds section");
