@@ -81,6 +81,9 @@ int main(int argc, char** argv) {
   std::vector<mocapdb_matcher*> matchers(skeletons, nullptr);
   const auto t_create = Clock::now();
   for (uint32_t s = 0; s < skeletons; ++s) {
+    mocapdb_feature_joints feature{};
+    mocapdb_get_feature_joints(db, s, &feature);
+    if (feature.joints[0] < 0) continue;  // no hands, feet and head: its clips are not searched
     options.skeleton = s;
     if (mocapdb_matcher_create(db, &options, &matchers[s]) != MOCAPDB_OK) {
       std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
@@ -95,9 +98,9 @@ int main(int argc, char** argv) {
   for (uint32_t c = 0; c < clips; c += uint32_t(every)) {
     mocapdb_clip_info info;
     mocapdb_get_clip_info(db, c, &info);
-    if (info.duration < window + 0.5) continue;
-    ++played;
     mocapdb_matcher* matcher = matchers[info.skeleton];
+    if (info.duration < window + 0.5 || matcher == nullptr) continue;
+    ++played;
     uint32_t joints = 0;
     mocapdb_joint_count(db, info.skeleton, &joints);
     pose.resize(joints);
@@ -207,7 +210,9 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  for (mocapdb_matcher* m : matchers) mocapdb_matcher_destroy(m);
+  for (mocapdb_matcher* m : matchers) {
+    if (m != nullptr) mocapdb_matcher_destroy(m);
+  }
   mocapdb_close(db);
   return 0;
 }
