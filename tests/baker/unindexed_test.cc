@@ -36,17 +36,21 @@ std::string PropBvh() {
 
 class UnindexedClips : public ::testing::Test {
  protected:
+  // No ASSERT here: gtest skips a suite whose SetUpTestSuite fails fatally, and ctest counts
+  // skipped tests as passed. The error is kept, and each test fails on it in SetUp.
   static void SetUpTestSuite() {
     // One folder per process: ctest runs this suite's tests in parallel processes.
     dir_ = Temp("unindexed_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_ + "/in");
-    ASSERT_TRUE(importers::WriteFileAtomic(dir_ + "/in/prop.bvh", PropBvh()).ok());
-    const runtime::Status s =
-        Bake({testing::Assets("bvh"), dir_ + "/in"}, dir_ + "/db.mocapdb", {}, &stats_);
-    ASSERT_TRUE(s.ok()) << s.message();
+    runtime::Status s = importers::WriteFileAtomic(dir_ + "/in/prop.bvh", PropBvh());
+    if (s.ok()) {
+      s = Bake({testing::Assets("bvh"), dir_ + "/in"}, dir_ + "/db.mocapdb", {}, &stats_);
+    }
+    setup_error_ = s.ok() ? "" : s.message();
   }
   static void TearDownTestSuite() { std::filesystem::remove_all(dir_); }
+  void SetUp() override { ASSERT_EQ(setup_error_, ""); }
   std::unique_ptr<Database> Open() {
     std::unique_ptr<Database> db;
     const runtime::Status s = Database::Open(dir_ + "/db.mocapdb", {}, &db);
@@ -55,6 +59,7 @@ class UnindexedClips : public ::testing::Test {
   }
   static inline std::string dir_;
   static inline BakeStats stats_;
+  static inline std::string setup_error_;
 };
 
 TEST_F(UnindexedClips, AreStoredWithoutAnIndexAndReported) {
