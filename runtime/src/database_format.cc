@@ -97,11 +97,7 @@ bool ReadFeatureJoints(ByteReader& r, int joint_count, uint16_t version, Feature
     return r.ok() && f->leg_length == 0.0f;
   }
   if (version >= 4 && !ValidLegLength(f->leg_length)) return false;  // RestLegLength gives no other
-  const auto in_range = [&](int j) { return j >= 0 && j < joint_count; };
-  for (int e : f->effectors) {
-    if (!in_range(e)) return false;
-  }
-  return r.ok() && in_range(f->root) && in_range(f->left_hip) && in_range(f->right_hip);
+  return r.ok() && f->fits(joint_count);
 }
 
 void WriteClip(ByteWriter& w, const DatabaseClip& c) {

@@ -94,13 +94,6 @@ void PoseFeatures(const FeatureJoints& f, Position position, float* out) {
 enum : uint8_t { kUnused = 0, kPosition = 1, kTransform = 2 };
 constexpr int kMaxPlannedJoints = 512;  // the plan lives on the stack
 
-// Whether all eight joints the features read are the skeleton's (FeatureJoints::None is not).
-bool JointsOf(const Skeleton& sk, const FeatureJoints& f) {
-  const auto in = [&](int j) { return j >= 0 && j < sk.joint_count(); };
-  return std::all_of(f.effectors.begin(), f.effectors.end(), in) && in(f.root) && in(f.left_hip) &&
-         in(f.right_hip);
-}
-
 void PlanJoints(const Skeleton& sk, const FeatureJoints& f, uint8_t* need) {
   std::fill(need, need + sk.joint_count(), kUnused);
   const auto mark = [&](int j) {
@@ -269,7 +262,7 @@ Status FeatureJob::Run() const {
   if (scratch.size() < size_t(joint_count)) {
     return Status::Error("FeatureJob: scratch too small");
   }
-  if (!JointsOf(*skeleton, *joints)) {
+  if (!joints->fits(joint_count)) {
     return Status::Error("FeatureJob: the feature joints are not the skeleton's (none found?)");
   }
   // The forward kinematics of GlobalTransformsJob on the joints the features need (most of a
@@ -313,8 +306,8 @@ std::vector<uint8_t> FeatureChannels(const Skeleton& skeleton, const FeatureJoin
   const int joint_count = skeleton.joint_count();
   std::vector<uint8_t> read(skeleton.channel_count(), 0);
   uint8_t need[kMaxPlannedJoints];
-  if (!JointsOf(skeleton, joints)) return {};  // no features: nothing is read alone
-  if (joint_count > kMaxPlannedJoints) {       // FeatureJob computes every joint in full
+  if (!joints.fits(joint_count)) return {};  // no features: nothing is read alone
+  if (joint_count > kMaxPlannedJoints) {     // FeatureJob computes every joint in full
     std::fill(read.begin(), read.end(), uint8_t{1});
     return read;
   }

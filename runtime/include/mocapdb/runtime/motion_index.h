@@ -40,6 +40,14 @@ struct FeatureJoints {
   // False for a skeleton whose hands, feet and head were not found (a prop, a camera, a tail):
   // its clips are stored and streamed, but have no motion index and are never searched.
   bool indexed() const { return effectors[0] >= 0; }
+  // Whether all eight joints are joints of a skeleton of `joint_count` (None's are not).
+  bool fits(int joint_count) const {
+    const auto in = [&](int j) { return j >= 0 && j < joint_count; };
+    for (const int e : effectors) {
+      if (!in(e)) return false;
+    }
+    return in(root) && in(left_hip) && in(right_hip);
+  }
   static FeatureJoints None() {
     FeatureJoints f;
     f.effectors.fill(-1);
