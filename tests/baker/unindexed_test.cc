@@ -34,18 +34,22 @@ std::string PropBvh() {
   return text;
 }
 
+// A fresh folder holding prop.bvh, one per process: ctest runs tests in parallel processes.
+runtime::Status PropFolder(const std::string& name, std::string* dir) {
+  *dir = Temp(name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(*dir);
+  std::filesystem::create_directories(*dir);
+  return importers::WriteFileAtomic(*dir + "/prop.bvh", PropBvh());
+}
+
 class UnindexedClips : public ::testing::Test {
  protected:
   // No ASSERT here: gtest skips a suite whose SetUpTestSuite fails fatally, and ctest counts
   // skipped tests as passed. The error is kept, and each test fails on it in SetUp.
   static void SetUpTestSuite() {
-    // One folder per process: ctest runs this suite's tests in parallel processes.
-    dir_ = Temp("unindexed_" + std::to_string(::getpid()));
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_ + "/in");
-    runtime::Status s = importers::WriteFileAtomic(dir_ + "/in/prop.bvh", PropBvh());
+    runtime::Status s = PropFolder("unindexed", &dir_);
     if (s.ok()) {
-      s = Bake({testing::Assets("bvh"), dir_ + "/in"}, dir_ + "/db.mocapdb", {}, &stats_);
+      s = Bake({testing::Assets("bvh"), dir_ + "/prop.bvh"}, dir_ + "/db.mocapdb", {}, &stats_);
     }
     setup_error_ = s.ok() ? "" : s.message();
   }
@@ -202,10 +206,8 @@ TEST_F(UnindexedClips, ADatabaseThatBreaksTheRuleIsRefused) {
 // Named end effectors that cannot make a humanoid (one joint for all five) leave the clip
 // unindexed too, and say why.
 TEST(Unindexed, EndEffectorsThatMakeNoHumanoidSayWhy) {
-  const std::string dir = Temp("unindexed_named_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/prop.bvh", PropBvh()).ok());
+  std::string dir;
+  ASSERT_TRUE(PropFolder("unindexed_named", &dir).ok());
   BakeOptions named;
   named.end_effectors = {"lid", "lid", "lid", "lid", "lid"};
   BakeStats stats;
@@ -225,10 +227,8 @@ TEST(Unindexed, EndEffectorsThatMakeNoHumanoidSayWhy) {
 // Named end effectors a prop lacks leave it unindexed beside the humanoids that have them; a
 // name that no skeleton has is a typo, and fails the bake rather than leave nothing searchable.
 TEST(Unindexed, NamedEndEffectorsAPropLacksAndATypo) {
-  const std::string dir = Temp("unindexed_typo_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/prop.bvh", PropBvh()).ok());
+  std::string dir;
+  ASSERT_TRUE(PropFolder("unindexed_typo", &dir).ok());
   const std::vector<std::string> inputs = {dir + "/prop.bvh", testing::Assets("bvh/walk_001.bvh")};
   BakeOptions named;
   named.end_effectors = {"LeftHand", "RightHand", "", "", ""};
