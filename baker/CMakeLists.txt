@@ -6,9 +6,9 @@ target_include_directories(mocapdb_baker PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # glTF source records, packed BVH records
-target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers
-                      PRIVATE Threads::Threads PkgConfig::ZSTD nlohmann_json::nlohmann_json
-                              mocapdb_warnings)
+# nlohmann-json is public: json_text.h, the tools' JSON output, is in the baker's headers.
+target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers nlohmann_json::nlohmann_json
+                      PRIVATE Threads::Threads PkgConfig::ZSTD mocapdb_warnings)
 
 add_executable(mocapdb cli/main.cc cli/list_command.cc cli/db_commands.cc cli/query_command.cc
                cli/bench_query_command.cc)

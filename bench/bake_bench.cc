@@ -5,11 +5,11 @@
 
 #include <chrono>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 
 #include <CLI/CLI.hpp>
 
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/importers/file_io.h"
 #include "peers.h"
 
@@ -110,7 +110,8 @@ int main(int argc, char** argv) {
   std::printf(
       "(index and compression times are summed over the baker's threads; total is wall time)\n");
   if (!json_path.empty()) {
-    if (runtime::Status s = importers::WriteFileAtomic(json_path, rows.dump(2) + "\n"); !s.ok()) {
+    if (runtime::Status s = importers::WriteFileAtomic(json_path, baker::JsonText(rows) + "\n");
+        !s.ok()) {
       std::fprintf(stderr, "error: %s\n", s.message().c_str());
       return 1;
     }

@@ -14,13 +14,13 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 
 #include <CLI/CLI.hpp>
 
 #include "mocapdb/baker/bvh_record.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/import.h"
@@ -538,7 +538,8 @@ int main(int argc, char** argv) {
     all[folder] = j;
   }
   if (!json_path.empty()) {
-    if (runtime::Status s = importers::WriteFileAtomic(json_path, all.dump(2) + "\n"); !s.ok()) {
+    if (runtime::Status s = importers::WriteFileAtomic(json_path, baker::JsonText(all) + "\n");
+        !s.ok()) {
       std::fprintf(stderr, "error: %s\n", s.message().c_str());
       return 1;
     }

@@ -11,13 +11,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <nlohmann/json.hpp>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/mocapdb.h"
 
@@ -205,7 +205,8 @@ int main(int argc, char** argv) {
         {points ? "push_points_us" : "push_pose_us",
          {{"p50", Percentile(push_us, 0.5)}, {"p99", Percentile(push_us, 0.99)}}},
         {"feature_store_ms", create_ms}};
-    if (auto s = mocapdb::importers::WriteFileAtomic(json_path, j.dump(2) + "\n"); !s.ok()) {
+    if (auto s = mocapdb::importers::WriteFileAtomic(json_path, mocapdb::baker::JsonText(j) + "\n");
+        !s.ok()) {
       std::fprintf(stderr, "error: %s\n", s.message().c_str());
       return 1;
     }

@@ -264,11 +264,13 @@ void BakeSection(App& app, UiState& ui) {
     ImGui::BeginChild("folders", ImVec2(0, 80), true);
     if (ImGui::Selectable(".."))
       ui.bake_folder = std::filesystem::absolute(folder, ec).parent_path().string();
-    for (const auto& e : std::filesystem::directory_iterator(folder, ec)) {
+    // increment(ec), not ++ (which throws when an entry cannot be read).
+    for (std::filesystem::directory_iterator it(folder, ec), end; !ec && it != end;
+         it.increment(ec)) {
       std::error_code dir_ec;
-      if (!e.is_directory(dir_ec)) continue;
-      if (ImGui::Selectable(e.path().filename().string().c_str()))
-        ui.bake_folder = e.path().string();
+      if (!it->is_directory(dir_ec)) continue;
+      if (ImGui::Selectable(it->path().filename().string().c_str()))
+        ui.bake_folder = it->path().string();
     }
     ImGui::EndChild();
   }

@@ -71,6 +71,15 @@ add_test(NAME cli.query_unmatched_skeleton
   COMMAND mocapdb query ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb
           ${CMAKE_CURRENT_SOURCE_DIR}/data/no_hands.bvh)
 set_tests_properties(cli.query_unmatched_skeleton PROPERTIES FIXTURES_REQUIRED query_db WILL_FAIL TRUE)
+# File names that are not UTF-8 in every --json output.
+add_test(NAME cli.json_non_utf8_names COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/baker/json_names.sh
+  $<TARGET_FILE:mocapdb> ${PROJECT_SOURCE_DIR}/assets/bvh/walk_001.bvh
+  ${CMAKE_CURRENT_BINARY_DIR}/json_names)
+# An --out folder that cannot be made fails before the benchmark runs, with the reason.
+add_test(NAME cli.bench_query_bad_out COMMAND mocapdb bench query ${PROJECT_SOURCE_DIR}/assets/bvh
+  --out ${CMAKE_CURRENT_SOURCE_DIR}/data/truncated.bvh/out --repeat 0 --takes 0)
+set_tests_properties(cli.bench_query_bad_out PROPERTIES
+  PASS_REGULAR_EXPRESSION "truncated.bvh/out: cannot create the output folder \\(Not a directory\\)")
 add_test(NAME cli.query_not_a_database
   COMMAND mocapdb query ${CMAKE_CURRENT_SOURCE_DIR}/data/no_hands.bvh walk_001)
 set_tests_properties(cli.query_not_a_database PROPERTIES WILL_FAIL TRUE)

@@ -17,11 +17,11 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <set>
 
 #include "commands.h"
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/baker/takes.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/runtime/search.h"
@@ -430,6 +430,15 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       ->check(CLI::Range(0, 100000));
   AddSearchOptions(q, &a->options, nullptr);
   q->callback([a, exit_code] {
+    // The results are written after every set has run: a folder that cannot be made fails now.
+    std::error_code out_ec;
+    std::filesystem::create_directories(a->out_dir, out_ec);
+    if (out_ec || !std::filesystem::is_directory(a->out_dir, out_ec)) {
+      *exit_code = Fail(runtime::Status::Error(
+          a->out_dir + ": cannot create the output folder" +
+          (out_ec ? " (" + out_ec.message() + ")" : std::string(" (not a folder)"))));
+      return;
+    }
     // glibc moves its mmap and trim thresholds as large blocks come and go, so whether a decoded
     // clip's buffer is fresh pages (faults, zeroing) depended on the configurations measured
     // before: non-filtering's decoding took twice as long on the larger sets after one more
@@ -439,7 +448,10 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
     const auto tmp =
         std::filesystem::temp_directory_path() / ("mocapdb-bench-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(tmp);
+    if (std::error_code ec; !std::filesystem::create_directories(tmp, ec) && ec) {
+      *exit_code = Fail(runtime::Status::Error(tmp.string() + ": " + ec.message()));
+      return;
+    }
     struct Cleanup {
       std::filesystem::path p;
       ~Cleanup() {
@@ -553,9 +565,9 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       }
       PrintSet(r);
       results.push_back(std::move(r));
-      std::filesystem::remove(path);
+      std::error_code ec;
+      std::filesystem::remove(path, ec);  // in the temporary folder, removed at the end anyway
     }
-    std::filesystem::create_directories(a->out_dir);
     nlohmann::json j = nlohmann::json::array();
     for (const SetResult& r : results) j.push_back(SetJson(r));
     nlohmann::json doc = {{"sets", j},
@@ -569,7 +581,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
                             {"top_k", ours.top_k},
                             {"query_seconds", a->query_seconds}}}};
     const std::filesystem::path dir(a->out_dir);
-    for (const auto& [file, text] : {std::pair{"query_results.json", doc.dump(2) + "\n"},
+    for (const auto& [file, text] : {std::pair{"query_results.json", JsonText(doc) + "\n"},
                                      std::pair{"query_pr.svg", Svg(results)},
                                      std::pair{"query_latency.md", LatencyTable(results)}}) {
       if (runtime::Status s = importers::WriteFileAtomic((dir / file).string(), text); !s.ok()) {

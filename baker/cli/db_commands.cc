@@ -8,10 +8,10 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/baker/source_record.h"
 #include "mocapdb/importers/bvh.h"
 #include "mocapdb/importers/file_io.h"
@@ -126,7 +126,7 @@ int RunInfo(const std::string& path, bool json, bool clips) {
   j["feature_joints"] = skeletons;
   if (clips) j["clip_table"] = ClipTable(*db);
   if (json) {
-    std::cout << j.dump(2) << "\n";
+    std::cout << JsonText(j) << "\n";
     return 0;
   }
   std::printf("%s: %zu clips in %zu groups, %zu skeletons, %llu frames\n", path.c_str(),

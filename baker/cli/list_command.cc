@@ -4,9 +4,9 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/importers/import.h"
 #include "mocapdb/importers/labels.h"
 
@@ -85,7 +85,7 @@ int RunList(const ListOptions& o) {
       }
     }
   }
-  if (o.json) std::cout << rows.dump(2) << "\n";
+  if (o.json) std::cout << JsonText(rows) << "\n";
   return failures == 0 ? 0 : 1;
 }
 

@@ -16,6 +16,11 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
+  } catch (const std::exception& e) {
+    // The libraries report errors as Status; what still throws is the standard library's own
+    // (out of memory, a file system call): a message and a failed exit, not an abort.
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
   }
   return exit_code;
 }

@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/search.h"
 
@@ -199,7 +199,7 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
       nlohmann::json j = SearchJson(*db, hits, stats);
       j["query"] = {{"source", described}, {"frames", query.frame_count()}};
       j["method"] = runtime::SearchMethodName(options.method);
-      std::cout << j.dump(2) << "\n";
+      std::cout << JsonText(j) << "\n";
       return;
     }
     std::printf("query: %s, %u frames; method %s\n", described.c_str(), query.frame_count(),

@@ -9,10 +9,9 @@
 #include <set>
 #include <thread>
 
-#include <nlohmann/json.hpp>
-
 #include "mocapdb/baker/bvh_record.h"
 #include "mocapdb/baker/clustering.h"
+#include "mocapdb/baker/json_text.h"
 #include "mocapdb/baker/source_record.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/importers/labels.h"
@@ -578,7 +577,7 @@ std::string BakeStatsJson(const std::string& database, const BakeStats& stats) {
         {"cluster", stats.cluster_seconds},
         {"compress", stats.compress_seconds},
         {"total", stats.total_seconds}}}};
-  return j.dump(2);
+  return JsonText(j);
 }
 
 }  // namespace mocapdb::baker

@@ -12,7 +12,9 @@ using runtime::Status;
 namespace {
 
 std::string NormalizedKey(const std::filesystem::path& p) {
-  return std::filesystem::weakly_canonical(p).lexically_normal().string();
+  std::error_code ec;  // a folder that cannot be read: the path as written
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(p, ec);
+  return (ec ? p : canonical).lexically_normal().string();
 }
 
 // Splits one CSV record starting at *pos (which it advances past the record's line end).
