@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
@@ -27,6 +28,30 @@ namespace fmt = runtime::dbformat;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// A bake replaces its output only where that loses nothing: no file yet, an empty one or an earlier
+// database. `mocapdb bake walk.bvh more/`, the output left out, used to replace walk.bvh.
+Status CheckOutput(const std::string& out_path) {
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(out_path, ec);  // links followed
+  if (!std::filesystem::exists(st)) return Status::Ok();
+  if (!std::filesystem::is_regular_file(st)) {
+    return Status::Error(out_path + ": the output is not a regular file");
+  }
+  if (std::filesystem::file_size(out_path, ec) == 0 && !ec) return Status::Ok();
+  uint8_t head[4] = {};
+  std::ifstream in(out_path, std::ios::binary);
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  uint32_t magic = 0;
+  for (int i = 3; i >= 0; --i) magic = (magic << 8) | head[i];  // the format is little-endian
+  if (!in || magic != fmt::kMagic) {
+    return Status::Error(out_path +
+                         ": the output exists and is not a mocapdb database; not replaced (remove "
+                         "it, or give another output path)");
+  }
+  return Status::Ok();
+}
+
 double Seconds(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -201,6 +226,7 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   *stats = BakeStats();
   // What an earlier bake to this path left when it was killed goes first, even if this one fails.
   importers::RemoveStaleTemporaries(out_path);
+  if (Status s = CheckOutput(out_path); !s.ok()) return s;
   const runtime::DatabaseParameters& p = options.parameters;
   const auto fraction = [](double v) { return v >= 0.0 && v <= 1.0; };
   if (!fraction(p.acc_threshold) || !fraction(p.join_threshold) || !fraction(p.simplify_ratio)) {

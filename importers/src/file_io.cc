@@ -79,7 +79,34 @@ Status WriteFileAtomic(const std::string& path, std::string_view bytes) {
 
 namespace {
 
-// Writes and flushes "<path>.tmp-<pid>"; removes it on failure.
+// The file a write replaces: `path`, or the file a symbolic link at `path` names (the link stays
+// a link). Refused where that is not a regular file: a rename over a device, a FIFO or a socket
+// replaces the node itself (a bake to /dev/full "succeeded" and left a regular file there).
+Status WriteTarget(const std::string& path, std::string* target) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno != ENOENT) return Errno(path, "cannot stat");
+    *target = path;  // a new file
+    return Status::Ok();
+  }
+  *target = path;
+  if (S_ISLNK(st.st_mode)) {
+    std::error_code ec;
+    const std::filesystem::path resolved = std::filesystem::canonical(path, ec);
+    if (ec) {
+      return Status::Error(path + ": a symbolic link to no file that can be replaced (" +
+                           ec.message() + ")");
+    }
+    *target = resolved.string();
+    if (::stat(target->c_str(), &st) != 0) return Errno(path, "cannot stat");
+  }
+  if (!S_ISREG(st.st_mode)) {
+    return Status::Error(path + ": not a regular file (a write would replace it: give a file)");
+  }
+  return Status::Ok();
+}
+
+// Writes and flushes "<path>.tmp-<pid>"; removes it on failure. `path` is a WriteTarget.
 Status WriteTemporary(const std::string& path, std::span<const std::string_view> pieces,
                       std::string* tmp_out) {
   RemoveStaleTemporaries(path);
@@ -129,9 +156,10 @@ Status Publish(const std::string& tmp, const std::string& path) {
 }  // namespace
 
 Status WriteFileAtomic(const std::string& path, std::span<const std::string_view> pieces) {
-  std::string tmp;
-  if (Status s = WriteTemporary(path, pieces, &tmp); !s.ok()) return s;
-  return Publish(tmp, path);
+  std::string target, tmp;
+  if (Status s = WriteTarget(path, &target); !s.ok()) return s;
+  if (Status s = WriteTemporary(target, pieces, &tmp); !s.ok()) return s;
+  return Publish(tmp, target);
 }
 
 FileSetWriter::~FileSetWriter() {
@@ -139,8 +167,9 @@ FileSetWriter::~FileSetWriter() {
 }
 
 Status FileSetWriter::Add(const std::string& path, std::string_view bytes) {
-  File f{path, {}};
-  if (Status s = WriteTemporary(path, std::span<const std::string_view>(&bytes, 1), &f.temporary);
+  File f;
+  if (Status s = WriteTarget(path, &f.path); !s.ok()) return s;
+  if (Status s = WriteTemporary(f.path, std::span<const std::string_view>(&bytes, 1), &f.temporary);
       !s.ok()) {
     return s;
   }

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <atomic>
 #include <cmath>
@@ -231,6 +232,37 @@ TEST(Database, TruncatedWrongVersionAndForeignFiles) {
       std::string::npos);
   EXPECT_NE(Database::Open("/nonexistent.mocapdb", {}, &db).message().find("cannot open"),
             std::string::npos);
+}
+
+// A bake replaces an earlier database or an empty file, never a source: `mocapdb bake walk.bvh
+// more/` (the output left out) used to replace walk.bvh with the database.
+TEST(Database, BakeReplacesOnlyADatabaseOrAnEmptyFile) {
+  const std::string dir = Temp("replace_rules");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string source = Bytes(testing::Assets("bvh/walk_001.bvh"));
+  const std::string bvh = dir + "/walk.bvh";
+  Overwrite(bvh, source);
+  BakeStats stats;
+  const runtime::Status s = Bake({testing::Assets("bvh/wave_002.bvh")}, bvh, {}, &stats);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), bvh +
+                             ": the output exists and is not a mocapdb database; not replaced "
+                             "(remove it, or give another output path)");
+  EXPECT_TRUE(Bytes(bvh) == source);
+  const std::string fifo = dir + "/fifo.mocapdb";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  EXPECT_EQ(Bake({testing::Assets("bvh/wave_002.bvh")}, fifo, {}, &stats).message(),
+            fifo + ": the output is not a regular file");
+  EXPECT_TRUE(std::filesystem::is_fifo(fifo));
+  // An empty file (what mktemp makes), then the database baked there.
+  const std::string db = dir + "/out.mocapdb";
+  Overwrite(db, "");
+  ASSERT_TRUE(Bake({testing::Assets("bvh/wave_002.bvh")}, db, {}, &stats).ok());
+  const std::string first = Bytes(db);
+  ASSERT_TRUE(Bake({bvh}, db, {}, &stats).ok());
+  EXPECT_EQ(stats.clips, 1u);
+  EXPECT_FALSE(Bytes(db) == first);
 }
 
 // --skip-failed: the files that fail are reported and left out, the others baked as without them.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -136,6 +137,40 @@ TEST(FileIo, AFileSetThatFailsMidwayChangesNothing) {
   ASSERT_TRUE(set.Commit().ok());
   EXPECT_EQ(Read(dir + "/a.bvh"), "new a");
   EXPECT_EQ(Read(dir + "/b.bvh"), "new b");
+  EXPECT_TRUE(Temporaries(dir).empty());
+}
+
+TEST(FileIo, WritesFollowSymbolicLinksAndRefuseWhatIsNoFile) {
+  const std::string dir = FreshDir("file_io_targets");
+  // A link is followed: the file it names is replaced, the link stays a link to it.
+  ASSERT_TRUE(WriteFileAtomic(dir + "/real.mocapdb", "old").ok());
+  fs::create_symlink("real.mocapdb", dir + "/link.mocapdb");
+  ASSERT_TRUE(WriteFileAtomic(dir + "/link.mocapdb", "new").ok());
+  EXPECT_TRUE(fs::is_symlink(dir + "/link.mocapdb"));
+  EXPECT_EQ(Read(dir + "/real.mocapdb"), "new");
+  // A FIFO, a folder and a link to nothing are refused and stay as they are (a rename over a
+  // device or a FIFO would replace the node itself).
+  const std::string fifo = dir + "/fifo.bvh";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  fs::create_directory(dir + "/folder.bvh");
+  fs::create_symlink("missing.mocapdb", dir + "/dangling.mocapdb");
+  for (const char* name : {"/fifo.bvh", "/folder.bvh"}) {
+    const runtime::Status s = WriteFileAtomic(dir + name, "x");
+    ASSERT_FALSE(s.ok()) << name;
+    EXPECT_EQ(s.message(),
+              dir + name + ": not a regular file (a write would replace it: give a file)");
+  }
+  const runtime::Status dangling = WriteFileAtomic(dir + "/dangling.mocapdb", "x");
+  ASSERT_FALSE(dangling.ok());
+  EXPECT_NE(dangling.message().find("a symbolic link to no file that can be replaced"),
+            std::string::npos)
+      << dangling.message();
+  FileSetWriter set;
+  EXPECT_FALSE(set.Add(fifo, "x").ok());
+  EXPECT_EQ(set.size(), 0u);
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  EXPECT_TRUE(fs::is_directory(dir + "/folder.bvh"));
+  EXPECT_FALSE(fs::exists(dir + "/missing.mocapdb"));
   EXPECT_TRUE(Temporaries(dir).empty());
 }
 

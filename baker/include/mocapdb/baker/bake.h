@@ -61,9 +61,11 @@ struct BakeStats {
 };
 
 // Bakes the motion files under `inputs` (files or folders, recursively) into one database file,
-// written atomically (temporary file, fsync, rename). Deterministic: the same inputs give the same
-// bytes whatever the thread count. Clip names are the file stem (glTF files with several
-// animations: stem, ':', animation name), made unique with "#2", "#3"... in input order.
+// written atomically (temporary file, fsync, rename). It replaces an earlier database or an empty
+// file at out_path, and refuses any other file before it imports anything. Deterministic: the same
+// inputs give the same bytes whatever the thread count. Clip names are the file stem (glTF files
+// with several animations: stem, ':', animation name), made unique with "#2", "#3"... in input
+// order.
 runtime::Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
                      const BakeOptions& options, BakeStats* stats);
 

@@ -17,7 +17,9 @@ runtime::Status ReadFile(const std::string& path, uint64_t max_bytes, std::strin
 // Writes to "<path>.tmp-<pid>" in the same folder, flushes it to disk, then renames it over
 // path (and flushes the folder): readers see the old file or the new one, never a half-written
 // one, even if the process is killed; a failed write removes its temporary file. A killed
-// writer's temporary file is removed by the next write to the same path.
+// writer's temporary file is removed by the next write to the same path. A symbolic link at
+// path is followed (its target is replaced, the link stays); a path that is a folder, a device, a
+// FIFO or a socket is refused.
 runtime::Status WriteFileAtomic(const std::string& path, std::string_view bytes);
 // The same for a file given as pieces in order (a database's sections and each clip's data):
 // written one after the other, never joined in memory.
