@@ -6,7 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+#include <string>
+
+#include "mocapdb/importers/file_io.h"
 
 namespace mocapdb::sample {
 
@@ -249,12 +251,16 @@ Status WriteFramebufferPng(const std::string& path, int width, int height) {
   for (int r = 0; r < height; ++r) {  // GL's rows go bottom-up, PNG's top-down
     std::copy_n(&pixels[size_t(height - 1 - r) * row], row, &flipped[size_t(r) * row]);
   }
-  // Written beside, then renamed: a failed write leaves no half file under the name.
-  const std::string temporary = path + ".tmp";
-  if (!stbi_write_png(temporary.c_str(), width, height, 3, flipped.data(), int(row)) ||
-      std::rename(temporary.c_str(), path.c_str()) != 0) {
-    std::remove(temporary.c_str());
-    return Status::Error("screenshot: cannot write " + path);
+  // Encoded in memory, then written as every file of the project is (atomically).
+  std::string png;
+  const auto append = [](void* context, void* data, int size) {
+    static_cast<std::string*>(context)->append(static_cast<const char*>(data), size_t(size));
+  };
+  if (!stbi_write_png_to_func(append, &png, width, height, 3, flipped.data(), int(row))) {
+    return Status::Error("screenshot: PNG encoding failed");
+  }
+  if (Status s = importers::WriteFileAtomic(path, png); !s.ok()) {
+    return Status::Error("screenshot: " + s.message());
   }
   return Status::Ok();
 }
