@@ -20,7 +20,9 @@ Status Errno(const std::string& path, const char* what) {
 }  // namespace
 
 Status ReadFile(const std::string& path, uint64_t max_bytes, std::string* out) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // Non-blocking, so that a FIFO under a motion file's name is refused below instead of waiting
+  // forever for a writer (regular files ignore the flag).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) return Errno(path, "cannot open");
   struct stat st {};
   if (::fstat(fd, &st) != 0) {

@@ -21,7 +21,9 @@ class FileSource final : public DatabaseSource {
   FileSource& operator=(const FileSource&) = delete;
 
   Status Open() {
-    fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+    // Non-blocking: a FIFO is refused below instead of waiting for a writer (regular files
+    // ignore the flag).
+    fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd_ < 0) return Status::IoError(path_ + ": cannot open: " + std::strerror(errno));
     struct stat file_stat {};
     if (::fstat(fd_, &file_stat) != 0 || !S_ISREG(file_stat.st_mode)) {

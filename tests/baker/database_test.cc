@@ -232,6 +232,11 @@ TEST(Database, TruncatedWrongVersionAndForeignFiles) {
       std::string::npos);
   EXPECT_NE(Database::Open("/nonexistent.mocapdb", {}, &db).message().find("cannot open"),
             std::string::npos);
+  // A FIFO with no writer is refused at once, not waited on.
+  const std::string fifo = Temp("fifo_db.mocapdb");
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  EXPECT_EQ(Database::Open(fifo, {}, &db).message(), fifo + ": not a regular file");
 }
 
 // A bake replaces an earlier database or an empty file, never a source: `mocapdb bake walk.bvh

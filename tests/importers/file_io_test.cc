@@ -208,6 +208,13 @@ TEST(FileIo, ReadsRefuseFoldersMissingFilesAndFilesOverTheLimit) {
   EXPECT_EQ(s.message(), dir + "/ten.bvh: file is 10 bytes, more than the limit of 9");
   ASSERT_TRUE(ReadFile(dir + "/ten.bvh", 10, &bytes).ok());
   EXPECT_EQ(bytes, "0123456789");
+  // A FIFO under a motion file's name, with no writer: refused at once (a blocking open waited
+  // for a writer forever).
+  const std::string fifo = dir + "/fifo.bvh";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  s = ReadFile(fifo, 100, &bytes);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.message(), fifo + ": not a regular file");
 }
 
 }  // namespace
