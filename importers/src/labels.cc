@@ -71,7 +71,9 @@ Status LabelTable::Load(const std::string& csv_path) {
   if (Status s = ReadFile(csv_path, LabelLimits::kMaxFileBytes, &text); !s.ok()) return s;
   folder_ = std::filesystem::path(csv_path).parent_path().string();
   rows_.clear();
-  size_t pos = 0;
+  // A UTF-8 byte order mark (spreadsheets write one: Excel's "CSV UTF-8") is not part of the
+  // first column's name.
+  size_t pos = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   int line = 1;
   std::vector<std::string> header, fields;
   if (Status s = ParseRecord(text, &pos, &line, csv_path, &header); !s.ok()) return s;

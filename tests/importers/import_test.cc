@@ -85,6 +85,20 @@ TEST_F(LabelCsv, QuotedFieldsAndRelativePaths) {
   EXPECT_EQ(t.Find(dir_ + "/missing.bvh"), nullptr);
 }
 
+// As a spreadsheet saves it: a UTF-8 byte order mark and CRLF line ends.
+TEST_F(LabelCsv, ByteOrderMarkIsNotPartOfTheHeader) {
+  LabelTable t;
+  const Status s =
+      t.Load(Write("\xEF\xBB\xBF"
+                   "file,content\r\na.bvh,walk\r\n"));
+  ASSERT_TRUE(s.ok()) << s.message();
+  const auto* l = t.Find(dir_ + "/a.bvh");
+  ASSERT_NE(l, nullptr);
+  ASSERT_EQ(l->size(), 1u);
+  EXPECT_EQ((*l)[0].key, "content");
+  EXPECT_EQ((*l)[0].value, "walk");
+}
+
 TEST_F(LabelCsv, ErrorsNameTheLine) {
   LabelTable t;
   Status s = t.Load(Write("file,content\na.bvh,walk\nb.bvh\n"));
