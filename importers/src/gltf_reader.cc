@@ -259,6 +259,14 @@ Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const Skel
 
 // External buffers go through ReadFile: regular files only, at most the glTF size limit (a uri
 // naming a device or a huge file is an error, not unbounded memory).
+// tinygltf's own FileExists opens the file to see it is there, and an open of a FIFO waits for a
+// writer forever: a stat opens nothing. What is there and not a file is then refused by
+// ReadBoundedFile with its reason.
+bool PathExists(const std::string& path, void*) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
+
 bool ReadBoundedFile(std::vector<unsigned char>* out, std::string* err, const std::string& path,
                      void*) {
   std::string bytes;
@@ -304,7 +312,7 @@ Status ReadGltf(std::string_view bytes, const std::string& file_name,
   }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(SkipImage, nullptr);
-  loader.SetFsCallbacks({&tinygltf::FileExists, &tinygltf::ExpandFilePath, &ReadBoundedFile,
+  loader.SetFsCallbacks({&PathExists, &tinygltf::ExpandFilePath, &ReadBoundedFile,
                          &tinygltf::WriteWholeFile, nullptr});
   tinygltf::Model model;
   std::string err, warn;

@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <cstring>
@@ -286,6 +287,20 @@ TEST(GltfErrors, MissingBuffer) {
   nlohmann::json j = nlohmann::json::parse(b.Gltf());
   j["buffers"][0]["uri"] = "missing.bin";
   ExpectGltfError(j.dump(), "/tmp/mocapdb-no-such-dir/x.gltf", "missing.bin");
+}
+
+// A buffer uri that names a FIFO: refused at once (tinygltf's own existence check opened it, and
+// waited for a writer forever).
+TEST(GltfErrors, BufferThatIsAFifo) {
+  const std::string dir = ::testing::TempDir() + "/gltf_fifo_buffer";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(::mkfifo((dir + "/pipe.bin").c_str(), 0644), 0);
+  GltfBuilder b = OneNodeBuilder();
+  b.AddAnimation("a", {{0, "translation", {0.0f, 1.0f}, {1, 2, 3, 4, 5, 6}}});
+  nlohmann::json j = nlohmann::json::parse(b.Gltf());
+  j["buffers"][0]["uri"] = "pipe.bin";
+  ExpectGltfError(j.dump(), dir + "/x.gltf", "pipe.bin: not a regular file");
 }
 
 TEST(GltfErrors, AccessorOutOfRange) {
