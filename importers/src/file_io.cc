@@ -81,10 +81,11 @@ Status WriteFileAtomic(const std::string& path, std::string_view bytes) {
 
 namespace {
 
-// The file a write replaces: `path`, or the file a symbolic link at `path` names (the link stays
-// a link). Refused where that is not a regular file: a rename over a device, a FIFO or a socket
-// replaces the node itself (a bake to /dev/full "succeeded" and left a regular file there).
-Status WriteTarget(const std::string& path, std::string* target) {
+// The file a write replaces: `path`, or with follow_links the file a symbolic link at `path`
+// names (the link stays a link; without, the link itself is replaced). Refused where that is not
+// a regular file: a rename over a device, a FIFO or a socket replaces the node itself (a bake to
+// /dev/full "succeeded" and left a regular file there).
+Status WriteTarget(const std::string& path, bool follow_links, std::string* target) {
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) {
     if (errno != ENOENT) return Errno(path, "cannot stat");
@@ -92,6 +93,7 @@ Status WriteTarget(const std::string& path, std::string* target) {
     return Status::Ok();
   }
   *target = path;
+  if (S_ISLNK(st.st_mode) && !follow_links) return Status::Ok();
   if (S_ISLNK(st.st_mode)) {
     std::error_code ec;
     const std::filesystem::path resolved = std::filesystem::canonical(path, ec);
@@ -159,7 +161,7 @@ Status Publish(const std::string& tmp, const std::string& path) {
 
 Status WriteFileAtomic(const std::string& path, std::span<const std::string_view> pieces) {
   std::string target, tmp;
-  if (Status s = WriteTarget(path, &target); !s.ok()) return s;
+  if (Status s = WriteTarget(path, true, &target); !s.ok()) return s;
   if (Status s = WriteTemporary(target, pieces, &tmp); !s.ok()) return s;
   return Publish(tmp, target);
 }
@@ -170,7 +172,9 @@ FileSetWriter::~FileSetWriter() {
 
 Status FileSetWriter::Add(const std::string& path, std::string_view bytes) {
   File f;
-  if (Status s = WriteTarget(path, &f.path); !s.ok()) return s;
+  // Not following links: the names come from a database, and a link in the folder must not
+  // take a file outside it.
+  if (Status s = WriteTarget(path, false, &f.path); !s.ok()) return s;
   if (Status s = WriteTemporary(f.path, std::span<const std::string_view>(&bytes, 1), &f.temporary);
       !s.ok()) {
     return s;

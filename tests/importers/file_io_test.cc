@@ -168,6 +168,13 @@ TEST(FileIo, WritesFollowSymbolicLinksAndRefuseWhatIsNoFile) {
   FileSetWriter set;
   EXPECT_FALSE(set.Add(fifo, "x").ok());
   EXPECT_EQ(set.size(), 0u);
+  // A file set (extract's) replaces a link by the file: the file the link named stays as it was.
+  fs::create_symlink("real.mocapdb", dir + "/set_link.bvh");
+  ASSERT_TRUE(set.Add(dir + "/set_link.bvh", "extracted").ok());
+  ASSERT_TRUE(set.Commit().ok());
+  EXPECT_FALSE(fs::is_symlink(dir + "/set_link.bvh"));
+  EXPECT_EQ(Read(dir + "/set_link.bvh"), "extracted");
+  EXPECT_EQ(Read(dir + "/real.mocapdb"), "new");
   EXPECT_TRUE(fs::is_fifo(fifo));
   EXPECT_TRUE(fs::is_directory(dir + "/folder.bvh"));
   EXPECT_FALSE(fs::exists(dir + "/missing.mocapdb"));

@@ -28,6 +28,8 @@ runtime::Status WriteFileAtomic(const std::string& path, std::span<const std::st
 // Files written as one set (what `mocapdb extract` writes): each is written to its temporary
 // file and flushed as it comes, and only Commit renames them all into place, so that an error
 // midway leaves the folder as it was. Destroyed without a Commit, it removes its temporaries.
+// Unlike WriteFileAtomic it replaces a symbolic link by the file instead of following it, so
+// that names from a database never write outside their folder through a link found there.
 // (Commit's renames can still fail midway, on a folder that stops being writable: the files
 // renamed before stay.)
 class FileSetWriter {
