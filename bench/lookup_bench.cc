@@ -18,6 +18,7 @@
 
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/baker/json_text.h"
+#include "mocapdb/baker/takes.h"
 #include "mocapdb/importers/file_io.h"
 #include "mocapdb/mocapdb.h"
 
@@ -53,11 +54,34 @@ int main(int argc, char** argv) {
   app.add_flag("--points", points,
                "Push each pose as its eight feature points in metres (matcher_push_points), "
                "as a character on a rig of its own would");
+  int rate_multiple = 0;
+  app.add_option("--rate-multiple", rate_multiple,
+                 "Bake the inputs' BVH clips at this many times their frame rate, linearly in "
+                 "between (baker::WriteFasterClips; 0: as they are)")
+      ->check(CLI::Range(0, 16));
   CLI11_PARSE(app, argc, argv);
 
-  const std::string db_path = (std::filesystem::temp_directory_path() /
-                               ("mocapdb-lookup-" + std::to_string(::getpid()) + ".mocapdb"))
-                                  .string();
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path();
+  const std::string pid = std::to_string(::getpid());
+  const std::string db_path = (tmp / ("mocapdb-lookup-" + pid + ".mocapdb")).string();
+  struct RemoveAtExit {
+    std::filesystem::path dir;
+    ~RemoveAtExit() {
+      std::error_code ec;
+      if (!dir.empty()) std::filesystem::remove_all(dir, ec);
+    }
+  } faster;
+  if (rate_multiple > 1) {
+    faster.dir = tmp / ("mocapdb-lookup-" + pid + "-faster");
+    size_t written = 0;
+    if (auto s =
+            mocapdb::baker::WriteFasterClips(inputs, rate_multiple, faster.dir.string(), &written);
+        !s.ok()) {
+      std::fprintf(stderr, "error: %s\n", s.message().c_str());
+      return 1;
+    }
+    inputs = {faster.dir.string()};
+  }
   mocapdb::baker::BakeOptions bake;
   bake.labels_csv = labels;
   mocapdb::baker::BakeStats stats;

@@ -88,9 +88,9 @@ set_tests_properties(cli.query_not_a_database PROPERTIES WILL_FAIL TRUE)
 add_test(NAME bench.query_assets
   COMMAND mocapdb bench query ${PROJECT_SOURCE_DIR}/assets/bvh ${PROJECT_SOURCE_DIR}/assets/gltf
           --labels ${PROJECT_SOURCE_DIR}/assets/labels.csv --repeat 2 --repeat-queries 5
-          --out ${CMAKE_CURRENT_BINARY_DIR}/bench_query)
+          --rate-multiple 4 --out ${CMAKE_CURRENT_BINARY_DIR}/bench_query)
 set_tests_properties(bench.query_assets PROPERTIES
-  PASS_REGULAR_EXPRESSION "proposed, top 1 .*bvh \\+ gltf x2.*long takes \\(20 clips each\\): 2 clips.*wrote")
+  PASS_REGULAR_EXPRESSION "proposed, top 1 .*bvh \\+ gltf x2.*bvh at 4x its frame rate: 18 clips.*long takes \\(20 clips each\\): 2 clips.*wrote")
 
 # The benchmark runs and every method in it round-trips exactly (no timing is asserted).
 if(MOCAPDB_BUILD_BENCH)
@@ -113,6 +113,11 @@ if(MOCAPDB_BUILD_BENCH)
   # has BVH and glTF twins of each take, which a lookup may take for it).
   add_test(NAME bench.lookup_bench_points_assets
     COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets --points)
+  # At four times the clips' rate, compared every fourth frame: still the clip playing, its frame.
+  add_test(NAME bench.lookup_bench_faster_assets
+    COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets/bvh --rate-multiple 4)
+  set_tests_properties(bench.lookup_bench_faster_assets PROPERTIES PASS_REGULAR_EXPRESSION
+    "found the clip being played in (9[0-9]|100)\\.[0-9]% of lookups; frame error p50 [0-2]\\.")
   set_tests_properties(bench.lookup_bench_points_assets PROPERTIES PASS_REGULAR_EXPRESSION
     "found the clip being played in (9[0-9]|100)\\.[0-9]% of lookups.*push_points")
 endif()
@@ -123,7 +128,7 @@ add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_for
 add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/damage_test.cc
   baker/database_format_test.cc baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc
   baker/feature_frame_test.cc baker/database_source_test.cc baker/source_record_test.cc
-  baker/bvh_record_test.cc baker/unindexed_test.cc)
+  baker/bvh_record_test.cc baker/unindexed_test.cc baker/frame_rate_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
                       mocapdb_warnings)

@@ -401,7 +401,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     std::string labels, out_dir = "bench";
     size_t max_queries = 0, repeat_queries = 40;
     double query_seconds = 0;
-    int takes = 20;
+    int takes = 20, rate_multiple = 0;
     int repeat = 4, threads = 0;
     runtime::SearchOptions options;
   };
@@ -424,6 +424,10 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
   q->add_option("--query-seconds", a->query_seconds,
                 "Each query is this many seconds from the middle of its clip (0: the whole clip)")
       ->check(CLI::Range(0.0, 3600.0));
+  q->add_option("--rate-multiple", a->rate_multiple,
+                "A synthetic set of the first input's BVH clips at this many times their frame "
+                "rate, linearly in between (0: no such set)")
+      ->check(CLI::Range(0, 16));
   q->add_option("--takes", a->takes,
                 "Clips per take in a synthetic set of long takes, queried by 1-second excerpts "
                 "(0: no such set)")
@@ -527,6 +531,23 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       for (int r = 0; r < a->repeat; ++r)
         synthetic.inputs.insert(synthetic.inputs.end(), a->inputs.begin(), a->inputs.end());
       sets.push_back(synthetic);
+    }
+    if (a->rate_multiple > 1) {
+      const std::filesystem::path dir = tmp / "faster";
+      size_t written = 0;
+      if (runtime::Status s =
+              WriteFasterClips({a->inputs[0]}, a->rate_multiple, dir.string(), &written);
+          !s.ok()) {
+        *exit_code = Fail(s);
+        return;
+      }
+      if (written > 1) {
+        sets.push_back(
+            {sets[0].name + " at " + std::to_string(a->rate_multiple) + "x its frame rate",
+             {dir.string()},
+             false,
+             a->query_seconds});
+      }
     }
     if (a->takes > 0) {
       const std::filesystem::path dir = tmp / "takes";

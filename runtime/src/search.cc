@@ -364,12 +364,18 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
   if (best.found()) {
     SearchHit hit{cand.clip, cand.score, best.cost, 0, clip.frame_count};
     if (clip_is_longer) {
-      // The window covers as many reference frames as the query.
-      const uint32_t end = best_first + uint32_t(query_samples);
+      // The range is as long as the query, in the clip's frames: from the window's first sample
+      // for the query's own duration (it used to end at the frame of the sample after the
+      // window's last: 3 frames late for a clip at four times the reference rate, and a
+      // matcher's frame, the last of the range, with it).
+      const double query_frame_time =
+          query.frame_time > 0 ? query.frame_time : reference_frame_time_;
+      const double duration = double(query.frame_count() - 1) * query_frame_time;
       hit.start_frame = std::min(clip.frame_count,
                                  SampleFrame(best_first, reference_frame_time_, clip.frame_time));
       hit.end_frame =
-          std::min(clip.frame_count, SampleFrame(end, reference_frame_time_, clip.frame_time));
+          std::min(clip.frame_count,
+                   hit.start_frame + uint32_t(std::llround(duration / clip.frame_time)) + 1);
     }
     if (std::isnan(hit.score)) hit.score = EigenDis(query.index, db_.clip_indexes()[cand.clip]);
     if (int64_t(cand.clip) == options.first_clip) hit.dtw *= options.first_clip_factor;
@@ -464,7 +470,13 @@ double ReferenceFrameTime(std::span<const double> frame_times) {
   for (const auto& [t, n] : counts) {
     if (t > 0 && (n > best_count || (n == best_count && t < best))) best = t, best_count = n;
   }
-  return best;
+  // At most about 30 samples a second: DTW and the bounds cost grow with the square of the
+  // samples a second (a 120 Hz copy of bandai1 searched 26 times slower than the original) and
+  // a 120 Hz take's features move no more between two of them than between two frames of a 30 Hz
+  // one. A whole multiple of the frame time keeps every sample on a frame; rates up to 1% under
+  // a multiple of 30 Hz (59.94, 119.88) count as that multiple.
+  const double multiple = std::floor(1.01 / (30.0 * best));
+  return multiple > 1 ? best * multiple : best;
 }
 
 namespace {

@@ -1,5 +1,6 @@
-// Long takes made from short clips, for benchmarks and tests of search on long clips: studio
-// libraries often hold minutes-long takes, where a short query matches a part of each.
+// Synthetic sets for benchmarks and tests: long takes made from short clips (studio libraries
+// often hold minutes-long takes, where a short query matches a part of each), and clips at a
+// higher frame rate (many studios capture at 120 Hz).
 #pragma once
 
 #include <string>
@@ -14,6 +15,12 @@ namespace mocapdb::baker {
 // other; a take is closed when it holds `per_take` clips, the rest when the inputs end), written
 // to `dir` as take_0000.bvh, ... with a fresh format (MakeBvhFormat). Other files are skipped.
 runtime::Status WriteJoinedTakes(const std::vector<std::string>& inputs, int per_take,
+                                 const std::string& dir, size_t* written);
+
+// The BVH clips of `inputs` at `multiple` times their frame rate, each channel linearly between
+// two frames (angles too, also across +-180: a benchmark's stand-in for a capture at that rate),
+// written to `dir` under their own file names with a fresh format. Other files are skipped.
+runtime::Status WriteFasterClips(const std::vector<std::string>& inputs, int multiple,
                                  const std::string& dir, size_t* written);
 
 }  // namespace mocapdb::baker

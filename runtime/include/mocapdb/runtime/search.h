@@ -67,8 +67,10 @@ Status PrepareQuery(const Database& db, const Clip& clip,
 // From a clip of the database (decoded through its cache).
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out);
 
-// DTW compares curves sampled at the database's reference frame time (the one most of its
-// clips share), whatever each clip's own rate.
+// DTW compares curves sampled at the database's reference frame time, whatever each clip's own
+// rate: the frame time most of its clips share, times the whole number that brings it closest to
+// 1/30 s from below (120 Hz clips are compared every fourth frame, 60 Hz every second, 50 Hz and
+// 30 Hz at every frame).
 double ReferenceFrameTime(const Database& db);
 double ReferenceFrameTime(std::span<const double> frame_times);  // the baker's, before a database
 // The frame of a clip nearest sample k, for samples `period` seconds apart.
