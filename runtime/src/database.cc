@@ -1,6 +1,7 @@
 #include "mocapdb/runtime/database.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "mocapdb/runtime/database_format.h"
@@ -152,6 +153,11 @@ Status Database::Parse() {
         c.record_offset > records->size || c.record_size > records->size - c.record_offset ||
         (c.format_template != UINT32_MAX && c.format_template >= templates_.size())) {
       return bad("bad clip table entry " + std::to_string(i));
+    }
+    // Sampling, streaming and matched ranges divide by it.
+    if (!(c.frame_time > 0 && std::isfinite(c.frame_time))) {
+      return bad("clip table entry " + std::to_string(i) + ": frame time " +
+                 std::to_string(c.frame_time) + " is not a positive number");
     }
     clips_.push_back(std::move(c));
   }

@@ -373,9 +373,9 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
       const double duration = double(query.frame_count() - 1) * query_frame_time;
       hit.start_frame = std::min(clip.frame_count,
                                  SampleFrame(best_first, reference_frame_time_, clip.frame_time));
-      hit.end_frame =
-          std::min(clip.frame_count,
-                   hit.start_frame + uint32_t(std::llround(duration / clip.frame_time)) + 1);
+      const double frames = std::round(duration / clip.frame_time);  // frame times are > 0
+      hit.end_frame = uint32_t(
+          std::min(double(clip.frame_count), double(hit.start_frame) + frames + 1));  // NaN: all
     }
     if (std::isnan(hit.score)) hit.score = EigenDis(query.index, db_.clip_indexes()[cand.clip]);
     if (int64_t(cand.clip) == options.first_clip) hit.dtw *= options.first_clip_factor;

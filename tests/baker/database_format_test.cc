@@ -174,6 +174,32 @@ TEST(DatabaseLimits, ParametersAreFractions) {
   }
 }
 
+// A clip's frame time, which sampling, streaming and matched ranges divide by, must be a
+// positive number: a clip table that says otherwise (its hashes intact) is refused at open.
+TEST(DatabaseLimits, FrameTimesArePositiveNumbers) {
+  const std::string path = Temp("frame_time.mocapdb");
+  BakeStats stats;
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
+  const std::string good = Bytes(path);
+  const SectionEntry clips = FindEntry(good, runtime::dbformat::kClips);
+  std::unique_ptr<runtime::Database> db;
+  ASSERT_TRUE(runtime::Database::Open(path, {}, &db).ok());
+  const double frame_time = db->clips()[0].frame_time;
+  std::string bytes(8, '\0');
+  std::memcpy(bytes.data(), &frame_time, 8);
+  const size_t at = good.find(bytes, clips.offset);
+  ASSERT_LT(at, clips.offset + clips.size);
+  for (const double bad : {0.0, -1.0 / 30, std::nan(""), HUGE_VAL}) {
+    std::string damaged = good;
+    std::memcpy(&damaged[at], &bad, 8);
+    FixHashes(&damaged, clips.entry);
+    Overwrite(Temp("frame_time_bad.mocapdb"), damaged);
+    const runtime::Status s = runtime::Database::Open(Temp("frame_time_bad.mocapdb"), {}, &db);
+    ASSERT_FALSE(s.ok()) << bad;
+    EXPECT_NE(s.message().find("clip table entry 0: frame time"), std::string::npos) << s.message();
+  }
+}
+
 // The codec sizes a database's restart blocks are computed from: the bake refuses a zero size
 // or a product past the blob's 16-bit block field (or past int), and the reader takes them for
 // damage (the product used to overflow int in DecodedBlock).
