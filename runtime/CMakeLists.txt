@@ -40,6 +40,8 @@ if(NOT MOCAPDB_SANITIZE)
   target_include_directories(mocapdb_runtime_no_exceptions PRIVATE
     ${CMAKE_CURRENT_SOURCE_DIR}/include ${XXHASH_INCLUDE_DIR})
   target_link_libraries(mocapdb_runtime_no_exceptions PRIVATE Eigen3::Eigen mocapdb_warnings)
+  # -O0: the check is of the language the sources use, not of their code, and at -O3 this copy
+  # took 84 s of a Release build's 650 s of compile time.
   target_compile_options(mocapdb_runtime_no_exceptions PRIVATE -ffp-contract=off -fno-exceptions
-    -fno-rtti)
+    -fno-rtti -O0)
 endif()
