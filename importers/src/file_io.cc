@@ -86,15 +86,13 @@ namespace {
 // a regular file: a rename over a device, a FIFO or a socket replaces the node itself (a bake to
 // /dev/full "succeeded" and left a regular file there).
 Status WriteTarget(const std::string& path, bool follow_links, std::string* target) {
+  *target = path;
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) {
-    if (errno != ENOENT) return Errno(path, "cannot stat");
-    *target = path;  // a new file
-    return Status::Ok();
+    return errno == ENOENT ? Status::Ok() : Errno(path, "cannot stat");  // ENOENT: a new file
   }
-  *target = path;
-  if (S_ISLNK(st.st_mode) && !follow_links) return Status::Ok();
   if (S_ISLNK(st.st_mode)) {
+    if (!follow_links) return Status::Ok();
     std::error_code ec;
     const std::filesystem::path resolved = std::filesystem::canonical(path, ec);
     if (ec) {

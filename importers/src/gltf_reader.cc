@@ -257,8 +257,6 @@ Status BuildClip(const Importer& im, const tinygltf::Animation& anim, const Skel
   return Status::Ok();
 }
 
-// External buffers go through ReadFile: regular files only, at most the glTF size limit (a uri
-// naming a device or a huge file is an error, not unbounded memory).
 // tinygltf's own FileExists opens the file to see it is there, and an open of a FIFO waits for a
 // writer forever: a stat opens nothing. What is there and not a file is then refused by
 // ReadBoundedFile with its reason.
@@ -267,6 +265,8 @@ bool PathExists(const std::string& path, void*) {
   return std::filesystem::exists(path, ec);
 }
 
+// External buffers go through ReadFile: regular files only, at most the glTF size limit (a uri
+// naming a device or a huge file is an error, not unbounded memory).
 bool ReadBoundedFile(std::vector<unsigned char>* out, std::string* err, const std::string& path,
                      void*) {
   std::string bytes;

@@ -29,6 +29,11 @@ double Admit(std::vector<SearchHit>* hits, const SearchHit& hit, size_t k) {
   return hits->size() < k ? std::numeric_limits<double>::infinity() : hits->back().dtw;
 }
 
+// The query's own frame time (0 in a Query means the database's reference rate).
+double QueryFrameTime(const Query& query, double reference_frame_time) {
+  return query.frame_time > 0 ? query.frame_time : reference_frame_time;
+}
+
 }  // namespace
 
 const char* SearchMethodName(SearchMethod method) { return kMethodNames[static_cast<int>(method)]; }
@@ -368,9 +373,8 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
       // for the query's own duration (it used to end at the frame of the sample after the
       // window's last: 3 frames late for a clip at four times the reference rate, and a
       // matcher's frame, the last of the range, with it).
-      const double query_frame_time =
-          query.frame_time > 0 ? query.frame_time : reference_frame_time_;
-      const double duration = double(query.frame_count() - 1) * query_frame_time;
+      const double duration =
+          double(query.frame_count() - 1) * QueryFrameTime(query, reference_frame_time_);
       hit.start_frame = std::min(clip.frame_count,
                                  SampleFrame(best_first, reference_frame_time_, clip.frame_time));
       const double frames = std::round(duration / clip.frame_time);  // frame times are > 0
@@ -389,9 +393,8 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   kept_used_ = 0;
   double threshold = std::numeric_limits<double>::infinity();
   // The query at the reference rate, as the candidates' curves are.
-  const double query_frame_time = query.frame_time > 0 ? query.frame_time : reference_frame_time_;
-  if (Status s =
-          ResampleCurve(query.features, query_frame_time, reference_frame_time_, &query_features_);
+  if (Status s = ResampleCurve(query.features, QueryFrameTime(query, reference_frame_time_),
+                               reference_frame_time_, &query_features_);
       !s.ok()) {
     return s;
   }
