@@ -56,8 +56,8 @@ int main(int argc, char** argv) {
                "as a character on a rig of its own would");
   int rate_multiple = 0;
   app.add_option("--rate-multiple", rate_multiple,
-                 "Bake the inputs' BVH clips at this many times their frame rate, linearly in "
-                 "between (baker::WriteFasterClips; 0: as they are)")
+                 "Bake the inputs' BVH clips at this many times their frame rate, rotations by "
+                 "slerp in between (baker::WriteFasterClips; 0: as they are)")
       ->check(CLI::Range(0, 16));
   CLI11_PARSE(app, argc, argv);
 

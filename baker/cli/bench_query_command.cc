@@ -426,7 +426,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       ->check(CLI::Range(0.0, 3600.0));
   q->add_option("--rate-multiple", a->rate_multiple,
                 "A synthetic set of the first input's BVH clips at this many times their frame "
-                "rate, linearly in between (0: no such set)")
+                "rate, rotations by slerp in between (0: no such set)")
       ->check(CLI::Range(0, 16));
   q->add_option("--takes", a->takes,
                 "Clips per take in a synthetic set of long takes, queried by 1-second excerpts "

@@ -3,13 +3,17 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include "database_bytes.h"
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/baker/takes.h"
+#include "mocapdb/importers/bvh.h"
 #include "mocapdb/runtime/search.h"
 #include "search_reference.h"
 #include "test_data.h"
@@ -39,8 +43,8 @@ TEST(ReferenceFrameTime, TheCommonestRateAtAbout30HzAtMost) {
   EXPECT_EQ(ref({}), 1.0 / 30);
 }
 
-// A 120 Hz database (the bundled BVH clips at four times their rate, linearly in between) is
-// compared every fourth frame: its bounds are stored at that period, every method gives the
+// A 120 Hz database (the bundled BVH clips at four times their rate, rotations by slerp in between)
+// is compared every fourth frame: its bounds are stored at that period, every method gives the
 // brute force's hits, and matched ranges are in the clips' own frames.
 TEST(Search, A120HzDatabaseIsComparedEveryFourthFrame) {
   const std::string dir = Temp("search_120hz");
@@ -95,6 +99,54 @@ TEST(Search, A120HzDatabaseIsComparedEveryFourthFrame) {
   EXPECT_EQ(hits[0].dtw, 0.0);
   EXPECT_EQ(hits[0].start_frame, 40u);
   EXPECT_EQ(hits[0].end_frame, 160u);
+}
+
+// The rotation of a joint's Euler channels (degrees, ZXY as the file below lists them).
+Eigen::Quaterniond ZxyRotation(const float* v) {
+  constexpr double r = M_PI / 180;
+  return Eigen::AngleAxisd(v[0] * r, Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(v[1] * r, Eigen::Vector3d::UnitX()) *
+         Eigen::AngleAxisd(v[2] * r, Eigen::Vector3d::UnitY());
+}
+
+// A faster clip keeps the source frames bit for bit and turns each joint between them as a
+// rotation: a channel that wraps past 180 degrees goes the short way, and an Euler flip (the same
+// rotation written as x + 180, 180 - y, z + 180) does not swing the joint at all.
+TEST(FasterClips, RotationsGoTheShortWay) {
+  const std::string dir = Temp("faster_rotations"), out = dir + "/out";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir + "/turns.bvh");
+    f << "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n"
+         "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+         "  End Site\n  {\n    OFFSET 0 10 0\n  }\n}\nMOTION\nFrames: 3\nFrame Time: 0.0333333\n"
+         "0 90 0 170 10 -20\n"
+         "4 90 0 -170 10 -20\n"  // Zrotation wraps
+         "8 90 0 10 170 160\n";  // the rotation of (-170, 10, -20) written the other way
+  }
+  size_t written = 0;
+  ASSERT_TRUE(baker::WriteFasterClips({dir + "/turns.bvh"}, 4, out, &written).ok());
+  ASSERT_EQ(written, 1u);
+  Clip source, faster;
+  ASSERT_TRUE(importers::ReadBvhFile(dir + "/turns.bvh", &source).ok());
+  ASSERT_TRUE(importers::ReadBvhFile(out + "/turns.bvh", &faster).ok());
+  ASSERT_EQ(faster.frame_count, 9);
+  EXPECT_NEAR(faster.frame_time, 0.0333333 / 4, 1e-9);
+  for (int f = 0; f < 3; ++f) {
+    for (int c = 0; c < 6; ++c) EXPECT_EQ(faster.frame(4 * f)[c], source.frame(f)[c]);
+  }
+  for (int f = 1; f < 8; ++f) {
+    const float* v = faster.frame(f).data();
+    EXPECT_NEAR(v[0], f, 1e-4);  // translations linearly
+    const int a = f / 4;
+    const double w = (f % 4) / 4.0;
+    const Eigen::Quaterniond expected = ZxyRotation(source.frame(a).data() + 3)
+                                            .slerp(w, ZxyRotation(source.frame(a + 1).data() + 3));
+    EXPECT_NEAR(ZxyRotation(v + 3).angularDistance(expected), 0, 1e-5) << "frame " << f;
+  }
+  // Angle by angle the wrap would have passed through 0, and the flip through (-80, 90, 70).
+  EXPECT_NEAR(faster.frame(2)[3], 180, 1e-4);
 }
 
 }  // namespace

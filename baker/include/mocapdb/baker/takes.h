@@ -17,9 +17,11 @@ namespace mocapdb::baker {
 runtime::Status WriteJoinedTakes(const std::vector<std::string>& inputs, int per_take,
                                  const std::string& dir, size_t* written);
 
-// The BVH clips of `inputs` at `multiple` times their frame rate, each channel linearly between
-// two frames (angles too, also across +-180: a benchmark's stand-in for a capture at that rate),
-// written to `dir` under their own file names with a fresh format. Other files are skipped.
+// The BVH clips of `inputs` at `multiple` times their frame rate (a benchmark's stand-in for a
+// capture at that rate), written to `dir` under their own file names with a fresh format; the
+// source frames are kept bit for bit, between them translations go linearly and each joint's
+// rotation by slerp, written as the Euler angles nearest the shorter arc of each channel (so a
+// channel may leave +-180). Other files are skipped.
 runtime::Status WriteFasterClips(const std::vector<std::string>& inputs, int multiple,
                                  const std::string& dir, size_t* written);
 
