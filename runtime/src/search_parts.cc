@@ -53,13 +53,13 @@ Status Searcher::PartCurve(uint32_t clip_id, const SearchOptions& options, Sampl
               const uint32_t f0 = b * block, f1 = std::min(clip.frame_count, e * block);
               return db_.DecodeFeatureFrames(
                   clip_id, f0, f1 - f0,
-                  std::span<float>(part_values_)
+                  std::span<float>(part_values_.get(), part_values_size_)
                       .subspan(size_t{f0} * channels, size_t{f1 - f0} * channels));
             });
         !s.ok()) {
       return s;
     }
-    values = std::span<const float>(part_values_).first(size_t{clip.frame_count} * channels);
+    values = std::span<const float>(part_values_.get(), size_t{clip.frame_count} * channels);
   }
   const auto t1 = Clock::now();
   // The part's samples that have no features yet, in runs.
@@ -147,9 +147,11 @@ Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id
   const size_t channels = size_t(db_.skeletons()[clip.skeleton].channel_count());
   const uint32_t block = std::max<uint32_t>(1, db_.parameters().codec.block_frames());
   // What is decoded and computed is kept while the clip is matched: parts that meet share it.
-  // Grown, never shrunk: growing zeroes the new floats, which a long take pays once.
-  if (part_values_.size() < size_t{clip.frame_count} * channels) {
-    part_values_.resize(size_t{clip.frame_count} * channels);
+  // Grown, never shrunk; block_done_ says which frames hold values.
+  if (part_values_size_ < size_t{clip.frame_count} * channels) {
+    part_values_.reset();
+    part_values_size_ = size_t{clip.frame_count} * channels;
+    part_values_.reset(new float[part_values_size_]);
   }
   part_features_.resize(size_t{samples} * kFeatureDims);
   block_done_.assign((clip.frame_count + block - 1) / block, 0);
@@ -185,8 +187,9 @@ Status Searcher::MatchParts(std::span<const float> query_curve, uint32_t clip_id
   }
   // The buffer stays for the next long candidate, unless it is large (a long take of a big
   // skeleton): then it goes, as a whole clip's decode leaves the cache under its budget.
-  if (part_values_.capacity() * sizeof(float) > kPartBufferKept) {
-    part_values_ = std::vector<float>();
+  if (part_values_size_ * sizeof(float) > kPartBufferKept) {
+    part_values_.reset();
+    part_values_size_ = 0;
   }
   return Status::Ok();
 }

@@ -287,8 +287,12 @@ class Searcher {
   std::vector<float> features_, query_features_, shorter_, longer_;
   std::vector<FeatureLanes> transforms_;
   std::shared_ptr<const std::vector<float>> decoded_;
-  // A clip matched in parts: its feature channels and features where decoded and computed.
-  std::vector<float> part_values_, part_features_;
+  // A clip matched in parts: its feature channels and features where decoded and computed. The
+  // channels' floats are left unset when allocated (only decoded blocks are read): a long take's
+  // buffer, which is not kept, then costs the pages its parts touch, not a clip's worth of zeros.
+  std::unique_ptr<float[]> part_values_;
+  size_t part_values_size_ = 0;
+  std::vector<float> part_features_;
   std::vector<uint8_t> block_done_, sample_done_;
   std::vector<double> group_bounds_;  // per group of window starts (BoxBoundJob)
   // Candidates' group bounds (Candidate::groups), kept_used_ of them this search; kept
