@@ -125,7 +125,7 @@ void App::PlayClip(int clip) {
 
 bool App::LoadQueryFile(const std::string& path) {
   std::vector<importers::ImportedClip> clips;
-  if (Status s = importers::ImportFile(path, {}, &clips); !s.ok()) {
+  if (Status s = importers::ImportFile(path, {.gltf = {}, .bvh_format = false}, &clips); !s.ok()) {
     Report("cannot import " + path + ": " + s.message());
     return false;
   }

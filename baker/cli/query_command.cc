@@ -48,7 +48,9 @@ runtime::Status PrepareQueryArgument(
     return runtime::PrepareQuery(db, uint32_t(clip), range, out);
   }
   std::vector<importers::ImportedClip> clips;
-  if (runtime::Status s = importers::ImportFile(query, {}, &clips); !s.ok()) return s;
+  if (runtime::Status s = importers::ImportFile(query, {.gltf = {}, .bvh_format = false}, &clips);
+      !s.ok())
+    return s;
   if (clips.empty()) return runtime::Status::Error(query + ": no motion in the file");
   const runtime::Clip& clip = clips.front().clip;
   *described = query + (clips.size() > 1 ? " (first of " + std::to_string(clips.size()) +

@@ -53,7 +53,10 @@ Status ImportFile(const std::string& path, const ImportOptions& options,
   const std::string ext = LowerExtension(path);
   if (ext == ".bvh") {
     ImportedClip imported;
-    if (Status s = ReadBvhFile(path, &imported.clip, &imported.bvh); !s.ok()) return s;
+    if (Status s = ReadBvhFile(path, &imported.clip, options.bvh_format ? &imported.bvh : nullptr);
+        !s.ok()) {
+      return s;
+    }
     imported.format = SourceFormat::kBvh;
     clips->push_back(std::move(imported));
     return Status::Ok();

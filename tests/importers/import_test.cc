@@ -45,6 +45,25 @@ TEST(Import, BundledAssetsImportWithLabels) {
   EXPECT_EQ(gltf, 6);
 }
 
+// Without the format record (a query's reader) a BVH file gives the same clip, and no record.
+TEST(Import, BvhWithoutItsFormatRecord) {
+  const std::string file = testing::Assets("bvh/walk_001.bvh");
+  std::vector<ImportedClip> with, without;
+  ASSERT_TRUE(ImportFile(file, {}, &with).ok());
+  ASSERT_TRUE(ImportFile(file, {.gltf = {}, .bvh_format = false}, &without).ok());
+  ASSERT_EQ(with.size(), 1u);
+  ASSERT_EQ(without.size(), 1u);
+  EXPECT_EQ(without[0].format, SourceFormat::kBvh);
+  EXPECT_EQ(without[0].clip.skeleton, with[0].clip.skeleton);
+  EXPECT_EQ(without[0].clip.frame_time, with[0].clip.frame_time);
+  ASSERT_EQ(without[0].clip.values.size(), with[0].clip.values.size());
+  EXPECT_EQ(std::memcmp(without[0].clip.values.data(), with[0].clip.values.data(),
+                        with[0].clip.values.size() * sizeof(float)),
+            0);
+  EXPECT_FALSE(with[0].bvh.header.empty());
+  EXPECT_TRUE(without[0].bvh.header.empty());
+}
+
 TEST(Import, UnknownExtensionAndMissingPath) {
   std::vector<ImportedClip> clips;
   const Status s = ImportFile("motion.fbx", {}, &clips);

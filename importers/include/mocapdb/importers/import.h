@@ -20,6 +20,10 @@ struct ImportedClip {
 
 struct ImportOptions {
   GltfImportOptions gltf;
+  // False: BVH clips come without their format record (ImportedClip::bvh stays empty), which is
+  // most of the reader's time on a large file; for readers that never write the file back, such
+  // as a search's query.
+  bool bvh_format = true;
 };
 
 // True for the extensions the importers read (.bvh, .gltf, .glb; any case).
