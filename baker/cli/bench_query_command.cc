@@ -24,6 +24,7 @@
 #include "mocapdb/baker/json_text.h"
 #include "mocapdb/baker/takes.h"
 #include "mocapdb/importers/file_io.h"
+#include "mocapdb/importers/labels.h"
 #include "mocapdb/runtime/search.h"
 
 namespace mocapdb::baker {
@@ -426,7 +427,8 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       ->check(CLI::Range(0.0, 3600.0));
   q->add_option("--rate-multiple", a->rate_multiple,
                 "A synthetic set of the first input's BVH clips at this many times their frame "
-                "rate, rotations by slerp in between (0: no such set)")
+                "rate, rotations by slerp in between, evaluated with the input's labels (0: no "
+                "such set)")
       ->check(CLI::Range(0, 16));
   q->add_option("--takes", a->takes,
                 "Clips per take in a synthetic set of long takes, queried by 1-second excerpts "
@@ -515,6 +517,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       std::vector<std::string> inputs;
       bool evaluate;
       double query_seconds;
+      std::string labels = {};  // the labels CSV, if not the one given
     };
     std::vector<Set> sets;
     for (const std::string& in : a->inputs) {
@@ -533,7 +536,18 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       sets.push_back(synthetic);
     }
     if (a->rate_multiple > 1) {
-      const std::filesystem::path dir = tmp / "faster";
+      // Written where the input lies relative to its labels' folder, with a copy of the labels
+      // beside it: the clips keep their labels and the set is evaluated as its source is (an
+      // input outside that folder, or no labels: latency only).
+      const std::string csv = importers::LabelsCsvFor(a->inputs[0], a->labels);
+      std::error_code ec;
+      const std::filesystem::path from =
+          std::filesystem::absolute(csv, ec).lexically_normal().parent_path();
+      const std::filesystem::path rel =
+          std::filesystem::absolute(a->inputs[0], ec).lexically_normal().lexically_relative(from);
+      const bool labelled = !csv.empty() && !rel.empty() && *rel.begin() != "..";
+      const std::filesystem::path root = tmp / "faster";
+      const std::filesystem::path dir = labelled ? root / rel : root;
       size_t written = 0;
       if (runtime::Status s =
               WriteFasterClips({a->inputs[0]}, a->rate_multiple, dir.string(), &written);
@@ -541,12 +555,19 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
         *exit_code = Fail(s);
         return;
       }
+      const std::string labels = (root / "labels.csv").string();
+      if (labelled && !std::filesystem::copy_file(csv, labels, ec)) {
+        *exit_code =
+            Fail(runtime::Status::Error(labels + ": cannot copy the labels: " + ec.message()));
+        return;
+      }
       if (written > 1) {
         sets.push_back(
             {sets[0].name + " at " + std::to_string(a->rate_multiple) + "x its frame rate",
              {dir.string()},
-             false,
-             a->query_seconds});
+             labelled,
+             a->query_seconds,
+             labelled ? labels : ""});
       }
     }
     if (a->takes > 0) {
@@ -567,7 +588,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
     std::vector<SetResult> results;
     for (size_t i = 0; i < sets.size(); ++i) {
       BakeOptions bake;
-      bake.labels_csv = a->labels;
+      bake.labels_csv = sets[i].labels.empty() ? a->labels : sets[i].labels;
       bake.threads = a->threads;
       BakeStats stats;
       const std::string path = (tmp / ("set" + std::to_string(i) + ".mocapdb")).string();
