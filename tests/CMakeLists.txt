@@ -84,14 +84,14 @@ add_test(NAME cli.query_not_a_database
   COMMAND mocapdb query ${CMAKE_CURRENT_SOURCE_DIR}/data/no_hands.bvh walk_001)
 set_tests_properties(cli.query_not_a_database PROPERTIES WILL_FAIL TRUE)
 # The retrieval benchmark runs end to end on the bundled clips (two folders, both, repeated, the
-# BVH clips at 4x their rate, evaluated with their labels, and joined into long takes), with the
-# configurations of fewer results.
+# BVH clips at 4x their rate, evaluated with their labels, and both joined into long takes), with
+# the configurations of fewer results.
 add_test(NAME bench.query_assets
   COMMAND mocapdb bench query ${PROJECT_SOURCE_DIR}/assets/bvh ${PROJECT_SOURCE_DIR}/assets/gltf
           --labels ${PROJECT_SOURCE_DIR}/assets/labels.csv --repeat 2 --repeat-queries 5
           --rate-multiple 4 --out ${CMAKE_CURRENT_BINARY_DIR}/bench_query)
 set_tests_properties(bench.query_assets PROPERTIES
-  PASS_REGULAR_EXPRESSION "proposed, top 1 .*bvh \\+ gltf x2.*bvh at 4x its frame rate: 18 clips[^\n]*, 18 queries;.*long takes \\(20 clips each\\): 2 clips.*wrote")
+  PASS_REGULAR_EXPRESSION "proposed, top 1 .*bvh \\+ gltf x2.*bvh at 4x its frame rate: 18 clips[^\n]*, 18 queries;.*long takes \\(20 clips each\\): 2 clips.*long takes at 4x \\(20 clips each\\): 2 clips.*wrote")
 
 # The benchmark runs and every method in it round-trips exactly (no timing is asserted).
 if(MOCAPDB_BUILD_BENCH)

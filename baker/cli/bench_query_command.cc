@@ -17,6 +17,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 
 #include "commands.h"
@@ -431,8 +432,8 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
                 "such set)")
       ->check(CLI::Range(0, 16));
   q->add_option("--takes", a->takes,
-                "Clips per take in a synthetic set of long takes, queried by 1-second excerpts "
-                "(0: no such set)")
+                "Clips per take in a synthetic set of long takes, queried by 1-second excerpts, "
+                "and another of the faster clips with --rate-multiple (0: no such set)")
       ->check(CLI::Range(0, 100000));
   AddSearchOptions(q, &a->options, nullptr);
   q->callback([a, exit_code] {
@@ -535,6 +536,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
         synthetic.inputs.insert(synthetic.inputs.end(), a->inputs.begin(), a->inputs.end());
       sets.push_back(synthetic);
     }
+    std::optional<std::string> faster_set;  // the faster clips' folder
     if (a->rate_multiple > 1) {
       // Written where the input lies relative to its labels' folder, with a copy of the labels
       // beside it: the clips keep their labels and the set is evaluated as its source is (an
@@ -561,6 +563,7 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
             Fail(runtime::Status::Error(labels + ": cannot copy the labels: " + ec.message()));
         return;
       }
+      if (written > 0) faster_set = dir.string();
       if (written > 1) {
         sets.push_back(
             {sets[0].name + " at " + std::to_string(a->rate_multiple) + "x its frame rate",
@@ -570,19 +573,28 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
              labelled ? labels : ""});
       }
     }
-    if (a->takes > 0) {
-      const std::filesystem::path dir = tmp / "takes";
+    // Long takes of the inputs, and of the faster clips where there are some (a studio's takes
+    // at 120 Hz: the longest candidates a search meets).
+    std::vector<std::pair<std::string, std::vector<std::string>>> takes_of;
+    if (a->takes > 0) takes_of.push_back({"", a->inputs});
+    if (a->takes > 0 && faster_set.has_value()) {
+      takes_of.push_back({" at " + std::to_string(a->rate_multiple) + "x", {*faster_set}});
+    }
+    for (size_t t = 0; t < takes_of.size(); ++t) {
+      const std::filesystem::path dir = tmp / ("takes" + std::to_string(t));
       size_t written = 0;
-      if (runtime::Status s = WriteJoinedTakes(a->inputs, a->takes, dir.string(), &written);
+      if (runtime::Status s =
+              WriteJoinedTakes(takes_of[t].second, a->takes, dir.string(), &written);
           !s.ok()) {
         *exit_code = Fail(s);
         return;
       }
       if (written > 1) {
-        sets.push_back({"long takes (" + std::to_string(a->takes) + " clips each)",
-                        {dir.string()},
-                        false,
-                        a->query_seconds > 0 ? a->query_seconds : 1.0});
+        sets.push_back(
+            {"long takes" + takes_of[t].first + " (" + std::to_string(a->takes) + " clips each)",
+             {dir.string()},
+             false,
+             a->query_seconds > 0 ? a->query_seconds : 1.0});
       }
     }
     std::vector<SetResult> results;
