@@ -545,8 +545,9 @@ void AddBenchQueryCommand(CLI::App& app, int* exit_code) {
       std::error_code ec;
       const std::filesystem::path from =
           std::filesystem::absolute(csv, ec).lexically_normal().parent_path();
-      const std::filesystem::path rel =
+      std::filesystem::path rel =
           std::filesystem::absolute(a->inputs[0], ec).lexically_normal().lexically_relative(from);
+      if (!std::filesystem::is_directory(a->inputs[0], ec)) rel = rel.parent_path();  // a file
       const bool labelled = !csv.empty() && !rel.empty() && *rel.begin() != "..";
       const std::filesystem::path root = tmp / "faster";
       const std::filesystem::path dir = labelled ? root / rel : root;
