@@ -132,11 +132,23 @@ Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* 
                          "' has no motion index (its skeleton's hands, feet and head were not "
                          "found when it was baked)");
   }
+  const DatabaseClip& c = db.clips()[clip];
+  const Skeleton& skeleton = db.skeletons()[c.skeleton];
+  const FeatureJoints& joints = db.feature_joints()[c.skeleton];
+  const uint32_t end = range.end == FrameRange::kAllFrames ? c.frame_count : range.end;
+  if (range.begin < end && end <= c.frame_count &&
+      size_t{end - range.begin} * Searcher::kPartsFrom <= c.frame_count) {
+    // A short part of a long clip (a second of a take), which a search matches in parts too: only
+    // the restart blocks that hold it are decoded. Else the whole clip goes through the cache,
+    // where the search finds it again; bad ranges take that path, whose errors name them.
+    const uint32_t count = end - range.begin;
+    std::vector<float> part(size_t{count} * size_t(skeleton.channel_count()));
+    if (Status s = db.DecodeFeatureFrames(clip, range.begin, count, part); !s.ok()) return s;
+    return PrepareQuery(skeleton, joints, part, c.frame_time, {0, count}, db.parameters(), out);
+  }
   std::shared_ptr<const std::vector<float>> values;
   if (Status s = db.DecodedFeatureChannels(clip, &values); !s.ok()) return s;
-  const uint32_t skeleton = db.clips()[clip].skeleton;
-  return PrepareQuery(db.skeletons()[skeleton], db.feature_joints()[skeleton], *values,
-                      db.clips()[clip].frame_time, range, db.parameters(), out);
+  return PrepareQuery(skeleton, joints, *values, c.frame_time, range, db.parameters(), out);
 }
 
 Status DecodedStore::Load(const Database& db, DecodedStore* out) {

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <thread>
@@ -84,6 +85,63 @@ TEST_F(AssetsSearch, AShortQueryFindsThePartOfTheClipItCameFrom) {
     EXPECT_EQ(hits[0].start_frame, 40u);
     EXPECT_EQ(hits[0].end_frame, 70u);  // as long as the query
   }
+}
+
+// A short part of a long clip (the bundled BVH clips joined into one take) is prepared from the
+// restart blocks that hold it, as the search matches such a clip in parts: the same query, bit
+// for bit, as from the whole clip's values, for far fewer decoded values. A part that is not
+// short against its clip decodes the clip whole, through the cache, which the search then reuses.
+TEST(PrepareQuery, APartOfALongClipIsDecodedFromItsBlocks) {
+  const std::string dir = Temp("prepare_take");
+  std::filesystem::remove_all(dir);
+  size_t written = 0;
+  ASSERT_TRUE(baker::WriteJoinedTakes({testing::Assets("bvh")}, 100, dir, &written).ok());
+  ASSERT_GE(written, 1u);
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({dir}, dir + "/take.mocapdb", {}, &stats).ok());
+  const auto db = OpenDb(dir + "/take.mocapdb");
+  uint32_t clip = 0;
+  for (uint32_t c = 0; c < db->clips().size(); ++c) {
+    if (db->clips()[c].frame_count > db->clips()[clip].frame_count) clip = c;
+  }
+  const DatabaseClip& c = db->clips()[clip];
+  ASSERT_GE(c.frame_count, 16u * 61);
+  std::shared_ptr<const std::vector<float>> whole;
+  ASSERT_TRUE(db->DecodedFeatureChannels(clip, &whole).ok());
+  const uint32_t skeleton = c.skeleton;
+  const uint32_t n = c.frame_count;
+  for (const FrameRange range :
+       {FrameRange{0, 30}, FrameRange{37, 97}, FrameRange{n - 61, n}, FrameRange{0, n - 1}}) {
+    Query expected, part;
+    ASSERT_TRUE(PrepareQuery(db->skeletons()[skeleton], db->feature_joints()[skeleton], *whole,
+                             c.frame_time, range, db->parameters(), &expected)
+                    .ok());
+    db->ClearCache();
+    const uint64_t before = db->stats().values_decoded;
+    ASSERT_TRUE(PrepareQuery(*db, clip, range, &part).ok());
+    const uint64_t decoded = db->stats().values_decoded - before;
+    const bool short_part = (range.end - range.begin) * Searcher::kPartsFrom <= n;
+    if (short_part) {
+      EXPECT_LT(decoded, whole->size() / 8) << range.begin;
+    } else {
+      EXPECT_EQ(db->stats().cache_entries, 1u);  // the whole clip, for the search
+    }
+    ASSERT_EQ(part.features.size(), expected.features.size());
+    EXPECT_EQ(std::memcmp(part.features.data(), expected.features.data(),
+                          expected.features.size() * sizeof(float)),
+              0);
+    EXPECT_EQ(part.index.eigenvalues, expected.index.eigenvalues);
+    EXPECT_EQ(part.index.eigenvectors, expected.index.eigenvectors);
+    EXPECT_EQ(part.frame_time, expected.frame_time);
+  }
+  // Past the end, empty and one frame: the same errors as for any range.
+  Query q;
+  EXPECT_NE(PrepareQuery(*db, clip, {100, n + 1}, &q).message().find("ends past"),
+            std::string::npos);
+  EXPECT_NE(PrepareQuery(*db, clip, {50, 50}, &q).message().find("empty frame range"),
+            std::string::npos);
+  EXPECT_NE(PrepareQuery(*db, clip, {50, 51}, &q).message().find("at least 2 frames"),
+            std::string::npos);
 }
 
 TEST_F(AssetsSearch, EveryMethodAgreesWithTheBruteForceReference) {

@@ -64,7 +64,9 @@ Status PrepareQuery(const Database& db, const Clip& clip,
                     const std::array<std::string, kEndEffectorCount>& end_effectors,
                     FrameRange range, Query* out, std::optional<UpAxis> up = std::nullopt,
                     FeatureJoints* joints = nullptr);
-// From a clip of the database (decoded through its cache).
+// From a clip of the database: the whole clip decoded through its cache, or for a part that a
+// search would match in parts (a clip at least Searcher::kPartsFrom times as long) only the
+// restart blocks that hold it (Database::DecodeFeatureFrames).
 Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* out);
 
 // DTW compares curves sampled at the database's reference frame time, whatever each clip's own
@@ -195,6 +197,9 @@ class FeatureStore {
 // candidate's frames past kPartBufferKept bytes, which are not kept).
 class Searcher {
  public:
+  // A candidate at least this many of the query's windows long is matched in parts
+  // (SearchOptions::decode_parts).
+  static constexpr uint32_t kPartsFrom = 16;
   // With a FeatureStore, step 3 matches the stored curves (nothing decoded, nothing computed):
   // the motion-matching setting.
   explicit Searcher(const Database& db, const DecodedStore* store = nullptr,
@@ -276,7 +281,6 @@ class Searcher {
   // The samples of `clip`'s stored bounds when MatchParts matches it in parts (it is at least
   // kPartsFrom of the query's windows long), else 0.
   uint32_t PartsSamples(uint32_t clip, size_t query_samples, const SearchOptions& options) const;
-  static constexpr uint32_t kPartsFrom = 16;
   static constexpr size_t kPartBufferKept = size_t{16} << 20;  // bytes of part_values_ kept
 
   const Database& db_;
