@@ -90,36 +90,39 @@ double NearestTurn(double angle, double reference) {
   return angle + 360.0 * std::round((reference - angle) / 360.0);
 }
 
-// One joint's Euler angles between two frames (degrees, in `types`' order, `w` in [0, 1]). Three
-// angles about three axes are turned into rotations, interpolated as rotations (slerp) and turned
-// back into the angles nearest those of the shorter arc of each channel: angle by angle, a
-// channel that wraps from 179 to -179 degrees would spin the joint through 0 in between, and
-// an Euler flip (x + 180, 180 - y, z + 180 between two frames) would swing it through poses
-// that neither frame has. Fewer angles go the shorter arc each.
-void InterpolateEuler(std::span<const runtime::ChannelType> types, const float* a, const float* b,
-                      double w, float* out) {
-  const size_t n = types.size();
+// One joint's Euler channels `at` (in the joint's order) between frames `a` and `b`, `w` in
+// (0, 1), into `out`. Three angles about three axes are interpolated as the joint's rotation
+// (slerp) and turned back into the angles nearest those of the shorter arc of each channel:
+// angle by angle, a channel that wraps from 179 to -179 degrees would spin the joint through 0
+// in between, and an Euler flip (x + 180, 180 - y, z + 180 between two frames) would swing it
+// through poses that neither frame has. Fewer angles go the shorter arc each.
+void InterpolateEuler(const runtime::Skeleton& sk, std::span<const uint32_t> at,
+                      std::span<const float> a, std::span<const float> b, double w,
+                      std::span<float> out) {
+  const size_t n = at.size();
   double arc[3];
-  for (size_t i = 0; i < n; ++i) arc[i] = a[i] + (NearestTurn(b[i], a[i]) - a[i]) * w;
-  int axes[3] = {-1, -1, -1};
-  for (size_t i = 0; i < n; ++i) axes[i] = runtime::ChannelComponent(types[i]);
+  int axes[3];
+  for (size_t i = 0; i < n; ++i) {
+    arc[i] = a[at[i]] + (NearestTurn(b[at[i]], a[at[i]]) - a[at[i]]) * w;
+    axes[i] = runtime::ChannelComponent(sk.channels[at[i]]);
+  }
   if (n != 3 || axes[0] == axes[1] || axes[1] == axes[2] || axes[0] == axes[2]) {
-    for (size_t i = 0; i < n; ++i) out[i] = float(arc[i]);
+    for (size_t i = 0; i < n; ++i) out[at[i]] = float(arc[i]);
     return;
   }
-  constexpr double kRadians = M_PI / 180.0;
-  const auto rotation = [&](const float* v) {
+  // In double, as the channels compose in BVH: R = R(axis 0) R(axis 1) R(axis 2).
+  const auto rotation = [&](std::span<const float> v) {
     Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
     for (int i = 0; i < 3; ++i) {
-      q = q * Eigen::AngleAxisd(v[i] * kRadians, Eigen::Vector3d::Unit(axes[i]));
+      q = q * Eigen::AngleAxisd(v[at[i]] * (M_PI / 180.0), Eigen::Vector3d::Unit(axes[i]));
     }
     return q;
   };
   const Eigen::Vector3d e =
       rotation(a).slerp(w, rotation(b)).toRotationMatrix().eulerAngles(axes[0], axes[1], axes[2]) /
-      kRadians;
+      (M_PI / 180.0);
   // The same rotation has two sets of angles about three distinct axes, each up to whole turns.
-  const double sets[2][3] = {{e[0], e[1], e[2]}, {e[0] + 180, 180 - e[1], e[2] + 180}};
+  const double sets[2][3] = {{e[0], e[1], e[2]}, {e[0] + 180.0, 180.0 - e[1], e[2] + 180.0}};
   double best[3] = {arc[0], arc[1], arc[2]}, best_distance = INFINITY;
   for (const auto& set : sets) {
     double angles[3], distance = 0;
@@ -129,7 +132,7 @@ void InterpolateEuler(std::span<const runtime::ChannelType> types, const float* 
     }
     if (distance < best_distance) std::copy(angles, angles + 3, best), best_distance = distance;
   }
-  for (int i = 0; i < 3; ++i) out[i] = float(best[i]);
+  for (int i = 0; i < 3; ++i) out[at[i]] = float(best[i]);
 }
 
 }  // namespace
@@ -144,32 +147,26 @@ runtime::Status WriteFasterClips(const std::vector<std::string>& inputs, int mul
     const size_t C = clip.channel_count(), F = size_t(clip.frame_count);
     const size_t frames = (F - 1) * size_t(multiple) + 1;
     std::vector<float> values(frames * C);
-    std::vector<runtime::ChannelType> euler;
-    float ea[3], eb[3], e[3];
     for (size_t f = 0; f < frames; ++f) {
       const size_t a = std::min(f / size_t(multiple), F - 1), b = std::min(a + 1, F - 1);
       const double w = double(f - a * size_t(multiple)) / double(multiple);
-      const float* va = &clip.values[a * C];
-      const float* vb = &clip.values[b * C];
-      float* out = &values[f * C];
+      const std::span<const float> va = clip.frame(int(a)), vb = clip.frame(int(b));
+      const std::span<float> out(&values[f * C], C);
       if (w == 0) {  // the source's own frames stay what they were, bit for bit
-        std::copy(va, va + C, out);
+        std::copy(va.begin(), va.end(), out.begin());
         continue;
       }
       for (int j = 0; j < sk.joint_count(); ++j) {
-        euler.clear();
+        uint32_t euler[3];  // at most one channel per axis (Skeleton::Validate)
+        size_t n = 0;
         for (uint32_t c = sk.channel_begin[j]; c < sk.channel_begin[j + 1]; ++c) {
-          if (!runtime::IsEulerRotation(sk.channels[c])) {
+          if (runtime::IsEulerRotation(sk.channels[c]) && n < 3) {
+            euler[n++] = c;
+          } else {
             out[c] = float(va[c] + (vb[c] - va[c]) * w);
-          } else if (euler.size() < 3) {
-            ea[euler.size()] = va[c], eb[euler.size()] = vb[c];
-            euler.push_back(sk.channels[c]);
           }
         }
-        InterpolateEuler(euler, ea, eb, w, e);
-        for (uint32_t c = sk.channel_begin[j], k = 0; c < sk.channel_begin[j + 1]; ++c) {
-          if (runtime::IsEulerRotation(sk.channels[c])) out[c] = e[k++];
-        }
+        InterpolateEuler(sk, {euler, n}, va, vb, w, out);
       }
     }
     clip.values = std::move(values);
