@@ -401,12 +401,17 @@ nlohmann::json WindowLatency(const Dataset& d, const std::vector<std::vector<uin
   nlohmann::json j;
   for (const bool per_clip : {false, true}) {
     const std::vector<double>& us = per_clip ? best_kept : best_shared;
+    const char* way = per_clip ? "scratch kept per clip" : "one scratch for all clips";
+    if (us.empty()) {  // no clip lasts a second: nothing to time, and no made-up zeros
+      std::printf("1-second window decode, %s: no clip lasts a second, nothing timed\n", way);
+      (per_clip ? j["scratch_per_clip"] : j) = {{"windows", 0}, {"passes", g_repeats}};
+      continue;
+    }
     const Percentiles r = Summarize(us);
     std::printf(
         "1-second window decode, %s (%zu random windows, best of %d passes): mean %.1f us, "
         "median %.1f us, p99 %.1f us, max %.1f us\n",
-        per_clip ? "scratch kept per clip" : "one scratch for all clips", us.size(), g_repeats,
-        r.mean, r.p50, r.p99, r.max);
+        way, us.size(), g_repeats, r.mean, r.p50, r.p99, r.max);
     const nlohmann::json row = {{"windows", us.size()}, {"passes", g_repeats}, {"mean_us", r.mean},
                                 {"p50_us", r.p50},      {"p99_us", r.p99},     {"max_us", r.max}};
     if (per_clip) {

@@ -107,6 +107,12 @@ if(MOCAPDB_BUILD_BENCH)
   set_tests_properties(bench.codec_bench_double_printed_assets PROPERTIES
     PASS_REGULAR_EXPRESSION "re-printed from doubles.*mocapdb \\(best\\) .* yes"
     FAIL_REGULAR_EXPRESSION " NO\n")
+  # Clips shorter than a second: the window timing says so instead of summarizing no windows.
+  add_test(NAME bench.codec_bench_short_clips
+    COMMAND codec_bench ${CMAKE_CURRENT_SOURCE_DIR}/data/no_hands.bvh --no-ablation)
+  set_tests_properties(bench.codec_bench_short_clips PROPERTIES
+    PASS_REGULAR_EXPRESSION "mocapdb \\(best\\) .* yes.*no clip lasts a second, nothing timed"
+    FAIL_REGULAR_EXPRESSION " NO\n")
   add_test(NAME bench.bake_bench_assets COMMAND bake_bench ${PROJECT_SOURCE_DIR}/assets
     --out ${CMAKE_CURRENT_BINARY_DIR}/bake_bench.mocapdb)
   set_tests_properties(bench.bake_bench_assets PROPERTIES PASS_REGULAR_EXPRESSION "paper DB1")
