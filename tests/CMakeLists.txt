@@ -143,6 +143,13 @@ target_compile_definitions(baker_tests PRIVATE MOCAPDB_CLI="$<TARGET_FILE:mocapd
 add_dependencies(baker_tests mocapdb)
 gtest_discover_tests(baker_tests DISCOVERY_TIMEOUT 60)
 
+# Steady-state searches, playback and matching allocate nothing: counted by replacing the global
+# operator new, so in an executable of its own (the others keep the sanitizers' new/delete checks).
+add_executable(allocation_tests baker/allocation_test.cc)
+target_link_libraries(allocation_tests PRIVATE mocapdb::baker mocapdb_test_support
+                      GTest::gtest_main mocapdb_warnings)
+gtest_discover_tests(allocation_tests DISCOVERY_TIMEOUT 60)
+
 # The database commands on the bundled assets: bake, info, verify, extract (BVH byte for byte).
 set(DB ${CMAKE_CURRENT_BINARY_DIR}/cli_assets.mocapdb)
 add_test(NAME cli.bake_assets COMMAND mocapdb bake ${DB} ${PROJECT_SOURCE_DIR}/assets)

@@ -1,0 +1,184 @@
+// A search in steady state allocates nothing (docs/search.md, "Memory"): once a Searcher's
+// scratch has grown to the curves it meets and the database's cache holds the clips, searching
+// again makes no heap allocation, whatever the method. Counted by replacing the global operator
+// new of this test executable (counting only on a thread that asks for it).
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <new>
+#include <vector>
+
+#include "database_bytes.h"
+#include "mocapdb/baker/bake.h"
+#include "mocapdb/baker/takes.h"
+#include "mocapdb/importers/import.h"
+#include "mocapdb/runtime/clip_codec.h"
+#include "mocapdb/runtime/matcher.h"
+#include "mocapdb/runtime/sampling.h"
+#include "mocapdb/runtime/search.h"
+#include "search_reference.h"
+#include "test_data.h"
+
+namespace {
+thread_local bool t_counting = false;
+thread_local long t_allocations = 0;
+}  // namespace
+
+// The replacements pair malloc with free, which GCC cannot tell once it inlines them.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t size) {
+  if (t_counting) ++t_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return ::operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace mocapdb::runtime {
+namespace {
+
+using testing::OpenDb;
+using testing::Temp;
+
+// Heap allocations made by `f` on this thread.
+template <typename F>
+long AllocationsOf(F&& f) {
+  t_allocations = 0;
+  t_counting = true;
+  f();
+  t_counting = false;
+  return t_allocations;
+}
+
+// The counter itself, or the tests below could not fail. (A new-expression whose result is unused
+// may be elided; a call of the operator may not, nor a vector that escapes.)
+TEST(Allocations, CountedHere) {
+  EXPECT_EQ(AllocationsOf([] { ::operator delete(::operator new(64)); }), 1);
+  std::vector<float> escapes;
+  EXPECT_EQ(AllocationsOf([&] { escapes.resize(1000); }), 1);
+  EXPECT_EQ(AllocationsOf([&] { escapes.resize(500); }), 0);
+}
+
+// The decoder, whole clips and windows, all channels or the lead ones: nothing, from the first
+// job on (its memory is the caller's scratch and output).
+TEST(Allocations, DecodingFramesAllocatesNothing) {
+  for (const char* file : {"bvh/walk_001.bvh", "gltf/walk_004.gltf"}) {
+    std::vector<importers::ImportedClip> imported;
+    ASSERT_TRUE(importers::ImportFile(testing::Assets(file), {}, &imported).ok());
+    std::vector<uint8_t> blob;
+    ASSERT_TRUE(EncodeClip(imported[0].clip, {}, &blob).ok());
+    CodecInfo info;
+    ASSERT_TRUE(ReadCodecInfo(blob, &info).ok());
+    std::vector<float> out(size_t{info.frame_count} * info.channel_count);
+    std::vector<uint8_t> scratch(info.scratch_bytes);
+    const uint32_t window = std::min<uint32_t>(info.frame_count, 30);
+    const auto decode = [&] {
+      for (const bool lead : {false, true}) {
+        ASSERT_TRUE((DecodeFramesJob{blob, 0, info.frame_count, out, scratch, lead}.Run().ok()));
+        for (uint32_t first = 0; first + window <= info.frame_count; first += 7) {
+          const std::span<float> part(out.data(), size_t{window} * info.channel_count);
+          ASSERT_TRUE((DecodeFramesJob{blob, first, window, part, scratch, lead}.Run().ok()));
+        }
+      }
+    };
+    EXPECT_EQ(AllocationsOf(decode), 0) << file;
+  }
+}
+
+// Every clip of a database as a query, whole and by a short part, searched with each method.
+void ExpectSteadySearchesAllocateNothing(const Database& db) {
+  std::vector<Query> queries;
+  for (uint32_t c = 0; c < db.clips().size(); ++c) {
+    if (!db.indexed(c)) continue;
+    const uint32_t frames = db.clips()[c].frame_count;
+    for (const FrameRange range : {FrameRange{}, FrameRange{frames / 3, frames / 3 + 30}}) {
+      if (range.end != FrameRange::kAllFrames && range.end > frames) continue;
+      queries.emplace_back();
+      ASSERT_TRUE(PrepareQuery(db, c, range, &queries.back()).ok());
+    }
+  }
+  ASSERT_FALSE(queries.empty());
+  DecodedStore store;
+  ASSERT_TRUE(DecodedStore::Load(db, &store).ok());
+  for (const SearchMethod method : {SearchMethod::kProposed, SearchMethod::kNoFilter,
+                                    SearchMethod::kNoDtw, SearchMethod::kNoCompress}) {
+    Searcher searcher(db, method == SearchMethod::kNoCompress ? &store : nullptr);
+    SearchOptions options;
+    options.method = method;
+    std::vector<SearchHit> hits;
+    SearchStats stats;
+    const auto search_all = [&] {
+      for (const Query& q : queries) ASSERT_TRUE(searcher.Search(q, options, &hits, &stats).ok());
+    };
+    // The first pass grows the scratch (and the cache decodes): counted, as a library's are.
+    EXPECT_GT(AllocationsOf(search_all), 0) << SearchMethodName(method);
+    EXPECT_EQ(AllocationsOf(search_all), 0) << SearchMethodName(method);
+  }
+}
+
+TEST(Allocations, SteadyStateSearchesAllocateNothing) {
+  const std::string path = Temp("allocations.mocapdb");
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({testing::Assets("")}, path, {}, &stats).ok());
+  ExpectSteadySearchesAllocateNothing(*OpenDb(path));
+}
+
+// A long take, which a short query matches in parts (the part buffer kept by the searcher).
+TEST(Allocations, SteadyStateSearchesOfALongTakeAllocateNothing) {
+  const std::string dir = Temp("allocations_take");
+  std::filesystem::remove_all(dir);
+  size_t written = 0;
+  ASSERT_TRUE(baker::WriteJoinedTakes({testing::Assets("bvh")}, 100, dir, &written).ok());
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({dir}, dir + "/take.mocapdb", {}, &stats).ok());
+  ExpectSteadySearchesAllocateNothing(*OpenDb(dir + "/take.mocapdb"));
+}
+
+// Gameplay: a clip played (SampleClipJob, from the cached blocks), each pose pushed into a
+// matcher, a lookup every fifth frame with the clip and frame playing, as docs/integration.md
+// describes; the first two passes over the clip fill the history, the cache and the search
+// memory, the third allocates nothing.
+TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
+  const std::string path = Temp("allocations_matching.mocapdb");
+  baker::BakeStats stats;
+  ASSERT_TRUE(baker::Bake({testing::Assets("")}, path, {}, &stats).ok());
+  const auto db = OpenDb(path);
+  FeatureStore store;
+  ASSERT_TRUE(FeatureStore::Build(*db, &store).ok());
+  uint32_t clip = 0;
+  while (clip < db->clips().size() && !db->indexed(clip)) ++clip;
+  ASSERT_LT(clip, db->clips().size());
+  const DatabaseClip& c = db->clips()[clip];
+  MatcherOptions options;
+  options.skeleton = c.skeleton;
+  Matcher matcher(*db, store, options);
+  ASSERT_TRUE(matcher.Validate().ok());
+  std::vector<JointTransform> pose(size_t(db->skeletons()[c.skeleton].joint_count()));
+  MatchResult result;
+  uint64_t found = 0;
+  const auto play = [&] {
+    for (uint32_t f = 0; f < c.frame_count; ++f) {
+      ASSERT_TRUE((SampleClipJob{db.get(), clip, f * c.frame_time, pose}.Run().ok()));
+      ASSERT_TRUE(matcher.PushPose(pose, c.frame_time).ok());
+      if (f % 5 != 0 || matcher.pose_count() < 2) continue;
+      matcher.SetCurrent(int(clip), int64_t(f));
+      ASSERT_TRUE(matcher.Lookup(&result).ok());
+      found += result.found;
+    }
+  };
+  EXPECT_GT(AllocationsOf(play), 0);
+  play();
+  EXPECT_EQ(AllocationsOf(play), 0);
+  EXPECT_GT(found, 0u);  // the lookups searched
+}
+
+}  // namespace
+}  // namespace mocapdb::runtime
