@@ -9,7 +9,7 @@ find_package(OpenGL REQUIRED COMPONENTS OpenGL)
 find_package(Threads REQUIRED)
 
 # The app's state and scene, without a window: what tests/sample_app checks.
-add_library(mocapdb_sample_core STATIC app.cc scene.cc)
+add_library(mocapdb_sample_core STATIC app.cc matching.cc scene.cc)
 target_include_directories(mocapdb_sample_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mocapdb_sample_core
   PUBLIC mocapdb::runtime mocapdb::importers

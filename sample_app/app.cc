@@ -26,6 +26,9 @@ bool App::OpenDatabase(const std::string& path) {
   searched_ = false;
   showing_results = false;
   playing_clip = -1;
+  const double lead = matching_.lead;
+  matching_ = MotionMatching();  // its feature store was the old database's
+  matching_.lead = lead;
   searcher_.reset();
   db_.reset();
   db_path_ = path;
@@ -115,6 +118,25 @@ void App::SetScene(std::vector<Track> tracks) {
 
 void App::PlayClip(int clip) {
   if (db_ == nullptr || clip < 0 || size_t(clip) >= db_->clips().size()) return;
+  ShowClip(clip);
+  matching_.Restart();
+}
+
+bool App::StartMatching() {
+  if (db_ == nullptr) {
+    Report("motion matching: no database open");
+    return false;
+  }
+  if (playing_clip < 0 || showing_results) PlayClip(std::max(playing_clip, 0));
+  if (Status s = matching_.Start(*db_); !s.ok()) {
+    Report("motion matching: " + s.message());
+    return false;
+  }
+  error.clear();
+  return true;
+}
+
+void App::ShowClip(int clip) {
   playing_clip = clip;
   showing_results = false;
   const uint32_t frames = db_->clips()[size_t(clip)].frame_count;
@@ -209,6 +231,7 @@ void App::PlayResults() {
         ClipTrack(int(h.clip), h.start_frame, h.end_frame, i < 3 ? kBestColor : kOtherColor));
   }
   showing_results = true;
+  matching_.Stop();  // it plays one clip; the results are several
   playing_clip = query_track_.clip;
   SetScene(std::move(tracks));
 }
@@ -222,7 +245,25 @@ void App::PlayResult(size_t rank) {
 
 void App::Update(double dt) {
   PollBake();
-  if (playing) scene_.Advance(dt, speed, loop);
+  if (!playing) return;
+  if (!matching_.active() || playing_clip < 0 || showing_results || !(speed > 0)) {
+    scene_.Advance(dt, speed, loop);
+    return;
+  }
+  const double before = scene_.time();
+  scene_.Advance(dt, speed, /*loop=*/false);  // the matching decides what comes after the end
+  std::optional<Transition> next;
+  if (Status s =
+          matching_.Step(uint32_t(playing_clip), scene_.time(), scene_.time() - before, &next);
+      !s.ok()) {
+    Report("motion matching: " + s.message());
+    matching_.Stop();
+    return;
+  }
+  if (next) {
+    ShowClip(int(next->to_clip));
+    scene_.set_time(next->to_frame * db_->clips()[next->to_clip].frame_time);
+  }
 }
 
 }  // namespace mocapdb::sample

@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "matching.h"
 #include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/search.h"
 #include "scene.h"
@@ -37,7 +38,14 @@ class App {
   bool baking() const { return bake_thread_.joinable(); }
   float bake_progress() const;
 
+  // Plays one clip alone (and starts the motion matching's history again).
   void PlayClip(int clip);
+  // Motion matching on the clip playing alone: at its end, playback goes on with the best
+  // continuation among the other clips (matching.h). Stopped by a search's results.
+  bool StartMatching();
+  void StopMatching() { matching_.Stop(); }
+  bool matching() const { return matching_.active(); }
+  MotionMatching& motion_matching() { return matching_; }
   bool LoadQueryFile(const std::string& path);
   bool RunSearch();
   // Plays result `rank` alone, from the start of its matched frames.
@@ -77,6 +85,7 @@ class App {
 
  private:
   Track ClipTrack(int clip, uint32_t begin, uint32_t end, Color color) const;
+  void ShowClip(int clip);
   void SetScene(std::vector<Track> tracks);
 
   std::unique_ptr<runtime::Database> db_;
@@ -85,6 +94,7 @@ class App {
   size_t cache_budget_ = size_t{64} << 20;
   std::vector<std::string> label_values_;  // every "key=value" of the database, sorted
   Scene scene_;
+  MotionMatching matching_;
 
   std::vector<importers::ImportedClip> query_file_;
   std::vector<runtime::SearchHit> hits_;

@@ -27,7 +27,7 @@ using namespace mocapdb;  // NOLINT: a program, not a header
 struct Args {
   std::string database, screenshot, query, query_frames, query_file, method = "proposed";
   int width = 1280, height = 720, frames = 8, measure_frames = 0, top = 5;
-  double time = 0, group_threshold = 0.2, clip_threshold = 0.45;
+  double time = 0, group_threshold = 0.2, clip_threshold = 0.45, match = -1;
   bool search = false;
 };
 
@@ -68,6 +68,10 @@ bool Prepare(const Args& a, sample::App& app) {
   app.options.clip_threshold = a.clip_threshold;
   if (a.search && !app.RunSearch()) return false;
   app.scene().set_time(a.time);
+  if (a.match >= 0) {  // motion matching, played for a.match seconds at 60 Hz first
+    if (!app.StartMatching()) return false;
+    for (int i = 0; i < int(a.match * 60) && app.matching(); ++i) app.Update(1.0 / 60);
+  }
   return true;
 }
 
@@ -105,6 +109,9 @@ int main(int argc, char** argv) {
   cli.add_option("--group-threshold", a.group_threshold, "FilterThrLel1");
   cli.add_option("--clip-threshold", a.clip_threshold, "FilterThrLel2");
   cli.add_option("--time", a.time, "Playback time (seconds) of the first frame");
+  cli.add_option("--match", a.match,
+                 "Motion matching on the clip playing, played this many seconds first")
+      ->check(CLI::Range(0.0, 3600.0));
   cli.add_option("--measure-frames", a.measure_frames,
                  "Render this many frames as fast as possible, print frame times, exit")
       ->check(CLI::Range(1, 100000));

@@ -94,6 +94,49 @@ void PlaybackSection(App& app) {
   }
 }
 
+// Motion matching: the clip playing goes on, at its end, with the best continuation.
+void MatchingSection(App& app) {
+  bool on = app.matching();
+  if (ImGui::Checkbox("At a clip's end, go on with the best match", &on)) {
+    if (on) {
+      app.StartMatching();
+    } else {
+      app.StopMatching();
+    }
+  }
+  MotionMatching& m = app.motion_matching();
+  float lead = float(m.lead);
+  ImGui::SetNextItemWidth(200);
+  if (ImGui::SliderFloat("Choose (s before the end)", &lead, 0.1f, 2.0f, "%.2f s")) m.lead = lead;
+  const runtime::Database* db = app.db();
+  if (db == nullptr || m.transitions().empty()) return;
+  ImGui::Text("%zu transitions; last lookup %.3f ms", m.transitions().size(),
+              m.last_match().search_ms);
+  const ImGuiTableFlags flags =
+      ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_ScrollY;
+  if (ImGui::BeginTable("transitions", 3, flags, ImVec2(0, 110))) {
+    ImGui::TableSetupScrollFreeze(0, 1);
+    ImGui::TableSetupColumn("From (frame)");
+    ImGui::TableSetupColumn("To (frame)");
+    ImGui::TableSetupColumn("DTW", ImGuiTableColumnFlags_WidthFixed, 56);
+    ImGui::TableHeadersRow();
+    for (auto it = m.transitions().rbegin(); it != m.transitions().rend(); ++it) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::Text("%s (%u)", db->clips()[it->from_clip].name.c_str(), it->from_frame);
+      ImGui::TableNextColumn();
+      ImGui::Text("%s (%u)", db->clips()[it->to_clip].name.c_str(), it->to_frame);
+      ImGui::TableNextColumn();
+      if (std::isinf(it->cost)) {
+        ImGui::TextDisabled("loop");
+      } else {
+        ImGui::Text("%.3g", it->cost);
+      }
+    }
+    ImGui::EndTable();
+  }
+}
+
 void ClipBrowser(App& app, UiState& ui) {
   const runtime::Database* db = app.db();
   if (db == nullptr) return;
@@ -293,6 +336,8 @@ void DrawUi(App& app, UiState& ui, float width, float window_width, float height
   ImGui::Begin("mocapdb", nullptr, flags);
   DatabaseSection(app, ui);
   if (ImGui::CollapsingHeader("Playback", ImGuiTreeNodeFlags_DefaultOpen)) PlaybackSection(app);
+  if (app.matching()) ImGui::SetNextItemOpen(true, ImGuiCond_Once);
+  if (ImGui::CollapsingHeader("Motion matching")) MatchingSection(app);
   if (ImGui::CollapsingHeader("Clips", ImGuiTreeNodeFlags_DefaultOpen)) ClipBrowser(app, ui);
   if (ImGui::CollapsingHeader("Search", ImGuiTreeNodeFlags_DefaultOpen)) SearchSection(app, ui);
   if (ImGui::CollapsingHeader("Bake a folder")) BakeSection(app, ui);

@@ -293,6 +293,9 @@ if(MOCAPDB_BUILD_SAMPLES)
     "red;blue")
   mocapdb_screenshot_test(no_search_has_no_result_colors "${SHOT_DB};--query;walk_001"
     "no-red;no-blue;no-green")
+  # Motion matching for 5 s: one figure (the clip playing), going on from clip to clip.
+  mocapdb_screenshot_test(motion_matching_screenshot "${SHOT_DB};--query;walk_001;--match;5"
+    "no-red;no-blue;no-green")
   mocapdb_screenshot_test(bad_database_shows_error "/nonexistent/none.mocapdb" ""
     "-DEXPECT_STDERR=cannot open database /nonexistent/none.mocapdb")
 endif()

@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <thread>
 
 #include "app.h"
+#include "matching.h"
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/runtime/sampling.h"
 #include "test_data.h"
@@ -157,6 +159,58 @@ TEST_F(SampleApp, PlaybackLoopsOrStopsAtTheEnd) {
   app.speed = 1;
   app.Update(0.5);
   EXPECT_DOUBLE_EQ(scene.time(), 0.0);
+}
+
+// Motion matching: at the end of the clip playing, playback goes on with the best continuation
+// among the other clips, from the frame after the match, for as long as it runs; a search's
+// results stop it.
+TEST_F(SampleApp, MotionMatchingGoesOnFromClipToClip) {
+  App app;
+  EXPECT_FALSE(app.StartMatching());
+  EXPECT_NE(app.error.find("no database"), std::string::npos) << app.error;
+  ASSERT_TRUE(app.OpenDatabase(path_));
+  const runtime::Database& db = *app.db();
+  const int walk = db.FindClip("walk_001");
+  ASSERT_GE(walk, 0);
+  app.PlayClip(walk);
+  ASSERT_TRUE(app.StartMatching()) << app.error;
+  const MotionMatching& m = app.motion_matching();
+  for (int i = 0; i < 60 * 60 && m.transitions().size() < 8; ++i) app.Update(1.0 / 60);
+  ASSERT_TRUE(app.matching()) << app.error;
+  ASSERT_GE(m.transitions().size(), 8u);
+  int matched = 0, across_skeletons = 0;
+  for (const Transition& t : m.transitions()) {
+    const runtime::DatabaseClip& from = db.clips()[t.from_clip];
+    const runtime::DatabaseClip& to = db.clips()[t.to_clip];
+    // Chosen within `lead` of the end (give or take a frame)...
+    EXPECT_LE((from.frame_count - 1 - t.from_frame) * from.frame_time, m.lead + from.frame_time);
+    if (std::isinf(t.cost)) {  // no continuation: a loop
+      EXPECT_EQ(t.to_clip, t.from_clip);
+      EXPECT_EQ(t.to_frame, 0u);
+      continue;
+    }
+    // ...another clip, from the frame after its match, with more than `lead` to play.
+    ++matched;
+    EXPECT_NE(t.to_clip, t.from_clip);
+    EXPECT_GE(t.to_frame, 1u);
+    EXPECT_GT((to.frame_count - 1 - t.to_frame) * to.frame_time, 2 * m.lead);
+    across_skeletons += from.skeleton != to.skeleton;
+  }
+  EXPECT_GT(matched, 0);
+  // The bundled walks and turns are BVH and glTF takes (two skeletons): the history, handed in as
+  // feature points, runs on across them.
+  EXPECT_GT(across_skeletons, 0);
+  for (size_t i = 1; i < m.transitions().size(); ++i) {  // each goes on from where the last went
+    EXPECT_EQ(m.transitions()[i].from_clip, m.transitions()[i - 1].to_clip);
+  }
+  EXPECT_EQ(app.playing_clip, int(m.transitions().back().to_clip));
+  // A search's results stop it; the results then play as before.
+  app.source = QuerySource::kPlayingClip;
+  ASSERT_TRUE(app.RunSearch()) << app.error;
+  EXPECT_FALSE(app.matching());
+  const size_t count = m.transitions().size();
+  for (int i = 0; i < 120; ++i) app.Update(1.0 / 60);
+  EXPECT_EQ(m.transitions().size(), count);
 }
 
 TEST_F(SampleApp, BakesAFolderInTheBackgroundThenOpensIt) {
