@@ -3,7 +3,8 @@
  * for its whole duration, feeds every pose to a matcher and checks that the lookups find the clip
  * being played near the frame being played. It also checks that the library allocates only
  * through the allocator (malloc is interposed below), nothing at all in the per-frame calls once
- * warm, and gives back everything it took. Last, it opens the same database through a reader of
+ * warm, and gives back everything it took. At the clip's end it asks where to go on, with the
+ * clip playing left out of the lookup. Last, it opens the same database through a reader of
  * its own (as an engine's pak file system would serve it) and checks that it plays the same.
  *
  * usage: mocapdb_c_host LIBRARY DATABASE CLIP */
@@ -227,6 +228,26 @@ int main(int argc, char** argv) {
         lookups);
   CHECK(worst_frame_error <= 3.0, "frame off by %.1f", worst_frame_error);
   CHECK(steady_allocs == 0, "%ld allocations in the warm pass", steady_allocs);
+
+  /* At the clip's end, where to go on (API 0.7): the clip playing is left out, since its own best
+   * window is the one playing, with nothing after it; the lookup finds another clip. */
+  uint32_t clip_count = 0;
+  CHECK(CALL(api->clip_count(db, &clip_count)) == MOCAPDB_OK, "clip_count");
+  DONE();
+  uint8_t* eligible = (uint8_t*)HostMalloc(clip_count);
+  memset(eligible, 1, clip_count);
+  eligible[clip] = 0;
+  mocapdb_match next;
+  CHECK(CALL(api->matcher_set_eligible(matcher, eligible, clip_count)) == MOCAPDB_OK &&
+            CALL(api->matcher_lookup(matcher, &next)) == MOCAPDB_OK,
+        "set_eligible, lookup");
+  DONE();
+  CHECK(next.found && next.clip != clip, "the clip's end goes on in clip %u", next.clip);
+  printf("at the end of clip %u, go on with clip %u from frame %u (cost %g)\n", clip, next.clip,
+         next.frame + 1, next.cost);
+  CHECK(CALL(api->matcher_set_eligible(matcher, NULL, 0)) == MOCAPDB_OK, "set_eligible NULL");
+  DONE();
+  HostFree(eligible);
 
   /* Error paths as a C caller sees them. */
   mocapdb_match match;

@@ -61,11 +61,12 @@ mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher
       return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
     }
     if (options->label_key != nullptr && options->label_value != nullptr) {
-      m->eligible.assign(d->db->clips().size(), 0);
-      for (size_t c = 0; c < m->eligible.size(); ++c) {
+      m->label_eligible.assign(d->db->clips().size(), 0);
+      for (size_t c = 0; c < m->label_eligible.size(); ++c) {
         const std::string* value = rt::FindLabel(d->db->clips()[c].labels, options->label_key);
-        m->eligible[c] = value != nullptr && *value == options->label_value;
+        m->label_eligible[c] = value != nullptr && *value == options->label_value;
       }
+      m->eligible = m->label_eligible;
       m->matcher->SetEligible(m->eligible);
     }
     m->pose.resize(size_t(d->db->skeletons()[options->skeleton].joint_count()));
@@ -117,6 +118,27 @@ mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* m, int32_t clip, int
                   "matcher_set_current: no such clip");
   m->matcher->SetCurrent(clip, clip >= 0 ? frame : -1);
   return MOCAPDB_OK;
+}
+
+mocapdb_status mocapdb_matcher_set_eligible(mocapdb_matcher* m, const uint8_t* eligible,
+                                            uint32_t clip_count) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr, "matcher_set_eligible: matcher is null");
+    const size_t clips = m->database->db->clips().size();
+    MOCAPDB_REQUIRE(eligible == nullptr || clip_count == clips,
+                    "matcher_set_eligible: " + std::to_string(clip_count) +
+                        " entries for the database's " + std::to_string(clips) + " clips");
+    if (eligible == nullptr) {
+      m->eligible = m->label_eligible;  // same size as before: no allocation after the first
+    } else {
+      m->eligible.resize(clips);
+      for (size_t c = 0; c < clips; ++c) {
+        m->eligible[c] = eligible[c] != 0 && (m->label_eligible.empty() || m->label_eligible[c]);
+      }
+    }
+    m->matcher->SetEligible(m->eligible);
+    return MOCAPDB_OK;
+  });
 }
 
 mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* m, mocapdb_match* result) {

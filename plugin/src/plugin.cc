@@ -360,7 +360,8 @@ mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
                                     mocapdb_open_reader,
                                     mocapdb_get_stats,
                                     mocapdb_trim_cache,
-                                    mocapdb_last_search_details};
+                                    mocapdb_last_search_details,
+                                    mocapdb_matcher_set_eligible};
   if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
   *api = nullptr;
   const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;

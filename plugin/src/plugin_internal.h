@@ -91,7 +91,8 @@ struct mocapdb_database {
 struct mocapdb_matcher {
   mocapdb_database* database = nullptr;
   std::unique_ptr<rt::Matcher> matcher;
-  std::vector<uint8_t> eligible;
+  std::vector<uint8_t> label_eligible;  // the creation's label filter (empty: none)
+  std::vector<uint8_t> eligible;        // what lookups read: that filter and the host's mask
   std::vector<rt::JointTransform> pose;
   uint32_t interval = 0, pushed = 0;
   bool worker = false;

@@ -202,6 +202,9 @@ Status Matcher::RequestLookup() {
     worker_query_.index.eigenvectors.assign(query_.index.eigenvectors.begin(),
                                             query_.index.eigenvectors.end());
     worker_options_ = options_.search;  // the caller may change its own meanwhile
+    // The eligible clips too: the span is the caller's, who may change it during the lookup.
+    worker_masked_ = !options_.search.eligible.empty();
+    worker_eligible_.assign(options_.search.eligible.begin(), options_.search.eligible.end());
     worker_current_ = current_clip_;
     worker_frame_ = current_frame_;
     pending_ = true;
@@ -220,13 +223,17 @@ Status Matcher::Poll(MatchResult* out) {
 
 void Matcher::WorkerLoop() {
   Query query;
+  std::vector<uint8_t> eligible;  // swapped with the request's, as the query is
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     wake_.wait(lock, [this] { return stop_ || pending_; });
     if (stop_) return;
     pending_ = false;
     std::swap(query, worker_query_);  // the next request fills the other one
-    const SearchOptions options = worker_options_;
+    std::swap(eligible, worker_eligible_);
+    SearchOptions options = worker_options_;
+    options.eligible =
+        worker_masked_ ? std::span<const uint8_t>(eligible) : std::span<const uint8_t>();
     const int current = worker_current_;
     const int64_t frame = worker_frame_;
     lock.unlock();

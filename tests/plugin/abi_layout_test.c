@@ -141,7 +141,7 @@ PIN(mocapdb_database_stats, cache_budget, 72);
 PIN(mocapdb_database_stats, feature_bytes, 80);
 PIN(mocapdb_database_stats, scratch_bytes, 88);
 
-PIN_SIZE(mocapdb_api, 264, 8);
+PIN_SIZE(mocapdb_api, 272, 8);
 PIN(mocapdb_api, version, 0);
 PIN(mocapdb_api, version_fn, 8);
 PIN(mocapdb_api, last_error, 16);
@@ -175,6 +175,7 @@ PIN(mocapdb_api, open_reader, 232);
 PIN(mocapdb_api, get_stats, 240);
 PIN(mocapdb_api, trim_cache, 248);
 PIN(mocapdb_api, last_search_details, 256);
+PIN(mocapdb_api, matcher_set_eligible, 264);
 #endif
 
 int main(void) {

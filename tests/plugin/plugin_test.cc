@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <thread>
 #include <tuple>
 #include <vector>
@@ -41,7 +42,8 @@ TEST(PluginApi, VersionTableAndMismatches) {
   EXPECT_EQ(api->open_reader, &mocapdb_open_reader);
   EXPECT_EQ(api->get_stats, &mocapdb_get_stats);  // API 0.4's, at the end
   EXPECT_EQ(api->trim_cache, &mocapdb_trim_cache);
-  EXPECT_EQ(api->last_search_details, &mocapdb_last_search_details);  // API 0.6's
+  EXPECT_EQ(api->last_search_details, &mocapdb_last_search_details);    // API 0.6's
+  EXPECT_EQ(api->matcher_set_eligible, &mocapdb_matcher_set_eligible);  // API 0.7's
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + (1 << 16), &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(api, nullptr);
   EXPECT_NE(std::string(mocapdb_last_error())
@@ -265,6 +267,88 @@ TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
   EXPECT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(m, nullptr);
   EXPECT_EQ(mocapdb_matcher_destroy(nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+// Which clips lookups may return, changed between lookups (API 0.7): the clip playing left out
+// (as near its end), none, every one again; within the creation's label filter; copied, so that
+// a lookup requested of the worker keeps the mask it was requested with.
+TEST_F(Plugin, MatcherEligibleClipsSynchronouslyAndOnItsWorker) {
+  uint32_t clips = 0;
+  ASSERT_EQ(mocapdb_clip_count(db_, &clips), MOCAPDB_OK);
+  for (int worker : {0, 1}) {
+    for (const char* label : {static_cast<const char*>(nullptr), "kick"}) {
+      mocapdb_matcher_options o;
+      mocapdb_default_matcher_options(&o);
+      o.skeleton = info_.skeleton;
+      o.use_worker = worker;
+      o.label_key = label != nullptr ? "content" : nullptr;
+      o.label_value = label;
+      mocapdb_matcher* m = nullptr;
+      ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK) << mocapdb_last_error();
+      const double dt = 1.0 / 60;
+      for (int i = 0; i <= 90; ++i) {
+        const auto pose = Pose(i * dt);
+        ASSERT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, i ? dt : 0), MOCAPDB_OK);
+      }
+      // A lookup, on the worker or here; `then` runs right after the request.
+      const auto lookup = [&](const std::function<void()>& then) {
+        mocapdb_match before{}, r{};
+        if (!worker) {
+          EXPECT_EQ(mocapdb_matcher_lookup(m, &r), MOCAPDB_OK) << mocapdb_last_error();
+          then();
+          return r;
+        }
+        EXPECT_EQ(mocapdb_matcher_result(m, &before), MOCAPDB_OK);
+        EXPECT_EQ(mocapdb_matcher_request(m), MOCAPDB_OK) << mocapdb_last_error();
+        then();
+        for (int wait = 0; wait < 5000 && r.sequence <= before.sequence; ++wait) {
+          EXPECT_EQ(mocapdb_matcher_result(m, &r), MOCAPDB_OK);
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        }
+        EXPECT_GT(r.sequence, before.sequence);
+        return r;
+      };
+      const auto nothing = [] {};
+      mocapdb_match r = lookup(nothing);
+      EXPECT_EQ(r.found, 1);
+      EXPECT_EQ(r.clip, clip_);
+      // The clip playing left out: another clip (a kick, with the label filter).
+      std::vector<uint8_t> mask(clips, 1), none(clips, 0);
+      mask[clip_] = 0;
+      ASSERT_EQ(mocapdb_matcher_set_eligible(m, mask.data(), clips), MOCAPDB_OK);
+      r = lookup([&] {  // the mask changed at once: the lookup asked for keeps the one it had
+        EXPECT_EQ(mocapdb_matcher_set_eligible(m, none.data(), clips), MOCAPDB_OK);
+      });
+      EXPECT_EQ(r.found, 1);
+      EXPECT_NE(r.clip, clip_);
+      mocapdb_clip_info info{};
+      ASSERT_EQ(mocapdb_get_clip_info(db_, r.clip, &info), MOCAPDB_OK);
+      if (label != nullptr) {
+        EXPECT_STREQ(info.labels[0].value, label);
+      }
+      // No clip at all, then only clips the label filter leaves out: nothing found.
+      EXPECT_EQ(lookup(nothing).found, 0);
+      if (label != nullptr) {
+        for (uint32_t c = 0; c < clips; ++c) {
+          ASSERT_EQ(mocapdb_get_clip_info(db_, c, &info), MOCAPDB_OK);
+          mask[c] = std::strcmp(info.labels[0].value, label) != 0;
+        }
+        ASSERT_EQ(mocapdb_matcher_set_eligible(m, mask.data(), clips), MOCAPDB_OK);
+        EXPECT_EQ(lookup(nothing).found, 0);
+      }
+      // NULL: every clip (the filter's) again.
+      ASSERT_EQ(mocapdb_matcher_set_eligible(m, nullptr, 0), MOCAPDB_OK);
+      r = lookup(nothing);
+      EXPECT_EQ(r.found, 1);
+      EXPECT_EQ(r.clip, clip_);
+      // Errors.
+      EXPECT_EQ(mocapdb_matcher_set_eligible(m, mask.data(), clips - 1),
+                MOCAPDB_ERROR_INVALID_ARGUMENT);
+      EXPECT_EQ(mocapdb_matcher_set_eligible(nullptr, mask.data(), clips),
+                MOCAPDB_ERROR_INVALID_ARGUMENT);
+      EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
+    }
+  }
 }
 
 // A character on a rig of its own gives the matcher its eight feature points: here the playing

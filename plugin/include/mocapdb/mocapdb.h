@@ -20,8 +20,9 @@ extern "C" {
 
 #define MOCAPDB_VERSION_MAJOR 0
 /* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
- * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details. */
-#define MOCAPDB_VERSION_MINOR 6
+ * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details;
+ * 7: matcher_set_eligible. */
+#define MOCAPDB_VERSION_MINOR 7
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -329,6 +330,14 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_push_points(mocapdb_matcher* match
  * the window ending at that frame is matched first, which bounds every other match early. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_current(mocapdb_matcher* matcher, int32_t clip,
                                                           int32_t frame);
+/* Which clips the matcher's lookups may return (API 0.7): `clip_count` entries, one per clip of
+ * the database, 0 = never (clips the creation's label filter leaves out stay out); NULL: every
+ * clip the label filter allows. Copied, so the host may reuse its buffer, and a lookup already
+ * running on the worker keeps the mask it started with. For example, near the end of the clip
+ * playing, that clip: its own best window is the one playing, with nothing after it. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_eligible(mocapdb_matcher* matcher,
+                                                           const uint8_t* eligible,
+                                                           uint32_t clip_count);
 /* Looks up now, on the calling thread. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* matcher,
                                                      mocapdb_match* result);
@@ -385,6 +394,8 @@ typedef struct mocapdb_api {
   mocapdb_status (*trim_cache)(mocapdb_database*, size_t);
   /* API 0.6 */
   mocapdb_status (*last_search_details)(mocapdb_search_details*);
+  /* API 0.7 */
+  mocapdb_status (*matcher_set_eligible)(mocapdb_matcher*, const uint8_t*, uint32_t);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library

@@ -56,7 +56,9 @@ class Matcher {
   // The clip playing and, if known, its frame now (-1: unknown): the bias goes to the clip, and
   // the window ending at that frame is matched first.
   void SetCurrent(int clip, int64_t frame = -1) { current_clip_ = clip, current_frame_ = frame; }
-  // Only clips with a non-zero entry are returned (empty: all); the span must outlive its use.
+  // Only clips with a non-zero entry are returned (empty: all). The span must outlive the
+  // synchronous lookups that read it; RequestLookup copies it for the worker, so the caller may
+  // change it while a lookup runs there.
   void SetEligible(std::span<const uint8_t> eligible) { options_.search.eligible = eligible; }
   size_t pose_count() const { return count_; }
   // The recent window resampled at the database's frame rate, as a query.
@@ -102,6 +104,8 @@ class Matcher {
   bool stop_ = false, pending_ = false;
   Query worker_query_;
   SearchOptions worker_options_;
+  std::vector<uint8_t> worker_eligible_;  // the request's copy of the eligible clips
+  bool worker_masked_ = false;            // whether the request had any
   int worker_current_ = -1;
   int64_t worker_frame_ = -1;
   MatchResult worker_result_;
