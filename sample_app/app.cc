@@ -128,6 +128,10 @@ bool App::StartMatching() {
     return false;
   }
   if (playing_clip < 0 || showing_results) PlayClip(std::max(playing_clip, 0));
+  if (playing_clip < 0 || !db_->indexed(uint32_t(playing_clip))) {
+    Report("motion matching: the clip playing has no hands, feet and head to match");
+    return false;
+  }
   if (Status s = matching_.Start(*db_); !s.ok()) {
     Report("motion matching: " + s.message());
     return false;

@@ -25,7 +25,7 @@ Status MotionMatching::Start(const runtime::Database& db) {
   }
   transitions_.clear();
   last_ = {};
-  Restart();
+  MakeMatcher();
   if (Status s = matcher_->Validate(); !s.ok()) {
     matcher_.reset();
     return s;
@@ -36,7 +36,10 @@ Status MotionMatching::Start(const runtime::Database& db) {
 void MotionMatching::Stop() { matcher_.reset(); }
 
 void MotionMatching::Restart() {
-  if (db_ == nullptr || store_ == nullptr) return;
+  if (active()) MakeMatcher();
+}
+
+void MotionMatching::MakeMatcher() {
   runtime::MatcherOptions options;
   // Lookups need an indexed skeleton to stand for the poses; they come in as feature points, so
   // which one does not matter.

@@ -26,7 +26,7 @@ class MotionMatching {
   runtime::Status Start(const runtime::Database& db);
   void Stop();
   bool active() const { return matcher_ != nullptr; }
-  // The history starts again (the clip playing was changed by hand).
+  // The history starts again (the clip playing was changed by hand); nothing when stopped.
   void Restart();
 
   // The pose of `clip` at `time`, `dt` seconds after the previous one, goes into the history;
@@ -41,6 +41,7 @@ class MotionMatching {
   // The next clip: the best continuation of the window among clips with at least `lead` seconds
   // after the match (a clip whose match leaves less is passed over and the lookup repeated).
   runtime::Status Choose(uint32_t clip, uint32_t frame, Transition* out);
+  void MakeMatcher();  // a matcher with an empty history on the database's feature store
 
   const runtime::Database* db_ = nullptr;
   std::unique_ptr<runtime::FeatureStore> store_;

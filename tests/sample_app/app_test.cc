@@ -211,6 +211,10 @@ TEST_F(SampleApp, MotionMatchingGoesOnFromClipToClip) {
   const size_t count = m.transitions().size();
   for (int i = 0; i < 120; ++i) app.Update(1.0 / 60);
   EXPECT_EQ(m.transitions().size(), count);
+  app.PlayClip(walk);  // playing a clip by hand does not start it again
+  EXPECT_FALSE(app.matching());
+  ASSERT_TRUE(app.StartMatching()) << app.error;  // it does, with an empty history
+  EXPECT_TRUE(m.transitions().empty());
 }
 
 TEST_F(SampleApp, BakesAFolderInTheBackgroundThenOpensIt) {
