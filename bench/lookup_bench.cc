@@ -50,6 +50,10 @@ int main(int argc, char** argv) {
   bool no_frame_hint = false;
   app.add_flag("--no-frame-hint", no_frame_hint,
                "Tell the matcher the clip playing but not its frame");
+  bool leave_out = false;
+  app.add_flag("--leave-out-playing", leave_out,
+               "Leave the clip playing out of each lookup (matcher_set_eligible), as a game does "
+               "near a clip's end to find where to go on");
   bool points = false;
   app.add_flag("--points", points,
                "Push each pose as its eight feature points in metres (matcher_push_points), "
@@ -117,7 +121,8 @@ int main(int argc, char** argv) {
   const double create_ms = Us(t_create, Clock::now()) / 1000;
   std::vector<mocapdb_transform> pose;
   std::vector<double> lookup_us, sample_us, push_us, frame_error;
-  size_t lookups = 0, same_clip = 0, played = 0;
+  size_t lookups = 0, same_clip = 0, other_clip = 0, played = 0;
+  std::vector<uint8_t> eligible(clips, 1);  // --leave-out-playing: all but the clip playing
   const double dt = 1.0 / 60;
   for (uint32_t c = 0; c < clips; c += uint32_t(every)) {
     mocapdb_clip_info info;
@@ -176,15 +181,22 @@ int main(int argc, char** argv) {
       if (t < window || i % 10 != 0) continue;
       mocapdb_match m;
       t0 = Clock::now();
-      // As a game does: the clip playing and its frame (the lookup must still find them).
-      mocapdb_matcher_set_current(matcher, int32_t(c),
-                                  no_frame_hint ? -1 : int32_t(std::lround(t / info.frame_time)));
+      if (leave_out) {  // where to go on: any clip but this one, with no bias
+        eligible[c] = 0;
+        mocapdb_matcher_set_eligible(matcher, eligible.data(), clips);
+        mocapdb_matcher_set_current(matcher, -1, -1);
+        eligible[c] = 1;
+      } else {  // as a game does: the clip playing and its frame (the lookup must still find them)
+        mocapdb_matcher_set_current(matcher, int32_t(c),
+                                    no_frame_hint ? -1 : int32_t(std::lround(t / info.frame_time)));
+      }
       if (mocapdb_matcher_lookup(matcher, &m) != MOCAPDB_OK) {
         std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
         return 1;
       }
       lookup_us.push_back(Us(t0, Clock::now()));
       ++lookups;
+      other_clip += m.found && m.clip != c;
       if (m.found && m.clip == c) {
         ++same_clip;
         frame_error.push_back(std::fabs(double(m.frame) - t / info.frame_time));
@@ -192,6 +204,7 @@ int main(int argc, char** argv) {
     }
   }
   const double found = lookups ? double(same_clip) / double(lookups) : 0;
+  const double other = lookups ? double(other_clip) / double(lookups) : 0;
   std::printf(
       "%u clips on %u skeletons (%.2f MB of BVH), %zu played at 60 Hz (at least %.1f s "
       "long); matchers and feature store made in %.1f ms\n",
@@ -199,13 +212,20 @@ int main(int argc, char** argv) {
   std::printf(
       "lookup (%.1f s window, every 10 frames, %s): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
       "max %.3f ms\n",
-      window, no_frame_hint ? "clip playing given" : "clip and frame playing given", lookups,
-      Percentile(lookup_us, 0.5) / 1000, Percentile(lookup_us, 0.99) / 1000,
+      window,
+      leave_out       ? "clip playing left out"
+      : no_frame_hint ? "clip playing given"
+                      : "clip and frame playing given",
+      lookups, Percentile(lookup_us, 0.5) / 1000, Percentile(lookup_us, 0.99) / 1000,
       Percentile(lookup_us, 1.0) / 1000);
-  std::printf(
-      "found the clip being played in %.1f%% of lookups; frame error p50 %.1f, p90 %.1f "
-      "frames\n",
-      100 * found, Percentile(frame_error, 0.5), Percentile(frame_error, 0.9));
+  if (leave_out) {
+    std::printf("found another clip to go on with in %.1f%% of lookups\n", 100 * other);
+  } else {
+    std::printf(
+        "found the clip being played in %.1f%% of lookups; frame error p50 %.1f, p90 %.1f "
+        "frames\n",
+        100 * found, Percentile(frame_error, 0.5), Percentile(frame_error, 0.9));
+  }
   std::printf("per frame: sample_clip p50 %.2f us, p99 %.2f us; %s p50 %.2f us, p99 %.2f us\n",
               Percentile(sample_us, 0.5), Percentile(sample_us, 0.99),
               points ? "push_points (metres)" : "push_pose", Percentile(push_us, 0.5),
@@ -215,7 +235,9 @@ int main(int argc, char** argv) {
         {"clips", clips},
         {"played", played},
         {"window_seconds", window},
-        {"frame_hint", !no_frame_hint},
+        {"frame_hint", !no_frame_hint && !leave_out},
+        {"leave_out_playing", leave_out},
+        {"found_other_clip", other},
         {"lookups", lookups},
         {"lookup_ms",
          {{"p50", Percentile(lookup_us, 0.5) / 1000},

@@ -120,6 +120,11 @@ if(MOCAPDB_BUILD_BENCH)
   # has BVH and glTF twins of each take, which a lookup may take for it).
   add_test(NAME bench.lookup_bench_points_assets
     COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets --points)
+  # The clip playing left out of each lookup, as at a clip's end: another clip is found.
+  add_test(NAME bench.lookup_bench_leave_out_assets
+    COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets --leave-out-playing)
+  set_tests_properties(bench.lookup_bench_leave_out_assets PROPERTIES PASS_REGULAR_EXPRESSION
+    "clip playing left out.*found another clip to go on with in (9[0-9]|100)\\.[0-9]% of lookups")
   # At four times the clips' rate, compared every fourth frame: still the clip playing, its frame.
   add_test(NAME bench.lookup_bench_faster_assets
     COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets/bvh --rate-multiple 4)
