@@ -87,8 +87,13 @@ void Searcher::RefineBound(std::span<const float> query_curve, const SearchOptio
 }
 
 bool Searcher::BoundsApply(const SearchOptions& options) const {
-  return options.use_bounds && feature_store_ == nullptr &&
-         options.method != SearchMethod::kNoFilter && db_.bound_period() == reference_frame_time_;
+  // On curves held in memory (a matcher's) a clip playing matched first already bounds every
+  // other match from its first DTW, and the bounds cost more than they skip there (lookup_bench:
+  // p50 0.12 against 0.08 ms); without one (where to go on after it) they pay (p99 1.5 against
+  // 2.2 ms). Decoding, they always pay.
+  return options.use_bounds && options.method != SearchMethod::kNoFilter &&
+         db_.bound_period() == reference_frame_time_ &&
+         (feature_store_ == nullptr || options.first_clip < 0);
 }
 
 bool Searcher::BoundCandidates(std::span<const float> query_curve, const SearchOptions& options) {

@@ -98,8 +98,9 @@ uint32_t Searcher::PartsSamples(uint32_t clip, size_t query_samples,
   const uint32_t n = uint32_t((query_samples + stride - 1) / stride);
   std::span<const uint8_t> bytes;
   uint32_t samples = 0;
-  // The clip playing gets no bound (DecodeBoxes), so it is matched whole.
-  if (n == 0 || !options.decode_parts || !BoundsApply(options) ||
+  // The clip playing gets no bound (DecodeBoxes), so it is matched whole; so are curves held in
+  // memory (a FeatureStore), which have nothing to decode.
+  if (n == 0 || !options.decode_parts || !BoundsApply(options) || feature_store_ != nullptr ||
       int64_t(clip) == options.first_clip || !db_.FeatureBoundsOf(clip, &bytes, &samples)) {
     return 0;
   }

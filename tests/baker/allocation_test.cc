@@ -143,9 +143,9 @@ TEST(Allocations, SteadyStateSearchesOfALongTakeAllocateNothing) {
 }
 
 // Gameplay: a clip played (SampleClipJob, from the cached blocks), each pose pushed into a
-// matcher, a lookup every fifth frame with the clip and frame playing, as docs/integration.md
-// describes; the first two passes over the clip fill the history, the cache and the search
-// memory, the third allocates nothing.
+// matcher, a lookup every fifth frame with the clip and frame playing and one with that clip left
+// out (where to go on after it), as docs/integration.md describes; the first two passes over the
+// clip fill the history, the cache and the search memory, the third allocates nothing.
 TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
   const std::string path = Temp("allocations_matching.mocapdb");
   baker::BakeStats stats;
@@ -164,6 +164,8 @@ TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
   std::vector<JointTransform> pose(size_t(db->skeletons()[c.skeleton].joint_count()));
   MatchResult result;
   uint64_t found = 0;
+  std::vector<uint8_t> others(db->clips().size(), 1);
+  others[clip] = 0;
   const auto play = [&] {
     for (uint32_t f = 0; f < c.frame_count; ++f) {
       ASSERT_TRUE((SampleClipJob{db.get(), clip, f * c.frame_time, pose}.Run().ok()));
@@ -172,6 +174,12 @@ TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
       matcher.SetCurrent(int(clip), int64_t(f));
       ASSERT_TRUE(matcher.Lookup(&result).ok());
       found += result.found;
+      // Where to go on after it: the clip left out, no clip playing (the stored bounds used).
+      matcher.SetEligible(others);
+      matcher.SetCurrent(-1);
+      ASSERT_TRUE(matcher.Lookup(&result).ok());
+      found += result.found;
+      matcher.SetEligible({});
     }
   };
   EXPECT_GT(AllocationsOf(play), 0);

@@ -150,6 +150,9 @@ TEST_F(AssetsSearch, EveryMethodAgreesWithTheBruteForceReference) {
   ASSERT_TRUE(DecodedStore::Load(*db, &store).ok());
   EXPECT_GT(store.bytes(), 0u);
   Searcher searcher(*db, &store);
+  FeatureStore curves;  // what a matcher searches: feature curves held in memory
+  ASSERT_TRUE(FeatureStore::Build(*db, &curves).ok());
+  Searcher with_curves(*db, nullptr, &curves);
   for (uint32_t c = 0; c < db->clips().size(); c += 3) {
     Query q;
     ASSERT_TRUE(PrepareQuery(*db, c, {}, &q).ok());
@@ -187,6 +190,13 @@ TEST_F(AssetsSearch, EveryMethodAgreesWithTheBruteForceReference) {
     ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
     ExpectSameHits(again, hits);
     o.lb_keogh = false;
+    // Curves held in memory, with the stored bounds and without: the same hits.
+    for (const bool bounds : {true, false}) {
+      o.use_bounds = bounds;
+      ASSERT_TRUE(with_curves.Search(q, o, &again, &st).ok());
+      ExpectSameHits(again, hits);
+      EXPECT_EQ(st.clips_matched + st.clips_bounded, st.clips_passed);
+    }
     // No compression: the same answer from clips held in memory.
     o.method = SearchMethod::kNoCompress;
     ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
@@ -383,6 +393,41 @@ TEST(SearchSharedData, PrunedSearchMatchesBruteForceOnBandai) {
     // The bounds did the work: most windows never reached a full DTW.
     EXPECT_LT(st.dtw.completed * 10, st.dtw.windows);
   }
+}
+
+// What a matcher's lookups search: the feature curves held in memory, skipping candidates by
+// their stored bounds. The same hits as decoding each candidate, and as the brute force, for
+// 1-second windows (the matcher's query) with and without the clip they came from.
+TEST(SearchSharedData, CurvesInMemoryUseTheStoredBoundsWithTheSameHits) {
+  MOCAPDB_REQUIRE_SHARED_DATA("bandai1");
+  BakeBandai1("search_bandai1_curves.mocapdb");
+  const auto db = OpenDb(Temp("search_bandai1_curves.mocapdb"), size_t{256} << 20);
+  ASSERT_NE(db, nullptr);
+  FeatureStore curves;
+  ASSERT_TRUE(FeatureStore::Build(*db, &curves).ok());
+  Searcher decoding(*db), with_curves(*db, nullptr, &curves);
+  uint32_t bounded = 0;
+  for (uint32_t c = 0; c < db->clips().size(); c += 17) {
+    Query q;
+    const uint32_t first = db->clips()[c].frame_count / 2;
+    ASSERT_TRUE(PrepareQuery(*db, c, {first, first + 31}, &q).ok());
+    for (const int exclude : {-1, int(c)}) {
+      SearchOptions o;
+      o.top_k = 1 + c % 5;
+      o.exclude_clip = exclude;
+      std::vector<SearchHit> want, got;
+      SearchStats st;
+      ASSERT_TRUE(decoding.Search(q, o, &want, &st).ok());
+      ASSERT_TRUE(with_curves.Search(q, o, &got, &st).ok());
+      ExpectSameHits(got, want);
+      bounded += st.clips_bounded;
+      o.method = SearchMethod::kNoFilter;  // every clip: the brute force's top 1
+      o.top_k = 1;
+      ASSERT_TRUE(with_curves.Search(q, o, &got, &st).ok());
+      ExpectSameHits(got, Reference(*db, q, o));
+    }
+  }
+  EXPECT_GT(bounded, 0u);  // the bounds were used, and skipped candidates
 }
 
 // Long takes (bandai2-normal clips joined 10 at a time, about 40 s each) and 1-second queries:
