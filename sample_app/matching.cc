@@ -92,7 +92,8 @@ Status MotionMatching::Choose(uint32_t clip, uint32_t frame, Transition* out) {
   // Where a clip goes on, it must play at least `lead` seconds before the next choice.
   const auto long_enough = [&](uint32_t k, uint32_t from) {
     const runtime::DatabaseClip& c = db_->clips()[k];
-    return from<c.frame_count&& double(c.frame_count - 1 - from) * c.frame_time> 2 * lead;
+    if (from >= c.frame_count) return false;
+    return double(c.frame_count - 1 - from) * c.frame_time > 2 * lead;
   };
   eligible_.assign(db_->clips().size(), 0);
   for (uint32_t k = 0; k < eligible_.size(); ++k) {
