@@ -119,8 +119,8 @@ int main(int argc, char** argv) {
     }
   }
   const double create_ms = Us(t_create, Clock::now()) / 1000;
-  std::vector<mocapdb_transform> pose;
-  std::vector<double> lookup_us, sample_us, push_us, frame_error;
+  std::vector<mocapdb_transform> pose, placed;
+  std::vector<double> lookup_us, sample_us, push_us, root_us, frame_error;
   size_t lookups = 0, same_clip = 0, other_clip = 0, played = 0;
   std::vector<uint8_t> eligible(clips, 1);  // --leave-out-playing: all but the clip playing
   const double dt = 1.0 / 60;
@@ -133,6 +133,7 @@ int main(int argc, char** argv) {
     uint32_t joints = 0;
     mocapdb_joint_count(db, info.skeleton, &joints);
     pose.resize(joints);
+    placed.resize(joints);
     // For --points: the skeleton's parents and feature joints, the poses' model-space positions.
     std::vector<int32_t> parents(joints);
     for (uint32_t j = 0; j < joints; ++j) {
@@ -166,6 +167,15 @@ int main(int argc, char** argv) {
           Eigen::Vector3f::Map(xyz + 3 * k) = at[size_t(feature.joints[k])] * 0.01f;
         }
       }
+      // What a game moving its character by the motion adds (API 0.8), not in sample_us.
+      const auto sampled = Clock::now();
+      mocapdb_root_motion step{};
+      if (mocapdb_sample_clip_in_place(db, c, t, placed.data(), joints) != MOCAPDB_OK ||
+          mocapdb_sample_root_motion(db, c, t - dt, t, &step) != MOCAPDB_OK) {
+        std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
+        return 1;
+      }
+      root_us.push_back(Us(sampled, Clock::now()));
       auto t1 = Clock::now();
       const mocapdb_status pushed =
           points ? mocapdb_matcher_push_points(matcher, xyz, 0.01f * feature.leg_length,
@@ -176,7 +186,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
         return 1;
       }
-      sample_us.push_back(Us(t0, t1));
+      sample_us.push_back(Us(t0, sampled));
       push_us.push_back(Us(t1, t2));
       if (t < window || i % 10 != 0) continue;
       mocapdb_match m;
@@ -230,6 +240,10 @@ int main(int argc, char** argv) {
               Percentile(sample_us, 0.5), Percentile(sample_us, 0.99),
               points ? "push_points (metres)" : "push_pose", Percentile(push_us, 0.5),
               Percentile(push_us, 0.99));
+  std::printf(
+      "root motion per frame: sample_clip_in_place and sample_root_motion p50 %.2f us, "
+      "p99 %.2f us\n",
+      Percentile(root_us, 0.5), Percentile(root_us, 0.99));
   if (!json_path.empty()) {
     const nlohmann::json j = {
         {"clips", clips},
@@ -250,6 +264,7 @@ int main(int argc, char** argv) {
          {{"p50", Percentile(sample_us, 0.5)}, {"p99", Percentile(sample_us, 0.99)}}},
         {points ? "push_points_us" : "push_pose_us",
          {{"p50", Percentile(push_us, 0.5)}, {"p99", Percentile(push_us, 0.99)}}},
+        {"root_motion_us", {{"p50", Percentile(root_us, 0.5)}, {"p99", Percentile(root_us, 0.99)}}},
         {"feature_store_ms", create_ms}};
     if (auto s = mocapdb::importers::WriteFileAtomic(json_path, mocapdb::baker::JsonText(j) + "\n");
         !s.ok()) {

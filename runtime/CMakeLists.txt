@@ -15,6 +15,7 @@ set(MOCAPDB_RUNTIME_SOURCES
   src/features.cc
   src/motion_index.cc
   src/matcher.cc
+  src/root_motion.cc
   src/sampling.cc
   src/search.cc
   src/search_bounds.cc

@@ -139,7 +139,7 @@ add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_for
 
 add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/damage_test.cc
   baker/database_format_test.cc baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc
-  baker/feature_frame_test.cc baker/database_source_test.cc baker/source_record_test.cc
+  baker/feature_frame_test.cc baker/root_motion_test.cc baker/database_source_test.cc baker/source_record_test.cc
   baker/bvh_record_test.cc baker/unindexed_test.cc baker/frame_rate_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
@@ -264,7 +264,7 @@ target_compile_options(plugin_abi_layout PRIVATE -std=c11 -Wall -Wextra -Wpedant
 add_test(NAME plugin.abi_layout COMMAND plugin_abi_layout)
 set_tests_properties(plugin.abi_layout PROPERTIES PASS_REGULAR_EXPRESSION "layouts as pinned")
 add_executable(plugin_tests plugin/plugin_test.cc plugin/database_api_test.cc
-                            plugin/search_api_test.cc)
+                            plugin/search_api_test.cc plugin/root_motion_api_test.cc)
 target_link_libraries(plugin_tests PRIVATE mocapdb_plugin mocapdb::baker mocapdb_test_support
                       GTest::gtest_main mocapdb_warnings)
 gtest_discover_tests(plugin_tests DISCOVERY_TIMEOUT 60)

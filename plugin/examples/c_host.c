@@ -190,17 +190,30 @@ int main(int argc, char** argv) {
   CHECK(CALL(api->matcher_set_current(matcher, (int32_t)clip, -1)) == MOCAPDB_OK, "set_current");
   DONE();
 
-  /* Two passes at 60 Hz: the first warms the caches, the second must not allocate at all. */
+  /* Two passes at 60 Hz: the first warms the caches, the second must not allocate at all. The
+   * character is moved by the clip's root motion (API 0.8) and its pose played in place, as a
+   * game moves a capsule: `walked` is where it stands, in its first frame's terms. */
   const double dt = 1.0 / 60.0;
   int lookups = 0, found_clip = 0;
   double worst_frame_error = 0;
   long allocs_before_second = 0;
+  mocapdb_transform* placed = (mocapdb_transform*)HostMalloc(sizeof(mocapdb_transform) * joints);
+  double walked[3] = {0, 0, 0}; /* forward, left, heading (radians) */
   for (int pass = 0; pass < 2; ++pass) {
     if (pass == 1) allocs_before_second = g_allocs;
     const int steps = (int)floor(info.duration / dt + 1e-9);
     for (int step = 0; step <= steps; ++step) {
       const double t = step * dt;
       CHECK(CALL(api->sample_clip(db, clip, t, pose, joints)) == MOCAPDB_OK, "sample t=%f", t);
+      mocapdb_root_motion m = {0, 0, 0};
+      CHECK(CALL(api->sample_clip_in_place(db, clip, t, placed, joints)) == MOCAPDB_OK &&
+                (step == 0 || CALL(api->sample_root_motion(db, clip, t - dt, t, &m)) == MOCAPDB_OK),
+            "root motion t=%f", t);
+      if (pass == 1) {
+        walked[0] += cos(walked[2]) * m.forward - sin(walked[2]) * m.left;
+        walked[1] += sin(walked[2]) * m.forward + cos(walked[2]) * m.left;
+        walked[2] += m.turn;
+      }
       CHECK(CALL(api->matcher_push_pose(matcher, pose, joints, step == 0 ? 0.0 : dt)) == MOCAPDB_OK,
             "push_pose t=%f", t);
       DONE();
@@ -228,6 +241,19 @@ int main(int argc, char** argv) {
         lookups);
   CHECK(worst_frame_error <= 3.0, "frame off by %.1f", worst_frame_error);
   CHECK(steady_allocs == 0, "%ld allocations in the warm pass", steady_allocs);
+  /* Tick by tick, the character arrives where the clip's whole root motion takes it. */
+  mocapdb_root_motion whole;
+  const double last = floor(info.duration / dt + 1e-9) * dt;
+  CHECK(CALL(api->sample_root_motion(db, clip, 0.0, last, &whole)) == MOCAPDB_OK, "root motion");
+  DONE();
+  printf(
+      "root motion over the clip: %.2f forward, %.2f left, turned %.1f degrees (in one step: "
+      "%.2f, %.2f, %.1f)\n",
+      walked[0], walked[1], walked[2] * 180 / 3.14159265358979, whole.forward, whole.left,
+      whole.turn * 180 / 3.14159265358979);
+  CHECK(fabs(walked[0] - whole.forward) < 1e-2 && fabs(walked[1] - whole.left) < 1e-2,
+        "the steps add up to %g %g, not %g %g", walked[0], walked[1], whole.forward, whole.left);
+  HostFree(placed);
 
   /* At the clip's end, where to go on (API 0.7): the clip playing is left out, since its own best
    * window is the one playing, with nothing after it; the lookup finds another clip. */

@@ -5,6 +5,7 @@
 
 #include "allocator.h"
 #include "mocapdb/importers/bvh.h"
+#include "mocapdb/runtime/root_motion.h"
 #include "mocapdb/runtime/sampling.h"
 #include "plugin_internal.h"
 
@@ -200,32 +201,90 @@ mocapdb_status mocapdb_get_feature_joints(const mocapdb_database* d, uint32_t sk
   return MOCAPDB_OK;
 }
 
+namespace {
+
+// sample_clip and sample_clip_in_place: the pose at `time`, as it is or in place.
+mocapdb_status SamplePose(const char* name, mocapdb_database* d, uint32_t clip, double time,
+                          mocapdb_transform* out, uint32_t capacity, bool in_place) {
+  MOCAPDB_REQUIRE(d != nullptr && out != nullptr,
+                  std::string(name) + ": database or output is null");
+  MOCAPDB_REQUIRE(clip < d->db->clips().size(), std::string(name) + ": no such clip");
+  MOCAPDB_REQUIRE(std::isfinite(time), std::string(name) + ": time is not finite");
+  const uint32_t skeleton = d->db->clips()[clip].skeleton;
+  const rt::Skeleton& sk = d->db->skeletons()[skeleton];
+  if (capacity < uint32_t(sk.joint_count())) {
+    return Fail(MOCAPDB_ERROR_BUFFER_TOO_SMALL,
+                std::string(name) + ": the skeleton has " + std::to_string(sk.joint_count()) +
+                    " joints, room for " + std::to_string(capacity));
+  }
+  MOCAPDB_REQUIRE(!in_place || d->db->feature_joints()[skeleton].indexed(),
+                  std::string(name) + ": the clip's skeleton has no feature joints");
+  std::unique_ptr<Workspace> w = d->Acquire();
+  w->transforms.resize(size_t(sk.joint_count()));
+  rt::Status s;
+  if (in_place) {
+    w->globals.resize(size_t(sk.joint_count()));
+    rt::CharacterFrame frame;
+    s = rt::SampleCharacterFrameJob{d->db.get(), clip, time, w->transforms, w->globals, &frame}
+            .Run();
+    const rt::FeatureJoints& joints = d->db->feature_joints()[skeleton];
+    if (s.ok()) rt::MovePose(sk, frame, rt::ReferenceFrame(joints.up), w->transforms);
+  } else {
+    s = rt::SampleClipJob{d->db.get(), clip, time, w->transforms}.Run();
+  }
+  if (s.ok()) {
+    for (size_t j = 0; j < w->transforms.size(); ++j) {
+      const rt::JointTransform& t = w->transforms[j];
+      for (int k = 0; k < 3; ++k) out[j].translation[k] = t.translation[k];
+      out[j].rotation[0] = t.rotation.x(), out[j].rotation[1] = t.rotation.y();
+      out[j].rotation[2] = t.rotation.z(), out[j].rotation[3] = t.rotation.w();
+    }
+  }
+  d->Release(std::move(w));
+  return s.ok() ? MOCAPDB_OK : RuntimeFailure(s);
+}
+
+}  // namespace
+
 mocapdb_status mocapdb_sample_clip(mocapdb_database* d, uint32_t clip, double time,
                                    mocapdb_transform* out, uint32_t capacity) {
+  return Guard([&] { return SamplePose("sample_clip", d, clip, time, out, capacity, false); });
+}
+
+mocapdb_status mocapdb_sample_clip_in_place(mocapdb_database* d, uint32_t clip, double time,
+                                            mocapdb_transform* out, uint32_t capacity) {
+  return Guard(
+      [&] { return SamplePose("sample_clip_in_place", d, clip, time, out, capacity, true); });
+}
+
+mocapdb_status mocapdb_sample_root_motion(mocapdb_database* d, uint32_t clip, double from_time,
+                                          double to_time, mocapdb_root_motion* motion) {
   return Guard([&] {
-    MOCAPDB_REQUIRE(d != nullptr && out != nullptr, "sample_clip: database or output is null");
-    MOCAPDB_REQUIRE(clip < d->db->clips().size(), "sample_clip: no such clip");
-    MOCAPDB_REQUIRE(std::isfinite(time), "sample_clip: time is not finite");
-    const rt::Skeleton& sk = d->db->skeletons()[d->db->clips()[clip].skeleton];
-    if (capacity < uint32_t(sk.joint_count())) {
-      return Fail(MOCAPDB_ERROR_BUFFER_TOO_SMALL,
-                  "sample_clip: the skeleton has " + std::to_string(sk.joint_count()) +
-                      " joints, room for " + std::to_string(capacity));
-    }
+    MOCAPDB_REQUIRE(d != nullptr && motion != nullptr,
+                    "sample_root_motion: database or output is null");
+    MOCAPDB_REQUIRE(clip < d->db->clips().size(), "sample_root_motion: no such clip");
+    MOCAPDB_REQUIRE(std::isfinite(from_time) && std::isfinite(to_time),
+                    "sample_root_motion: a time is not finite");
+    const uint32_t skeleton = d->db->clips()[clip].skeleton;
+    MOCAPDB_REQUIRE(d->db->feature_joints()[skeleton].indexed(),
+                    "sample_root_motion: the clip's skeleton has no feature joints");
+    const size_t joints = size_t(d->db->skeletons()[skeleton].joint_count());
     std::unique_ptr<Workspace> w = d->Acquire();
-    w->transforms.resize(size_t(sk.joint_count()));
-    const rt::SampleClipJob job{d->db.get(), clip, time, w->transforms};
-    const rt::Status s = job.Run();
+    w->transforms.resize(joints);
+    w->globals.resize(joints);
+    rt::CharacterFrame from, to;
+    rt::Status s =
+        rt::SampleCharacterFrameJob{d->db.get(), clip, from_time, w->transforms, w->globals, &from}
+            .Run();
     if (s.ok()) {
-      for (size_t j = 0; j < w->transforms.size(); ++j) {
-        const rt::JointTransform& t = w->transforms[j];
-        for (int k = 0; k < 3; ++k) out[j].translation[k] = t.translation[k];
-        out[j].rotation[0] = t.rotation.x(), out[j].rotation[1] = t.rotation.y();
-        out[j].rotation[2] = t.rotation.z(), out[j].rotation[3] = t.rotation.w();
-      }
+      s = rt::SampleCharacterFrameJob{d->db.get(), clip, to_time, w->transforms, w->globals, &to}
+              .Run();
     }
     d->Release(std::move(w));
-    return s.ok() ? MOCAPDB_OK : RuntimeFailure(s);
+    if (!s.ok()) return RuntimeFailure(s);
+    const rt::RootMotion m = rt::RootMotionBetween(from, to);
+    *motion = {m.forward, m.left, m.turn};
+    return MOCAPDB_OK;
   });
 }
 
@@ -361,7 +420,9 @@ mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
                                     mocapdb_get_stats,
                                     mocapdb_trim_cache,
                                     mocapdb_last_search_details,
-                                    mocapdb_matcher_set_eligible};
+                                    mocapdb_matcher_set_eligible,
+                                    mocapdb_sample_root_motion,
+                                    mocapdb_sample_clip_in_place};
   if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
   *api = nullptr;
   const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;

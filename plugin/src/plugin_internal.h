@@ -63,6 +63,7 @@ struct Workspace {
   rt::Query query;
   std::vector<rt::SearchHit> hits;
   std::vector<rt::JointTransform> transforms;
+  std::vector<Eigen::Affine3f> globals;  // sample_clip_in_place, sample_root_motion
   std::vector<float> values;
 };
 

@@ -17,6 +17,7 @@
 #include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/clip_codec.h"
 #include "mocapdb/runtime/matcher.h"
+#include "mocapdb/runtime/root_motion.h"
 #include "mocapdb/runtime/sampling.h"
 #include "mocapdb/runtime/search.h"
 #include "search_reference.h"
@@ -142,7 +143,8 @@ TEST(Allocations, SteadyStateSearchesOfALongTakeAllocateNothing) {
   ExpectSteadySearchesAllocateNothing(*OpenDb(dir + "/take.mocapdb"));
 }
 
-// Gameplay: a clip played (SampleClipJob, from the cached blocks), each pose pushed into a
+// Gameplay: a clip played (SampleClipJob, from the cached blocks; its root motion and in-place
+// pose: SampleCharacterFrameJob, RootMotionBetween, MovePose), each pose pushed into a
 // matcher, a lookup every fifth frame with the clip and frame playing and one with that clip left
 // out (where to go on after it), as docs/integration.md describes; the first two passes over the
 // clip fill the history, the cache and the search memory, the third allocates nothing.
@@ -161,13 +163,25 @@ TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
   options.skeleton = c.skeleton;
   Matcher matcher(*db, store, options);
   ASSERT_TRUE(matcher.Validate().ok());
-  std::vector<JointTransform> pose(size_t(db->skeletons()[c.skeleton].joint_count()));
+  const Skeleton& skeleton = db->skeletons()[c.skeleton];
+  std::vector<JointTransform> pose(size_t(skeleton.joint_count())), placed(pose.size());
+  std::vector<Eigen::Affine3f> globals(pose.size());
+  const CharacterFrame reference = ReferenceFrame(db->feature_joints()[c.skeleton].up);
+  CharacterFrame before, now;
+  double walked = 0;
   MatchResult result;
   uint64_t found = 0;
   std::vector<uint8_t> others(db->clips().size(), 1);
   others[clip] = 0;
   const auto play = [&] {
     for (uint32_t f = 0; f < c.frame_count; ++f) {
+      // The character moved by the clip's root motion, its pose played in place.
+      ASSERT_TRUE((SampleCharacterFrameJob{db.get(), clip, f * c.frame_time, placed, globals, &now}
+                       .Run()
+                       .ok()));
+      walked += RootMotionBetween(before, now).forward;
+      before = now;
+      MovePose(skeleton, now, reference, placed);
       ASSERT_TRUE((SampleClipJob{db.get(), clip, f * c.frame_time, pose}.Run().ok()));
       ASSERT_TRUE(matcher.PushPose(pose, c.frame_time).ok());
       if (f % 5 != 0 || matcher.pose_count() < 2) continue;
@@ -185,7 +199,8 @@ TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
   EXPECT_GT(AllocationsOf(play), 0);
   play();
   EXPECT_EQ(AllocationsOf(play), 0);
-  EXPECT_GT(found, 0u);  // the lookups searched
+  EXPECT_GT(found, 0u);    // the lookups searched
+  EXPECT_NE(walked, 0.0);  // and the character moved
 }
 
 }  // namespace

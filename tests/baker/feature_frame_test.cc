@@ -16,6 +16,7 @@
 #include "mocapdb/importers/import.h"
 #include "mocapdb/runtime/database.h"
 #include "mocapdb/runtime/search.h"
+#include "moved_bvh.h"
 #include "test_data.h"
 
 namespace mocapdb::baker {
@@ -25,40 +26,6 @@ using runtime::Database;
 using runtime::UpAxis;
 using testing::Bytes;
 using testing::Temp;
-
-// The BVH text of a motion in a world turned by `degrees` about `axis` ('X', 'Y' or 'Z'): a new
-// root joint above the old one with one rotation channel, the angle in every frame.
-std::string TurnedBvh(const std::string& text, char axis, const std::string& degrees) {
-  const size_t root = text.find("ROOT ");
-  const size_t motion = text.find("MOTION");
-  std::string out = "HIERARCHY\nROOT World\n{\n  OFFSET 0 0 0\n  CHANNELS 1 ";
-  out += axis;
-  out += "rotation\n  JOINT" + text.substr(root + 4, motion - root - 4) + "}\n";
-  std::istringstream lines(text.substr(motion));
-  std::string line;
-  for (int n = 0; std::getline(lines, line); ++n) {
-    if (n >= 3 && !line.empty() && line != "\r") line = degrees + " " + line;
-    out += line + "\n";
-  }
-  return out;
-}
-
-// The bundled BVH clips turned into `folder`, same file names.
-std::vector<std::string> WriteTurnedAssets(const std::string& folder, char axis,
-                                           const std::string& degrees) {
-  std::filesystem::remove_all(folder);
-  std::filesystem::create_directories(folder);
-  std::vector<std::string> names;
-  for (const auto& entry : std::filesystem::directory_iterator(testing::Assets("bvh"))) {
-    if (entry.path().extension() != ".bvh") continue;
-    const std::string turned = TurnedBvh(Bytes(entry.path().string()), axis, degrees);
-    EXPECT_TRUE(
-        importers::WriteFileAtomic(folder + "/" + entry.path().filename().string(), turned).ok());
-    names.push_back(entry.path().stem().string());
-  }
-  std::sort(names.begin(), names.end());
-  return names;
-}
 
 runtime::Clip ReadText(const std::string& text) {
   runtime::Clip clip;
@@ -192,16 +159,6 @@ std::vector<runtime::SearchHit> Search(const Database& db, const runtime::Query&
   runtime::SearchStats stats;
   EXPECT_TRUE(searcher.Search(q, options, &hits, &stats).ok());
   return hits;
-}
-
-std::unique_ptr<Database> BakeAndOpen(const std::vector<std::string>& inputs,
-                                      const std::string& path, const BakeOptions& options,
-                                      BakeStats* stats) {
-  const runtime::Status s = Bake(inputs, path, options, stats);
-  EXPECT_TRUE(s.ok()) << s.message();
-  std::unique_ptr<Database> db;
-  EXPECT_TRUE(Database::Open(path, {}, &db).ok());
-  return db;
 }
 
 // A library recorded Z-up bakes into the database its Y-up twin gives: its skeleton says +Z,

@@ -59,6 +59,11 @@ PIN_SIZE(mocapdb_transform, 28, 4);
 PIN(mocapdb_transform, translation, 0);
 PIN(mocapdb_transform, rotation, 12);
 
+PIN_SIZE(mocapdb_root_motion, 12, 4);
+PIN(mocapdb_root_motion, forward, 0);
+PIN(mocapdb_root_motion, left, 4);
+PIN(mocapdb_root_motion, turn, 8);
+
 PIN_SIZE(mocapdb_search_options, 64, 8);
 PIN(mocapdb_search_options, struct_size, 0);
 PIN(mocapdb_search_options, method, 4);
@@ -141,7 +146,7 @@ PIN(mocapdb_database_stats, cache_budget, 72);
 PIN(mocapdb_database_stats, feature_bytes, 80);
 PIN(mocapdb_database_stats, scratch_bytes, 88);
 
-PIN_SIZE(mocapdb_api, 272, 8);
+PIN_SIZE(mocapdb_api, 288, 8);
 PIN(mocapdb_api, version, 0);
 PIN(mocapdb_api, version_fn, 8);
 PIN(mocapdb_api, last_error, 16);
@@ -176,6 +181,8 @@ PIN(mocapdb_api, get_stats, 240);
 PIN(mocapdb_api, trim_cache, 248);
 PIN(mocapdb_api, last_search_details, 256);
 PIN(mocapdb_api, matcher_set_eligible, 264);
+PIN(mocapdb_api, sample_root_motion, 272);
+PIN(mocapdb_api, sample_clip_in_place, 280);
 #endif
 
 int main(void) {

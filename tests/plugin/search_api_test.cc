@@ -273,7 +273,8 @@ TEST_F(Plugin, SearchOptionsOfMinor5AndOfOlderHeaders) {
 }
 
 // A clip whose skeleton has no hands, feet and head (a two-bone prop, stored unindexed) plays
-// like any clip, but searches from it and a matcher on its skeleton are errors, not crashes.
+// like any clip, but searches from it, a matcher on its skeleton and its root motion are errors,
+// not crashes.
 TEST(PluginUnindexed, PlaysButIsNeverSearched) {
   const std::string dir = mocapdb::plugin_testing::Temp("plugin_unindexed");
   std::filesystem::create_directories(dir);
@@ -324,6 +325,12 @@ TEST(PluginUnindexed, PlaysButIsNeverSearched) {
   mocapdb_matcher* m = nullptr;
   EXPECT_EQ(mocapdb_matcher_create(db, &mo, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(m, nullptr);
+  // Nor has it root motion: no pelvis and hips to stand on.
+  mocapdb_root_motion motion{};
+  EXPECT_EQ(mocapdb_sample_root_motion(db, prop, 0, 0.5, &motion), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::strstr(mocapdb_last_error(), "has no feature joints"), nullptr)
+      << mocapdb_last_error();
+  EXPECT_EQ(mocapdb_sample_clip_in_place(db, prop, 0.5, pose, 3), MOCAPDB_ERROR_INVALID_ARGUMENT);
   // The walk beside it is found as ever, and the prop never.
   uint32_t walk = 0;
   ASSERT_EQ(mocapdb_find_clip(db, "walk_001", &walk), MOCAPDB_OK);

@@ -21,8 +21,8 @@ extern "C" {
 #define MOCAPDB_VERSION_MAJOR 0
 /* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
  * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details;
- * 7: matcher_set_eligible. */
-#define MOCAPDB_VERSION_MINOR 7
+ * 7: matcher_set_eligible; 8: sample_root_motion, sample_clip_in_place. */
+#define MOCAPDB_VERSION_MINOR 8
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -126,6 +126,15 @@ typedef struct mocapdb_transform {
   float translation[3];
   float rotation[4];
 } mocapdb_transform;
+
+/* How a character moves between two times of a clip (API 0.8), in its own terms at the first:
+ * over the ground `forward` and `left` (the skeleton's units) and `turn` radians about the up
+ * axis, counterclockwise seen from above (positive turns left), in [-pi, pi]. */
+typedef struct mocapdb_root_motion {
+  float forward;
+  float left;
+  float turn;
+} mocapdb_root_motion;
 
 typedef enum mocapdb_method {
   MOCAPDB_METHOD_PROPOSED = 0, /* group filter, clip filter, DTW on the candidates */
@@ -255,6 +264,21 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_sample_clip(mocapdb_database* database, ui
                                                   uint32_t capacity);
 MOCAPDB_EXPORT mocapdb_status mocapdb_prefetch(mocapdb_database* database, uint32_t clip,
                                                double time, double seconds);
+
+/* Root motion (API 0.8), for a character moved by its motion: where it stands is its pelvis (the
+ * feature root) on the ground, which way it faces is across its hips (mocapdb_feature_joints).
+ * sample_root_motion gives the step from `from_time` to `to_time` (the times as sample_clip
+ * takes them: add it to the character's transform each tick); sample_clip_in_place gives the
+ * pose at `time` standing at the origin on the ground, facing the skeleton's reference forward
+ * (+Z for +Y up, docs/integration.md). At a transition the next clip's in-place pose then starts
+ * where the character stands. A skeleton without feature joints is an invalid argument. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_sample_root_motion(mocapdb_database* database, uint32_t clip,
+                                                         double from_time, double to_time,
+                                                         mocapdb_root_motion* motion);
+MOCAPDB_EXPORT mocapdb_status mocapdb_sample_clip_in_place(mocapdb_database* database,
+                                                           uint32_t clip, double time,
+                                                           mocapdb_transform* out,
+                                                           uint32_t capacity);
 
 /* What an open database has done since it opened and what it holds (API 0.4), for an engine's
  * memory and I/O counters. Set struct_size to sizeof(mocapdb_database_stats): a later library
@@ -396,6 +420,11 @@ typedef struct mocapdb_api {
   mocapdb_status (*last_search_details)(mocapdb_search_details*);
   /* API 0.7 */
   mocapdb_status (*matcher_set_eligible)(mocapdb_matcher*, const uint8_t*, uint32_t);
+  /* API 0.8 */
+  mocapdb_status (*sample_root_motion)(mocapdb_database*, uint32_t, double, double,
+                                       mocapdb_root_motion*);
+  mocapdb_status (*sample_clip_in_place)(mocapdb_database*, uint32_t, double, mocapdb_transform*,
+                                         uint32_t);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library
