@@ -140,13 +140,19 @@ bool App::StartMatching() {
   return true;
 }
 
-void App::ShowClip(int clip) {
+void App::ShowClip(int clip, const Track* align) {
   playing_clip = clip;
   showing_results = false;
   const uint32_t frames = db_->clips()[size_t(clip)].frame_count;
   range_begin = 0;
   range_end = frames;
-  SetScene({ClipTrack(clip, 0, frames, kClipColor)});
+  Track track = ClipTrack(clip, 0, frames, kClipColor);
+  if (align != nullptr) {
+    track.aligned = true;
+    track.align_from = align->align_from;
+    track.align_to = align->align_to;
+  }
+  SetScene({track});
 }
 
 bool App::LoadQueryFile(const std::string& path) {
@@ -188,14 +194,13 @@ bool App::RunSearch() {
     const runtime::Clip& clip = query_file_.front().clip;
     s = runtime::PrepareQuery(*db_, clip, {}, {}, &query);
     query_name_ = clip.name + " (file)";
-    query_track_ = Track{clip.name,
-                         &clip.skeleton,
-                         -1,
-                         clip.values,
-                         clip.frame_time,
-                         0.0,
-                         (clip.frame_count - 1) * clip.frame_time,
-                         kQueryColor};
+    query_track_ = Track{};
+    query_track_.name = clip.name;
+    query_track_.skeleton = &clip.skeleton;
+    query_track_.values = clip.values;
+    query_track_.frame_time = clip.frame_time;
+    query_track_.end = (clip.frame_count - 1) * clip.frame_time;
+    query_track_.color = kQueryColor;
   } else {
     if (playing_clip < 0) {
       Report("search: play a clip first (it is the query)");
@@ -265,8 +270,23 @@ void App::Update(double dt) {
     return;
   }
   if (next) {
-    ShowClip(int(next->to_clip));
-    scene_.set_time(next->to_frame * db_->clips()[next->to_clip].frame_time);
+    // The next clip goes on in the heading the figure has now: its frame where it starts is
+    // moved onto the frame of the pose it leaves (root motion, mocapdb/runtime/root_motion.h).
+    const runtime::DatabaseClip& to = db_->clips()[next->to_clip];
+    const double at = next->to_frame * to.frame_time;
+    Track align;
+    std::vector<runtime::JointTransform> locals(
+        size_t(db_->skeletons()[to.skeleton].joint_count()));
+    std::vector<Eigen::Affine3f> globals(locals.size());
+    const runtime::FeatureJoints& leaving =
+        db_->feature_joints()[db_->clips()[next->from_clip].skeleton];
+    const bool aligned = scene_.CharacterFrameOf(0, leaving, &align.align_to).ok() &&
+                         runtime::SampleCharacterFrameJob{db_.get(), next->to_clip,    at, locals,
+                                                          globals,   &align.align_from}
+                             .Run()
+                             .ok();
+    ShowClip(int(next->to_clip), aligned ? &align : nullptr);
+    scene_.set_time(at);
   }
 }
 

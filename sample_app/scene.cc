@@ -92,6 +92,7 @@ Status Scene::TrackPose(size_t i, double t, std::vector<Eigen::Vector3f>* joints
     const runtime::SampleValuesJob job{k.skeleton, k.values, k.frame_time, at, locals_};
     if (Status s = job.Run(); !s.ok()) return s;
   }
+  if (k.aligned) runtime::MovePose(*k.skeleton, k.align_from, k.align_to, locals_);
   const runtime::LocalToModelJob to_model{k.skeleton, locals_, models_};
   if (Status s = to_model.Run(); !s.ok()) return s;
   joints->resize(n);
@@ -132,6 +133,17 @@ Status Scene::FindBones(size_t i) {
     if (place.bones[j]) place.anchor = std::min(place.anchor, size_t(parents[j]));
   }
   if (place.anchor == n) place.anchor = 0;
+  return Status::Ok();
+}
+
+Status Scene::CharacterFrameOf(size_t i, const runtime::FeatureJoints& joints,
+                               runtime::CharacterFrame* out) {
+  if (i >= tracks_.size() || !joints.fits(tracks_[i].skeleton->joint_count())) {
+    return Status::Error("no track " + std::to_string(i) + " with these feature joints");
+  }
+  std::vector<Eigen::Vector3f> positions;
+  if (Status s = TrackPose(i, time_, &positions); !s.ok()) return s;
+  *out = runtime::PoseCharacterFrame(models_, joints);
   return Status::Ok();
 }
 

@@ -9,6 +9,7 @@
 
 #include "mocapdb/runtime/database.h"
 #include "mocapdb/runtime/kinematics.h"
+#include "mocapdb/runtime/root_motion.h"
 
 namespace mocapdb::sample {
 
@@ -35,6 +36,10 @@ struct Track {
   double frame_time = 1.0 / 30.0;
   double start = 0, end = 0;  // seconds of the source that play
   Color color;
+  // Each pose moved from one character frame onto another (runtime::MovePose): the clip a
+  // motion-matching transition goes to continues the heading of the one it leaves.
+  bool aligned = false;
+  runtime::CharacterFrame align_from, align_to;
 };
 
 // A joint-position pose of one track, ready to draw: a bone joins joint j to its parent where
@@ -68,6 +73,9 @@ class Scene {
 
   // Each track's pose at the current time, placed in its lane.
   runtime::Status Evaluate(std::vector<Pose>* poses);
+  // Where track i's figure stands and faces now, as drawn (before its lane offset).
+  runtime::Status CharacterFrameOf(size_t i, const runtime::FeatureJoints& joints,
+                                   runtime::CharacterFrame* out);
   // Box around every pose at the start (for framing the camera): min, max.
   const Eigen::AlignedBox3f& bounds() const { return bounds_; }
 

@@ -175,7 +175,34 @@ TEST_F(SampleApp, MotionMatchingGoesOnFromClipToClip) {
   app.PlayClip(walk);
   ASSERT_TRUE(app.StartMatching()) << app.error;
   const MotionMatching& m = app.motion_matching();
-  for (int i = 0; i < 60 * 60 && m.transitions().size() < 8; ++i) app.Update(1.0 / 60);
+  // Where the figure faces as drawn, before and after each transition: the next clip goes on in
+  // the heading the last one left (lined up by its root motion), where its own would differ.
+  const auto facing = [&] {
+    runtime::CharacterFrame f;
+    const runtime::FeatureJoints& joints =
+        db.feature_joints()[db.clips()[size_t(app.playing_clip)].skeleton];
+    EXPECT_TRUE(app.scene().CharacterFrameOf(0, joints, &f).ok());
+    return f;
+  };
+  int turned = 0;
+  for (int i = 0; i < 60 * 60 && m.transitions().size() < 8; ++i) {
+    const size_t before = m.transitions().size();
+    const runtime::CharacterFrame was = facing();
+    app.Update(1.0 / 60);
+    if (m.transitions().size() == before) continue;
+    const Transition& t = m.transitions().back();
+    EXPECT_LT((facing().left - was.left).norm(), 0.05f) << t.from_clip << " -> " << t.to_clip;
+    const runtime::DatabaseClip& to = db.clips()[t.to_clip];
+    std::vector<runtime::JointTransform> locals(db.skeletons()[to.skeleton].joint_count());
+    std::vector<Eigen::Affine3f> globals(locals.size());
+    runtime::CharacterFrame own;
+    ASSERT_TRUE((runtime::SampleCharacterFrameJob{&db, t.to_clip, t.to_frame * to.frame_time,
+                                                  locals, globals, &own}
+                     .Run()
+                     .ok()));
+    turned += (own.left - was.left).norm() > 0.2f;
+  }
+  EXPECT_GT(turned, 0);  // without the alignment some transitions would turn the figure
   ASSERT_TRUE(app.matching()) << app.error;
   ASSERT_GE(m.transitions().size(), 8u);
   int matched = 0, across_skeletons = 0;
