@@ -106,6 +106,7 @@ Track App::ClipTrack(int clip, uint32_t begin, uint32_t end, Color color) const 
   t.start = begin * c.frame_time;
   t.end = (std::max(end, begin + 1) - 1) * c.frame_time;  // time of the last frame played
   t.color = color;
+  t.up = db_->feature_joints()[c.skeleton].up;
   return t;
 }
 
@@ -192,7 +193,8 @@ bool App::RunSearch() {
       return false;
     }
     const runtime::Clip& clip = query_file_.front().clip;
-    s = runtime::PrepareQuery(*db_, clip, {}, {}, &query);
+    runtime::FeatureJoints joints;
+    s = runtime::PrepareQuery(*db_, clip, {}, {}, &query, std::nullopt, &joints);
     query_name_ = clip.name + " (file)";
     query_track_ = Track{};
     query_track_.name = clip.name;
@@ -201,6 +203,7 @@ bool App::RunSearch() {
     query_track_.frame_time = clip.frame_time;
     query_track_.end = (clip.frame_count - 1) * clip.frame_time;
     query_track_.color = kQueryColor;
+    query_track_.up = joints.up;
   } else {
     if (playing_clip < 0) {
       Report("search: play a clip first (it is the query)");
@@ -280,12 +283,17 @@ void App::Update(double dt) {
     std::vector<Eigen::Affine3f> globals(locals.size());
     const runtime::FeatureJoints& leaving =
         db_->feature_joints()[db_->clips()[next->from_clip].skeleton];
-    const bool aligned = scene_.CharacterFrameOf(0, leaving, &align.align_to).ok() &&
-                         runtime::SampleCharacterFrameJob{db_.get(), next->to_clip,    at, locals,
-                                                          globals,   &align.align_from}
-                             .Run()
-                             .ok();
-    ShowClip(int(next->to_clip), aligned ? &align : nullptr);
+    // The frame shown is the viewer's; the next clip's poses are moved in its own model space
+    // (the two skeletons' up axes may differ).
+    runtime::CharacterFrame shown;
+    const runtime::Status s1 = scene_.CharacterFrameOf(0, leaving, &shown);
+    const runtime::Status s2 =
+        runtime::SampleCharacterFrameJob{db_.get(), next->to_clip, at,
+                                         locals,    globals,       &align.align_from}
+            .Run();
+    align.align_to =
+        Rotated(shown, ViewRotation(db_->feature_joints()[to.skeleton].up).transpose());
+    ShowClip(int(next->to_clip), s1.ok() && s2.ok() ? &align : nullptr);
     scene_.set_time(at);
   }
 }

@@ -9,6 +9,23 @@ namespace mocapdb::sample {
 
 using runtime::Status;
 
+Eigen::Matrix3f ViewRotation(runtime::UpAxis up) {
+  const runtime::CharacterFrame f = runtime::ReferenceFrame(up);
+  Eigen::Matrix3f r;
+  r << f.left.transpose(), f.up.transpose(), f.forward.transpose();
+  return r;
+}
+
+runtime::CharacterFrame Rotated(const runtime::CharacterFrame& frame,
+                                const Eigen::Matrix3f& rotation) {
+  runtime::CharacterFrame out;
+  out.position = rotation * frame.position;
+  out.left = rotation * frame.left;
+  out.up = rotation * frame.up;
+  out.forward = rotation * frame.forward;
+  return out;
+}
+
 void Scene::Clear() {
   tracks_.clear();
   placements_.clear();
@@ -96,7 +113,8 @@ Status Scene::TrackPose(size_t i, double t, std::vector<Eigen::Vector3f>* joints
   const runtime::LocalToModelJob to_model{k.skeleton, locals_, models_};
   if (Status s = to_model.Run(); !s.ok()) return s;
   joints->resize(n);
-  for (size_t j = 0; j < n; ++j) (*joints)[j] = models_[j].translation();
+  const Eigen::Matrix3f view = ViewRotation(k.up);
+  for (size_t j = 0; j < n; ++j) (*joints)[j] = view * models_[j].translation();
   return Status::Ok();
 }
 
@@ -143,7 +161,7 @@ Status Scene::CharacterFrameOf(size_t i, const runtime::FeatureJoints& joints,
   }
   std::vector<Eigen::Vector3f> positions;
   if (Status s = TrackPose(i, time_, &positions); !s.ok()) return s;
-  *out = runtime::PoseCharacterFrame(models_, joints);
+  *out = Rotated(runtime::PoseCharacterFrame(models_, joints), ViewRotation(tracks_[i].up));
   return Status::Ok();
 }
 

@@ -36,6 +36,9 @@ struct Track {
   double frame_time = 1.0 / 30.0;
   double start = 0, end = 0;  // seconds of the source that play
   Color color;
+  // The skeleton's up axis (the database's, or found from a file's motion): drawn as the
+  // viewer's +Y, its reference forward as +Z, so a Z-up take stands up as a Y-up one does.
+  runtime::UpAxis up = runtime::UpAxis::kPosY;
   // Each pose moved from one character frame onto another (runtime::MovePose): the clip a
   // motion-matching transition goes to continues the heading of the one it leaves.
   bool aligned = false;
@@ -50,6 +53,13 @@ struct Pose {
   const std::vector<uint8_t>* bones = nullptr;
   Color color;
 };
+
+// The rotation from a skeleton's model space with `up` to the viewer's (Y up, facing +Z): the
+// axes of runtime::ReferenceFrame(up) as rows. The identity for +Y.
+Eigen::Matrix3f ViewRotation(runtime::UpAxis up);
+// A character frame turned by `rotation` (about the origin).
+runtime::CharacterFrame Rotated(const runtime::CharacterFrame& frame,
+                                const Eigen::Matrix3f& rotation);
 
 class Scene {
  public:
@@ -73,7 +83,8 @@ class Scene {
 
   // Each track's pose at the current time, placed in its lane.
   runtime::Status Evaluate(std::vector<Pose>* poses);
-  // Where track i's figure stands and faces now, as drawn (before its lane offset).
+  // Where track i's figure stands and faces now, in the viewer's space (Y up; before its lane
+  // offset).
   runtime::Status CharacterFrameOf(size_t i, const runtime::FeatureJoints& joints,
                                    runtime::CharacterFrame* out);
   // Box around every pose at the start (for framing the camera): min, max.

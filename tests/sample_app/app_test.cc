@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "app.h"
+#include "baker/moved_bvh.h"
 #include "matching.h"
 #include "mocapdb/baker/bake.h"
 #include "mocapdb/runtime/sampling.h"
@@ -242,6 +243,47 @@ TEST_F(SampleApp, MotionMatchingGoesOnFromClipToClip) {
   EXPECT_FALSE(app.matching());
   ASSERT_TRUE(app.StartMatching()) << app.error;  // it does, with an empty history
   EXPECT_TRUE(m.transitions().empty());
+}
+
+// A library recorded Z-up stands up in the viewer as its Y-up twin does: the same height for
+// every joint and the same figure over the ground (it faces another way: the Z-up convention's
+// forward is drawn as +Z).
+TEST_F(SampleApp, AZUpLibraryStandsUpInTheViewer) {
+  const std::string folder = ::testing::TempDir() + "/sample_app_zup";
+  baker::WriteTurnedAssets(folder, 'X', "90");
+  const std::string zup = ::testing::TempDir() + "/sample_app_zup.mocapdb";
+  ASSERT_TRUE(baker::BakeAndOpen({folder}, zup));
+  App y, z;
+  ASSERT_TRUE(y.OpenDatabase(path_));
+  ASSERT_TRUE(z.OpenDatabase(zup));
+  const int wy = y.db()->FindClip("walk_001"), wz = z.db()->FindClip("walk_001");
+  ASSERT_GE(wy, 0);
+  ASSERT_GE(wz, 0);
+  ASSERT_EQ(z.db()->feature_joints()[z.db()->clips()[wz].skeleton].up, runtime::UpAxis::kPosZ);
+  y.PlayClip(wy);
+  z.PlayClip(wz);
+  for (const double t : {0.0, 0.8, 1.9}) {
+    SCOPED_TRACE(t);
+    y.scene().set_time(t);
+    z.scene().set_time(t);
+    std::vector<Pose> py, pz;
+    ASSERT_TRUE(y.scene().Evaluate(&py).ok());
+    ASSERT_TRUE(z.scene().Evaluate(&pz).ok());
+    ASSERT_EQ(py.size(), 1u);
+    ASSERT_EQ(pz.size(), 1u);
+    // The turned files have one more joint, the world above the hips.
+    const std::vector<Eigen::Vector3f>&a = py[0].joints, &b = pz[0].joints;
+    ASSERT_EQ(b.size(), a.size() + 1);
+    float tallest = 0;
+    for (size_t j = 0; j < a.size(); ++j) {
+      EXPECT_NEAR(b[j + 1].y(), a[j].y(), 1e-3f) << j;
+      tallest = std::max(tallest, a[j].y());
+      const Eigen::Vector2f ga(a[j].x() - a[0].x(), a[j].z() - a[0].z());
+      const Eigen::Vector2f gb(b[j + 1].x() - b[1].x(), b[j + 1].z() - b[1].z());
+      EXPECT_NEAR(gb.norm(), ga.norm(), 1e-3f) << j;
+    }
+    EXPECT_GT(tallest, 100.0f);  // standing: the head well above the ground
+  }
 }
 
 TEST_F(SampleApp, BakesAFolderInTheBackgroundThenOpensIt) {
