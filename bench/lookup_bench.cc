@@ -58,6 +58,11 @@ int main(int argc, char** argv) {
   app.add_flag("--points", points,
                "Push each pose as its eight feature points in metres (matcher_push_points), "
                "as a character on a rig of its own would");
+  uint32_t candidates = 1;
+  app.add_option("--candidates", candidates,
+                 "Ask each lookup for this many best continuations (matcher_lookup_candidates, "
+                 "as a game that steers among them does; 1: matcher_lookup)")
+      ->check(CLI::Range(1, 64));
   int rate_multiple = 0;
   app.add_option("--rate-multiple", rate_multiple,
                  "Bake the inputs' BVH clips at this many times their frame rate, rotations by "
@@ -120,6 +125,7 @@ int main(int argc, char** argv) {
   }
   const double create_ms = Us(t_create, Clock::now()) / 1000;
   std::vector<mocapdb_transform> pose, placed;
+  std::vector<mocapdb_match> best(candidates);
   std::vector<double> lookup_us, sample_us, push_us, root_us, frame_error;
   size_t lookups = 0, same_clip = 0, other_clip = 0, played = 0;
   std::vector<uint8_t> eligible(clips, 1);  // --leave-out-playing: all but the clip playing
@@ -200,10 +206,16 @@ int main(int argc, char** argv) {
         mocapdb_matcher_set_current(matcher, int32_t(c),
                                     no_frame_hint ? -1 : int32_t(std::lround(t / info.frame_time)));
       }
-      if (mocapdb_matcher_lookup(matcher, &m) != MOCAPDB_OK) {
+      uint32_t found_count = 0;
+      const mocapdb_status looked =
+          candidates > 1
+              ? mocapdb_matcher_lookup_candidates(matcher, best.data(), candidates, &found_count)
+              : mocapdb_matcher_lookup(matcher, &m);
+      if (looked != MOCAPDB_OK) {
         std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
         return 1;
       }
+      if (candidates > 1) m = found_count > 0 ? best[0] : mocapdb_match{};
       lookup_us.push_back(Us(t0, Clock::now()));
       ++lookups;
       other_clip += m.found && m.clip != c;
@@ -220,9 +232,9 @@ int main(int argc, char** argv) {
       "long); matchers and feature store made in %.1f ms\n",
       clips, skeletons, double(stats.original_bytes) / 1e6, played, window + 0.5, create_ms);
   std::printf(
-      "lookup (%.1f s window, every 10 frames, %s): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
+      "lookup (%.1f s window, every 10 frames, %s%s): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
       "max %.3f ms\n",
-      window,
+      window, candidates > 1 ? (std::to_string(candidates) + " candidates, ").c_str() : "",
       leave_out       ? "clip playing left out"
       : no_frame_hint ? "clip playing given"
                       : "clip and frame playing given",
@@ -251,6 +263,7 @@ int main(int argc, char** argv) {
         {"window_seconds", window},
         {"frame_hint", !no_frame_hint && !leave_out},
         {"leave_out_playing", leave_out},
+        {"candidates", candidates},
         {"found_other_clip", other},
         {"lookups", lookups},
         {"lookup_ms",

@@ -1,10 +1,13 @@
 #include "matching.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "mocapdb/runtime/kinematics.h"
+#include "mocapdb/runtime/root_motion.h"
 #include "mocapdb/runtime/sampling.h"
 
 namespace mocapdb::sample {
@@ -89,32 +92,83 @@ Status MotionMatching::Step(uint32_t clip, double time, double dt,
 }
 
 Status MotionMatching::Choose(uint32_t clip, uint32_t frame, Transition* out) {
-  // Where a clip goes on, it must play at least `lead` seconds before the next choice.
-  const auto long_enough = [&](uint32_t k, uint32_t from) {
-    const runtime::DatabaseClip& c = db_->clips()[k];
-    if (from >= c.frame_count) return false;
-    return double(c.frame_count - 1 - from) * c.frame_time > 2 * lead;
-  };
   eligible_.assign(db_->clips().size(), 0);
   for (uint32_t k = 0; k < eligible_.size(); ++k) {
-    eligible_[k] = k != clip && db_->indexed(k) && long_enough(k, 0);
+    eligible_[k] = k != clip && db_->indexed(k) && LongEnough(k, 0);
   }
   // The clip playing is left out: its own best window is the one playing, with nothing after.
   matcher_->SetCurrent(-1);
+  if (steer && matcher_->pose_count() >= 2) {
+    bool chosen = false;
+    if (Status s = Steer(clip, frame, out, &chosen); !s.ok() || chosen) return s;
+  }
   for (size_t attempt = 0; attempt < eligible_.size() && matcher_->pose_count() >= 2; ++attempt) {
     matcher_->SetEligible(eligible_);
     runtime::MatchResult r;
     if (Status s = matcher_->Lookup(&r); !s.ok()) return s;
     last_ = r;
     if (!r.found) break;
-    if (long_enough(r.clip, r.frame + 1)) {
-      *out = {clip, frame, r.clip, r.frame + 1, r.cost, r.search_ms};
-      return Status::Ok();
+    if (LongEnough(r.clip, r.frame + 1)) {
+      *out = {clip, frame, r.clip, r.frame + 1, r.cost, r.search_ms, 0};
+      return TurnRate(r.clip, r.frame + 1, &out->turn);
     }
     eligible_[r.clip] = 0;  // its match leaves too little: the next best
   }
   // Nothing to go on with: the clip again from its start, as plain playback loops.
-  *out = {clip, frame, clip, 0, std::numeric_limits<double>::infinity(), last_.search_ms};
+  *out = {clip, frame, clip, 0, std::numeric_limits<double>::infinity(), last_.search_ms, 0};
+  return TurnRate(clip, 0, &out->turn);
+}
+
+bool MotionMatching::LongEnough(uint32_t k, uint32_t from) const {
+  // Where a clip goes on, it must play at least `lead` seconds before the next choice.
+  const runtime::DatabaseClip& c = db_->clips()[k];
+  if (from >= c.frame_count) return false;
+  return double(c.frame_count - 1 - from) * c.frame_time > 2 * lead;
+}
+
+Status MotionMatching::Steer(uint32_t clip, uint32_t frame, Transition* out, bool* chosen) {
+  *chosen = false;
+  matcher_->SetEligible(eligible_);
+  size_t count = 0;
+  if (Status s = matcher_->LookupCandidates(candidates_, &count); !s.ok()) return s;
+  if (count == 0) return Status::Ok();
+  last_ = candidates_[0];
+  double best_miss = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < count; ++i) {
+    const runtime::MatchResult& r = candidates_[i];
+    if (r.cost > kSteerSlack * candidates_[0].cost + 1e-12 || !LongEnough(r.clip, r.frame + 1)) {
+      continue;  // too far from the best, or too little left to play
+    }
+    double rate = 0;
+    if (Status s = TurnRate(r.clip, r.frame + 1, &rate); !s.ok()) return s;
+    if (std::fabs(rate - steer_turn) < best_miss) {
+      best_miss = std::fabs(rate - steer_turn);
+      *out = {clip, frame, r.clip, r.frame + 1, r.cost, r.search_ms, rate};
+      *chosen = true;
+    }
+  }
+  return Status::Ok();
+}
+
+Status MotionMatching::TurnRate(uint32_t k, uint32_t frame, double* degrees_per_second) {
+  const runtime::DatabaseClip& c = db_->clips()[k];
+  const double from = frame * c.frame_time;
+  const double to = std::min(from + 1.0, double(c.frame_count - 1) * c.frame_time);
+  *degrees_per_second = 0;
+  if (!(to > from)) return Status::Ok();
+  locals_.resize(size_t(db_->skeletons()[c.skeleton].joint_count()));
+  models_.resize(locals_.size());
+  runtime::CharacterFrame a, b;
+  if (Status s = runtime::SampleCharacterFrameJob{db_, k, from, locals_, models_, &a}.Run();
+      !s.ok()) {
+    return s;
+  }
+  if (Status s = runtime::SampleCharacterFrameJob{db_, k, to, locals_, models_, &b}.Run();
+      !s.ok()) {
+    return s;
+  }
+  *degrees_per_second =
+      runtime::RootMotionBetween(a, b).turn * (180 / std::numbers::pi) / (to - from);
   return Status::Ok();
 }
 

@@ -4,6 +4,7 @@
 // its match, so the figure goes on moving from clip to clip. No OpenGL here.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -17,6 +18,7 @@ struct Transition {
   uint32_t to_clip = 0, to_frame = 0;      // where playback goes on
   double cost = 0;                         // the match's DTW cost (infinity: no match, a loop)
   double search_ms = 0;
+  double turn = 0;  // degrees a second the next clip turns over its next second (left: positive)
 };
 
 class MotionMatching {
@@ -34,6 +36,13 @@ class MotionMatching {
   runtime::Status Step(uint32_t clip, double time, double dt, std::optional<Transition>* next);
 
   double lead = 0.5;  // seconds before a clip's end when the next one is chosen
+  // Steering, as a game steers with its stick: among the best few continuations close to the
+  // best (kSteerCandidates, cost at most kSteerSlack times the best one's), the one whose root
+  // motion over its next second turns closest to `steer_turn` degrees a second (left: positive).
+  static constexpr size_t kSteerCandidates = 8;
+  static constexpr double kSteerSlack = 2.0;
+  bool steer = false;
+  double steer_turn = 0;
   const std::vector<Transition>& transitions() const { return transitions_; }
   const runtime::MatchResult& last_match() const { return last_; }
 
@@ -42,6 +51,12 @@ class MotionMatching {
   // after the match (a clip whose match leaves less is passed over and the lookup repeated).
   runtime::Status Choose(uint32_t clip, uint32_t frame, Transition* out);
   void MakeMatcher();  // a matcher with an empty history on the database's feature store
+  // The steered choice among the candidates (false: none fits; Choose then looks up as without).
+  runtime::Status Steer(uint32_t clip, uint32_t frame, Transition* out, bool* chosen);
+  // Whether clip `k` played from `frame` lasts past the next choice (twice `lead`).
+  bool LongEnough(uint32_t k, uint32_t from) const;
+  // Degrees a second clip `k` turns over the second after `frame` (or what is left of it).
+  runtime::Status TurnRate(uint32_t k, uint32_t frame, double* degrees_per_second);
 
   const runtime::Database* db_ = nullptr;
   std::unique_ptr<runtime::FeatureStore> store_;
@@ -53,6 +68,7 @@ class MotionMatching {
   std::vector<uint8_t> eligible_;
   std::vector<Transition> transitions_;
   runtime::MatchResult last_;
+  std::array<runtime::MatchResult, kSteerCandidates> candidates_;
 };
 
 }  // namespace mocapdb::sample

@@ -108,17 +108,23 @@ void MatchingSection(App& app) {
   float lead = float(m.lead);
   ImGui::SetNextItemWidth(200);
   if (ImGui::SliderFloat("Choose (s before the end)", &lead, 0.1f, 2.0f, "%.2f s")) m.lead = lead;
+  ImGui::Checkbox("Steer", &m.steer);
+  ImGui::SameLine();
+  float turn = float(m.steer_turn);
+  ImGui::SetNextItemWidth(150);
+  if (ImGui::SliderFloat("turn (deg/s, left +)", &turn, -90.0f, 90.0f, "%.0f")) m.steer_turn = turn;
   const runtime::Database* db = app.db();
   if (db == nullptr || m.transitions().empty()) return;
   ImGui::Text("%zu transitions; last lookup %.3f ms", m.transitions().size(),
               m.last_match().search_ms);
   const ImGuiTableFlags flags =
       ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV | ImGuiTableFlags_ScrollY;
-  if (ImGui::BeginTable("transitions", 3, flags, ImVec2(0, 110))) {
+  if (ImGui::BeginTable("transitions", 4, flags, ImVec2(0, 110))) {
     ImGui::TableSetupScrollFreeze(0, 1);
     ImGui::TableSetupColumn("From (frame)");
     ImGui::TableSetupColumn("To (frame)");
     ImGui::TableSetupColumn("DTW", ImGuiTableColumnFlags_WidthFixed, 56);
+    ImGui::TableSetupColumn("deg/s", ImGuiTableColumnFlags_WidthFixed, 44);
     ImGui::TableHeadersRow();
     for (auto it = m.transitions().rbegin(); it != m.transitions().rend(); ++it) {
       ImGui::TableNextRow();
@@ -132,6 +138,8 @@ void MatchingSection(App& app) {
       } else {
         ImGui::Text("%.3g", it->cost);
       }
+      ImGui::TableNextColumn();
+      ImGui::Text("%.0f", it->turn);
     }
     ImGui::EndTable();
   }

@@ -152,6 +152,26 @@ mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* m, mocapdb_match* result)
   });
 }
 
+mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* m, mocapdb_match* results,
+                                                 uint32_t capacity, uint32_t* count) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && results != nullptr && count != nullptr,
+                    "matcher_lookup_candidates: matcher, results or count is null");
+    MOCAPDB_REQUIRE(capacity >= 1 && capacity <= 64,
+                    "matcher_lookup_candidates: capacity must be 1 to 64");
+    *count = 0;
+    m->candidates.resize(capacity);  // grows once: steady lookups allocate nothing
+    size_t found = 0;
+    if (rt::Status s = m->matcher->LookupCandidates(m->candidates, &found); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_STATE, s.message());
+    }
+    m->last = m->candidates[0];
+    for (size_t i = 0; i < found; ++i) ToC(m->candidates[i], &results[i]);
+    *count = uint32_t(found);
+    return MOCAPDB_OK;
+  });
+}
+
 mocapdb_status mocapdb_matcher_request(mocapdb_matcher* m) {
   return Guard([&] {
     MOCAPDB_REQUIRE(m != nullptr, "matcher_request: matcher is null");

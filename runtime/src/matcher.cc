@@ -153,41 +153,54 @@ Status Matcher::WindowQuery(Query* query) {
 }
 
 Status Matcher::Run(const Query& query, const SearchOptions& options, int current, int64_t frame,
-                    Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const {
+                    Searcher* searcher, std::vector<SearchHit>* hits, std::span<MatchResult> out,
+                    size_t* count) const {
   const auto t0 = std::chrono::steady_clock::now();
-  // The best match only; the clip playing is matched first with its bias, so its cost bounds
+  // The best matches only; the clip playing is matched first with its bias, so its cost bounds
   // the others from the start.
   SearchOptions o = options;
-  o.top_k = 1;
+  o.top_k = uint32_t(std::max<size_t>(out.size(), 1));
   o.first_clip = current;
   o.first_clip_factor = options_.current_clip_bias;
   o.first_clip_frame = frame;
   SearchStats stats;
   if (Status s = searcher->Search(query, o, hits, &stats); !s.ok()) return s;
-  MatchResult r;
-  if (!hits->empty()) {
-    const SearchHit& h = hits->front();
-    r.found = true;
-    r.clip = h.clip;
-    r.cost = h.dtw;
-    r.frame = h.end_frame > 0 ? h.end_frame - 1 : 0;
-  }
-  r.search_ms =
+  const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  *out = r;
+  *count = std::min(hits->size(), out.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    MatchResult r;
+    if (i < *count) {
+      const SearchHit& h = (*hits)[i];
+      r.found = true;
+      r.clip = h.clip;
+      r.cost = h.dtw;
+      r.frame = h.end_frame > 0 ? h.end_frame - 1 : 0;
+    }
+    r.search_ms = ms;
+    out[i] = r;
+  }
   return Status::Ok();
 }
 
 Status Matcher::Lookup(MatchResult* out) {
+  size_t count = 0;
+  return LookupCandidates(std::span<MatchResult>(out, 1), &count);
+}
+
+Status Matcher::LookupCandidates(std::span<MatchResult> out, size_t* count) {
+  *count = 0;
+  if (out.empty()) return Status::Error("matcher: no room for a result");
   if (Status s = Validate(); !s.ok()) return s;
   if (Status s = WindowQuery(&query_); !s.ok()) return s;
-  if (Status s =
-          Run(query_, options_.search, current_clip_, current_frame_, &searcher_, &hits_, out);
+  if (Status s = Run(query_, options_.search, current_clip_, current_frame_, &searcher_, &hits_,
+                     out, count);
       !s.ok()) {
     return s;
   }
   std::lock_guard<std::mutex> lock(mutex_);  // the worker counts too
-  out->sequence = ++sequence_;
+  ++sequence_;
+  for (MatchResult& r : out) r.sequence = sequence_;
   return Status::Ok();
 }
 
@@ -238,7 +251,9 @@ void Matcher::WorkerLoop() {
     const int64_t frame = worker_frame_;
     lock.unlock();
     MatchResult result;
-    Status status = Run(query, options, current, frame, &worker_searcher_, &worker_hits_, &result);
+    size_t found = 0;
+    Status status = Run(query, options, current, frame, &worker_searcher_, &worker_hits_,
+                        std::span<MatchResult>(&result, 1), &found);
     lock.lock();
     worker_status_ = status;
     if (status.ok()) {

@@ -1,5 +1,6 @@
 #include "mocapdb/runtime/root_motion.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <new>
@@ -146,8 +147,9 @@ TEST(Allocations, SteadyStateSearchesOfALongTakeAllocateNothing) {
 // Gameplay: a clip played (SampleClipJob, from the cached blocks; its root motion and in-place
 // pose: SampleCharacterFrameJob, RootMotionBetween, MovePose), each pose pushed into a
 // matcher, a lookup every fifth frame with the clip and frame playing and one with that clip left
-// out (where to go on after it), as docs/integration.md describes; the first two passes over the
-// clip fill the history, the cache and the search memory, the third allocates nothing.
+// out (where to go on after it), then the best five candidates, as docs/integration.md describes;
+// the first two passes over the clip fill the history, the cache and the search memory, the
+// third allocates nothing.
 TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
   const std::string path = Temp("allocations_matching.mocapdb");
   baker::BakeStats stats;
@@ -170,6 +172,7 @@ TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
   CharacterFrame before, now;
   double walked = 0;
   MatchResult result;
+  std::array<MatchResult, 5> candidates;
   uint64_t found = 0;
   std::vector<uint8_t> others(db->clips().size(), 1);
   others[clip] = 0;
@@ -194,6 +197,10 @@ TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
       ASSERT_TRUE(matcher.Lookup(&result).ok());
       found += result.found;
       matcher.SetEligible({});
+      // The best few, to choose among by where each goes.
+      size_t count = 0;
+      ASSERT_TRUE(matcher.LookupCandidates(candidates, &count).ok());
+      found += count;
     }
   };
   EXPECT_GT(AllocationsOf(play), 0);

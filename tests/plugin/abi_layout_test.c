@@ -146,7 +146,7 @@ PIN(mocapdb_database_stats, cache_budget, 72);
 PIN(mocapdb_database_stats, feature_bytes, 80);
 PIN(mocapdb_database_stats, scratch_bytes, 88);
 
-PIN_SIZE(mocapdb_api, 288, 8);
+PIN_SIZE(mocapdb_api, 296, 8);
 PIN(mocapdb_api, version, 0);
 PIN(mocapdb_api, version_fn, 8);
 PIN(mocapdb_api, last_error, 16);
@@ -183,6 +183,7 @@ PIN(mocapdb_api, last_search_details, 256);
 PIN(mocapdb_api, matcher_set_eligible, 264);
 PIN(mocapdb_api, sample_root_motion, 272);
 PIN(mocapdb_api, sample_clip_in_place, 280);
+PIN(mocapdb_api, matcher_lookup_candidates, 288);
 #endif
 
 int main(void) {

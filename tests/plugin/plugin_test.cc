@@ -46,6 +46,7 @@ TEST(PluginApi, VersionTableAndMismatches) {
   EXPECT_EQ(api->matcher_set_eligible, &mocapdb_matcher_set_eligible);  // API 0.7's
   EXPECT_EQ(api->sample_root_motion, &mocapdb_sample_root_motion);      // API 0.8's
   EXPECT_EQ(api->sample_clip_in_place, &mocapdb_sample_clip_in_place);
+  EXPECT_EQ(api->matcher_lookup_candidates, &mocapdb_matcher_lookup_candidates);
   EXPECT_EQ(mocapdb_get_api(MOCAPDB_API_VERSION + (1 << 16), &api), MOCAPDB_ERROR_VERSION);
   EXPECT_EQ(api, nullptr);
   EXPECT_NE(std::string(mocapdb_last_error())

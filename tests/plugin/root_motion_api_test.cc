@@ -1,5 +1,6 @@
 // Root motion through the C interface (API 0.8): the steps a character takes, added up tick by
-// tick, come to the whole clip's; an in-place pose stands at the origin facing forward.
+// tick, come to the whole clip's; an in-place pose stands at the origin facing forward; the
+// matcher's best few continuations, which a game chooses among by where they go.
 
 #include <gtest/gtest.h>
 
@@ -135,6 +136,64 @@ TEST_F(PluginRootMotion, BadArgumentsAreErrors) {
             MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_sample_clip_in_place(db_, walk_, 0, nullptr, joints),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
+}
+
+// The best few continuations: in order of cost, one per clip, the first the lookup's own, each
+// with a root motion to choose by.
+TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
+  mocapdb_matcher_options o;
+  mocapdb_default_matcher_options(&o);
+  o.skeleton = info_.skeleton;
+  mocapdb_matcher* m = nullptr;
+  ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK) << mocapdb_last_error();
+  const double dt = 1.0 / 60;
+  for (int i = 0; i <= 90; ++i) {
+    const auto pose = Pose(i * dt);
+    ASSERT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, i ? dt : 0), MOCAPDB_OK);
+  }
+  mocapdb_match one{};
+  ASSERT_EQ(mocapdb_matcher_lookup(m, &one), MOCAPDB_OK) << mocapdb_last_error();
+  ASSERT_EQ(one.found, 1);
+  mocapdb_match best[8];
+  uint32_t count = 0;
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, best, 8, &count), MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_EQ(count, 8u);  // 24 clips: at least 8 match at some cost
+  EXPECT_EQ(best[0].clip, one.clip);
+  EXPECT_EQ(best[0].frame, one.frame);
+  EXPECT_EQ(best[0].cost, one.cost);
+  EXPECT_GT(best[0].sequence, one.sequence);
+  for (uint32_t i = 0; i < count; ++i) {
+    EXPECT_EQ(best[i].found, 1);
+    EXPECT_EQ(best[i].sequence, best[0].sequence);
+    if (i > 0) {
+      EXPECT_GE(best[i].cost, best[i - 1].cost) << i;
+    }
+    for (uint32_t k = 0; k < i; ++k) EXPECT_NE(best[i].clip, best[k].clip);
+    mocapdb_clip_info ci{};
+    ASSERT_EQ(mocapdb_get_clip_info(db_, best[i].clip, &ci), MOCAPDB_OK);
+    mocapdb_root_motion ahead{};  // where it goes in the next half second
+    EXPECT_EQ(mocapdb_sample_root_motion(db_, best[i].clip, best[i].frame * ci.frame_time,
+                                         best[i].frame * ci.frame_time + 0.5, &ahead),
+              MOCAPDB_OK);
+  }
+  mocapdb_match polled{};
+  ASSERT_EQ(mocapdb_matcher_result(m, &polled), MOCAPDB_OK);
+  EXPECT_EQ(polled.sequence, best[0].sequence);  // the latest lookup's best
+  EXPECT_EQ(polled.clip, best[0].clip);
+  // Fewer: the first of them.
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, best, 2, &count), MOCAPDB_OK);
+  EXPECT_EQ(count, 2u);
+  EXPECT_EQ(best[0].clip, one.clip);
+  // Errors.
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, best, 0, &count), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, best, 65, &count), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, nullptr, 2, &count),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, best, 2, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(nullptr, best, 2, &count),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
 }
 
 }  // namespace

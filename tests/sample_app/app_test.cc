@@ -245,6 +245,46 @@ TEST_F(SampleApp, MotionMatchingGoesOnFromClipToClip) {
   EXPECT_TRUE(m.transitions().empty());
 }
 
+// Steering: among the close continuations, the one whose root motion turns the way asked. Over
+// the same walk, steering left goes on with clips that turn more to the left than steering right.
+TEST_F(SampleApp, SteeringGoesOnWithClipsThatTurnThatWay) {
+  double mean[2] = {0, 0};
+  for (int side = 0; side < 2; ++side) {
+    App app;
+    ASSERT_TRUE(app.OpenDatabase(path_));
+    const runtime::Database& db = *app.db();
+    app.PlayClip(db.FindClip("walk_001"));
+    ASSERT_TRUE(app.StartMatching()) << app.error;
+    MotionMatching& m = app.motion_matching();
+    m.steer = true;
+    m.steer_turn = side == 0 ? 90 : -90;
+    for (int i = 0; i < 60 * 120 && m.transitions().size() < 12; ++i) app.Update(1.0 / 60);
+    ASSERT_GE(m.transitions().size(), 12u) << app.error;
+    int matched = 0;
+    for (const Transition& t : m.transitions()) {
+      // `turn` is the root motion of the clip gone on with, over its next second.
+      const runtime::DatabaseClip& to = db.clips()[t.to_clip];
+      const double from = t.to_frame * to.frame_time;
+      const double until = std::min(from + 1.0, (to.frame_count - 1) * to.frame_time);
+      std::vector<runtime::JointTransform> locals(db.skeletons()[to.skeleton].joint_count());
+      std::vector<Eigen::Affine3f> globals(locals.size());
+      runtime::CharacterFrame a, b;
+      ASSERT_TRUE(
+          (runtime::SampleCharacterFrameJob{&db, t.to_clip, from, locals, globals, &a}.Run().ok()));
+      ASSERT_TRUE((
+          runtime::SampleCharacterFrameJob{&db, t.to_clip, until, locals, globals, &b}.Run().ok()));
+      EXPECT_NEAR(t.turn, runtime::RootMotionBetween(a, b).turn * 180 / M_PI / (until - from),
+                  1e-3);
+      if (std::isinf(t.cost)) continue;
+      mean[side] += t.turn;
+      ++matched;
+    }
+    ASSERT_GT(matched, 0);
+    mean[side] /= matched;
+  }
+  EXPECT_GT(mean[0], mean[1] + 10) << "left " << mean[0] << ", right " << mean[1];
+}
+
 // A library recorded Z-up stands up in the viewer as its Y-up twin does: the same height for
 // every joint and the same figure over the ground (it faces another way: the Z-up convention's
 // forward is drawn as +Z).

@@ -21,7 +21,8 @@ extern "C" {
 #define MOCAPDB_VERSION_MAJOR 0
 /* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
  * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details;
- * 7: matcher_set_eligible; 8: sample_root_motion, sample_clip_in_place. */
+ * 7: matcher_set_eligible; 8: sample_root_motion, sample_clip_in_place,
+ * matcher_lookup_candidates. */
 #define MOCAPDB_VERSION_MINOR 8
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
@@ -365,6 +366,14 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_eligible(mocapdb_matcher* matc
 /* Looks up now, on the calling thread. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* matcher,
                                                      mocapdb_match* result);
+/* Looks up now, on the calling thread, the best continuations (API 0.8): up to `capacity` (1 to
+ * 64) matches, best first, one per clip (each its best window), `*count` of them found, all with
+ * one new sequence number; the first is what matcher_lookup gives. For a game that chooses among
+ * the close ones by a goal of its own, such as where each goes: sample_root_motion from the
+ * match's frame a moment ahead. More candidates cost more: each must be matched. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* matcher,
+                                                                mocapdb_match* results,
+                                                                uint32_t capacity, uint32_t* count);
 /* Asks the worker to look up now (use_worker matchers). */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_request(mocapdb_matcher* matcher);
 /* The latest finished lookup (from push_pose's interval or a request); found = 0 before any. */
@@ -425,6 +434,8 @@ typedef struct mocapdb_api {
                                        mocapdb_root_motion*);
   mocapdb_status (*sample_clip_in_place)(mocapdb_database*, uint32_t, double, mocapdb_transform*,
                                          uint32_t);
+  mocapdb_status (*matcher_lookup_candidates)(mocapdb_matcher*, mocapdb_match*, uint32_t,
+                                              uint32_t*);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library

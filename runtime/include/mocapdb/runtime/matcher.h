@@ -66,6 +66,11 @@ class Matcher {
 
   // Synchronous lookup on the current window.
   Status Lookup(MatchResult* out);
+  // The same with the best continuations, best first, one per clip (each its best window): at
+  // most out.size() of them, `*count` found. For a game that chooses among the close ones by a
+  // goal of its own, such as where each one goes (its root motion after `frame`:
+  // SampleCharacterFrameJob, RootMotionBetween). They share one `sequence`.
+  Status LookupCandidates(std::span<MatchResult> out, size_t* count);
   // Asynchronous: the worker thread (started on first use) looks up a snapshot of the window;
   // Poll returns the latest finished result (its `sequence` tells whether it is new).
   Status RequestLookup();
@@ -73,8 +78,10 @@ class Matcher {
 
  private:
   Status CheckSkeleton() const;  // the poses' skeleton exists and has feature joints
+  // Up to out.size() best matches into `out` (`*count` of them).
   Status Run(const Query& query, const SearchOptions& options, int current, int64_t frame,
-             Searcher* searcher, std::vector<SearchHit>* hits, MatchResult* out) const;
+             Searcher* searcher, std::vector<SearchHit>* hits, std::span<MatchResult> out,
+             size_t* count) const;
   void WorkerLoop();
   // Appends one pose's features, computed from its joints' model-space transforms.
   Status Push(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints, double dt);

@@ -26,12 +26,13 @@ struct CharacterFrame {
   Eigen::Vector3f forward = Eigen::Vector3f::UnitZ();
 };
 
-// At the origin, facing the features' forward for `up`: +Z with +Y up (glTF's convention), and
-// in general the axis after the up axis in cyclic order (+X for +Z up), left the one before it
-// (both turned around for a downward axis, as FeatureJob turns them).
+// At the origin, facing the features' forward for `up`: forward is the axis after the up axis in
+// cyclic order (+Z for +Y up, glTF's convention; +X for +Z up), left the one before the up axis
+// (+X for +Y up), turned around for a downward axis as FeatureJob turns it.
 CharacterFrame ReferenceFrame(UpAxis up);
 
-// The frame of a pose from its joints' model-space transforms (at least the feature joints').
+// The frame of a pose from its joints' model-space transforms (`joints` must fit them:
+// FeatureJoints::fits).
 CharacterFrame PoseCharacterFrame(std::span<const Eigen::Affine3f> globals,
                                   const FeatureJoints& joints);
 
