@@ -63,6 +63,11 @@ int main(int argc, char** argv) {
                  "Ask each lookup for this many best continuations (matcher_lookup_candidates, "
                  "as a game that steers among them does; 1: matcher_lookup)")
       ->check(CLI::Range(1, 64));
+  double cost_factor = 0;
+  app.add_option("--cost-factor", cost_factor,
+                 "With --candidates: only those costing at most this many times the best one "
+                 "(0: no cap)")
+      ->check(CLI::Range(0.0, 1000.0));
   int rate_multiple = 0;
   app.add_option("--rate-multiple", rate_multiple,
                  "Bake the inputs' BVH clips at this many times their frame rate, rotations by "
@@ -208,9 +213,9 @@ int main(int argc, char** argv) {
       }
       uint32_t found_count = 0;
       const mocapdb_status looked =
-          candidates > 1
-              ? mocapdb_matcher_lookup_candidates(matcher, best.data(), candidates, &found_count)
-              : mocapdb_matcher_lookup(matcher, &m);
+          candidates > 1 ? mocapdb_matcher_lookup_candidates(matcher, cost_factor, best.data(),
+                                                             candidates, &found_count)
+                         : mocapdb_matcher_lookup(matcher, &m);
       if (looked != MOCAPDB_OK) {
         std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
         return 1;
@@ -231,10 +236,22 @@ int main(int argc, char** argv) {
       "%u clips on %u skeletons (%.2f MB of BVH), %zu played at 60 Hz (at least %.1f s "
       "long); matchers and feature store made in %.1f ms\n",
       clips, skeletons, double(stats.original_bytes) / 1e6, played, window + 0.5, create_ms);
+  // What each lookup asked for, when more than the best one.
+  std::string asked;
+  if (candidates > 1) {
+    char text[96];
+    if (cost_factor > 0) {
+      std::snprintf(text, sizeof(text), "%u candidates within %gx the best, ", candidates,
+                    cost_factor);
+    } else {
+      std::snprintf(text, sizeof(text), "%u candidates, ", candidates);
+    }
+    asked = text;
+  }
   std::printf(
       "lookup (%.1f s window, every 10 frames, %s%s): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
       "max %.3f ms\n",
-      window, candidates > 1 ? (std::to_string(candidates) + " candidates, ").c_str() : "",
+      window, asked.c_str(),
       leave_out       ? "clip playing left out"
       : no_frame_hint ? "clip playing given"
                       : "clip and frame playing given",
@@ -264,6 +281,7 @@ int main(int argc, char** argv) {
         {"frame_hint", !no_frame_hint && !leave_out},
         {"leave_out_playing", leave_out},
         {"candidates", candidates},
+        {"cost_factor", cost_factor},
         {"found_other_clip", other},
         {"lookups", lookups},
         {"lookup_ms",

@@ -130,15 +130,13 @@ Status MotionMatching::Steer(uint32_t clip, uint32_t frame, Transition* out, boo
   *chosen = false;
   matcher_->SetEligible(eligible_);
   size_t count = 0;
-  if (Status s = matcher_->LookupCandidates(candidates_, &count); !s.ok()) return s;
+  if (Status s = matcher_->LookupCandidates(candidates_, &count, kSteerSlack); !s.ok()) return s;
   if (count == 0) return Status::Ok();
   last_ = candidates_[0];
   double best_miss = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < count; ++i) {
     const runtime::MatchResult& r = candidates_[i];
-    if (r.cost > kSteerSlack * candidates_[0].cost + 1e-12 || !LongEnough(r.clip, r.frame + 1)) {
-      continue;  // too far from the best, or too little left to play
-    }
+    if (!LongEnough(r.clip, r.frame + 1)) continue;  // too little left to play
     double rate = 0;
     if (Status s = TurnRate(r.clip, r.frame + 1, &rate); !s.ok()) return s;
     if (std::fabs(rate - steer_turn) < best_miss) {

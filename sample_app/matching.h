@@ -37,8 +37,9 @@ class MotionMatching {
 
   double lead = 0.5;  // seconds before a clip's end when the next one is chosen
   // Steering, as a game steers with its stick: among the best few continuations close to the
-  // best (kSteerCandidates, cost at most kSteerSlack times the best one's), the one whose root
-  // motion over its next second turns closest to `steer_turn` degrees a second (left: positive).
+  // best (kSteerCandidates, cost at most kSteerSlack times the best one's: LookupCandidates'
+  // cost factor), the one whose root motion over its next second turns closest to `steer_turn`
+  // degrees a second (left: positive).
   static constexpr size_t kSteerCandidates = 8;
   static constexpr double kSteerSlack = 2.0;
   bool steer = false;

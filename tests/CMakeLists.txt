@@ -125,11 +125,17 @@ if(MOCAPDB_BUILD_BENCH)
     COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets --leave-out-playing)
   set_tests_properties(bench.lookup_bench_leave_out_assets PROPERTIES PASS_REGULAR_EXPRESSION
     "clip playing left out.*found another clip to go on with in (9[0-9]|100)\\.[0-9]% of lookups")
-  # The best eight continuations asked for: the best of them is still the clip playing.
+  # The best eight continuations asked for, and those within twice the best cost: the best of
+  # them is still the clip playing.
   add_test(NAME bench.lookup_bench_candidates_assets
     COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets --candidates 8)
   set_tests_properties(bench.lookup_bench_candidates_assets PROPERTIES PASS_REGULAR_EXPRESSION
-    "8 candidates.*found the clip being played in (9[0-9]|100)\\.[0-9]% of lookups")
+    "8 candidates,.*found the clip being played in (9[0-9]|100)\\.[0-9]% of lookups")
+  add_test(NAME bench.lookup_bench_close_candidates_assets
+    COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets --candidates 8 --cost-factor 2)
+  set_tests_properties(bench.lookup_bench_close_candidates_assets PROPERTIES
+    PASS_REGULAR_EXPRESSION
+    "8 candidates within 2x the best.*found the clip being played in (9[0-9]|100)\\.[0-9]% of lookups")
   # At four times the clips' rate, compared every fourth frame: still the clip playing, its frame.
   add_test(NAME bench.lookup_bench_faster_assets
     COMMAND lookup_bench ${PROJECT_SOURCE_DIR}/assets/bvh --rate-multiple 4)

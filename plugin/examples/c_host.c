@@ -275,7 +275,7 @@ int main(int argc, char** argv) {
    * turn over its next half second, from its root motion. */
   mocapdb_match few[4];
   uint32_t few_count = 0;
-  CHECK(CALL(api->matcher_lookup_candidates(matcher, few, 4, &few_count)) == MOCAPDB_OK,
+  CHECK(CALL(api->matcher_lookup_candidates(matcher, 0.0, few, 4, &few_count)) == MOCAPDB_OK,
         "lookup_candidates");
   DONE();
   CHECK(few_count > 0 && few[0].clip == next.clip && few[0].frame == next.frame,

@@ -1,6 +1,7 @@
 // The C interface's motion matching: matchers on an open database, fed the character's poses.
 
 #include <array>
+#include <cmath>
 
 #include "plugin_internal.h"
 
@@ -152,17 +153,20 @@ mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* m, mocapdb_match* result)
   });
 }
 
-mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* m, mocapdb_match* results,
-                                                 uint32_t capacity, uint32_t* count) {
+mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* m, double cost_factor,
+                                                 mocapdb_match* results, uint32_t capacity,
+                                                 uint32_t* count) {
   return Guard([&] {
     MOCAPDB_REQUIRE(m != nullptr && results != nullptr && count != nullptr,
                     "matcher_lookup_candidates: matcher, results or count is null");
     MOCAPDB_REQUIRE(capacity >= 1 && capacity <= 64,
                     "matcher_lookup_candidates: capacity must be 1 to 64");
+    MOCAPDB_REQUIRE(cost_factor >= 0 && std::isfinite(cost_factor),
+                    "matcher_lookup_candidates: cost_factor must be finite and at least 0");
     *count = 0;
     m->candidates.resize(capacity);  // grows once: steady lookups allocate nothing
     size_t found = 0;
-    if (rt::Status s = m->matcher->LookupCandidates(m->candidates, &found); !s.ok()) {
+    if (rt::Status s = m->matcher->LookupCandidates(m->candidates, &found, cost_factor); !s.ok()) {
       return Fail(MOCAPDB_ERROR_STATE, s.message());
     }
     m->last = m->candidates[0];

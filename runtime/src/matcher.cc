@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace mocapdb::runtime {
 
@@ -188,13 +189,15 @@ Status Matcher::Lookup(MatchResult* out) {
   return LookupCandidates(std::span<MatchResult>(out, 1), &count);
 }
 
-Status Matcher::LookupCandidates(std::span<MatchResult> out, size_t* count) {
+Status Matcher::LookupCandidates(std::span<MatchResult> out, size_t* count, double cost_factor) {
   *count = 0;
   if (out.empty()) return Status::Error("matcher: no room for a result");
+  if (!(cost_factor >= 0)) return Status::Error("matcher: the cost factor must be at least 0");
   if (Status s = Validate(); !s.ok()) return s;
   if (Status s = WindowQuery(&query_); !s.ok()) return s;
-  if (Status s = Run(query_, options_.search, current_clip_, current_frame_, &searcher_, &hits_,
-                     out, count);
+  SearchOptions o = options_.search;
+  o.cost_factor = cost_factor;
+  if (Status s = Run(query_, o, current_clip_, current_frame_, &searcher_, &hits_, out, count);
       !s.ok()) {
     return s;
   }

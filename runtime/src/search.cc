@@ -172,6 +172,10 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
   *stats = SearchStats();
   hits->clear();
   if (options.top_k <= 0) return Status::Error("search: top K must be at least 1");
+  if (!(options.max_cost > 0)) return Status::Error("search: the cost cap must be above 0");
+  if (!(options.cost_factor >= 0) || std::isinf(options.cost_factor)) {
+    return Status::Error("search: the cost factor must be finite and at least 0");
+  }
   if (query.frame_count() < 2) return Status::Error("search: the query has fewer than 2 frames");
   const size_t clip_count = db_.clips().size();
   if (!options.eligible.empty() && options.eligible.size() != clip_count) {
@@ -333,14 +337,18 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
   WindowMatch best;
   uint32_t best_first = 0;  // the best window's first sample in the clip (clip_is_longer)
   PartsResult parts = PartsResult::kWhole;
+  // The clip playing competes with its cost times first_clip_factor: its own limit is the
+  // threshold before that factor.
+  const bool biased = int64_t(cand.clip) == options.first_clip && options.first_clip_factor > 0;
+  const double limit = biased ? *threshold / options.first_clip_factor : *threshold;
   if (clip_is_longer) {
     // A clip much longer than the query: matched part by part, only where windows can win.
     const std::vector<double>* known =
         cand.groups >= 0 && !kept_groups_[size_t(cand.groups)].empty()
             ? &kept_groups_[size_t(cand.groups)]
             : nullptr;
-    if (Status s = MatchParts(query_curve, cand.clip, options, *threshold, known, &best,
-                              &best_first, stats, &parts);
+    if (Status s = MatchParts(query_curve, cand.clip, options, limit, known, &best, &best_first,
+                              stats, &parts);
         !s.ok()) {
       return s;
     }
@@ -371,9 +379,9 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
     }
     uint32_t phase = 0;
     best = clip_is_longer ? MatchPhases(Strided(query_curve, stride, 0, &shorter_), curve, box,
-                                        first_phase, hint, options, *threshold, stats, &phase)
+                                        first_phase, hint, options, limit, stats, &phase)
                           : MatchPhases(curve, query_curve, query_box_, first_phase, hint, options,
-                                        *threshold, stats, &phase);
+                                        limit, stats, &phase);
     best_first = phase + best.start * stride;
     stats->dtw_ms += Ms(t0, Clock::now());
   }
@@ -395,7 +403,12 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
     }
     if (std::isnan(hit.score)) hit.score = EigenDis(query.index, db_.clip_indexes()[cand.clip]);
     if (int64_t(cand.clip) == options.first_clip) hit.dtw *= options.first_clip_factor;
-    *threshold = Admit(hits, hit, size_t(options.top_k));
+    *threshold = std::min(std::nextafter(options.max_cost, std::numeric_limits<double>::infinity()),
+                          Admit(hits, hit, size_t(options.top_k)));
+    if (options.cost_factor > 0) {  // at most cost_factor times the best so far (it only falls)
+      *threshold = std::min(*threshold, std::nextafter(hits->front().dtw * options.cost_factor,
+                                                       std::numeric_limits<double>::infinity()));
+    }
   }
   return Status::Ok();
 }
@@ -403,7 +416,8 @@ Status Searcher::MatchCandidate(const Query& query, std::span<const float> query
 Status Searcher::MatchCandidates(const Query& query, const SearchOptions& options,
                                  std::vector<SearchHit>* hits, SearchStats* stats) {
   kept_used_ = 0;
-  double threshold = std::numeric_limits<double>::infinity();
+  // Pruning runs a rounding step above the caps; the hits are cut to them at the end.
+  double threshold = std::nextafter(options.max_cost, std::numeric_limits<double>::infinity());
   // The query at the reference rate, as the candidates' curves are.
   if (Status s = ResampleCurve(query.features, QueryFrameTime(query, reference_frame_time_),
                                reference_frame_time_, &query_features_);
@@ -459,6 +473,13 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   }
   decoded_.reset();  // the cache decides what stays decoded
   stats->bounds_ms = bounds_ms_;
+  // Below max_cost, and at most cost_factor times the best (hits admitted before it was known).
+  const double cap = options.cost_factor > 0 && !hits->empty()
+                         ? hits->front().dtw * options.cost_factor
+                         : std::numeric_limits<double>::infinity();
+  while (!hits->empty() && (hits->back().dtw >= options.max_cost || hits->back().dtw > cap)) {
+    hits->pop_back();
+  }
   return Status::Ok();
 }
 

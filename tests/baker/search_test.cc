@@ -197,6 +197,37 @@ TEST_F(AssetsSearch, EveryMethodAgreesWithTheBruteForceReference) {
       ExpectSameHits(again, hits);
       EXPECT_EQ(st.clips_matched + st.clips_bounded, st.clips_passed);
     }
+    // Caps on the cost (a matcher's candidates): exactly the uncapped hits below them, with
+    // every method that matches, from decoded clips and from curves in memory, and with a clip
+    // playing matched first with its bias (the matcher's setting).
+    for (const SearchMethod method : {SearchMethod::kNoFilter, SearchMethod::kProposed}) {
+      for (Searcher* s : {&searcher, &with_curves}) {
+        for (const int first : {-1, int((c + 1) % db->clips().size())}) {
+          SearchOptions full = o;
+          full.method = method;
+          full.first_clip = first;
+          full.first_clip_factor = 0.9;
+          std::vector<SearchHit> all;
+          ASSERT_TRUE(s->Search(q, full, &all, &st).ok());
+          if (all.size() < 2) continue;
+          for (const auto& [factor, cap] :
+               {std::pair{1.5, std::numeric_limits<double>::infinity()}, std::pair{0.0, all[1].dtw},
+                std::pair{3.0, all[all.size() - 1].dtw}}) {
+            SearchOptions capped = full;
+            capped.cost_factor = factor;
+            capped.max_cost = cap;
+            std::vector<SearchHit> expected;
+            for (const SearchHit& h : all) {
+              if (h.dtw < cap && (factor == 0 || h.dtw <= factor * all[0].dtw)) {
+                expected.push_back(h);
+              }
+            }
+            ASSERT_TRUE(s->Search(q, capped, &again, &st).ok());
+            ExpectSameHits(again, expected);
+          }
+        }
+      }
+    }
     // No compression: the same answer from clips held in memory.
     o.method = SearchMethod::kNoCompress;
     ASSERT_TRUE(searcher.Search(q, o, &again, &st).ok());
@@ -268,6 +299,16 @@ TEST_F(AssetsSearch, BadQueriesAndOptionsAreClearErrors) {
   o.eligible = wrong;
   EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("mask"), std::string::npos);
   o.eligible = {};
+  for (const double cap : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    o.max_cost = cap;
+    EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("cost cap"), std::string::npos);
+  }
+  o.max_cost = std::numeric_limits<double>::infinity();
+  for (const double factor : {-1.0, std::numeric_limits<double>::infinity()}) {
+    o.cost_factor = factor;
+    EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("cost factor"), std::string::npos);
+  }
+  o.cost_factor = 0;
   o.method = SearchMethod::kNoCompress;
   EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("DecodedStore"), std::string::npos);
   Query empty;

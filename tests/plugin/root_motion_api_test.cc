@@ -156,7 +156,7 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
   ASSERT_EQ(one.found, 1);
   mocapdb_match best[8];
   uint32_t count = 0;
-  ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, best, 8, &count), MOCAPDB_OK)
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, 0, best, 8, &count), MOCAPDB_OK)
       << mocapdb_last_error();
   ASSERT_EQ(count, 8u);  // 24 clips: at least 8 match at some cost
   EXPECT_EQ(best[0].clip, one.clip);
@@ -181,17 +181,39 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
   ASSERT_EQ(mocapdb_matcher_result(m, &polled), MOCAPDB_OK);
   EXPECT_EQ(polled.sequence, best[0].sequence);  // the latest lookup's best
   EXPECT_EQ(polled.clip, best[0].clip);
+  // Capped at twice the best cost: exactly those of the eight that cost no more.
+  mocapdb_match close[8];
+  uint32_t close_count = 0;
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, 2.0, close, 8, &close_count), MOCAPDB_OK)
+      << mocapdb_last_error();
+  uint32_t expected = 0;
+  while (expected < count && best[expected].cost <= 2.0 * best[0].cost) ++expected;
+  ASSERT_GE(expected, 1u);
+  ASSERT_LT(expected, count);  // the cap leaves some out here
+  ASSERT_EQ(close_count, expected);
+  for (uint32_t i = 0; i < close_count; ++i) {
+    EXPECT_EQ(close[i].clip, best[i].clip) << i;
+    EXPECT_EQ(close[i].frame, best[i].frame) << i;
+    EXPECT_EQ(close[i].cost, best[i].cost) << i;
+  }
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, -1, close, 8, &close_count),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, NAN, close, 8, &close_count),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
   // Fewer: the first of them.
-  ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, best, 2, &count), MOCAPDB_OK);
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, 0, best, 2, &count), MOCAPDB_OK);
   EXPECT_EQ(count, 2u);
   EXPECT_EQ(best[0].clip, one.clip);
   // Errors.
-  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, best, 0, &count), MOCAPDB_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, best, 65, &count), MOCAPDB_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, nullptr, 2, &count),
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, 0, best, 0, &count),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, best, 2, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(mocapdb_matcher_lookup_candidates(nullptr, best, 2, &count),
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, 0, best, 65, &count),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, 0, nullptr, 2, &count),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, 0, best, 2, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_lookup_candidates(nullptr, 0, best, 2, &count),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
 }

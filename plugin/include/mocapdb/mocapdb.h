@@ -368,10 +368,13 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* matcher,
                                                      mocapdb_match* result);
 /* Looks up now, on the calling thread, the best continuations (API 0.8): up to `capacity` (1 to
  * 64) matches, best first, one per clip (each its best window), `*count` of them found, all with
- * one new sequence number; the first is what matcher_lookup gives. For a game that chooses among
- * the close ones by a goal of its own, such as where each goes: sample_root_motion from the
- * match's frame a moment ahead. More candidates cost more: each must be matched. */
+ * one new sequence number; the first is what matcher_lookup gives. With `cost_factor` > 0 only
+ * those costing at most that many times the best one (2: twice its cost), which is much faster
+ * than the capacity-th best alone (the cap prunes from the start); 0: no such cap. For a game
+ * that chooses among the close ones by a goal of its own, such as where each goes:
+ * sample_root_motion from the match's frame a moment ahead. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* matcher,
+                                                                double cost_factor,
                                                                 mocapdb_match* results,
                                                                 uint32_t capacity, uint32_t* count);
 /* Asks the worker to look up now (use_worker matchers). */
@@ -434,7 +437,7 @@ typedef struct mocapdb_api {
                                        mocapdb_root_motion*);
   mocapdb_status (*sample_clip_in_place)(mocapdb_database*, uint32_t, double, mocapdb_transform*,
                                          uint32_t);
-  mocapdb_status (*matcher_lookup_candidates)(mocapdb_matcher*, mocapdb_match*, uint32_t,
+  mocapdb_status (*matcher_lookup_candidates)(mocapdb_matcher*, double, mocapdb_match*, uint32_t,
                                               uint32_t*);
 } mocapdb_api;
 

@@ -67,10 +67,12 @@ class Matcher {
   // Synchronous lookup on the current window.
   Status Lookup(MatchResult* out);
   // The same with the best continuations, best first, one per clip (each its best window): at
-  // most out.size() of them, `*count` found. For a game that chooses among the close ones by a
-  // goal of its own, such as where each one goes (its root motion after `frame`:
+  // most out.size() of them, `*count` found, and with a `cost_factor` (> 0) only those costing
+  // at most that many times the best one (SearchOptions::cost_factor: that cap prunes as soon
+  // as a close match is known). For a game that chooses among the close
+  // ones by a goal of its own, such as where each one goes (its root motion after `frame`:
   // SampleCharacterFrameJob, RootMotionBetween). They share one `sequence`.
-  Status LookupCandidates(std::span<MatchResult> out, size_t* count);
+  Status LookupCandidates(std::span<MatchResult> out, size_t* count, double cost_factor = 0);
   // Asynchronous: the worker thread (started on first use) looks up a snapshot of the window;
   // Poll returns the latest finished result (its `sequence` tells whether it is new).
   Status RequestLookup();
