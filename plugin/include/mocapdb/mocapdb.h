@@ -370,9 +370,9 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* matcher,
  * 64) matches, best first, one per clip (each its best window), `*count` of them found, all with
  * one new sequence number; the first is what matcher_lookup gives. With `cost_factor` > 0 only
  * those costing at most that many times the best one (2: twice its cost), which is much faster
- * than the capacity-th best alone (the cap prunes from the start); 0: no such cap. For a game
- * that chooses among the close ones by a goal of its own, such as where each goes:
- * sample_root_motion from the match's frame a moment ahead. */
+ * than the capacity-th best alone (the search prunes against the cap once it has a match); 0: no
+ * such cap. For a game that chooses among the close ones by a goal of its own, such as where
+ * each goes: sample_root_motion from the match's frame a moment ahead. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* matcher,
                                                                 double cost_factor,
                                                                 mocapdb_match* results,
