@@ -132,6 +132,13 @@ TEST(Load, ThreadsDecodingSamplingAndSearchingMatchOneThreadWithinTheCacheBudget
   std::atomic<bool> stop{false};
   std::atomic<long> mismatches{0}, errors{0};
   std::vector<long> operations(kThreads * 3, 0);
+  // Resident memory should show what is live, not what glibc keeps: blocks of a decoded clip's
+  // size come from mmap and go back on free (glibc's default threshold rises to the size of
+  // the largest block freed, after which such blocks stay in the arenas, and a loaded machine's
+  // schedule decided how much: the check failed now and then under ctest -j2), and heap tops
+  // above 1 MB are trimmed.
+  mallopt(M_MMAP_THRESHOLD, 256 << 10);
+  mallopt(M_TRIM_THRESHOLD, 1 << 20);
   malloc_trim(0);  // freed memory back to the system: "before" is what is live
   const size_t resident_before = ResidentBytes();
   size_t resident_peak = resident_before, cache_peak = 0;
