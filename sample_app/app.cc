@@ -141,18 +141,14 @@ bool App::StartMatching() {
   return true;
 }
 
-void App::ShowClip(int clip, const Track* align) {
+void App::ShowClip(int clip, const std::optional<Alignment>& aligned) {
   playing_clip = clip;
   showing_results = false;
   const uint32_t frames = db_->clips()[size_t(clip)].frame_count;
   range_begin = 0;
   range_end = frames;
   Track track = ClipTrack(clip, 0, frames, kClipColor);
-  if (align != nullptr) {
-    track.aligned = true;
-    track.align_from = align->align_from;
-    track.align_to = align->align_to;
-  }
+  track.aligned = aligned;
   SetScene({track});
 }
 
@@ -277,7 +273,7 @@ void App::Update(double dt) {
     // moved onto the frame of the pose it leaves (root motion, mocapdb/runtime/root_motion.h).
     const runtime::DatabaseClip& to = db_->clips()[next->to_clip];
     const double at = next->to_frame * to.frame_time;
-    Track align;
+    Alignment align;
     std::vector<runtime::JointTransform> locals(
         size_t(db_->skeletons()[to.skeleton].joint_count()));
     std::vector<Eigen::Affine3f> globals(locals.size());
@@ -288,12 +284,11 @@ void App::Update(double dt) {
     runtime::CharacterFrame shown;
     const runtime::Status s1 = scene_.CharacterFrameOf(0, leaving, &shown);
     const runtime::Status s2 =
-        runtime::SampleCharacterFrameJob{db_.get(), next->to_clip, at,
-                                         locals,    globals,       &align.align_from}
+        runtime::SampleCharacterFrameJob{db_.get(), next->to_clip, at, locals, globals, &align.from}
             .Run();
-    align.align_to =
-        Rotated(shown, ViewRotation(db_->feature_joints()[to.skeleton].up).transpose());
-    ShowClip(int(next->to_clip), s1.ok() && s2.ok() ? &align : nullptr);
+    align.to = Rotated(shown, ViewRotation(db_->feature_joints()[to.skeleton].up).transpose());
+    ShowClip(int(next->to_clip),
+             s1.ok() && s2.ok() ? std::optional<Alignment>(align) : std::nullopt);
     scene_.set_time(at);
   }
 }

@@ -85,8 +85,8 @@ class App {
 
  private:
   Track ClipTrack(int clip, uint32_t begin, uint32_t end, Color color) const;
-  // `align`: the clip's poses moved from one character frame onto another (a transition).
-  void ShowClip(int clip, const Track* align = nullptr);
+  // `aligned`: the clip's poses moved from one character frame onto another (a transition).
+  void ShowClip(int clip, const std::optional<Alignment>& aligned = std::nullopt);
   void SetScene(std::vector<Track> tracks);
 
   std::unique_ptr<runtime::Database> db_;

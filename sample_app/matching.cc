@@ -156,17 +156,12 @@ Status MotionMatching::TurnRate(uint32_t k, uint32_t frame, double* degrees_per_
   if (!(to > from)) return Status::Ok();
   locals_.resize(size_t(db_->skeletons()[c.skeleton].joint_count()));
   models_.resize(locals_.size());
-  runtime::CharacterFrame a, b;
-  if (Status s = runtime::SampleCharacterFrameJob{db_, k, from, locals_, models_, &a}.Run();
+  runtime::RootMotion m;
+  if (Status s = runtime::SampleRootMotionJob{db_, k, from, to, locals_, models_, &m}.Run();
       !s.ok()) {
     return s;
   }
-  if (Status s = runtime::SampleCharacterFrameJob{db_, k, to, locals_, models_, &b}.Run();
-      !s.ok()) {
-    return s;
-  }
-  *degrees_per_second =
-      runtime::RootMotionBetween(a, b).turn * (180 / std::numbers::pi) / (to - from);
+  *degrees_per_second = m.turn * (180 / std::numbers::pi) / (to - from);
   return Status::Ok();
 }
 

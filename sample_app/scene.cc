@@ -109,7 +109,7 @@ Status Scene::TrackPose(size_t i, double t, std::vector<Eigen::Vector3f>* joints
     const runtime::SampleValuesJob job{k.skeleton, k.values, k.frame_time, at, locals_};
     if (Status s = job.Run(); !s.ok()) return s;
   }
-  if (k.aligned) runtime::MovePose(*k.skeleton, k.align_from, k.align_to, locals_);
+  if (k.aligned) runtime::MovePose(*k.skeleton, k.aligned->from, k.aligned->to, locals_);
   const runtime::LocalToModelJob to_model{k.skeleton, locals_, models_};
   if (Status s = to_model.Run(); !s.ok()) return s;
   joints->resize(n);

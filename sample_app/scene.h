@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -28,6 +29,11 @@ enum class SyncMode {
   kPlainTime,     // the same seconds from the start of the matched frames
 };
 
+// A pose moved from the character frame `from` onto `to`.
+struct Alignment {
+  runtime::CharacterFrame from, to;
+};
+
 struct Track {
   std::string name;
   const runtime::Skeleton* skeleton = nullptr;
@@ -41,8 +47,7 @@ struct Track {
   runtime::UpAxis up = runtime::UpAxis::kPosY;
   // Each pose moved from one character frame onto another (runtime::MovePose): the clip a
   // motion-matching transition goes to continues the heading of the one it leaves.
-  bool aligned = false;
-  runtime::CharacterFrame align_from, align_to;
+  std::optional<Alignment> aligned;
 };
 
 // A joint-position pose of one track, ready to draw: a bone joins joint j to its parent where

@@ -272,17 +272,12 @@ mocapdb_status mocapdb_sample_root_motion(mocapdb_database* d, uint32_t clip, do
     std::unique_ptr<Workspace> w = d->Acquire();
     w->transforms.resize(joints);
     w->globals.resize(joints);
-    rt::CharacterFrame from, to;
-    rt::Status s =
-        rt::SampleCharacterFrameJob{d->db.get(), clip, from_time, w->transforms, w->globals, &from}
-            .Run();
-    if (s.ok()) {
-      s = rt::SampleCharacterFrameJob{d->db.get(), clip, to_time, w->transforms, w->globals, &to}
-              .Run();
-    }
+    rt::RootMotion m;
+    const rt::Status s = rt::SampleRootMotionJob{d->db.get(),   clip,       from_time, to_time,
+                                                 w->transforms, w->globals, &m}
+                             .Run();
     d->Release(std::move(w));
     if (!s.ok()) return RuntimeFailure(s);
-    const rt::RootMotion m = rt::RootMotionBetween(from, to);
     *motion = {m.forward, m.left, m.turn};
     return MOCAPDB_OK;
   });

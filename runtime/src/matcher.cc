@@ -160,7 +160,7 @@ Status Matcher::Run(const Query& query, const SearchOptions& options, int curren
   // The best matches only; the clip playing is matched first with its bias, so its cost bounds
   // the others from the start.
   SearchOptions o = options;
-  o.top_k = uint32_t(std::max<size_t>(out.size(), 1));
+  o.top_k = int(std::max<size_t>(out.size(), 1));
   o.first_clip = current;
   o.first_clip_factor = options_.current_clip_bias;
   o.first_clip_frame = frame;
@@ -192,7 +192,6 @@ Status Matcher::Lookup(MatchResult* out) {
 Status Matcher::LookupCandidates(std::span<MatchResult> out, size_t* count, double cost_factor) {
   *count = 0;
   if (out.empty()) return Status::Error("matcher: no room for a result");
-  if (!(cost_factor >= 0)) return Status::Error("matcher: the cost factor must be at least 0");
   if (Status s = Validate(); !s.ok()) return s;
   if (Status s = WindowQuery(&query_); !s.ok()) return s;
   SearchOptions o = options_.search;

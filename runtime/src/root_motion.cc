@@ -90,4 +90,18 @@ Status SampleCharacterFrameJob::Run() const {
   return Status::Ok();
 }
 
+Status SampleRootMotionJob::Run() const {
+  if (output == nullptr) return Status::Error("root motion: missing output");
+  CharacterFrame from, to;
+  if (Status s = SampleCharacterFrameJob{db, clip, from_time, locals, globals, &from}.Run();
+      !s.ok()) {
+    return s;
+  }
+  if (Status s = SampleCharacterFrameJob{db, clip, to_time, locals, globals, &to}.Run(); !s.ok()) {
+    return s;
+  }
+  *output = RootMotionBetween(from, to);
+  return Status::Ok();
+}
+
 }  // namespace mocapdb::runtime

@@ -97,6 +97,17 @@ TEST(RootMotion, FollowsAPoseCarriedAndTurnedOverTheGround) {
     EXPECT_LT((fn.position - position).norm(), 1e-3f);
     EXPECT_LT((fn.left - turn * f0.left).norm(), 1e-5f);
     const RootMotion m = runtime::RootMotionBetween(f0, fn);
+    {  // the same in one job, as a game asks each tick
+      std::vector<JointTransform> l(Sample(*db, 0, 0.0).locals.size());
+      std::vector<Eigen::Affine3f> g(l.size());
+      RootMotion job;
+      ASSERT_TRUE((runtime::SampleRootMotionJob{db.get(), 0, 0.0, n * clip.frame_time, l, g, &job}
+                       .Run()
+                       .ok()));
+      EXPECT_EQ(job.forward, m.forward);
+      EXPECT_EQ(job.left, m.left);
+      EXPECT_EQ(job.turn, m.turn);
+    }
     const Eigen::Vector3f d = position - f0.position;
     EXPECT_NEAR(m.forward, d.dot(f0.forward), 1e-3f);
     EXPECT_NEAR(m.left, d.dot(f0.left), 1e-3f);
@@ -206,6 +217,11 @@ TEST(RootMotion, ErrorsNameWhatIsWrong) {
   EXPECT_NE(s.message().find("no clip 9999"), std::string::npos) << s.message();
   s = runtime::SampleCharacterFrameJob{db.get(), 0, 0.0, locals, globals, nullptr}.Run();
   EXPECT_FALSE(s.ok());
+  s = runtime::SampleRootMotionJob{db.get(), 0, 0.0, 1.0, locals, globals, nullptr}.Run();
+  EXPECT_FALSE(s.ok());
+  RootMotion m;
+  s = runtime::SampleRootMotionJob{db.get(), 9999, 0.0, 1.0, locals, globals, &m}.Run();
+  EXPECT_NE(s.message().find("no clip 9999"), std::string::npos) << s.message();
 }
 
 }  // namespace

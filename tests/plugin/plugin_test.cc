@@ -200,12 +200,8 @@ TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
     ASSERT_EQ(mocapdb_matcher_result(m, &r), MOCAPDB_OK);
     EXPECT_EQ(r.found, 0);                                          // nothing looked up yet
     EXPECT_EQ(mocapdb_matcher_lookup(m, &r), MOCAPDB_ERROR_STATE);  // no poses yet
-    const double dt = 1.0 / 60;
-    for (int i = 0; i <= 90; ++i) {
-      const auto pose = Pose(i * dt);
-      ASSERT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, i ? dt : 0), MOCAPDB_OK)
-          << mocapdb_last_error();
-    }
+    const double dt = kTick;
+    ASSERT_NO_FATAL_FAILURE(PushPoses(m));
     if (worker) {
       ASSERT_EQ(mocapdb_matcher_request(m), MOCAPDB_OK);
       for (int wait = 0; wait < 5000 && r.sequence == 0; ++wait) {  // a lookup takes about a ms
@@ -288,11 +284,7 @@ TEST_F(Plugin, MatcherEligibleClipsSynchronouslyAndOnItsWorker) {
       o.label_value = label;
       mocapdb_matcher* m = nullptr;
       ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK) << mocapdb_last_error();
-      const double dt = 1.0 / 60;
-      for (int i = 0; i <= 90; ++i) {
-        const auto pose = Pose(i * dt);
-        ASSERT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, i ? dt : 0), MOCAPDB_OK);
-      }
+      ASSERT_NO_FATAL_FAILURE(PushPoses(m));
       // A lookup, on the worker or here; `then` runs right after the request.
       const auto lookup = [&](const std::function<void()>& then) {
         mocapdb_match before{}, r{};

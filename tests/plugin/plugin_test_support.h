@@ -47,6 +47,15 @@ class Plugin : public ::testing::Test {
         << mocapdb_last_error();
     return pose;
   }
+  // The clip's first 1.5 s pushed into `m` at 60 Hz (91 poses), as a game's ticks would.
+  static constexpr double kTick = 1.0 / 60;
+  void PushPoses(mocapdb_matcher* m) {
+    for (int i = 0; i <= 90; ++i) {
+      const auto pose = Pose(i * kTick);
+      ASSERT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, i ? kTick : 0), MOCAPDB_OK)
+          << mocapdb_last_error();
+    }
+  }
   static inline std::string path_;
   mocapdb_database* db_ = nullptr;
   uint32_t clip_ = 0, joints_ = 0;

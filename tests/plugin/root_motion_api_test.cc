@@ -146,11 +146,7 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
   o.skeleton = info_.skeleton;
   mocapdb_matcher* m = nullptr;
   ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK) << mocapdb_last_error();
-  const double dt = 1.0 / 60;
-  for (int i = 0; i <= 90; ++i) {
-    const auto pose = Pose(i * dt);
-    ASSERT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, i ? dt : 0), MOCAPDB_OK);
-  }
+  ASSERT_NO_FATAL_FAILURE(PushPoses(m));
   mocapdb_match one{};
   ASSERT_EQ(mocapdb_matcher_lookup(m, &one), MOCAPDB_OK) << mocapdb_last_error();
   ASSERT_EQ(one.found, 1);

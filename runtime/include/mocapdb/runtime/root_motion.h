@@ -67,4 +67,17 @@ struct SampleCharacterFrameJob {
   Status Run() const;
 };
 
+// The root motion of a database clip from `from_time` to `to_time`: RootMotionBetween of the
+// frames SampleCharacterFrameJob gives at the two times (what a game adds to its character each
+// tick). Scratch as SampleCharacterFrameJob's.
+struct SampleRootMotionJob {
+  const Database* db = nullptr;
+  uint32_t clip = 0;
+  double from_time = 0, to_time = 0;
+  std::span<JointTransform> locals;
+  std::span<Eigen::Affine3f> globals;
+  RootMotion* output = nullptr;
+  Status Run() const;
+};
+
 }  // namespace mocapdb::runtime
