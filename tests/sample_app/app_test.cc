@@ -246,17 +246,18 @@ TEST_F(SampleApp, MotionMatchingGoesOnFromClipToClip) {
 }
 
 // Steering: among the close continuations, the one whose root motion turns the way asked. Over
-// the same walk, steering left goes on with clips that turn more to the left than steering right.
+// the same walk, steering left goes on with clips that turn more to the left than not steering,
+// and that more than steering right.
 TEST_F(SampleApp, SteeringGoesOnWithClipsThatTurnThatWay) {
-  double mean[2] = {0, 0};
-  for (int side = 0; side < 2; ++side) {
+  double mean[3] = {0, 0, 0};  // steering left, right, not at all
+  for (int side = 0; side < 3; ++side) {
     App app;
     ASSERT_TRUE(app.OpenDatabase(path_));
     const runtime::Database& db = *app.db();
     app.PlayClip(db.FindClip("walk_001"));
     ASSERT_TRUE(app.StartMatching()) << app.error;
     MotionMatching& m = app.motion_matching();
-    m.steer = true;
+    m.steer = side < 2;
     m.steer_turn = side == 0 ? 90 : -90;
     for (int i = 0; i < 60 * 120 && m.transitions().size() < 12; ++i) app.Update(1.0 / 60);
     ASSERT_GE(m.transitions().size(), 12u) << app.error;
@@ -282,7 +283,13 @@ TEST_F(SampleApp, SteeringGoesOnWithClipsThatTurnThatWay) {
     ASSERT_GT(matched, 0);
     mean[side] /= matched;
   }
-  EXPECT_GT(mean[0], mean[1] + 10) << "left " << mean[0] << ", right " << mean[1];
+  std::printf(
+      "steering: mean turn of the clips gone on with %.1f deg/s steering left (+90), "
+      "%.1f right (-90), %.1f not steering\n",
+      mean[0], mean[1], mean[2]);
+  EXPECT_GT(mean[0], mean[1] + 10);
+  EXPECT_GT(mean[0], mean[2]);
+  EXPECT_GT(mean[2], mean[1]);
 }
 
 // A library recorded Z-up stands up in the viewer as its Y-up twin does: the same height for
