@@ -536,11 +536,13 @@ Status ResampleCurve(std::span<const float> curve, double frame_time, double per
   out->clear();
   const size_t frames = curve.size() / kFeatureDims;
   if (Status s = CheckSampling(frames, frame_time, period); !s.ok()) return s;
-  for (uint32_t k = 0;; ++k) {
+  uint32_t samples = 0;  // counted first: one allocation of the exact size, not doublings
+  while (SampleFrame(samples, period, frame_time) < frames) ++samples;
+  out->resize(size_t(samples) * kFeatureDims);
+  for (uint32_t k = 0; k < samples; ++k) {
     const size_t f = SampleFrame(k, period, frame_time);
-    if (f >= frames) break;
-    const auto frame = curve.subspan(f * kFeatureDims, kFeatureDims);
-    out->insert(out->end(), frame.begin(), frame.end());
+    std::copy_n(curve.begin() + std::ptrdiff_t(f * kFeatureDims), kFeatureDims,
+                out->begin() + std::ptrdiff_t(size_t(k) * kFeatureDims));
   }
   return Status::Ok();
 }
@@ -560,6 +562,11 @@ Status SampledFeatures(const Skeleton& skeleton, const FeatureJoints& joints,
   constexpr uint32_t kChunk = 256;
   uint32_t picked[kChunk];
   step = std::max<uint32_t>(1, step);
+  size_t total = 0;  // counted first: one allocation of the exact size, not doublings
+  for (uint64_t k = samples.begin;
+       k < samples.end && SampleFrame(uint32_t(k), period, frame_time) < frames; k += step)
+    ++total;
+  out->reserve(total * kFeatureDims);
   for (uint32_t k = samples.begin, done = 0; !done;) {
     uint32_t n = 0;
     for (; n < kChunk; ++n, k += step) {

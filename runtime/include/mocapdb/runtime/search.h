@@ -75,9 +75,13 @@ Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* 
 // 30 Hz at every frame).
 double ReferenceFrameTime(const Database& db);
 double ReferenceFrameTime(std::span<const double> frame_times);  // the baker's, before a database
-// The frame of a clip nearest sample k, for samples `period` seconds apart.
+// The frame of a clip nearest sample k, for samples `period` seconds apart. Past the last frame
+// number (frames far shorter than the period) it saturates: wrapping round would bring later
+// samples back onto the clip's frames, and a loop over them would never end.
 inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
-  return frame_time > 0 ? uint32_t(std::lround(double(k) * period / frame_time)) : k;
+  if (!(frame_time > 0)) return k;
+  const double frame = std::round(double(k) * period / frame_time);
+  return frame >= 0 && frame < double(UINT32_MAX) ? uint32_t(frame) : UINT32_MAX;  // NaN too
 }
 // The frames of a feature curve (frames x kFeatureDims, `frame_time` apart) nearest every
 // `period` seconds, into *out: how a query's curve, or the baker's, meets the reference rate.
