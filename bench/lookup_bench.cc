@@ -10,7 +10,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -66,8 +68,11 @@ int main(int argc, char** argv) {
   double cost_factor = 0;
   app.add_option("--cost-factor", cost_factor,
                  "With --candidates: only those costing at most this many times the best one "
-                 "(0: no cap)")
-      ->check(CLI::Range(0.0, 1000.0));
+                 "(at least 1; 0: no cap)")
+      ->check([](const std::string& text) {
+        const double f = std::strtod(text.c_str(), nullptr);
+        return f == 0 || (f >= 1 && f <= 1000) ? std::string() : "0, or 1 to 1000";
+      });
   int rate_multiple = 0;
   app.add_option("--rate-multiple", rate_multiple,
                  "Bake the inputs' BVH clips at this many times their frame rate, rotations by "

@@ -271,11 +271,12 @@ int main(int argc, char** argv) {
   CHECK(next.found && next.clip != clip, "the clip's end goes on in clip %u", next.clip);
   printf("at the end of clip %u, go on with clip %u from frame %u (cost %g)\n", clip, next.clip,
          next.frame + 1, next.cost);
-  /* A game that steers (API 0.8) asks for the best few and weighs where each goes: here the
-   * turn over its next half second, from its root motion. */
+  /* A game that steers (API 0.8) asks for the best few, here those within three times the best
+   * cost (a cap that also keeps the lookup cheap), and weighs where each goes: here the turn over
+   * its next half second, from its root motion. */
   mocapdb_match few[4];
   uint32_t few_count = 0;
-  CHECK(CALL(api->matcher_lookup_candidates(matcher, 0.0, few, 4, &few_count)) == MOCAPDB_OK,
+  CHECK(CALL(api->matcher_lookup_candidates(matcher, 3.0, few, 4, &few_count)) == MOCAPDB_OK,
         "lookup_candidates");
   DONE();
   CHECK(few_count > 0 && few[0].clip == next.clip && few[0].frame == next.frame,
@@ -288,6 +289,7 @@ int main(int argc, char** argv) {
             CALL(api->sample_root_motion(db, few[i].clip, few[i].frame * ci.frame_time,
                                          few[i].frame * ci.frame_time + 0.5, &ahead)) == MOCAPDB_OK,
         "candidate %u", i);
+    CHECK(few[i].cost <= 3.0 * few[0].cost, "candidate %u costs more than the cap", i);
     printf("  candidate %u: clip %u frame %u cost %g, turns %.1f degrees in the next 0.5 s\n", i,
            few[i].clip, few[i].frame + 1, few[i].cost, ahead.turn * 180 / 3.14159265358979);
   }

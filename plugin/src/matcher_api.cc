@@ -161,8 +161,8 @@ mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* m, double cost
                     "matcher_lookup_candidates: matcher, results or count is null");
     MOCAPDB_REQUIRE(capacity >= 1 && capacity <= 64,
                     "matcher_lookup_candidates: capacity must be 1 to 64");
-    MOCAPDB_REQUIRE(cost_factor >= 0 && std::isfinite(cost_factor),
-                    "matcher_lookup_candidates: cost_factor must be finite and at least 0");
+    MOCAPDB_REQUIRE((cost_factor == 0 || cost_factor >= 1) && std::isfinite(cost_factor),
+                    "matcher_lookup_candidates: cost_factor must be 0 or finite and at least 1");
     *count = 0;
     m->candidates.resize(capacity);  // grows once: steady lookups allocate nothing
     size_t found = 0;

@@ -64,7 +64,8 @@ mocapdb_status PooledSearch(mocapdb_database* d, const mocapdb_search_options* o
                   "search: hits or count is null");
   MOCAPDB_REQUIRE(
       ValidOptions(options),
-      "search: bad options (struct_size, top_k, method, band, thresholds, dtw_step, flags)");
+      "search: bad options (struct_size, top_k, method, band, thresholds, dtw_step, flags, "
+      "cost caps)");
   std::unique_ptr<Workspace> w = d->Acquire();
   mocapdb_status status = prepare(*w);
   if (status == MOCAPDB_OK) status = Search(*w, options, hits, capacity, count, stats);
@@ -111,6 +112,8 @@ void mocapdb_default_search_options(mocapdb_search_options* o) {
   o->flags = (s.use_bounds ? 0 : MOCAPDB_SEARCH_NO_BOUNDS) |
              (s.decode_parts ? 0 : MOCAPDB_SEARCH_WHOLE_CANDIDATES) |
              (s.lb_keogh ? MOCAPDB_SEARCH_LB_KEOGH : 0);
+  o->max_cost = s.max_cost;
+  o->cost_factor = s.cost_factor;
 }
 
 void mocapdb_default_matcher_options(mocapdb_matcher_options* o) {

@@ -119,8 +119,14 @@ inline constexpr uint32_t kSearchFlags =
 // A larger step compares too few frames to rank anything.
 inline constexpr uint32_t kMaxDtwStep = 64;
 
+inline constexpr size_t kSearchOptionsMinor9Size =
+    offsetof(mocapdb_search_options, cost_factor) + sizeof(double);
+
 inline bool HasMinor5(const mocapdb_search_options* o) {
   return o->struct_size >= kSearchOptionsMinor5Size;
+}
+inline bool HasMinor9(const mocapdb_search_options* o) {
+  return o->struct_size >= kSearchOptionsMinor9Size;
 }
 
 inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
@@ -141,6 +147,10 @@ inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
     s.decode_parts = (o->flags & MOCAPDB_SEARCH_WHOLE_CANDIDATES) == 0;
     s.lb_keogh = (o->flags & MOCAPDB_SEARCH_LB_KEOGH) != 0;
   }
+  if (HasMinor9(o)) {
+    s.max_cost = o->max_cost;
+    s.cost_factor = o->cost_factor;
+  }
   return s;
 }
 
@@ -152,8 +162,12 @@ inline bool ValidOptions(const mocapdb_search_options* o) {
       !std::isfinite(o->clip_threshold)) {
     return false;
   }
-  return !HasMinor5(o) || (o->reserved == 0 && o->max_candidates <= INT32_MAX && o->dtw_step >= 1 &&
-                           o->dtw_step <= kMaxDtwStep && (o->flags & ~kSearchFlags) == 0);
+  if (HasMinor5(o) && (o->reserved != 0 || o->max_candidates > INT32_MAX || o->dtw_step < 1 ||
+                       o->dtw_step > kMaxDtwStep || (o->flags & ~kSearchFlags) != 0)) {
+    return false;
+  }
+  return !HasMinor9(o) || (o->max_cost > 0 && (o->cost_factor == 0 || o->cost_factor >= 1) &&
+                           std::isfinite(o->cost_factor));  // NaN: no
 }
 
 }  // namespace mocapdb::plugin

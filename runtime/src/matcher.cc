@@ -195,7 +195,7 @@ Status Matcher::LookupCandidates(std::span<MatchResult> out, size_t* count, doub
   if (Status s = Validate(); !s.ok()) return s;
   if (Status s = WindowQuery(&query_); !s.ok()) return s;
   SearchOptions o = options_.search;
-  o.cost_factor = cost_factor;
+  if (cost_factor != 0) o.cost_factor = cost_factor;
   if (Status s = Run(query_, o, current_clip_, current_frame_, &searcher_, &hits_, out, count);
       !s.ok()) {
     return s;

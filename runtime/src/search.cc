@@ -173,8 +173,9 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
   hits->clear();
   if (options.top_k <= 0) return Status::Error("search: top K must be at least 1");
   if (!(options.max_cost > 0)) return Status::Error("search: the cost cap must be above 0");
-  if (!(options.cost_factor >= 0) || std::isinf(options.cost_factor)) {
-    return Status::Error("search: the cost factor must be finite and at least 0");
+  // Below 1 even the best hit would be cut.
+  if (!(options.cost_factor == 0 || options.cost_factor >= 1) || std::isinf(options.cost_factor)) {
+    return Status::Error("search: the cost factor must be 0 (none) or finite and at least 1");
   }
   if (query.frame_count() < 2) return Status::Error("search: the query has fewer than 2 frames");
   const size_t clip_count = db_.clips().size();

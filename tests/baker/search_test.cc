@@ -304,7 +304,7 @@ TEST_F(AssetsSearch, BadQueriesAndOptionsAreClearErrors) {
     EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("cost cap"), std::string::npos);
   }
   o.max_cost = std::numeric_limits<double>::infinity();
-  for (const double factor : {-1.0, std::numeric_limits<double>::infinity()}) {
+  for (const double factor : {-1.0, 0.5, std::numeric_limits<double>::infinity()}) {
     o.cost_factor = factor;
     EXPECT_NE(message(searcher.Search(q, o, &hits, &st)).find("cost factor"), std::string::npos);
   }

@@ -192,6 +192,27 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
     EXPECT_EQ(close[i].frame, best[i].frame) << i;
     EXPECT_EQ(close[i].cost, best[i].cost) << i;
   }
+  // The same cap given once, in the matcher's search options (API 0.9), and a factor of 0.
+  mocapdb_matcher_options capped_options = o;
+  capped_options.search.cost_factor = 2.0;
+  mocapdb_matcher* capped = nullptr;
+  ASSERT_EQ(mocapdb_matcher_create(db_, &capped_options, &capped), MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_NO_FATAL_FAILURE(PushPoses(capped));
+  mocapdb_match again[8];
+  uint32_t again_count = 0;
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(capped, 0, again, 8, &again_count), MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_EQ(again_count, close_count);
+  for (uint32_t i = 0; i < again_count; ++i) EXPECT_EQ(again[i].cost, close[i].cost) << i;
+  EXPECT_EQ(mocapdb_matcher_destroy(capped), MOCAPDB_OK);
+  for (const double bad : {-1.0, 0.5, double(NAN), double(INFINITY)}) {
+    EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, bad, close, 8, &close_count),
+              MOCAPDB_ERROR_INVALID_ARGUMENT)
+        << bad;
+  }
+  capped_options.search.cost_factor = 0.5;  // below 1 even the best would be cut
+  EXPECT_EQ(mocapdb_matcher_create(db_, &capped_options, &capped), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, -1, close, 8, &close_count),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, NAN, close, 8, &close_count),

@@ -272,6 +272,67 @@ TEST_F(Plugin, SearchOptionsOfMinor5AndOfOlderHeaders) {
   EXPECT_EQ(m, nullptr);
 }
 
+// API 0.9's cost caps: exactly the uncapped hits below them, and ignored in an older header's
+// struct (shorter struct_size), whatever lies there.
+TEST_F(Plugin, SearchOptionsCostCapsOfMinor9) {
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  EXPECT_EQ(o.max_cost, INFINITY);
+  EXPECT_EQ(o.cost_factor, 0.0);
+  o.exclude_clip = int32_t(clip_);
+  o.clip_threshold = 0;
+  o.group_threshold = 0;
+  o.top_k = 8;
+  mocapdb_search_hit hits[8];
+  uint32_t count = 0;
+  auto search = [&](const mocapdb_search_options& options) {
+    count = 0;
+    return mocapdb_search_clip(db_, clip_, 0, 0, &options, hits, 8, &count, nullptr);
+  };
+  ASSERT_EQ(search(o), MOCAPDB_OK) << mocapdb_last_error();
+  const auto base = Hits(hits, count);
+  ASSERT_GE(base.size(), 4u);
+  const double best = std::get<1>(base[0]);
+  const auto below = [&](double max_cost, double factor) {
+    std::vector<std::tuple<uint32_t, double, uint32_t, uint32_t>> kept;
+    for (const auto& h : base) {
+      if (std::get<1>(h) < max_cost && (factor == 0 || std::get<1>(h) <= factor * best)) {
+        kept.push_back(h);
+      }
+    }
+    return kept;
+  };
+  for (const auto& [max_cost, factor] :
+       {std::pair{std::get<1>(base[2]), 0.0}, std::pair{double(INFINITY), 1.2},
+        std::pair{std::get<1>(base[3]), 2.0}}) {
+    mocapdb_search_options x = o;
+    x.max_cost = max_cost;
+    x.cost_factor = factor;
+    ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+    EXPECT_EQ(Hits(hits, count), below(max_cost, factor)) << max_cost << " " << factor;
+  }
+  mocapdb_search_options x = o;
+  x.max_cost = std::get<1>(base[1]);
+  ASSERT_EQ(search(x), MOCAPDB_OK);
+  EXPECT_EQ(Hits(hits, count), below(x.max_cost, 0));  // not the one costing what the cap is
+  EXPECT_LT(count, 2u);
+  // A minor-5 struct: the caps' bytes are not read.
+  x.cost_factor = -7;
+  x.struct_size = uint32_t(offsetof(mocapdb_search_options, flags) + sizeof(uint32_t));
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(Hits(hits, count), base);
+  for (const auto& [max_cost, factor] :
+       {std::pair{0.0, 0.0}, std::pair{-1.0, 0.0}, std::pair{double(NAN), 0.0},
+        std::pair{double(INFINITY), 0.5}, std::pair{double(INFINITY), -1.0},
+        std::pair{double(INFINITY), double(INFINITY)}, std::pair{double(INFINITY), double(NAN)}}) {
+    x = o;
+    x.max_cost = max_cost;
+    x.cost_factor = factor;
+    EXPECT_EQ(search(x), MOCAPDB_ERROR_INVALID_ARGUMENT) << max_cost << " " << factor;
+    EXPECT_NE(std::string(mocapdb_last_error()).find("cost caps"), std::string::npos);
+  }
+}
+
 // A clip whose skeleton has no hands, feet and head (a two-bone prop, stored unindexed) plays
 // like any clip, but searches from it, a matcher on its skeleton and its root motion are errors,
 // not crashes.

@@ -22,8 +22,8 @@ extern "C" {
 /* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
  * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details;
  * 7: matcher_set_eligible; 8: sample_root_motion, sample_clip_in_place,
- * matcher_lookup_candidates. */
-#define MOCAPDB_VERSION_MINOR 8
+ * matcher_lookup_candidates; 9: search options max_cost and cost_factor. */
+#define MOCAPDB_VERSION_MINOR 9
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -160,6 +160,12 @@ typedef struct mocapdb_search_options {
   uint32_t dtw_step;       /* DTW compares every dtw_step-th frame of the shorter curve, 1 to
                             * 64 (others are refused): 2 */
   uint32_t flags;          /* MOCAPDB_SEARCH_*: 0 */
+  /* Minor 9. Read only when struct_size covers both (the 4 bytes before them are padding). The
+   * hits are exactly the uncapped ones below the caps; the caps let the bounds and DTW give up
+   * on clips early, so a capped search can be much faster (README, "cost caps"). */
+  double max_cost;    /* only hits whose DTW cost is below this, above 0: INFINITY (no cap) */
+  double cost_factor; /* only hits costing at most this many times the best one, at least 1;
+                       * 0: no cap */
 } mocapdb_search_options;
 
 /* mocapdb_search_options.flags. The defaults give the hits plain DTW gives; NO_BOUNDS and
@@ -368,11 +374,12 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* matcher,
                                                      mocapdb_match* result);
 /* Looks up now, on the calling thread, the best continuations (API 0.8): up to `capacity` (1 to
  * 64) matches, best first, one per clip (each its best window), `*count` of them found, all with
- * one new sequence number; the first is what matcher_lookup gives. With `cost_factor` > 0 only
+ * one new sequence number; the first is what matcher_lookup gives. With `cost_factor` >= 1 only
  * those costing at most that many times the best one (2: twice its cost), which is much faster
- * than the capacity-th best alone (the search prunes against the cap once it has a match); 0: no
- * such cap. For a game that chooses among the close ones by a goal of its own, such as where
- * each goes: sample_root_motion from the match's frame a moment ahead. */
+ * than the capacity-th best alone (the search prunes against the cap once it has a match); 0:
+ * the matcher's search options' cost_factor (by default none). For a game that chooses among the
+ * close ones by a goal of its own, such as where each goes: sample_root_motion from the match's
+ * frame a moment ahead. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* matcher,
                                                                 double cost_factor,
                                                                 mocapdb_match* results,

@@ -67,9 +67,10 @@ class Matcher {
   // Synchronous lookup on the current window.
   Status Lookup(MatchResult* out);
   // The same with the best continuations, best first, one per clip (each its best window): at
-  // most out.size() of them, `*count` found, and with a `cost_factor` (> 0) only those costing
-  // at most that many times the best one (SearchOptions::cost_factor: that cap prunes as soon
-  // as a close match is known). For a game that chooses among the close
+  // most out.size() of them, `*count` found, and with a `cost_factor` (>= 1; 0: the options'
+  // search.cost_factor) only those costing at most that many times the best one
+  // (SearchOptions::cost_factor: that cap prunes as soon as a close match is known). For a game
+  // that chooses among the close
   // ones by a goal of its own, such as where each one goes (its root motion after `frame`:
   // SampleCharacterFrameJob, RootMotionBetween). They share one `sequence`.
   Status LookupCandidates(std::span<MatchResult> out, size_t* count, double cost_factor = 0);

@@ -131,9 +131,9 @@ struct SearchOptions {
   int64_t first_clip_frame = -1;
   std::span<const uint8_t> eligible;  // per clip, 0 = never returned; empty = every clip
   // Only hits whose DTW cost (per compared frame, after first_clip_factor) is below max_cost
-  // and at most cost_factor times the best hit's (0: no such cap): the bounds and DTW prune
-  // against the caps as soon as they are known, far more than against the K-th best cost where
-  // most of the K are not close to the best (Matcher::LookupCandidates). Not for kNoDtw.
+  // and at most cost_factor times the best hit's (at least 1; 0: no such cap): the bounds and DTW
+  // prune against the caps as soon as they are known, far more than against the K-th best cost
+  // where most of the K are not close to the best (Matcher::LookupCandidates). Not for kNoDtw.
   double max_cost = std::numeric_limits<double>::infinity();
   double cost_factor = 0;
   // kProposed and kNoCompress: bound each candidate's cost from the database's feature boxes
