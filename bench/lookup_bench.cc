@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -73,6 +74,11 @@ int main(int argc, char** argv) {
         const double f = std::strtod(text.c_str(), nullptr);
         return f == 0 || (f >= 1 && f <= 1000) ? std::string() : "0, or 1 to 1000";
       });
+  bool worker = false;
+  app.add_flag("--worker", worker,
+               "Look up on the matchers' worker threads (matcher_request / "
+               "matcher_request_candidates, then polled): the request's time on the calling "
+               "thread and the time until the result is ready are reported");
   int rate_multiple = 0;
   app.add_option("--rate-multiple", rate_multiple,
                  "Bake the inputs' BVH clips at this many times their frame rate, rotations by "
@@ -117,6 +123,7 @@ int main(int argc, char** argv) {
   mocapdb_matcher_options options;
   mocapdb_default_matcher_options(&options);
   options.window_seconds = window;
+  options.use_worker = worker ? 1 : 0;
   // One matcher per skeleton (poses are on one skeleton; the features compare across them).
   uint32_t clips = 0, skeletons = 0;
   mocapdb_clip_count(db, &clips);
@@ -136,7 +143,7 @@ int main(int argc, char** argv) {
   const double create_ms = Us(t_create, Clock::now()) / 1000;
   std::vector<mocapdb_transform> pose, placed;
   std::vector<mocapdb_match> best(candidates);
-  std::vector<double> lookup_us, sample_us, push_us, root_us, frame_error;
+  std::vector<double> lookup_us, request_us, sample_us, push_us, root_us, frame_error;
   size_t lookups = 0, same_clip = 0, other_clip = 0, played = 0;
   std::vector<uint8_t> eligible(clips, 1);  // --leave-out-playing: all but the clip playing
   const double dt = 1.0 / 60;
@@ -217,15 +224,32 @@ int main(int argc, char** argv) {
                                     no_frame_hint ? -1 : int32_t(std::lround(t / info.frame_time)));
       }
       uint32_t found_count = 0;
-      const mocapdb_status looked =
-          candidates > 1 ? mocapdb_matcher_lookup_candidates(matcher, cost_factor, best.data(),
-                                                             candidates, &found_count)
-                         : mocapdb_matcher_lookup(matcher, &m);
+      mocapdb_status looked = MOCAPDB_OK;
+      if (worker) {  // asked for, then polled until a newer result is in
+        mocapdb_match before{};
+        mocapdb_matcher_result(matcher, &before);
+        looked = candidates > 1
+                     ? mocapdb_matcher_request_candidates(matcher, cost_factor, candidates)
+                     : mocapdb_matcher_request(matcher);
+        request_us.push_back(Us(t0, Clock::now()));
+        do {  // a lookup that found nothing has a new sequence too
+          std::this_thread::yield();
+          looked = mocapdb_matcher_result(matcher, &m);
+        } while (looked == MOCAPDB_OK && m.sequence <= before.sequence);
+        if (looked == MOCAPDB_OK) {
+          looked = mocapdb_matcher_candidates(matcher, best.data(), candidates, &found_count);
+        }
+      } else if (candidates > 1) {
+        looked = mocapdb_matcher_lookup_candidates(matcher, cost_factor, best.data(), candidates,
+                                                   &found_count);
+        m = found_count > 0 ? best[0] : mocapdb_match{};
+      } else {
+        looked = mocapdb_matcher_lookup(matcher, &m);
+      }
       if (looked != MOCAPDB_OK) {
         std::fprintf(stderr, "error: %s\n", mocapdb_last_error());
         return 1;
       }
-      if (candidates > 1) m = found_count > 0 ? best[0] : mocapdb_match{};
       lookup_us.push_back(Us(t0, Clock::now()));
       ++lookups;
       other_clip += m.found && m.clip != c;
@@ -253,6 +277,7 @@ int main(int argc, char** argv) {
     }
     asked = text;
   }
+  if (worker) asked += "on the worker, ";
   std::printf(
       "lookup (%.1f s window, every 10 frames, %s%s): %zu lookups, p50 %.3f ms, p99 %.3f ms, "
       "max %.3f ms\n",
@@ -262,6 +287,12 @@ int main(int argc, char** argv) {
                       : "clip and frame playing given",
       lookups, Percentile(lookup_us, 0.5) / 1000, Percentile(lookup_us, 0.99) / 1000,
       Percentile(lookup_us, 1.0) / 1000);
+  if (worker) {
+    std::printf(
+        "the request on the calling thread: p50 %.2f us, p99 %.2f us (the lookup above: "
+        "until its result was ready)\n",
+        Percentile(request_us, 0.5), Percentile(request_us, 0.99));
+  }
   if (leave_out) {
     std::printf("found another clip to go on with in %.1f%% of lookups\n", 100 * other);
   } else {
@@ -287,6 +318,9 @@ int main(int argc, char** argv) {
         {"leave_out_playing", leave_out},
         {"candidates", candidates},
         {"cost_factor", cost_factor},
+        {"worker", worker},
+        {"request_us",
+         {{"p50", Percentile(request_us, 0.5)}, {"p99", Percentile(request_us, 0.99)}}},
         {"found_other_clip", other},
         {"lookups", lookups},
         {"lookup_ms",

@@ -2,12 +2,20 @@
 
 #include <array>
 #include <cmath>
+#include <string>
 
 #include "plugin_internal.h"
 
 using namespace mocapdb::plugin;  // NOLINT: the plugin's internal namespace
 
 namespace {
+constexpr uint32_t kMaxCandidates = 64;
+constexpr const char* kCandidatesRule =
+    "capacity must be 1 to 64, cost_factor 0 or finite and at least 1";
+bool ValidCandidates(double cost_factor, uint32_t capacity) {
+  return capacity >= 1 && capacity <= kMaxCandidates && (cost_factor == 0 || cost_factor >= 1) &&
+         std::isfinite(cost_factor);
+}
 void ToC(const rt::MatchResult& r, mocapdb_match* out) {
   *out = {r.found ? 1 : 0, r.clip, r.frame, r.cost, r.search_ms, r.sequence};
 }
@@ -159,10 +167,8 @@ mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* m, double cost
   return Guard([&] {
     MOCAPDB_REQUIRE(m != nullptr && results != nullptr && count != nullptr,
                     "matcher_lookup_candidates: matcher, results or count is null");
-    MOCAPDB_REQUIRE(capacity >= 1 && capacity <= 64,
-                    "matcher_lookup_candidates: capacity must be 1 to 64");
-    MOCAPDB_REQUIRE((cost_factor == 0 || cost_factor >= 1) && std::isfinite(cost_factor),
-                    "matcher_lookup_candidates: cost_factor must be 0 or finite and at least 1");
+    MOCAPDB_REQUIRE(ValidCandidates(cost_factor, capacity),
+                    "matcher_lookup_candidates: " + std::string(kCandidatesRule));
     *count = 0;
     m->candidates.resize(capacity);  // grows once: steady lookups allocate nothing
     size_t found = 0;
@@ -183,6 +189,46 @@ mocapdb_status mocapdb_matcher_request(mocapdb_matcher* m) {
     if (rt::Status s = m->matcher->RequestLookup(); !s.ok()) {
       return Fail(MOCAPDB_ERROR_STATE, s.message());
     }
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_request_candidates(mocapdb_matcher* m, double cost_factor,
+                                                  uint32_t capacity) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr, "matcher_request_candidates: matcher is null");
+    MOCAPDB_REQUIRE(ValidCandidates(cost_factor, capacity),
+                    "matcher_request_candidates: " + std::string(kCandidatesRule));
+    if (!m->worker) {
+      return Fail(MOCAPDB_ERROR_STATE, "matcher_request_candidates: the matcher has no worker");
+    }
+    if (rt::Status s = m->matcher->RequestLookup(capacity, cost_factor); !s.ok()) {
+      return Fail(MOCAPDB_ERROR_STATE, s.message());
+    }
+    return MOCAPDB_OK;
+  });
+}
+
+mocapdb_status mocapdb_matcher_candidates(mocapdb_matcher* m, mocapdb_match* results,
+                                          uint32_t capacity, uint32_t* count) {
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr && results != nullptr && count != nullptr,
+                    "matcher_candidates: matcher, results or count is null");
+    MOCAPDB_REQUIRE(capacity >= 1 && capacity <= kMaxCandidates,
+                    "matcher_candidates: capacity must be 1 to 64");
+    *count = 0;
+    if (!m->worker) {
+      return Fail(MOCAPDB_ERROR_STATE,
+                  "matcher_candidates: the matcher has no worker (matcher_lookup_candidates "
+                  "returns them)");
+    }
+    m->candidates.resize(capacity);  // grows once: steady polls allocate nothing
+    size_t found = 0;
+    if (rt::Status s = m->matcher->PollCandidates(m->candidates, &found); !s.ok()) {
+      return RuntimeFailure(s);
+    }
+    for (size_t i = 0; i < found; ++i) ToC(m->candidates[i], &results[i]);
+    *count = uint32_t(found);
     return MOCAPDB_OK;
   });
 }

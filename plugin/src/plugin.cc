@@ -421,7 +421,9 @@ mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
                                     mocapdb_matcher_set_eligible,
                                     mocapdb_sample_root_motion,
                                     mocapdb_sample_clip_in_place,
-                                    mocapdb_matcher_lookup_candidates};
+                                    mocapdb_matcher_lookup_candidates,
+                                    mocapdb_matcher_request_candidates,
+                                    mocapdb_matcher_candidates};
   if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
   *api = nullptr;
   const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;

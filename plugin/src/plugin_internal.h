@@ -98,7 +98,7 @@ struct mocapdb_matcher {
   uint32_t interval = 0, pushed = 0;
   bool worker = false;
   rt::MatchResult last;
-  std::vector<rt::MatchResult> candidates;  // matcher_lookup_candidates' results
+  std::vector<rt::MatchResult> candidates;  // matcher_lookup_candidates' and _candidates' results
 };
 
 namespace mocapdb::plugin {

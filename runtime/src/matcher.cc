@@ -189,9 +189,20 @@ Status Matcher::Lookup(MatchResult* out) {
   return LookupCandidates(std::span<MatchResult>(out, 1), &count);
 }
 
+namespace {
+Status CheckCandidates(size_t count, double cost_factor) {
+  if (count == 0) return Status::Error("matcher: no room for a result");
+  // Below 1 even the best match would be cut (the search says the same; this says it now).
+  if (!(cost_factor == 0 || cost_factor >= 1) || std::isinf(cost_factor)) {
+    return Status::Error("matcher: the cost factor must be 0 (the options') or at least 1");
+  }
+  return Status::Ok();
+}
+}  // namespace
+
 Status Matcher::LookupCandidates(std::span<MatchResult> out, size_t* count, double cost_factor) {
   *count = 0;
-  if (out.empty()) return Status::Error("matcher: no room for a result");
+  if (Status s = CheckCandidates(out.size(), cost_factor); !s.ok()) return s;
   if (Status s = Validate(); !s.ok()) return s;
   if (Status s = WindowQuery(&query_); !s.ok()) return s;
   SearchOptions o = options_.search;
@@ -206,7 +217,8 @@ Status Matcher::LookupCandidates(std::span<MatchResult> out, size_t* count, doub
   return Status::Ok();
 }
 
-Status Matcher::RequestLookup() {
+Status Matcher::RequestLookup(size_t count, double cost_factor) {
+  if (Status s = CheckCandidates(count, cost_factor); !s.ok()) return s;
   if (Status s = Validate(); !s.ok()) return s;
   if (Status s = WindowQuery(&query_); !s.ok()) return s;
   {
@@ -217,6 +229,8 @@ Status Matcher::RequestLookup() {
     worker_query_.index.eigenvectors.assign(query_.index.eigenvectors.begin(),
                                             query_.index.eigenvectors.end());
     worker_options_ = options_.search;  // the caller may change its own meanwhile
+    if (cost_factor != 0) worker_options_.cost_factor = cost_factor;
+    worker_count_ = count;
     // The eligible clips too: the span is the caller's, who may change it during the lookup.
     worker_masked_ = !options_.search.eligible.empty();
     worker_eligible_.assign(options_.search.eligible.begin(), options_.search.eligible.end());
@@ -232,13 +246,23 @@ Status Matcher::RequestLookup() {
 Status Matcher::Poll(MatchResult* out) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!worker_status_.ok()) return worker_status_;
-  *out = worker_result_;
+  *out = worker_results_[0];
+  return Status::Ok();
+}
+
+Status Matcher::PollCandidates(std::span<MatchResult> out, size_t* count) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  *count = 0;
+  if (!worker_status_.ok()) return worker_status_;
+  *count = std::min(worker_found_, out.size());
+  std::copy_n(worker_results_.begin(), *count, out.begin());
   return Status::Ok();
 }
 
 void Matcher::WorkerLoop() {
   Query query;
-  std::vector<uint8_t> eligible;  // swapped with the request's, as the query is
+  std::vector<uint8_t> eligible;     // swapped with the request's, as the query is
+  std::vector<MatchResult> results;  // swapped with the latest finished
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     wake_.wait(lock, [this] { return stop_ || pending_; });
@@ -251,16 +275,18 @@ void Matcher::WorkerLoop() {
         worker_masked_ ? std::span<const uint8_t>(eligible) : std::span<const uint8_t>();
     const int current = worker_current_;
     const int64_t frame = worker_frame_;
+    results.resize(worker_count_);  // grows to the largest request, then allocates no more
     lock.unlock();
-    MatchResult result;
     size_t found = 0;
-    Status status = Run(query, options, current, frame, &worker_searcher_, &worker_hits_,
-                        std::span<MatchResult>(&result, 1), &found);
+    Status status =
+        Run(query, options, current, frame, &worker_searcher_, &worker_hits_, results, &found);
     lock.lock();
     worker_status_ = status;
     if (status.ok()) {
-      result.sequence = ++sequence_;
-      worker_result_ = result;
+      ++sequence_;
+      for (MatchResult& r : results) r.sequence = sequence_;
+      std::swap(results, worker_results_);
+      worker_found_ = found;
     }
   }
 }

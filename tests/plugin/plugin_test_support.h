@@ -56,6 +56,12 @@ class Plugin : public ::testing::Test {
           << mocapdb_last_error();
     }
   }
+  // A matcher made with `o` on the clip's skeleton and fed PushPoses.
+  void FedMatcher(mocapdb_matcher_options o, mocapdb_matcher** m) {
+    o.skeleton = info_.skeleton;
+    ASSERT_EQ(mocapdb_matcher_create(db_, &o, m), MOCAPDB_OK) << mocapdb_last_error();
+    PushPoses(*m);
+  }
   static inline std::string path_;
   mocapdb_database* db_ = nullptr;
   uint32_t clip_ = 0, joints_ = 0;

@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include "mocapdb/mocapdb.h"
@@ -143,10 +145,8 @@ TEST_F(PluginRootMotion, BadArgumentsAreErrors) {
 TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
   mocapdb_matcher_options o;
   mocapdb_default_matcher_options(&o);
-  o.skeleton = info_.skeleton;
   mocapdb_matcher* m = nullptr;
-  ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK) << mocapdb_last_error();
-  ASSERT_NO_FATAL_FAILURE(PushPoses(m));
+  ASSERT_NO_FATAL_FAILURE(FedMatcher(o, &m));
   mocapdb_match one{};
   ASSERT_EQ(mocapdb_matcher_lookup(m, &one), MOCAPDB_OK) << mocapdb_last_error();
   ASSERT_EQ(one.found, 1);
@@ -196,9 +196,7 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
   mocapdb_matcher_options capped_options = o;
   capped_options.search.cost_factor = 2.0;
   mocapdb_matcher* capped = nullptr;
-  ASSERT_EQ(mocapdb_matcher_create(db_, &capped_options, &capped), MOCAPDB_OK)
-      << mocapdb_last_error();
-  ASSERT_NO_FATAL_FAILURE(PushPoses(capped));
+  ASSERT_NO_FATAL_FAILURE(FedMatcher(capped_options, &capped));
   mocapdb_match again[8];
   uint32_t again_count = 0;
   ASSERT_EQ(mocapdb_matcher_lookup_candidates(capped, 0, again, 8, &again_count), MOCAPDB_OK)
@@ -213,10 +211,6 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
   }
   capped_options.search.cost_factor = 0.5;  // below 1 even the best would be cut
   EXPECT_EQ(mocapdb_matcher_create(db_, &capped_options, &capped), MOCAPDB_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, -1, close, 8, &close_count),
-            MOCAPDB_ERROR_INVALID_ARGUMENT);
-  EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, NAN, close, 8, &close_count),
-            MOCAPDB_ERROR_INVALID_ARGUMENT);
   // Fewer: the first of them.
   ASSERT_EQ(mocapdb_matcher_lookup_candidates(m, 0, best, 2, &count), MOCAPDB_OK);
   EXPECT_EQ(count, 2u);
@@ -231,6 +225,88 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
   EXPECT_EQ(mocapdb_matcher_lookup_candidates(m, 0, best, 2, nullptr),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_lookup_candidates(nullptr, 0, best, 2, &count),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
+}
+
+// The same candidates looked up on the worker (API 0.9), for a game that steers without waiting
+// on its own thread: requested, then polled; an interval or single request gives one again.
+TEST_F(Plugin, MatcherCandidatesOnTheWorkerAreTheSynchronousOnes) {
+  mocapdb_matcher_options o;
+  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher* sync = nullptr;
+  ASSERT_NO_FATAL_FAILURE(FedMatcher(o, &sync));
+  mocapdb_match want[8];
+  uint32_t want_count = 0;
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(sync, 0, want, 8, &want_count), MOCAPDB_OK)
+      << mocapdb_last_error();
+  ASSERT_EQ(want_count, 8u);
+  mocapdb_match capped[8];  // within three times the best cost
+  uint32_t capped_count = 0;
+  ASSERT_EQ(mocapdb_matcher_lookup_candidates(sync, 3.0, capped, 8, &capped_count), MOCAPDB_OK);
+  ASSERT_LT(capped_count, want_count);  // the cap leaves some out
+  mocapdb_match got[8];
+  uint32_t got_count = 99;
+  EXPECT_EQ(mocapdb_matcher_candidates(sync, got, 8, &got_count), MOCAPDB_ERROR_STATE);
+  EXPECT_EQ(got_count, 0u);
+  EXPECT_EQ(mocapdb_matcher_request_candidates(sync, 2.0, 8), MOCAPDB_ERROR_STATE);
+  EXPECT_EQ(mocapdb_matcher_destroy(sync), MOCAPDB_OK);
+
+  o.use_worker = 1;
+  mocapdb_matcher* m = nullptr;
+  ASSERT_NO_FATAL_FAILURE(FedMatcher(o, &m));
+  ASSERT_EQ(mocapdb_matcher_candidates(m, got, 8, &got_count), MOCAPDB_OK);
+  EXPECT_EQ(got_count, 0u);  // nothing looked up yet
+  // Waits for a lookup newer than `after`.
+  const auto poll = [&](uint64_t after) {
+    got_count = 0;
+    for (int wait = 0; wait < 5000; ++wait) {
+      EXPECT_EQ(mocapdb_matcher_candidates(m, got, 8, &got_count), MOCAPDB_OK);
+      if (got_count > 0 && got[0].sequence > after) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    ADD_FAILURE() << "no lookup after " << after;
+  };
+  ASSERT_EQ(mocapdb_matcher_request_candidates(m, 0, 8), MOCAPDB_OK) << mocapdb_last_error();
+  poll(0);
+  ASSERT_EQ(got_count, want_count);
+  for (uint32_t i = 0; i < got_count; ++i) {
+    EXPECT_EQ(got[i].clip, want[i].clip) << i;
+    EXPECT_EQ(got[i].frame, want[i].frame) << i;
+    EXPECT_EQ(got[i].cost, want[i].cost) << i;
+    EXPECT_EQ(got[i].sequence, got[0].sequence) << i;
+  }
+  mocapdb_match first{};
+  ASSERT_EQ(mocapdb_matcher_result(m, &first), MOCAPDB_OK);
+  EXPECT_EQ(first.clip, want[0].clip);
+  EXPECT_EQ(first.sequence, got[0].sequence);
+  // Room for fewer: the best of them.
+  uint32_t two = 0;
+  ASSERT_EQ(mocapdb_matcher_candidates(m, got, 2, &two), MOCAPDB_OK);
+  EXPECT_EQ(two, 2u);
+  EXPECT_EQ(got[1].clip, want[1].clip);
+  // A single request afterwards: one match.
+  const uint64_t before = got[0].sequence;
+  ASSERT_EQ(mocapdb_matcher_request(m), MOCAPDB_OK);
+  poll(before);
+  EXPECT_EQ(got_count, 1u);
+  EXPECT_EQ(got[0].clip, want[0].clip);
+  // With a cost factor: the synchronous capped ones.
+  ASSERT_EQ(mocapdb_matcher_request_candidates(m, 3.0, 8), MOCAPDB_OK);
+  poll(got[0].sequence);
+  ASSERT_EQ(got_count, capped_count);
+  for (uint32_t i = 0; i < got_count; ++i) EXPECT_EQ(got[i].cost, capped[i].cost) << i;
+  // Errors.
+  for (const double bad : {-1.0, 0.5, double(NAN), double(INFINITY)}) {
+    EXPECT_EQ(mocapdb_matcher_request_candidates(m, bad, 8), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  }
+  EXPECT_EQ(mocapdb_matcher_request_candidates(m, 0, 0), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_request_candidates(m, 0, 65), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_request_candidates(nullptr, 0, 8), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_candidates(m, got, 0, &got_count), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_candidates(m, nullptr, 8, &got_count), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_candidates(m, got, 8, nullptr), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_EQ(mocapdb_matcher_candidates(nullptr, got, 8, &got_count),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
 }

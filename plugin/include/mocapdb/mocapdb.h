@@ -22,7 +22,8 @@ extern "C" {
 /* Minor 2: feature joints, matcher_push_points; 3: open_memory, open_reader; 4: get_stats,
  * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details;
  * 7: matcher_set_eligible; 8: sample_root_motion, sample_clip_in_place,
- * matcher_lookup_candidates; 9: search options max_cost and cost_factor. */
+ * matcher_lookup_candidates; 9: search options max_cost and cost_factor,
+ * matcher_request_candidates, matcher_candidates. */
 #define MOCAPDB_VERSION_MINOR 9
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
@@ -389,6 +390,19 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_request(mocapdb_matcher* matcher);
 /* The latest finished lookup (from push_pose's interval or a request); found = 0 before any. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_result(mocapdb_matcher* matcher,
                                                      mocapdb_match* result);
+/* matcher_lookup_candidates on the worker (API 0.9, use_worker matchers): asks it to look up the
+ * best `capacity` (1 to 64) continuations of the window now, with `cost_factor` as there, so that
+ * a game that steers need not wait for them on its own thread. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_request_candidates(mocapdb_matcher* matcher,
+                                                                 double cost_factor,
+                                                                 uint32_t capacity);
+/* The latest finished worker lookup's matches, best first (API 0.9): up to `capacity`, `*count`
+ * of them, as many as that lookup found (one for an interval lookup or matcher_request); 0 before
+ * any. Their sequence, the same for all, tells whether they are new; matcher_result gives the
+ * first. */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_candidates(mocapdb_matcher* matcher,
+                                                         mocapdb_match* results, uint32_t capacity,
+                                                         uint32_t* count);
 
 /* The function table, for hosts that load the library at run time. */
 typedef struct mocapdb_api {
@@ -446,6 +460,9 @@ typedef struct mocapdb_api {
                                          uint32_t);
   mocapdb_status (*matcher_lookup_candidates)(mocapdb_matcher*, double, mocapdb_match*, uint32_t,
                                               uint32_t*);
+  /* API 0.9 */
+  mocapdb_status (*matcher_request_candidates)(mocapdb_matcher*, double, uint32_t);
+  mocapdb_status (*matcher_candidates)(mocapdb_matcher*, mocapdb_match*, uint32_t, uint32_t*);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library

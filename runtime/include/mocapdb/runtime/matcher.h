@@ -74,10 +74,13 @@ class Matcher {
   // ones by a goal of its own, such as where each one goes (its root motion after `frame`:
   // SampleCharacterFrameJob, RootMotionBetween). They share one `sequence`.
   Status LookupCandidates(std::span<MatchResult> out, size_t* count, double cost_factor = 0);
-  // Asynchronous: the worker thread (started on first use) looks up a snapshot of the window;
-  // Poll returns the latest finished result (its `sequence` tells whether it is new).
-  Status RequestLookup();
+  // Asynchronous: the worker thread (started on first use) looks up a snapshot of the window,
+  // the best `count` continuations as LookupCandidates finds them (1: Lookup's one); Poll returns
+  // the best of the latest finished lookup (its `sequence` tells whether it is new), and
+  // PollCandidates all of them (at most out.size()).
+  Status RequestLookup(size_t count = 1, double cost_factor = 0);
   Status Poll(MatchResult* out);
+  Status PollCandidates(std::span<MatchResult> out, size_t* count);
 
  private:
   Status CheckSkeleton() const;  // the poses' skeleton exists and has feature joints
@@ -118,7 +121,10 @@ class Matcher {
   bool worker_masked_ = false;            // whether the request had any
   int worker_current_ = -1;
   int64_t worker_frame_ = -1;
-  MatchResult worker_result_;
+  size_t worker_count_ = 1;  // the request's
+  double worker_cost_factor_ = 0;
+  std::vector<MatchResult> worker_results_ = std::vector<MatchResult>(1);  // the latest finished
+  size_t worker_found_ = 0;
   Searcher worker_searcher_;
   std::vector<SearchHit> worker_hits_;
   Status worker_status_;
