@@ -9,12 +9,11 @@
 using namespace mocapdb::plugin;  // NOLINT: the plugin's internal namespace
 
 namespace {
-constexpr uint32_t kMaxCandidates = 64;
 constexpr const char* kCandidatesRule =
     "capacity must be 1 to 64, cost_factor 0 or finite and at least 1";
 bool ValidCandidates(double cost_factor, uint32_t capacity) {
-  return capacity >= 1 && capacity <= kMaxCandidates && (cost_factor == 0 || cost_factor >= 1) &&
-         std::isfinite(cost_factor);
+  return capacity >= 1 && capacity <= rt::Matcher::kMaxCandidates &&
+         (cost_factor == 0 || cost_factor >= 1) && std::isfinite(cost_factor);
 }
 void ToC(const rt::MatchResult& r, mocapdb_match* out) {
   *out = {r.found ? 1 : 0, r.clip, r.frame, r.cost, r.search_ms, r.sequence};
@@ -214,7 +213,7 @@ mocapdb_status mocapdb_matcher_candidates(mocapdb_matcher* m, mocapdb_match* res
   return Guard([&] {
     MOCAPDB_REQUIRE(m != nullptr && results != nullptr && count != nullptr,
                     "matcher_candidates: matcher, results or count is null");
-    MOCAPDB_REQUIRE(capacity >= 1 && capacity <= kMaxCandidates,
+    MOCAPDB_REQUIRE(capacity >= 1 && capacity <= rt::Matcher::kMaxCandidates,
                     "matcher_candidates: capacity must be 1 to 64");
     *count = 0;
     if (!m->worker) {

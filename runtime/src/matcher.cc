@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <string>
 
 namespace mocapdb::runtime {
 
@@ -192,6 +193,10 @@ Status Matcher::Lookup(MatchResult* out) {
 namespace {
 Status CheckCandidates(size_t count, double cost_factor) {
   if (count == 0) return Status::Error("matcher: no room for a result");
+  if (count > Matcher::kMaxCandidates) {
+    return Status::Error("matcher: " + std::to_string(count) + " candidates asked for, at most " +
+                         std::to_string(Matcher::kMaxCandidates));
+  }
   // Below 1 even the best match would be cut (the search says the same; this says it now).
   if (!(cost_factor == 0 || cost_factor >= 1) || std::isinf(cost_factor)) {
     return Status::Error("matcher: the cost factor must be 0 (the options') or at least 1");

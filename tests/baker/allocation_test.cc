@@ -208,6 +208,15 @@ TEST(Allocations, SteadyStatePlaybackAndMatchingAllocateNothing) {
   EXPECT_EQ(AllocationsOf(play), 0);
   EXPECT_GT(found, 0u);    // the lookups searched
   EXPECT_NE(walked, 0.0);  // and the character moved
+  // What the matcher refuses before any work (or any allocation on its worker): more candidates
+  // than a lookup returns, a cost factor that would cut even the best.
+  std::array<MatchResult, Matcher::kMaxCandidates + 1> many;
+  size_t count = 0;
+  EXPECT_FALSE(matcher.LookupCandidates(many, &count).ok());
+  EXPECT_FALSE(matcher.LookupCandidates(candidates, &count, 0.5).ok());
+  EXPECT_FALSE(matcher.RequestLookup(Matcher::kMaxCandidates + 1).ok());
+  EXPECT_FALSE(matcher.RequestLookup(0).ok());
+  EXPECT_TRUE(matcher.RequestLookup(Matcher::kMaxCandidates).ok());
 }
 
 }  // namespace

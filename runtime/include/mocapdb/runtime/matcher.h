@@ -66,9 +66,12 @@ class Matcher {
 
   // Synchronous lookup on the current window.
   Status Lookup(MatchResult* out);
+  // The most continuations one lookup returns (a game steers among a few; a search for many
+  // more is a search, not a lookup).
+  static constexpr size_t kMaxCandidates = 64;
   // The same with the best continuations, best first, one per clip (each its best window): at
-  // most out.size() of them, `*count` found, and with a `cost_factor` (>= 1; 0: the options'
-  // search.cost_factor) only those costing at most that many times the best one
+  // most out.size() (up to kMaxCandidates) of them, `*count` found, and with a `cost_factor` (>= 1;
+  // 0: the options' search.cost_factor) only those costing at most that many times the best one
   // (SearchOptions::cost_factor: that cap prunes as soon as a close match is known). For a game
   // that chooses among the close
   // ones by a goal of its own, such as where each one goes (its root motion after `frame`:
