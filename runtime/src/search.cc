@@ -518,15 +518,19 @@ double ReferenceFrameTime(std::span<const double> frame_times) {
 
 namespace {
 // Sampling `frames` frames `frame_time` apart every `period` seconds: refused past the codec's
-// frame limit (a damaged database, or clips whose frame times differ by orders of magnitude,
-// would otherwise ask for billions of samples).
+// frame limit, or past kMaxSamplesPerFrame samples of each frame (a damaged database, or clips
+// whose frame times differ by orders of magnitude, would otherwise ask for billions of samples,
+// or for millions of samples of a few frames, which DTW then compares with each other for
+// hours).
 Status CheckSampling(size_t frames, double frame_time, double period) {
   const double samples = double(frames) * frame_time / period;
-  if (!(period > 0) || !(samples <= double(CodecLimits::kMaxFrames))) {
+  if (!(period > 0) || !(samples <= double(CodecLimits::kMaxFrames)) ||
+      !(frame_time <= kMaxSamplesPerFrame * period)) {
     return Status::Error("features: " + std::to_string(frames) + " frames " +
                          std::to_string(frame_time) + " s apart sampled every " +
-                         std::to_string(period) + " s exceed the limit of " +
-                         std::to_string(CodecLimits::kMaxFrames) + " samples");
+                         std::to_string(period) + " s exceed the limits of " +
+                         std::to_string(CodecLimits::kMaxFrames) + " samples and " +
+                         std::to_string(int(kMaxSamplesPerFrame)) + " samples a frame");
   }
   return Status::Ok();
 }

@@ -327,18 +327,29 @@ TEST_F(AssetsSearch, BadQueriesAndOptionsAreClearErrors) {
   Status s = PrepareQuery(sk, db->feature_joints()[0], still, 1e6, {}, db->parameters(), &q);
   if (s.ok()) s = searcher.Search(q, o, &hits, &st);
   EXPECT_NE(message(s).find("exceed the limit"), std::string::npos) << message(s);
+  // Few frames, each over 64 periods long: an error too, not millions of samples of three frames
+  // that DTW would compare for hours; at 64 periods, searched.
+  const double reference = ReferenceFrameTime(*db);
+  for (const double periods : {64.0, 64.5, 1e5}) {
+    s = PrepareQuery(sk, db->feature_joints()[0], still, periods * reference, {}, db->parameters(),
+                     &q);
+    if (s.ok()) s = searcher.Search(q, o, &hits, &st);
+    EXPECT_EQ(s.ok(), periods == 64.0) << periods << ": " << message(s);
+    if (!s.ok()) {
+      EXPECT_NE(message(s).find("64 samples a frame"), std::string::npos) << message(s);
+    }
+  }
   // Frames 2^-32 of the reference period apart: sample 1 lies past every frame number. It must not
   // wrap round onto frame 0 again (a resampling loop that never ended, found by fuzzing a
   // database whose clip had such a frame time): the three frames are one sample, frame 0.
-  const double period = ReferenceFrameTime(*db);
-  EXPECT_EQ(SampleFrame(1, period, period / 4294967296.0), UINT32_MAX);
+  EXPECT_EQ(SampleFrame(1, reference, reference / 4294967296.0), UINT32_MAX);
   EXPECT_EQ(SampleFrame(7, 1.0, 0.0), 7u);  // no frame time: every frame a sample
   std::vector<float> curve;
-  ASSERT_TRUE(ResampleCurve(std::vector<float>(3 * kFeatureDims, 1.0f), period / 4294967296.0,
-                            period, &curve)
+  ASSERT_TRUE(ResampleCurve(std::vector<float>(3 * kFeatureDims, 1.0f), reference / 4294967296.0,
+                            reference, &curve)
                   .ok());
   EXPECT_EQ(curve.size(), kFeatureDims);
-  ASSERT_TRUE(PrepareQuery(sk, db->feature_joints()[0], still, period / 4294967296.0, {},
+  ASSERT_TRUE(PrepareQuery(sk, db->feature_joints()[0], still, reference / 4294967296.0, {},
                            db->parameters(), &q)
                   .ok());
   s = searcher.Search(q, o, &hits, &st);

@@ -83,9 +83,13 @@ inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
   const double frame = std::round(double(k) * period / frame_time);
   return frame >= 0 && frame < double(UINT32_MAX) ? uint32_t(frame) : UINT32_MAX;  // NaN too
 }
+// A frame time of more than this many periods is not sampled (a frame every 2 s against a 30 Hz
+// reference): no motion capture is that slow, and a few frames become millions of samples.
+inline constexpr double kMaxSamplesPerFrame = 64;
 // The frames of a feature curve (frames x kFeatureDims, `frame_time` apart) nearest every
 // `period` seconds, into *out: how a query's curve, or the baker's, meets the reference rate.
-// More samples than CodecLimits::kMaxFrames (a frame time far above the period) are an error.
+// More samples than CodecLimits::kMaxFrames, or a frame time over kMaxSamplesPerFrame periods,
+// are an error.
 Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
                      std::vector<float>* out);
 // The features of the frames nearest every `period` seconds of frame-major values, of every
