@@ -332,6 +332,30 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     stats->compress_seconds += r.compress_seconds;
     for (BakedClip& c : r.clips) clips.push_back(std::move(c));
   }
+  // A clip whose frames are too far apart for the searches' reference rate could never be
+  // searched (runtime::CheckSampling): refused naming its file, or left out with skip_failed,
+  // not baked into a database on which every search that reaches it fails.
+  {
+    std::vector<double> frame_times;
+    for (const BakedClip& c : clips) {
+      if (c.indexed()) frame_times.push_back(c.info.frame_time);
+    }
+    const double period = runtime::ReferenceFrameTime(frame_times);
+    std::vector<BakedClip> kept;
+    for (BakedClip& c : clips) {
+      const Status s = c.indexed()
+                           ? runtime::CheckSampling(c.info.frame_count, c.info.frame_time, period)
+                           : Status::Ok();
+      if (s.ok()) {
+        kept.push_back(std::move(c));
+        continue;
+      }
+      const Status named = s.Prefixed(c.info.source_path + ": clip '" + c.info.name + "'");
+      if (!options.skip_failed) return named;
+      stats->skipped.push_back(named.message());
+    }
+    clips = std::move(kept);
+  }
   if (clips.empty() && !stats->skipped.empty()) {
     return Status::Error("bake: every file failed (" + std::to_string(stats->skipped.size()) +
                          "), the first: " + stats->skipped.front());

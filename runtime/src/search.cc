@@ -516,12 +516,6 @@ double ReferenceFrameTime(std::span<const double> frame_times) {
   return multiple > 1 ? best * multiple : best;
 }
 
-namespace {
-// Sampling `frames` frames `frame_time` apart every `period` seconds: refused past the codec's
-// frame limit, or past kMaxSamplesPerFrame samples of each frame (a damaged database, or clips
-// whose frame times differ by orders of magnitude, would otherwise ask for billions of samples,
-// or for millions of samples of a few frames, which DTW then compares with each other for
-// hours).
 Status CheckSampling(size_t frames, double frame_time, double period) {
   const double samples = double(frames) * frame_time / period;
   if (!(period > 0) || !(samples <= double(CodecLimits::kMaxFrames)) ||
@@ -534,7 +528,6 @@ Status CheckSampling(size_t frames, double frame_time, double period) {
   }
   return Status::Ok();
 }
-}  // namespace
 
 Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
                      std::vector<float>* out) {

@@ -313,6 +313,50 @@ TEST(Database, SkipFailedLeavesOutWhatFailsAndSaysWhy) {
   EXPECT_FALSE(std::filesystem::exists(Temp("none.mocapdb")));
 }
 
+// A clip whose frames are too far apart for the searches' reference rate (10 s, 300 periods of
+// the other clips' 1/30 s) could never be searched: the bake refuses it naming the file, or with
+// --skip-failed leaves it out and says why, and the database searches as without it.
+TEST(Database, AClipTooSlowToSearchIsRefusedOrLeftOut) {
+  const std::string dir = Temp("slow_clip");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string walk;
+  ASSERT_TRUE(importers::ReadFile(testing::Assets("bvh/walk_001.bvh"), 1u << 26, &walk).ok());
+  const size_t at = walk.find("Frame Time:");
+  ASSERT_NE(at, std::string::npos);
+  const std::string slow =
+      walk.substr(0, at) + "Frame Time: 10\n" + walk.substr(walk.find('\n', at) + 1);
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/slow.bvh", slow).ok());
+  const std::vector<std::string> inputs = {testing::Assets("bvh/walk_001.bvh"),
+                                           testing::Assets("bvh/wave_002.bvh"), dir};
+  const std::string path = Temp("slow_clip.mocapdb");
+  std::filesystem::remove(path);
+  BakeStats stats;
+  const runtime::Status refused = Bake(inputs, path, {}, &stats);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.message().find("slow.bvh"), std::string::npos) << refused.message();
+  EXPECT_NE(refused.message().find("64 samples a frame"), std::string::npos) << refused.message();
+  EXPECT_FALSE(std::filesystem::exists(path));
+  BakeOptions skip;
+  skip.skip_failed = true;
+  ASSERT_TRUE(Bake(inputs, path, skip, &stats).ok());
+  ASSERT_EQ(stats.skipped.size(), 1u);
+  EXPECT_NE(stats.skipped[0].find("slow.bvh"), std::string::npos) << stats.skipped[0];
+  EXPECT_EQ(stats.clips, 2u);
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(path, {}, &db).ok());
+  runtime::Query q;
+  ASSERT_TRUE(runtime::PrepareQuery(*db, 0, {}, &q).ok());
+  runtime::Searcher searcher(*db);
+  runtime::SearchOptions o;
+  o.method = runtime::SearchMethod::kNoFilter;
+  std::vector<runtime::SearchHit> hits;
+  runtime::SearchStats st;
+  const runtime::Status searched = searcher.Search(q, o, &hits, &st);
+  EXPECT_TRUE(searched.ok()) << searched.message();
+  EXPECT_EQ(hits.size(), 2u);
+}
+
 TEST(Database, EndEffectorOverridesReachTheIndex) {
   BakeOptions options;
   // Swapped hands: a valid, if odd, choice the heuristic would never make.

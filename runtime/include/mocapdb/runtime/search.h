@@ -90,6 +90,12 @@ inline constexpr double kMaxSamplesPerFrame = 64;
 // `period` seconds, into *out: how a query's curve, or the baker's, meets the reference rate.
 // More samples than CodecLimits::kMaxFrames, or a frame time over kMaxSamplesPerFrame periods,
 // are an error.
+// Whether `frames` frames `frame_time` apart can be sampled every `period` seconds: refused past
+// the codec's frame limit, or past kMaxSamplesPerFrame samples of each frame (a damaged
+// database, or clips whose frame times differ by orders of magnitude, would otherwise ask for
+// billions of samples, or for millions of samples of a few frames, which DTW then compares with
+// each other for hours). The baker refuses a clip that fails it at the database's reference rate.
+Status CheckSampling(size_t frames, double frame_time, double period);
 Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
                      std::vector<float>* out);
 // The features of the frames nearest every `period` seconds of frame-major values, of every
