@@ -193,6 +193,15 @@ Status Database::Parse() {
       if (!indexed(m)) return bad("unindexed clip '" + clips_[m].name + "' in a group");
     }
   }
+  // Every indexed clip can be sampled at the searches' reference rate, as the baker checks: a
+  // damaged frame time could otherwise ask for millions of samples of a few frames.
+  const double reference = ReferenceFrameTime(*this);
+  for (uint32_t i = 0; i < clip_count; ++i) {
+    if (!indexed(i)) continue;
+    if (Status s = CheckSampling(clips_[i].frame_count, clips_[i].frame_time, reference); !s.ok()) {
+      return bad("clip '" + clips_[i].name + "': " + s.message());
+    }
+  }
 
   // Optional: a database without feature bounds is searched by decoding every candidate.
   if (FindSection(kFeatureBounds) != nullptr) {

@@ -200,6 +200,41 @@ TEST(DatabaseLimits, FrameTimesArePositiveNumbers) {
   }
 }
 
+// A clip too slow to be searched at the database's reference rate, which the baker refuses
+// (Database.AClipTooSlowToSearchIsRefusedOrLeftOut), is refused at open too when a damaged clip
+// table says so, its hashes intact.
+TEST(DatabaseLimits, AClipTooSlowToSearchIsRefusedAtOpen) {
+  const std::string path = Temp("slow_frame_time.mocapdb");
+  BakeStats stats;
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh"), testing::Assets("bvh/walk_001.bvh"),
+                    testing::Assets("bvh/wave_002.bvh")},
+                   path, {}, &stats)
+                  .ok());
+  const std::string good = Bytes(path);
+  const SectionEntry clips = FindEntry(good, runtime::dbformat::kClips);
+  std::unique_ptr<runtime::Database> db;
+  ASSERT_TRUE(runtime::Database::Open(path, {}, &db).ok());
+  const double frame_time = db->clips()[0].frame_time;
+  ASSERT_EQ(db->clips()[1].frame_time, frame_time);
+  std::string bytes(8, '\0');
+  std::memcpy(bytes.data(), &frame_time, 8);
+  const size_t at = good.find(bytes, clips.offset);
+  ASSERT_LT(at, clips.offset + clips.size);
+  for (const double periods : {64.0, 100.0}) {
+    std::string damaged = good;
+    const double slow = periods * frame_time;
+    std::memcpy(&damaged[at], &slow, 8);
+    FixHashes(&damaged, clips.entry);
+    Overwrite(Temp("slow_frame_time_bad.mocapdb"), damaged);
+    const runtime::Status s = runtime::Database::Open(Temp("slow_frame_time_bad.mocapdb"), {}, &db);
+    ASSERT_FALSE(s.ok()) << periods;
+    // At 64 periods the clip can be sampled, but its stored feature bounds no longer fit.
+    EXPECT_NE(s.message().find(periods == 64.0 ? "feature bounds" : "64 samples a frame"),
+              std::string::npos)
+        << s.message();
+  }
+}
+
 // The codec sizes a database's restart blocks are computed from: the bake refuses a zero size
 // or a product past the blob's 16-bit block field (or past int), and the reader takes them for
 // damage (the product used to overflow int in DecodedBlock).
