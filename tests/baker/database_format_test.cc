@@ -174,65 +174,62 @@ TEST(DatabaseLimits, ParametersAreFractions) {
   }
 }
 
-// A clip's frame time, which sampling, streaming and matched ranges divide by, must be a
-// positive number: a clip table that says otherwise (its hashes intact) is refused at open.
-TEST(DatabaseLimits, FrameTimesArePositiveNumbers) {
-  const std::string path = Temp("frame_time.mocapdb");
+// The database baked from `inputs` at `path`, opened again with its first clip's frame time
+// replaced by each of `frame_times` (the clip table's hashes fixed, as damage that keeps them
+// would): the status of each open.
+std::vector<runtime::Status> OpenWithFirstFrameTime(const std::vector<std::string>& inputs,
+                                                    const std::string& path,
+                                                    const std::vector<double>& frame_times) {
   BakeStats stats;
-  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
+  std::vector<runtime::Status> out;
+  if (!Bake(inputs, path, {}, &stats).ok()) return {runtime::Status::Error("bake failed")};
   const std::string good = Bytes(path);
   const SectionEntry clips = FindEntry(good, runtime::dbformat::kClips);
   std::unique_ptr<runtime::Database> db;
-  ASSERT_TRUE(runtime::Database::Open(path, {}, &db).ok());
+  if (!runtime::Database::Open(path, {}, &db).ok()) return {runtime::Status::Error("open failed")};
   const double frame_time = db->clips()[0].frame_time;
   std::string bytes(8, '\0');
   std::memcpy(bytes.data(), &frame_time, 8);
   const size_t at = good.find(bytes, clips.offset);
-  ASSERT_LT(at, clips.offset + clips.size);
-  for (const double bad : {0.0, -1.0 / 30, std::nan(""), HUGE_VAL}) {
+  if (at >= clips.offset + clips.size) return {runtime::Status::Error("no frame time found")};
+  for (const double t : frame_times) {
     std::string damaged = good;
-    std::memcpy(&damaged[at], &bad, 8);
+    std::memcpy(&damaged[at], &t, 8);
     FixHashes(&damaged, clips.entry);
-    Overwrite(Temp("frame_time_bad.mocapdb"), damaged);
-    const runtime::Status s = runtime::Database::Open(Temp("frame_time_bad.mocapdb"), {}, &db);
-    ASSERT_FALSE(s.ok()) << bad;
-    EXPECT_NE(s.message().find("clip table entry 0: frame time"), std::string::npos) << s.message();
+    Overwrite(path + ".bad", damaged);
+    out.push_back(runtime::Database::Open(path + ".bad", {}, &db));
+  }
+  return out;
+}
+
+// A clip's frame time, which sampling, streaming and matched ranges divide by, must be a
+// positive number: a clip table that says otherwise (its hashes intact) is refused at open.
+TEST(DatabaseLimits, FrameTimesArePositiveNumbers) {
+  const std::vector<double> bad = {0.0, -1.0 / 30, std::nan(""), HUGE_VAL};
+  const auto opened = OpenWithFirstFrameTime({testing::Assets("bvh/kick_001.bvh")},
+                                             Temp("frame_time.mocapdb"), bad);
+  ASSERT_EQ(opened.size(), bad.size()) << opened[0].message();
+  for (size_t i = 0; i < bad.size(); ++i) {
+    ASSERT_FALSE(opened[i].ok()) << bad[i];
+    EXPECT_NE(opened[i].message().find("clip table entry 0: frame time"), std::string::npos)
+        << opened[i].message();
   }
 }
 
 // A clip too slow to be searched at the database's reference rate, which the baker refuses
 // (Database.AClipTooSlowToSearchIsRefusedOrLeftOut), is refused at open too when a damaged clip
-// table says so, its hashes intact.
+// table says so (the other two clips keep the reference at 1/30 s).
 TEST(DatabaseLimits, AClipTooSlowToSearchIsRefusedAtOpen) {
-  const std::string path = Temp("slow_frame_time.mocapdb");
-  BakeStats stats;
-  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh"), testing::Assets("bvh/walk_001.bvh"),
-                    testing::Assets("bvh/wave_002.bvh")},
-                   path, {}, &stats)
-                  .ok());
-  const std::string good = Bytes(path);
-  const SectionEntry clips = FindEntry(good, runtime::dbformat::kClips);
-  std::unique_ptr<runtime::Database> db;
-  ASSERT_TRUE(runtime::Database::Open(path, {}, &db).ok());
-  const double frame_time = db->clips()[0].frame_time;
-  ASSERT_EQ(db->clips()[1].frame_time, frame_time);
-  std::string bytes(8, '\0');
-  std::memcpy(bytes.data(), &frame_time, 8);
-  const size_t at = good.find(bytes, clips.offset);
-  ASSERT_LT(at, clips.offset + clips.size);
-  for (const double periods : {64.0, 100.0}) {
-    std::string damaged = good;
-    const double slow = periods * frame_time;
-    std::memcpy(&damaged[at], &slow, 8);
-    FixHashes(&damaged, clips.entry);
-    Overwrite(Temp("slow_frame_time_bad.mocapdb"), damaged);
-    const runtime::Status s = runtime::Database::Open(Temp("slow_frame_time_bad.mocapdb"), {}, &db);
-    ASSERT_FALSE(s.ok()) << periods;
-    // At 64 periods the clip can be sampled, but its stored feature bounds no longer fit.
-    EXPECT_NE(s.message().find(periods == 64.0 ? "feature bounds" : "64 samples a frame"),
-              std::string::npos)
-        << s.message();
-  }
+  const std::vector<double> slow = {64.0 / 30, 100.0 / 30};
+  const auto opened = OpenWithFirstFrameTime(
+      {testing::Assets("bvh/kick_001.bvh"), testing::Assets("bvh/walk_001.bvh"),
+       testing::Assets("bvh/wave_002.bvh")},
+      Temp("slow_frame_time.mocapdb"), slow);
+  ASSERT_EQ(opened.size(), slow.size()) << opened[0].message();
+  // At 64 periods the clip can be sampled, but its stored feature bounds no longer fit it.
+  EXPECT_NE(opened[0].message().find("feature bounds"), std::string::npos) << opened[0].message();
+  EXPECT_NE(opened[1].message().find("64 samples a frame"), std::string::npos)
+      << opened[1].message();
 }
 
 // The codec sizes a database's restart blocks are computed from: the bake refuses a zero size
