@@ -163,7 +163,7 @@ typedef struct mocapdb_search_options {
   uint32_t flags;          /* MOCAPDB_SEARCH_*: 0 */
   /* Minor 9. Read only when struct_size covers both (the 4 bytes before them are padding). The
    * hits are exactly the uncapped ones below the caps; the caps let the bounds and DTW give up
-   * on clips early, so a capped search can be much faster (README, "cost caps"). */
+   * on clips early, so a capped search does less work (docs/search.md, "Cost caps"). */
   double max_cost;    /* only hits whose DTW cost is below this, above 0: INFINITY (no cap) */
   double cost_factor; /* only hits costing at most this many times the best one, at least 1;
                        * 0: no cap */

@@ -86,16 +86,16 @@ inline uint32_t SampleFrame(uint32_t k, double period, double frame_time) {
 // A frame time of more than this many periods is not sampled (a frame every 2 s against a 30 Hz
 // reference): no motion capture is that slow, and a few frames become millions of samples.
 inline constexpr double kMaxSamplesPerFrame = 64;
-// The frames of a feature curve (frames x kFeatureDims, `frame_time` apart) nearest every
-// `period` seconds, into *out: how a query's curve, or the baker's, meets the reference rate.
-// More samples than CodecLimits::kMaxFrames, or a frame time over kMaxSamplesPerFrame periods,
-// are an error.
 // Whether `frames` frames `frame_time` apart can be sampled every `period` seconds: refused past
 // the codec's frame limit, or past kMaxSamplesPerFrame samples of each frame (a damaged
 // database, or clips whose frame times differ by orders of magnitude, would otherwise ask for
 // billions of samples, or for millions of samples of a few frames, which DTW then compares with
-// each other for hours). The baker refuses a clip that fails it at the database's reference rate.
+// each other for hours). The baker refuses a clip that fails it at the database's reference
+// rate, and the reader a database that holds one.
 Status CheckSampling(size_t frames, double frame_time, double period);
+// The frames of a feature curve (frames x kFeatureDims, `frame_time` apart) nearest every
+// `period` seconds, into *out: how a query's curve, or the baker's, meets the reference rate.
+// Sampling that CheckSampling refuses is an error.
 Status ResampleCurve(std::span<const float> curve, double frame_time, double period,
                      std::vector<float>* out);
 // The features of the frames nearest every `period` seconds of frame-major values, of every
