@@ -332,15 +332,16 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
     stats->compress_seconds += r.compress_seconds;
     for (BakedClip& c : r.clips) clips.push_back(std::move(c));
   }
-  // A clip whose frames are too far apart for the searches' reference rate could never be
-  // searched (runtime::CheckSampling): refused naming its file, or left out with skip_failed,
-  // not baked into a database on which every search that reaches it fails.
+  // The searches' reference rate, from the clips they compare. A clip whose frames are too far
+  // apart for it could never be searched (runtime::CheckSampling): refused naming its file, or
+  // left out with skip_failed, not baked into a database on which every search that reaches it
+  // fails. Leaving such clips out keeps the reference: none has the commonest frame time.
+  std::vector<double> frame_times;
+  for (const BakedClip& c : clips) {
+    if (c.indexed()) frame_times.push_back(c.info.frame_time);
+  }
+  const double period = runtime::ReferenceFrameTime(frame_times);
   {
-    std::vector<double> frame_times;
-    for (const BakedClip& c : clips) {
-      if (c.indexed()) frame_times.push_back(c.info.frame_time);
-    }
-    const double period = runtime::ReferenceFrameTime(frame_times);
     std::vector<BakedClip> kept;
     for (BakedClip& c : clips) {
       const Status s = c.indexed()
@@ -473,11 +474,6 @@ Status Bake(const std::vector<std::string>& inputs, const std::string& out_path,
   // Feature boxes of each clip's curve at the search's reference rate (the frames it compares).
   fmt::ByteWriter bounds;
   if (options.feature_bounds) {
-    std::vector<double> frame_times;  // of the clips searches compare
-    for (const BakedClip& c : clips) {
-      if (c.indexed()) frame_times.push_back(c.info.frame_time);
-    }
-    const double period = runtime::ReferenceFrameTime(frame_times);
     bounds.Put<uint32_t>(options.bound_segment);
     bounds.Put<double>(period);
     bounds.Put<uint32_t>(static_cast<uint32_t>(clips.size()));

@@ -124,8 +124,7 @@ class Matcher {
   bool worker_masked_ = false;            // whether the request had any
   int worker_current_ = -1;
   int64_t worker_frame_ = -1;
-  size_t worker_count_ = 1;  // the request's
-  double worker_cost_factor_ = 0;
+  size_t worker_count_ = 1;                                                // the request's
   std::vector<MatchResult> worker_results_ = std::vector<MatchResult>(1);  // the latest finished
   size_t worker_found_ = 0;
   Searcher worker_searcher_;
