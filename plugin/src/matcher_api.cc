@@ -13,7 +13,7 @@ constexpr const char* kCandidatesRule =
     "capacity must be 1 to 64, cost_factor 0 or finite and at least 1";
 bool ValidCandidates(double cost_factor, uint32_t capacity) {
   return capacity >= 1 && capacity <= rt::Matcher::kMaxCandidates &&
-         (cost_factor == 0 || cost_factor >= 1) && std::isfinite(cost_factor);
+         rt::ValidCostFactor(cost_factor);
 }
 void ToC(const rt::MatchResult& r, mocapdb_match* out) {
   *out = {r.found ? 1 : 0, r.clip, r.frame, r.cost, r.search_ms, r.sequence};

@@ -166,8 +166,7 @@ inline bool ValidOptions(const mocapdb_search_options* o) {
                        o->dtw_step > kMaxDtwStep || (o->flags & ~kSearchFlags) != 0)) {
     return false;
   }
-  return !HasMinor9(o) || (o->max_cost > 0 && (o->cost_factor == 0 || o->cost_factor >= 1) &&
-                           std::isfinite(o->cost_factor));  // NaN: no
+  return !HasMinor9(o) || (o->max_cost > 0 && rt::ValidCostFactor(o->cost_factor));  // NaN: no
 }
 
 }  // namespace mocapdb::plugin

@@ -195,10 +195,16 @@ Status Database::Parse() {
   }
   // Every indexed clip can be sampled at the searches' reference rate, as the baker checks: a
   // damaged frame time could otherwise ask for millions of samples of a few frames.
-  const double reference = ReferenceFrameTime(*this);
+  std::vector<double> frame_times;
+  for (uint32_t i = 0; i < clip_count; ++i) {
+    if (indexed(i)) frame_times.push_back(clips_[i].frame_time);
+  }
+  reference_frame_time_ = ReferenceFrameTime(frame_times);
   for (uint32_t i = 0; i < clip_count; ++i) {
     if (!indexed(i)) continue;
-    if (Status s = CheckSampling(clips_[i].frame_count, clips_[i].frame_time, reference); !s.ok()) {
+    if (Status s =
+            CheckSampling(clips_[i].frame_count, clips_[i].frame_time, reference_frame_time_);
+        !s.ok()) {
       return bad("clip '" + clips_[i].name + "': " + s.message());
     }
   }

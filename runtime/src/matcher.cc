@@ -197,8 +197,7 @@ Status CheckCandidates(size_t count, double cost_factor) {
     return Status::Error("matcher: " + std::to_string(count) + " candidates asked for, at most " +
                          std::to_string(Matcher::kMaxCandidates));
   }
-  // Below 1 even the best match would be cut (the search says the same; this says it now).
-  if (!(cost_factor == 0 || cost_factor >= 1) || std::isinf(cost_factor)) {
+  if (!ValidCostFactor(cost_factor)) {  // the search says the same; this says it now
     return Status::Error("matcher: the cost factor must be 0 (the options') or at least 1");
   }
   return Status::Ok();

@@ -173,8 +173,7 @@ Status Searcher::Search(const Query& query, const SearchOptions& options,
   hits->clear();
   if (options.top_k <= 0) return Status::Error("search: top K must be at least 1");
   if (!(options.max_cost > 0)) return Status::Error("search: the cost cap must be above 0");
-  // Below 1 even the best hit would be cut.
-  if (!(options.cost_factor == 0 || options.cost_factor >= 1) || std::isinf(options.cost_factor)) {
+  if (!ValidCostFactor(options.cost_factor)) {
     return Status::Error("search: the cost factor must be 0 (none) or finite and at least 1");
   }
   if (query.frame_count() < 2) return Status::Error("search: the query has fewer than 2 frames");
@@ -484,13 +483,7 @@ Status Searcher::MatchCandidates(const Query& query, const SearchOptions& option
   return Status::Ok();
 }
 
-double ReferenceFrameTime(const Database& db) {
-  std::vector<double> frame_times;  // of the clips searches compare, as the baker takes them
-  for (uint32_t c = 0; c < db.clips().size(); ++c) {
-    if (db.indexed(c)) frame_times.push_back(db.clips()[c].frame_time);
-  }
-  return ReferenceFrameTime(frame_times);
-}
+double ReferenceFrameTime(const Database& db) { return db.reference_frame_time(); }
 
 double ReferenceFrameTime(std::span<const double> frame_times) {
   std::vector<std::pair<double, int>> counts;  // few distinct rates: a linear scan is fine

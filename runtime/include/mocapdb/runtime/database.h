@@ -98,6 +98,8 @@ class Database {
   bool FeatureBoundsOf(uint32_t clip, std::span<const uint8_t>* bytes, uint32_t* samples) const;
   uint32_t bound_segment() const { return bound_segment_; }
   double bound_period() const { return bound_period_; }
+  // The frame time searches compare curves at (ReferenceFrameTime), found once at open.
+  double reference_frame_time() const { return reference_frame_time_; }
   // The section with this tag (dbformat::kData, ...), or nullptr.
   const DatabaseSection* FindSection(uint32_t tag) const;
 
@@ -229,6 +231,7 @@ class Database {
   std::vector<std::string> templates_;
   uint32_t bound_segment_ = 0;
   double bound_period_ = 0;
+  double reference_frame_time_ = 1.0 / 30;
   std::vector<uint8_t> bounds_;                          // the FBND section
   std::vector<std::pair<uint32_t, uint32_t>> bound_at_;  // per clip: offset in bounds_, samples
 

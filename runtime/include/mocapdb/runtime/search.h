@@ -72,7 +72,7 @@ Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* 
 // DTW compares curves sampled at the database's reference frame time, whatever each clip's own
 // rate: the frame time most of its clips share, times the whole number that brings it closest to
 // 1/30 s from below (120 Hz clips are compared every fourth frame, 60 Hz every second, 50 Hz and
-// 30 Hz at every frame).
+// 30 Hz at every frame). The database's is found once, at open, from its indexed clips.
 double ReferenceFrameTime(const Database& db);
 double ReferenceFrameTime(std::span<const double> frame_times);  // the baker's, before a database
 // The frame of a clip nearest sample k, for samples `period` seconds apart. Past the last frame
@@ -115,6 +115,12 @@ enum class SearchMethod : uint8_t {
 const char* SearchMethodName(SearchMethod method);
 bool ParseSearchMethod(const std::string& name, SearchMethod* method);
 
+// A cost factor searches take (SearchOptions::cost_factor): 0, none, or finite and at least 1
+// (below 1 even the best hit would be cut).
+inline bool ValidCostFactor(double factor) {
+  return factor == 0 || (factor >= 1 && std::isfinite(factor));
+}
+
 struct SearchOptions {
   SearchMethod method = SearchMethod::kProposed;
   double group_threshold = 0.2;  // FilterThrLel1: groups scoring below are dropped
@@ -145,7 +151,7 @@ struct SearchOptions {
   // prune against the caps as soon as they are known, far more than against the K-th best cost
   // where most of the K are not close to the best (Matcher::LookupCandidates). Not for kNoDtw.
   double max_cost = std::numeric_limits<double>::infinity();
-  double cost_factor = 0;
+  double cost_factor = 0;  // ValidCostFactor
   // kProposed and kNoCompress: bound each candidate's cost from the database's feature boxes
   // (feature_bounds.h) before decoding it, match in the order of the bounds, and stop decoding
   // when the bound reaches the K-th best cost. The hits are the same; off: every candidate is
