@@ -275,7 +275,8 @@ target_compile_options(plugin_abi_layout PRIVATE -std=c11 -Wall -Wextra -Wpedant
 add_test(NAME plugin.abi_layout COMMAND plugin_abi_layout)
 set_tests_properties(plugin.abi_layout PROPERTIES PASS_REGULAR_EXPRESSION "layouts as pinned")
 add_executable(plugin_tests plugin/plugin_test.cc plugin/database_api_test.cc
-                            plugin/search_api_test.cc plugin/root_motion_api_test.cc)
+                            plugin/search_api_test.cc plugin/root_motion_api_test.cc
+                            plugin/matcher_candidates_api_test.cc)
 target_link_libraries(plugin_tests PRIVATE mocapdb_plugin mocapdb::baker mocapdb_test_support
                       GTest::gtest_main mocapdb_warnings)
 gtest_discover_tests(plugin_tests DISCOVERY_TIMEOUT 60)

@@ -293,6 +293,33 @@ int main(int argc, char** argv) {
     printf("  candidate %u: clip %u frame %u cost %g, turns %.1f degrees in the next 0.5 s\n", i,
            few[i].clip, few[i].frame + 1, few[i].cost, ahead.turn * 180 / 3.14159265358979);
   }
+  /* Or the matcher looks them up itself every few poses (API 0.10), here every 5 pushed poses
+   * the best 4 within three times the best cost, and the game only reads the latest. */
+  CHECK(CALL(api->matcher_set_interval(matcher, 5, 4, 3.0)) == MOCAPDB_OK, "set_interval");
+  DONE();
+  for (int step = 0; step < 5; ++step) {
+    CHECK(CALL(api->sample_clip(db, clip, info.duration - (5 - step) * dt, pose, joints)) ==
+                  MOCAPDB_OK &&
+              CALL(api->matcher_push_pose(matcher, pose, joints, dt)) == MOCAPDB_OK,
+          "push_pose %d", step);
+    DONE();
+  }
+  mocapdb_match latest[4], first;
+  uint32_t latest_count = 0;
+  CHECK(CALL(api->matcher_candidates(matcher, latest, 4, &latest_count)) == MOCAPDB_OK &&
+            CALL(api->matcher_result(matcher, &first)) == MOCAPDB_OK,
+        "candidates");
+  DONE();
+  CHECK(latest_count > 0 && latest[0].sequence > few[0].sequence && latest[0].clip == first.clip &&
+            latest[0].sequence == first.sequence,
+        "no interval lookup of candidates (%u found)", latest_count);
+  for (uint32_t i = 0; i < latest_count; ++i) {
+    CHECK(latest[i].clip != clip && latest[i].cost <= 3.0 * latest[0].cost, "interval candidate %u",
+          i);
+  }
+  printf("every 5 poses, the best %u within 3x: clip %u first\n", latest_count, latest[0].clip);
+  CHECK(CALL(api->matcher_set_interval(matcher, 0, 1, 0)) == MOCAPDB_OK, "set_interval 0");
+  DONE();
   CHECK(CALL(api->matcher_set_eligible(matcher, NULL, 0)) == MOCAPDB_OK, "set_eligible NULL");
   DONE();
   HostFree(eligible);

@@ -1,7 +1,9 @@
 // The C interface's motion matching: matchers on an open database, fed the character's poses.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <span>
 #include <string>
 
 #include "plugin_internal.h"
@@ -18,6 +20,18 @@ bool ValidCandidates(double cost_factor, uint32_t capacity) {
 void ToC(const rt::MatchResult& r, mocapdb_match* out) {
   *out = {r.found ? 1 : 0, r.clip, r.frame, r.cost, r.search_ms, r.sequence};
 }
+// A lookup on the calling thread of up to `capacity` continuations; what matcher_result and
+// matcher_candidates give on a matcher without a worker. A failed one leaves the latest as it was.
+rt::Status LookupHere(mocapdb_matcher* m, uint32_t capacity, double cost_factor) {
+  size_t found = 0;
+  const rt::Status s = m->matcher->LookupCandidates(
+      std::span<rt::MatchResult>(m->candidates).first(capacity), &found, cost_factor);
+  if (s.ok()) {
+    m->found = found;
+    m->last = m->candidates[0];
+  }
+  return s;
+}
 // After a pose went in: every `interval` poses, a lookup (on the worker, if it has one).
 mocapdb_status Pushed(mocapdb_matcher* m, const rt::Status& pushed) {
   if (!pushed.ok()) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, pushed.message());
@@ -25,7 +39,9 @@ mocapdb_status Pushed(mocapdb_matcher* m, const rt::Status& pushed) {
   if (m->interval == 0 || m->pushed % m->interval != 0 || m->matcher->pose_count() < 2) {
     return MOCAPDB_OK;
   }
-  const rt::Status s = m->worker ? m->matcher->RequestLookup() : m->matcher->Lookup(&m->last);
+  const rt::Status s =
+      m->worker ? m->matcher->RequestLookup(m->interval_candidates, m->interval_cost_factor)
+                : LookupHere(m, m->interval_candidates, m->interval_cost_factor);
   return s.ok() ? MOCAPDB_OK : RuntimeFailure(s);
 }
 
@@ -152,9 +168,7 @@ mocapdb_status mocapdb_matcher_set_eligible(mocapdb_matcher* m, const uint8_t* e
 mocapdb_status mocapdb_matcher_lookup(mocapdb_matcher* m, mocapdb_match* result) {
   return Guard([&] {
     MOCAPDB_REQUIRE(m != nullptr && result != nullptr, "matcher_lookup: matcher or result is null");
-    if (rt::Status s = m->matcher->Lookup(&m->last); !s.ok()) {
-      return Fail(MOCAPDB_ERROR_STATE, s.message());
-    }
+    if (rt::Status s = LookupHere(m, 1, 0); !s.ok()) return Fail(MOCAPDB_ERROR_STATE, s.message());
     ToC(m->last, result);
     return MOCAPDB_OK;
   });
@@ -169,14 +183,11 @@ mocapdb_status mocapdb_matcher_lookup_candidates(mocapdb_matcher* m, double cost
     MOCAPDB_REQUIRE(ValidCandidates(cost_factor, capacity),
                     "matcher_lookup_candidates: " + std::string(kCandidatesRule));
     *count = 0;
-    m->candidates.resize(capacity);  // grows once: steady lookups allocate nothing
-    size_t found = 0;
-    if (rt::Status s = m->matcher->LookupCandidates(m->candidates, &found, cost_factor); !s.ok()) {
+    if (rt::Status s = LookupHere(m, capacity, cost_factor); !s.ok()) {
       return Fail(MOCAPDB_ERROR_STATE, s.message());
     }
-    m->last = m->candidates[0];
-    for (size_t i = 0; i < found; ++i) ToC(m->candidates[i], &results[i]);
-    *count = uint32_t(found);
+    for (size_t i = 0; i < m->found; ++i) ToC(m->candidates[i], &results[i]);
+    *count = uint32_t(m->found);
     return MOCAPDB_OK;
   });
 }
@@ -216,20 +227,27 @@ mocapdb_status mocapdb_matcher_candidates(mocapdb_matcher* m, mocapdb_match* res
     MOCAPDB_REQUIRE(capacity >= 1 && capacity <= rt::Matcher::kMaxCandidates,
                     "matcher_candidates: capacity must be 1 to 64");
     *count = 0;
-    if (!m->worker) {
-      return Fail(MOCAPDB_ERROR_STATE,
-                  "matcher_candidates: the matcher has no worker (matcher_lookup_candidates "
-                  "returns them)");
+    if (m->worker) {
+      if (rt::Status s = m->matcher->PollCandidates(m->candidates, &m->found); !s.ok()) {
+        return RuntimeFailure(s);
+      }
     }
-    m->candidates.resize(capacity);  // grows once: steady polls allocate nothing
-    size_t found = 0;
-    if (rt::Status s = m->matcher->PollCandidates(m->candidates, &found); !s.ok()) {
-      return RuntimeFailure(s);
-    }
-    for (size_t i = 0; i < found; ++i) ToC(m->candidates[i], &results[i]);
-    *count = uint32_t(found);
+    *count = uint32_t(std::min<size_t>(m->found, capacity));
+    for (uint32_t i = 0; i < *count; ++i) ToC(m->candidates[i], &results[i]);
     return MOCAPDB_OK;
   });
+}
+
+mocapdb_status mocapdb_matcher_set_interval(mocapdb_matcher* m, uint32_t interval_frames,
+                                            uint32_t candidates, double cost_factor) {
+  MOCAPDB_REQUIRE(m != nullptr, "matcher_set_interval: matcher is null");
+  MOCAPDB_REQUIRE(ValidCandidates(cost_factor, candidates),
+                  "matcher_set_interval: candidates must be 1 to 64, cost_factor 0 or finite and "
+                  "at least 1");
+  m->interval = interval_frames;
+  m->interval_candidates = candidates;
+  m->interval_cost_factor = cost_factor;
+  return MOCAPDB_OK;
 }
 
 mocapdb_status mocapdb_matcher_result(mocapdb_matcher* m, mocapdb_match* result) {

@@ -423,7 +423,8 @@ mocapdb_status mocapdb_get_api(uint32_t api_version, const mocapdb_api** api) {
                                     mocapdb_sample_clip_in_place,
                                     mocapdb_matcher_lookup_candidates,
                                     mocapdb_matcher_request_candidates,
-                                    mocapdb_matcher_candidates};
+                                    mocapdb_matcher_candidates,
+                                    mocapdb_matcher_set_interval};
   if (api == nullptr) return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, "get_api: api is null");
   *api = nullptr;
   const uint32_t major = api_version >> 16, minor = api_version & 0xFFFF;

@@ -96,9 +96,15 @@ struct mocapdb_matcher {
   std::vector<uint8_t> eligible;        // what lookups read: that filter and the host's mask
   std::vector<rt::JointTransform> pose;
   uint32_t interval = 0, pushed = 0;
+  uint32_t interval_candidates = 1;  // matcher_set_interval's
+  double interval_cost_factor = 0;
   bool worker = false;
-  rt::MatchResult last;
-  std::vector<rt::MatchResult> candidates;  // matcher_lookup_candidates' and _candidates' results
+  rt::MatchResult last;  // the latest lookup's best (a worker's as last polled)
+  // The latest lookup on the calling thread (its first `found`), or a worker poll's scratch;
+  // kMaxCandidates from the start, so that no lookup allocates here.
+  std::vector<rt::MatchResult> candidates =
+      std::vector<rt::MatchResult>(rt::Matcher::kMaxCandidates);
+  size_t found = 0;
 };
 
 namespace mocapdb::plugin {

@@ -148,7 +148,7 @@ PIN(mocapdb_database_stats, cache_budget, 72);
 PIN(mocapdb_database_stats, feature_bytes, 80);
 PIN(mocapdb_database_stats, scratch_bytes, 88);
 
-PIN_SIZE(mocapdb_api, 312, 8);
+PIN_SIZE(mocapdb_api, 320, 8);
 PIN(mocapdb_api, version, 0);
 PIN(mocapdb_api, version_fn, 8);
 PIN(mocapdb_api, last_error, 16);
@@ -188,6 +188,7 @@ PIN(mocapdb_api, sample_clip_in_place, 280);
 PIN(mocapdb_api, matcher_lookup_candidates, 288);
 PIN(mocapdb_api, matcher_request_candidates, 296);
 PIN(mocapdb_api, matcher_candidates, 304);
+PIN(mocapdb_api, matcher_set_interval, 312);
 #endif
 
 int main(void) {

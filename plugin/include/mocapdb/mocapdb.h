@@ -23,8 +23,9 @@ extern "C" {
  * trim_cache; 5: search options max_candidates, dtw_step and flags; 6: last_search_details;
  * 7: matcher_set_eligible; 8: sample_root_motion, sample_clip_in_place,
  * matcher_lookup_candidates; 9: search options max_cost and cost_factor,
- * matcher_request_candidates, matcher_candidates. */
-#define MOCAPDB_VERSION_MINOR 9
+ * matcher_request_candidates, matcher_candidates; 10: matcher_set_interval, and
+ * matcher_candidates on a matcher without a worker. */
+#define MOCAPDB_VERSION_MINOR 10
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -396,13 +397,24 @@ MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_result(mocapdb_matcher* matcher,
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_request_candidates(mocapdb_matcher* matcher,
                                                                  double cost_factor,
                                                                  uint32_t capacity);
-/* The latest finished worker lookup's matches, best first (API 0.9): up to `capacity`, `*count`
- * of them, as many as that lookup found (one for an interval lookup or matcher_request); 0 before
- * any. Their sequence, the same for all, tells whether they are new; matcher_result gives the
- * first. */
+/* The latest finished lookup's matches, best first (API 0.9): up to `capacity`, `*count` of
+ * them, as many as that lookup found (one for matcher_request or matcher_lookup, as many as an
+ * interval lookup asks for: matcher_set_interval); 0 before any. A use_worker matcher gives its
+ * worker's latest; one without a worker (API 0.10; before, MOCAPDB_ERROR_STATE) the latest on
+ * the calling thread: matcher_lookup's, matcher_lookup_candidates' or push_pose's interval
+ * lookup's. Their sequence, the same for all, tells whether they are new; matcher_result gives
+ * the first. */
 MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_candidates(mocapdb_matcher* matcher,
                                                          mocapdb_match* results, uint32_t capacity,
                                                          uint32_t* count);
+/* What push_pose's interval lookups look for (API 0.10): every `interval_frames` pushed poses
+ * (0: none; the options' interval_frames is the setting until this is called) the best
+ * `candidates` (1 to 64) continuations, with `cost_factor` as in matcher_lookup_candidates, on the
+ * worker of a use_worker matcher and on the calling thread otherwise; matcher_candidates reads
+ * them, matcher_result the first. The options' setting is (interval_frames, 1, 0). */
+MOCAPDB_EXPORT mocapdb_status mocapdb_matcher_set_interval(mocapdb_matcher* matcher,
+                                                           uint32_t interval_frames,
+                                                           uint32_t candidates, double cost_factor);
 
 /* The function table, for hosts that load the library at run time. */
 typedef struct mocapdb_api {
@@ -463,6 +475,8 @@ typedef struct mocapdb_api {
   /* API 0.9 */
   mocapdb_status (*matcher_request_candidates)(mocapdb_matcher*, double, uint32_t);
   mocapdb_status (*matcher_candidates)(mocapdb_matcher*, mocapdb_match*, uint32_t, uint32_t*);
+  /* API 0.10 */
+  mocapdb_status (*matcher_set_interval)(mocapdb_matcher*, uint32_t, uint32_t, double);
 } mocapdb_api;
 
 /* The table for `api_version` (MOCAPDB_API_VERSION), or MOCAPDB_ERROR_VERSION when this library
