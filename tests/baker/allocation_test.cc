@@ -60,24 +60,24 @@ namespace {
 using testing::OpenDb;
 using testing::Temp;
 
+// Heap allocations counted in `counter` while `counting` is set and `f` runs.
+template <typename Flag, typename Counter, typename F>
+long CountedWhile(Flag& counting, Counter& counter, F&& f) {
+  counter = 0;
+  counting = true;
+  f();
+  counting = false;
+  return counter;
+}
 // Heap allocations made by `f` on this thread.
 template <typename F>
 long AllocationsOf(F&& f) {
-  t_allocations = 0;
-  t_counting = true;
-  f();
-  t_counting = false;
-  return t_allocations;
+  return CountedWhile(t_counting, t_allocations, f);
 }
-
 // Heap allocations made by any thread while `f` runs.
 template <typename F>
 long AllocationsOnAnyThreadOf(F&& f) {
-  g_allocations = 0;
-  g_counting = true;
-  f();
-  g_counting = false;
-  return g_allocations;
+  return CountedWhile(g_counting, g_allocations, f);
 }
 
 // The counter itself, or the tests below could not fail. (A new-expression whose result is unused
