@@ -17,6 +17,7 @@ set(MOCAPDB_RUNTIME_SOURCES
   src/matcher.cc
   src/root_motion.cc
   src/sampling.cc
+  src/query.cc
   src/search.cc
   src/search_bounds.cc
   src/search_parts.cc

@@ -360,7 +360,8 @@ mocapdb_status mocapdb_search_poses(mocapdb_database* d, uint32_t skeleton,
         for (uint32_t j = 0; j < joint_count; ++j)
           ToRuntime(poses[size_t(f) * joint_count + j], &w.transforms[j]);
         if (rt::Status s = history.PushPose(w.transforms, f == 0 ? 0.0 : frame_time); !s.ok()) {
-          return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
+          return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT,
+                      "search_poses: pose " + std::to_string(f) + ": " + s.message());
         }
       }
       if (rt::Status s = history.WindowQuery(&w.query); !s.ok()) {

@@ -114,10 +114,20 @@ Status Matcher::PushPoints(std::span<const Eigen::Vector3f> points, float leg_le
 Status Matcher::Push(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
                      double dt) {
   if (!(dt >= 0) || !std::isfinite(dt)) return Status::Error("matcher: dt must be >= 0");
+  const double now = now_ + (count_ == 0 ? 0 : dt);
+  if (!std::isfinite(now)) return Status::Error("matcher: the poses' time is not finite");
+  // A pose whose features are not finite (a NaN from a physics step, a position too large
+  // for float) is refused before it enters the history, where it would spoil every lookup of the
+  // window.
+  std::array<float, kFeatureDims> f;
+  FrameFeatures(globals, joints, f.data());
+  for (const float v : f) {
+    if (!std::isfinite(v)) return Status::Error("matcher: the pose's features are not finite");
+  }
   const size_t capacity = times_.size();
   const size_t slot = count_ == 0 ? 0 : (head_ + 1) % capacity;
-  FrameFeatures(globals, joints, &features_[slot * kFeatureDims]);
-  now_ += count_ == 0 ? 0 : dt;
+  std::copy(f.begin(), f.end(), features_.begin() + ptrdiff_t(slot * kFeatureDims));
+  now_ = now;
   times_[slot] = now_;
   head_ = slot;
   count_ = std::min(count_ + 1, capacity);

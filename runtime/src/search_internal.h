@@ -1,5 +1,5 @@
-// What the search's sources share (search.cc, search_bounds.cc, search_parts.cc): step timing,
-// strided copies and the candidates' order.
+// What the search's sources share (search.cc, search_bounds.cc, search_parts.cc, query.cc): step
+// timing, strided copies, the candidates' order and the query's check.
 #pragma once
 
 #include <chrono>
@@ -32,5 +32,8 @@ inline std::span<const float> Strided(std::span<const float> curve, uint32_t str
 inline bool ByBound(const Searcher::Candidate& a, const Searcher::Candidate& b) {
   return a.bound != b.bound ? a.bound < b.bound : a.clip < b.clip;
 }
+
+// A query with a NaN or an infinity in its features or its index is an error (query.cc).
+Status CheckQueryFinite(const Query& query);
 
 }  // namespace mocapdb::runtime::search_detail

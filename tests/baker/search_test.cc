@@ -354,6 +354,32 @@ TEST_F(AssetsSearch, BadQueriesAndOptionsAreClearErrors) {
                   .ok());
   s = searcher.Search(q, o, &hits, &st);
   EXPECT_TRUE(s.ok()) << message(s);
+  // A query that is not finite (a glTF clip can hold any float): an error naming its frame with
+  // every method, not windows that quietly drop out.
+  ASSERT_TRUE(PrepareQuery(*db, 0, {}, &q).ok());
+  for (const float bad : {std::numeric_limits<float>::quiet_NaN(), -HUGE_VALF}) {
+    for (const SearchMethod method :
+         {SearchMethod::kProposed, SearchMethod::kNoFilter, SearchMethod::kNoDtw}) {
+      Query damaged = q;
+      damaged.features[7 * kFeatureDims + 4] = bad;
+      o.method = method;
+      EXPECT_NE(message(searcher.Search(damaged, o, &hits, &st)).find("not finite at its frame 7"),
+                std::string::npos)
+          << SearchMethodName(method);
+      EXPECT_TRUE(hits.empty());
+      damaged = q;
+      damaged.index.eigenvectors[3] = bad;
+      EXPECT_NE(message(searcher.Search(damaged, o, &hits, &st)).find("index is not finite"),
+                std::string::npos);
+    }
+  }
+  // From a motion's values: a NaN in the root's first channel at frame 1.
+  std::vector<float> moving(sk.channel_count() * 3, 0.0f);
+  moving[sk.channel_count()] = std::numeric_limits<float>::quiet_NaN();
+  o.method = SearchMethod::kProposed;
+  s = PrepareQuery(sk, db->feature_joints()[0], moving, reference, {}, db->parameters(), &q);
+  if (s.ok()) s = searcher.Search(q, o, &hits, &st);
+  EXPECT_NE(message(s).find("not finite at its frame 1"), std::string::npos) << message(s);
 }
 
 TEST(Search, ADamagedClipFailsTheSearchWithAClearError) {

@@ -437,4 +437,68 @@ TEST_F(Plugin, MatcherTakesTheFeaturePointsOfAnyRig) {
     EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
 }
 
+// A pose whose features are not finite (a NaN from a physics step, a position or a time too large
+// for its type) is refused, and the history stays as it was: the next lookup finds what
+// it found before.
+TEST_F(Plugin, MatcherRefusesPosesThatAreNotFinite) {
+  mocapdb_matcher_options o;
+  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher* m = nullptr;
+  ASSERT_NO_FATAL_FAILURE(FedMatcher(o, &m));
+  mocapdb_match want{};
+  ASSERT_EQ(mocapdb_matcher_lookup(m, &want), MOCAPDB_OK) << mocapdb_last_error();
+  ASSERT_EQ(want.found, 1);
+  const auto refused = [&](const std::vector<mocapdb_transform>& pose, double dt) {
+    EXPECT_EQ(mocapdb_matcher_push_pose(m, pose.data(), joints_, dt),
+              MOCAPDB_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(mocapdb_last_error()).find("not finite"), std::string::npos)
+        << mocapdb_last_error();
+  };
+  const std::vector<mocapdb_transform> good = Pose(1.5);
+  mocapdb_feature_joints f{};
+  ASSERT_EQ(mocapdb_get_feature_joints(db_, info_.skeleton, &f), MOCAPDB_OK);
+  // The root's rotation and translation, and the head's translation (what the features read: a
+  // NaN in a finger, or in the head's own rotation, which moves only the joints below it, does
+  // not change them and is taken).
+  auto pose = good;
+  pose[0].rotation[1] = NAN;
+  refused(pose, kTick);
+  for (const int32_t j : {0, f.joints[4]}) {
+    pose = good;
+    pose[size_t(j)].translation[2] = INFINITY;
+    refused(pose, kTick);
+  }
+  auto far = good;
+  far[0].translation[0] = 3e38f;  // finite, but its features overflow
+  for (uint32_t j = 1; j < joints_; ++j) far[j].translation[0] = 3e38f;
+  refused(far, kTick);
+  EXPECT_EQ(mocapdb_matcher_push_pose(m, good.data(), joints_, 1.7e308), MOCAPDB_OK);
+  refused(good, 1.7e308);  // the time itself overflows
+  // The points of a rig of its own, likewise.
+  float points[24];
+  for (int k = 0; k < 24; ++k) points[k] = k < 15 ? 3e38f : -3e38f;  // effectors far from pelvis
+  EXPECT_EQ(mocapdb_matcher_push_points(m, points, 1e-30f, MOCAPDB_UP_POS_Y, kTick),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("not finite"), std::string::npos);
+  EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
+
+  // Nothing refused entered the history: fed again, with every bad pose in between, the
+  // matcher finds what it found.
+  ASSERT_EQ(mocapdb_matcher_create(db_, &o, &m), MOCAPDB_OK);
+  auto bad = good;
+  bad[0].rotation[0] = NAN;
+  for (int i = 0; i <= 90; ++i) {
+    const auto next = Pose(i * kTick);
+    ASSERT_EQ(mocapdb_matcher_push_pose(m, next.data(), joints_, i ? kTick : 0), MOCAPDB_OK);
+    EXPECT_EQ(mocapdb_matcher_push_pose(m, bad.data(), joints_, kTick),
+              MOCAPDB_ERROR_INVALID_ARGUMENT);
+  }
+  mocapdb_match got{};
+  ASSERT_EQ(mocapdb_matcher_lookup(m, &got), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(got.clip, want.clip);
+  EXPECT_EQ(got.frame, want.frame);
+  EXPECT_EQ(got.cost, want.cost);
+  EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
+}
+
 }  // namespace

@@ -103,6 +103,13 @@ TEST_F(Plugin, SearchByClipFileAndPoses) {
   EXPECT_EQ(mocapdb_search_poses(db_, 7, poses.data(), joints_, 61, 1.0 / 60, &o, hits, 8, &count,
                                  nullptr),
             MOCAPDB_ERROR_INVALID_ARGUMENT);
+  poses[size_t(joints_) * 12].rotation[2] = NAN;  // pose 12's root
+  EXPECT_EQ(mocapdb_search_poses(db_, info_.skeleton, poses.data(), joints_, 61, 1.0 / 60, &o, hits,
+                                 8, &count, nullptr),
+            MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("pose 12: matcher: the pose's features are not"),
+            std::string::npos)
+      << mocapdb_last_error();
 }
 
 namespace {
