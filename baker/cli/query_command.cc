@@ -194,7 +194,7 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
     std::vector<runtime::SearchHit> hits;
     runtime::SearchStats stats;
     if (runtime::Status s = searcher.Search(query, options, &hits, &stats); !s.ok()) {
-      *exit_code = Fail(s.Prefixed(a->db));
+      *exit_code = Fail(s.Prefixed(a->db + ", query " + described));  // either may be at fault
       return;
     }
     if (a->json) {

@@ -170,6 +170,15 @@ FileResult BakeFile(const std::string& path, const std::vector<runtime::Label>* 
         out.status = s.Prefixed(path);
         return out;
       }
+      // A clip the search could not compare (its windows through the frame would cost NaN, and
+      // its index would spoil its group's) is refused, or left out with skip_failed.
+      if (const int64_t f = runtime::FirstNonFiniteFrame(features); f >= 0) {
+        out.status = Status::Error(path + ": clip '" + b.info.name +
+                                   "': its features are not finite at frame " + std::to_string(f) +
+                                   " (a NaN or an infinity in the motion of a joint they read, or "
+                                   "positions too large): it cannot be searched");
+        return out;
+      }
       b.index = runtime::IndexFeatureCurve(features, options.parameters.simplify_ratio,
                                            options.parameters.acc_threshold, &b.cluster.covariance,
                                            &b.cluster.frames);

@@ -243,6 +243,13 @@ void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints
       joints, [&](int joint, int k) { return globals[size_t(joint)].translation()[k]; }, out);
 }
 
+int64_t FirstNonFiniteFrame(std::span<const float> features) {
+  for (size_t i = 0; i < features.size(); ++i) {
+    if (!std::isfinite(features[i])) return int64_t(i / kFeatureDims);
+  }
+  return -1;
+}
+
 Status FeatureJob::Run() const {
   if (skeleton == nullptr || joints == nullptr) return Status::Error("FeatureJob: missing input");
   const size_t channels = skeleton->channel_count();

@@ -121,8 +121,8 @@ Status Matcher::Push(std::span<const Eigen::Affine3f> globals, const FeatureJoin
   // window.
   std::array<float, kFeatureDims> f;
   FrameFeatures(globals, joints, f.data());
-  for (const float v : f) {
-    if (!std::isfinite(v)) return Status::Error("matcher: the pose's features are not finite");
+  if (FirstNonFiniteFrame(f) >= 0) {
+    return Status::Error("matcher: the pose's features are not finite");
   }
   const size_t capacity = times_.size();
   const size_t slot = count_ == 0 ? 0 : (head_ + 1) % capacity;

@@ -114,17 +114,13 @@ Status PrepareQuery(const Database& db, uint32_t clip, FrameRange range, Query* 
 }
 
 namespace search_detail {
-// A query with a NaN or an infinity (a glTF clip can hold any float; a position too large for
-// float overflows in the features) would not fail: its windows through that frame would cost NaN
+// A query with a NaN or an infinity would not fail: its windows through that frame would cost NaN
 // and quietly drop out, and different methods would return different hits. It is refused.
 Status CheckQueryFinite(const Query& query) {
-  const std::vector<float>& f = query.features;
-  for (size_t i = 0; i < f.size(); ++i) {
-    if (!std::isfinite(f[i])) {
-      return Status::Error("search: the query's features are not finite at its frame " +
-                           std::to_string(i / kFeatureDims) +
-                           " (the motion has a NaN or an infinity there, or a position too large)");
-    }
+  if (const int64_t f = FirstNonFiniteFrame(query.features); f >= 0) {
+    return Status::Error("search: the query's features are not finite at its frame " +
+                         std::to_string(f) +
+                         " (the motion has a NaN or an infinity there, or a position too large)");
   }
   const auto finite = [](const std::vector<float>& v) {
     return std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); });

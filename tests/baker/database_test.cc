@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <thread>
 
 #include "database_bytes.h"
@@ -16,6 +18,7 @@
 #include "mocapdb/runtime/database.h"
 #include "mocapdb/runtime/database_format.h"
 #include "mocapdb/runtime/feature_bounds.h"
+#include "mocapdb/runtime/motion_index.h"
 #include "mocapdb/runtime/search.h"
 #include "test_data.h"
 
@@ -316,32 +319,26 @@ TEST(Database, SkipFailedLeavesOutWhatFailsAndSaysWhy) {
 // A clip whose frames are too far apart for the searches' reference rate (10 s, 300 periods of
 // the other clips' 1/30 s) could never be searched: the bake refuses it naming the file, or with
 // --skip-failed leaves it out and says why, and the database searches as without it.
-TEST(Database, AClipTooSlowToSearchIsRefusedOrLeftOut) {
-  const std::string dir = Temp("slow_clip");
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  std::string walk;
-  ASSERT_TRUE(importers::ReadFile(testing::Assets("bvh/walk_001.bvh"), 1u << 26, &walk).ok());
-  const size_t at = walk.find("Frame Time:");
-  ASSERT_NE(at, std::string::npos);
-  const std::string slow =
-      walk.substr(0, at) + "Frame Time: 10\n" + walk.substr(walk.find('\n', at) + 1);
-  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/slow.bvh", slow).ok());
+// A clip that no search could compare, beside two bundled clips: the bake is refused naming its
+// file and why (`reason`), and with skip_failed the clip is left out of a database whose search
+// returns both others.
+void ExpectRefusedOrLeftOut(const std::string& dir, const std::string& file,
+                            const std::string& reason) {
   const std::vector<std::string> inputs = {testing::Assets("bvh/walk_001.bvh"),
                                            testing::Assets("bvh/wave_002.bvh"), dir};
-  const std::string path = Temp("slow_clip.mocapdb");
+  const std::string path = dir + ".mocapdb";
   std::filesystem::remove(path);
   BakeStats stats;
   const runtime::Status refused = Bake(inputs, path, {}, &stats);
   ASSERT_FALSE(refused.ok());
-  EXPECT_NE(refused.message().find("slow.bvh"), std::string::npos) << refused.message();
-  EXPECT_NE(refused.message().find("64 samples a frame"), std::string::npos) << refused.message();
+  EXPECT_NE(refused.message().find(file), std::string::npos) << refused.message();
+  EXPECT_NE(refused.message().find(reason), std::string::npos) << refused.message();
   EXPECT_FALSE(std::filesystem::exists(path));
   BakeOptions skip;
   skip.skip_failed = true;
   ASSERT_TRUE(Bake(inputs, path, skip, &stats).ok());
   ASSERT_EQ(stats.skipped.size(), 1u);
-  EXPECT_NE(stats.skipped[0].find("slow.bvh"), std::string::npos) << stats.skipped[0];
+  EXPECT_NE(stats.skipped[0].find(file), std::string::npos) << stats.skipped[0];
   EXPECT_EQ(stats.clips, 2u);
   std::unique_ptr<Database> db;
   ASSERT_TRUE(Database::Open(path, {}, &db).ok());
@@ -355,6 +352,59 @@ TEST(Database, AClipTooSlowToSearchIsRefusedOrLeftOut) {
   const runtime::Status searched = searcher.Search(q, o, &hits, &st);
   EXPECT_TRUE(searched.ok()) << searched.message();
   EXPECT_EQ(hits.size(), 2u);
+}
+
+// Frames 10 s apart: over 64 samples a frame at the database's reference rate.
+TEST(Database, AClipTooSlowToSearchIsRefusedOrLeftOut) {
+  const std::string dir = Temp("slow_clip");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::string walk;
+  ASSERT_TRUE(importers::ReadFile(testing::Assets("bvh/walk_001.bvh"), 1u << 26, &walk).ok());
+  const size_t at = walk.find("Frame Time:");
+  ASSERT_NE(at, std::string::npos);
+  const std::string slow =
+      walk.substr(0, at) + "Frame Time: 10\n" + walk.substr(walk.find('\n', at) + 1);
+  ASSERT_TRUE(importers::WriteFileAtomic(dir + "/slow.bvh", slow).ok());
+  ExpectRefusedOrLeftOut(dir, "slow.bvh", "64 samples a frame");
+}
+
+// A NaN in the pelvis's translation at frame 10 (a glTF file can hold any float): its windows
+// through that frame would cost NaN and its index would spoil its group's. The same NaN in a
+// channel the features never read is baked, and comes back bit for bit.
+TEST(Database, AClipWhoseFeaturesAreNotFiniteIsRefusedOrLeftOut) {
+  const std::string dir = Temp("nan_clip");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  std::vector<importers::ImportedClip> imported;
+  ASSERT_TRUE(importers::ImportFile(testing::Assets("gltf/walk_004.gltf"), {}, &imported).ok());
+  runtime::Clip clip = imported[0].clip;
+  const size_t channels = clip.channel_count();
+  clip.values[10 * channels] = std::numeric_limits<float>::quiet_NaN();  // the root's first
+  ASSERT_TRUE(importers::WriteGltfFile({clip}, dir + "/nan.gltf").ok());
+  ExpectRefusedOrLeftOut(dir, "nan.gltf", "not finite at frame 10");
+
+  // In a channel the features never read: baked, and decoded bit for bit.
+  runtime::FeatureJoints joints;
+  ASSERT_TRUE(runtime::FindFeatureJoints(clip.skeleton, {}, &joints).ok());
+  const std::vector<uint8_t> read = runtime::FeatureChannels(clip.skeleton, joints);
+  ASSERT_EQ(read.size(), channels);
+  const auto unread = std::find(read.begin(), read.end(), 0);
+  ASSERT_NE(unread, read.end());
+  const size_t at = 10 * channels + size_t(unread - read.begin());
+  clip = imported[0].clip;
+  clip.values[at] = std::numeric_limits<float>::quiet_NaN();
+  std::filesystem::remove(dir + "/nan.gltf");
+  ASSERT_TRUE(importers::WriteGltfFile({clip}, dir + "/unread.gltf").ok());
+  BakeStats stats;
+  ASSERT_TRUE(Bake({dir}, dir + ".mocapdb", {}, &stats).ok());
+  std::unique_ptr<Database> db;
+  ASSERT_TRUE(Database::Open(dir + ".mocapdb", {}, &db).ok());
+  std::vector<float> values;
+  ASSERT_TRUE(db->DecodeUncached(0, &values).ok());
+  ASSERT_EQ(values.size(), clip.values.size());
+  EXPECT_EQ(std::memcmp(values.data(), clip.values.data(), values.size() * sizeof(float)), 0);
+  EXPECT_TRUE(std::isnan(values[at]));
 }
 
 TEST(Database, EndEffectorOverridesReachTheIndex) {

@@ -136,6 +136,11 @@ std::vector<uint8_t> FeatureChannels(const Skeleton& skeleton, const FeatureJoin
 void FrameFeatures(std::span<const Eigen::Affine3f> globals, const FeatureJoints& joints,
                    float* out);
 
+// The first frame of a feature curve (frames x kFeatureDims) holding a NaN or an infinity, or -1.
+// Such a motion (a non-finite value where the features read it, which a glTF file can hold, or
+// positions too large for float) cannot be searched: its windows through that frame cost NaN.
+int64_t FirstNonFiniteFrame(std::span<const float> features);
+
 // Error-driven curve simplification: starting from the first and last frame, repeatedly keeps the
 // frame farthest from the linear interpolation of its kept neighbours, until `ratio` of the frames
 // (at least 2) are kept. Returns the kept frame numbers, ascending.
