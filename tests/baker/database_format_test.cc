@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <thread>
+#include <tuple>
 
 #include "database_bytes.h"
 #include "mocapdb/baker/bake.h"
@@ -213,6 +215,39 @@ TEST(DatabaseLimits, FrameTimesArePositiveNumbers) {
     ASSERT_FALSE(opened[i].ok()) << bad[i];
     EXPECT_NE(opened[i].message().find("clip table entry 0: frame time"), std::string::npos)
         << opened[i].message();
+  }
+}
+
+// A motion index holding a NaN or an infinity would pass every EigenDis filter; the baker never
+// writes one, and the reader takes one for damage, in a clip's index and in a group's centre
+// (the hashes fixed, as damage that keeps them would).
+TEST(DatabaseLimits, IndexesAreFinite) {
+  namespace fmt = runtime::dbformat;
+  const std::string path = Temp("finite_index.mocapdb");
+  BakeStats stats;
+  ASSERT_TRUE(Bake({testing::Assets("bvh/kick_001.bvh")}, path, {}, &stats).ok());
+  const std::string good = Bytes(path);
+  std::unique_ptr<runtime::Database> db;
+  ASSERT_TRUE(runtime::Database::Open(path, {}, &db).ok());
+  ASSERT_TRUE(db->indexed(0));
+  for (const auto& [tag, first_float, what] :
+       {std::tuple{fmt::kLowIndex, size_t{1}, "bad low-level index"},  // after its length byte
+        {fmt::kHighIndex, size_t{5}, "bad high-level index"}}) {       // after the count and length
+    const SectionEntry section = FindEntry(good, tag);
+    for (const float bad : {std::numeric_limits<float>::quiet_NaN(), HUGE_VALF}) {
+      std::string damaged = good;
+      std::memcpy(&damaged[section.offset + first_float], &bad, sizeof bad);
+      FixHashes(&damaged, section.entry);
+      Overwrite(path + ".bad", damaged);
+      const runtime::Status s = runtime::Database::Open(path + ".bad", {}, &db);
+      EXPECT_NE(s.message().find(what), std::string::npos) << s.message();
+    }
+    // The float found where it was expected: the intact one reads back as the clip's.
+    float stored = 0;
+    std::memcpy(&stored, &good[section.offset + first_float], sizeof stored);
+    ASSERT_TRUE(runtime::Database::Open(path, {}, &db).ok());
+    EXPECT_EQ(stored, tag == fmt::kLowIndex ? db->clip_indexes()[0].eigenvalues[0]
+                                            : db->groups()[0].center.eigenvalues[0]);
   }
 }
 
