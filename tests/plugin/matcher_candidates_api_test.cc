@@ -17,8 +17,7 @@ using mocapdb::plugin_testing::Plugin;
 // The best few continuations: in order of cost, one per clip, the first the lookup's own, each
 // with a root motion to choose by.
 TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
-  mocapdb_matcher_options o;
-  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher_options o = DefaultMatcherOptions();
   mocapdb_matcher* m = nullptr;
   ASSERT_NO_FATAL_FAILURE(FedMatcher(o, &m));
   mocapdb_match one{};
@@ -106,8 +105,7 @@ TEST_F(Plugin, MatcherCandidatesAreTheBestFewInOrder) {
 // The same candidates looked up on the worker (API 0.9), for a game that steers without waiting
 // on its own thread: requested, then polled; an interval or single request gives one again.
 TEST_F(Plugin, MatcherCandidatesOnTheWorkerAreTheSynchronousOnes) {
-  mocapdb_matcher_options o;
-  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher_options o = DefaultMatcherOptions();
   mocapdb_matcher* sync = nullptr;
   ASSERT_NO_FATAL_FAILURE(FedMatcher(o, &sync));
   mocapdb_match want[8];
@@ -193,8 +191,7 @@ TEST_F(Plugin, MatcherCandidatesOnTheWorkerAreTheSynchronousOnes) {
 TEST_F(Plugin, IntervalLookupsFindTheCandidatesAskedForHereAndOnTheWorker) {
   for (const int worker : {0, 1}) {
     SCOPED_TRACE(worker ? "worker" : "calling thread");
-    mocapdb_matcher_options o;
-    mocapdb_default_matcher_options(&o);
+    mocapdb_matcher_options o = DefaultMatcherOptions();
     o.skeleton = info_.skeleton;
     mocapdb_matcher* reference = nullptr;
     ASSERT_EQ(mocapdb_matcher_create(db_, &o, &reference), MOCAPDB_OK) << mocapdb_last_error();

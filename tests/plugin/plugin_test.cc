@@ -186,8 +186,7 @@ TEST_F(Plugin, SamplingGivesTheFramesAndBlendsBetweenThem) {
 
 TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
   for (int worker : {0, 1}) {
-    mocapdb_matcher_options o;
-    mocapdb_default_matcher_options(&o);
+    mocapdb_matcher_options o = DefaultMatcherOptions();
     o.skeleton = info_.skeleton;
     o.use_worker = worker;
     o.interval_frames = 10;
@@ -248,8 +247,7 @@ TEST_F(Plugin, MatcherFindsThePlayingClipSynchronouslyAndOnItsWorker) {
     EXPECT_EQ(mocapdb_matcher_result(nullptr, &r), MOCAPDB_ERROR_INVALID_ARGUMENT);
     EXPECT_EQ(mocapdb_matcher_destroy(m), MOCAPDB_OK);
   }
-  mocapdb_matcher_options o;
-  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher_options o = DefaultMatcherOptions();
   mocapdb_matcher* m = nullptr;
   EXPECT_EQ(mocapdb_matcher_create(nullptr, &o, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
   EXPECT_EQ(mocapdb_matcher_create(db_, nullptr, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
@@ -368,8 +366,7 @@ TEST_F(Plugin, MatcherTakesTheFeaturePointsOfAnyRig) {
   EXPECT_EQ(f.up_axis, MOCAPDB_UP_POS_Y);
   EXPECT_GT(f.leg_length, 50.0f);  // centimetres
 
-  mocapdb_matcher_options o;
-  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher_options o = DefaultMatcherOptions();
   o.skeleton = info_.skeleton;
   mocapdb_matcher *by_pose = nullptr, *in_metres = nullptr, *z_up = nullptr;
   ASSERT_EQ(mocapdb_matcher_create(db_, &o, &by_pose), MOCAPDB_OK);
@@ -441,8 +438,7 @@ TEST_F(Plugin, MatcherTakesTheFeaturePointsOfAnyRig) {
 // for its type) is refused, and the history stays as it was: the next lookup finds what
 // it found before.
 TEST_F(Plugin, MatcherRefusesPosesThatAreNotFinite) {
-  mocapdb_matcher_options o;
-  mocapdb_default_matcher_options(&o);
+  mocapdb_matcher_options o = DefaultMatcherOptions();
   mocapdb_matcher* m = nullptr;
   ASSERT_NO_FATAL_FAILURE(FedMatcher(o, &m));
   mocapdb_match want{};

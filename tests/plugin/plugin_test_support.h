@@ -56,6 +56,11 @@ class Plugin : public ::testing::Test {
           << mocapdb_last_error();
     }
   }
+  static mocapdb_matcher_options DefaultMatcherOptions() {
+    mocapdb_matcher_options o;
+    mocapdb_default_matcher_options(&o);
+    return o;
+  }
   // A matcher made with `o` on the clip's skeleton and fed PushPoses.
   void FedMatcher(mocapdb_matcher_options o, mocapdb_matcher** m) {
     o.skeleton = info_.skeleton;
