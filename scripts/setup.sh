@@ -19,6 +19,7 @@ PACKAGES=(
   libglfw3-dev libimgui-dev libgl-dev    # sample_app: window, UI (with its GLFW/OpenGL3 backends), GL
   xvfb xauth libgl1-mesa-dri libglx-mesa0  # sample_app's screenshot tests: X server, software GL
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer (and its sanitizer runtimes)
+  g++-aarch64-linux-gnu qemu-user googletest  # scripts/test_aarch64.sh: the runtime on 64-bit ARM
 )
 
 missing=()

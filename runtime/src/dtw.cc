@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+
+#include "simd.h"
 
 namespace mocapdb::runtime {
 
@@ -148,7 +147,7 @@ void AbandoningDtwGroup(const float* a, const float* longer, uint32_t start, uin
     const double* d = rings.Row<kDims>(a, longer, dims, i, start + lo, start + hi + N);
     std::fill_n(cur + size_t(lo) * N, N, kInf);
     unsigned below = 0;  // the windows whose row minimum is below the limit
-#if defined(__SSE2__)
+#if defined(MOCAPDB_SSE2)
     // std::min(x, y) is y < x ? y : x, which is _mm_min_pd(y, x): the same result for NaNs too.
     constexpr int P = N / 2;
     __m128d left[P], row_min[P], diag[P];

@@ -4,11 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 #include "mocapdb/runtime/dtw.h"
+#include "simd.h"
 
 namespace mocapdb::runtime {
 
@@ -59,7 +57,7 @@ void SquaredDistances(const float* points, size_t point_step, const float* upper
   s->distance.resize(n);
   float* d = s->distance.data();
   uint32_t i = 0;
-#if defined(__SSE2__)
+#if defined(MOCAPDB_SSE2)
   // GCC does not turn the max below into SIMD by itself (it honours NaNs); _mm_max_ps(v, 0) is
   // 0 for a NaN v, as the scalar loop.
   const __m128 zero = _mm_setzero_ps();
@@ -243,7 +241,7 @@ bool CodeRange(const uint8_t* p, uint32_t boxes, uint8_t* least, uint8_t* greate
   std::fill_n(greatest, D, uint8_t{0});
   bool ordered = true;
   uint32_t b = 0;
-#if defined(__SSE2__)
+#if defined(MOCAPDB_SSE2)
   static_assert(D < 16, "a box's lower codes fit one register");
   if (boxes > 0) {
     __m128i low_min = _mm_set1_epi8(char(255)), high_max = _mm_setzero_si128();

@@ -1,6 +1,7 @@
 // Internal layout of a compressed clip, shared by the encoder and the decoder (docs/codec.md).
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -108,7 +109,7 @@ inline uint64_t ZigZag(int64_t v) {
 inline int64_t UnZigZag(uint64_t z) {
   return static_cast<int64_t>(z >> 1) ^ -static_cast<int64_t>(z & 1);
 }
-inline int BitLength(uint64_t z) { return z == 0 ? 0 : 64 - __builtin_clzll(z); }
+inline int BitLength(uint64_t z) { return static_cast<int>(std::bit_width(z)); }
 inline int RefLength(int32_t avg) { return (avg + 8) >> 4; }
 inline int32_t UpdateAverage(int32_t avg, int n) { return avg + (((n << 4) - avg) >> 3); }
 

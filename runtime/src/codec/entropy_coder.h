@@ -5,12 +5,12 @@
 // the data-dependent branches of binary range decoding.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <vector>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
+
+#include "../simd.h"
 
 namespace mocapdb::runtime::codec {
 
@@ -134,14 +134,14 @@ class RansDecoder {
   // The symbol whose [cum, cum + freq) holds slot: cum is non-decreasing, so the entries above
   // slot form a suffix and the symbol is the last entry at or below it.
   static int FindSymbol(const StaticModel& m, uint32_t slot) {
-#if defined(__SSE2__)
+#if defined(MOCAPDB_SSE2)
     const __m128i key = _mm_set1_epi16(static_cast<int16_t>(slot));
     const __m128i lo =
         _mm_cmpgt_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(m.cum)), key);
     const __m128i hi =
         _mm_cmpgt_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(m.cum + 8)), key);
     const unsigned above = static_cast<unsigned>(_mm_movemask_epi8(_mm_packs_epi16(lo, hi)));
-    return __builtin_ctz(above | (1u << kMaxSymbols)) - 1;
+    return std::countr_zero(above | (1u << kMaxSymbols)) - 1;
 #else
     int s = 0;
     for (int i = 1; i < kMaxSymbols; ++i) s += m.cum[i] <= slot;
