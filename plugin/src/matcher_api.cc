@@ -240,14 +240,16 @@ mocapdb_status mocapdb_matcher_candidates(mocapdb_matcher* m, mocapdb_match* res
 
 mocapdb_status mocapdb_matcher_set_interval(mocapdb_matcher* m, uint32_t interval_frames,
                                             uint32_t candidates, double cost_factor) {
-  MOCAPDB_REQUIRE(m != nullptr, "matcher_set_interval: matcher is null");
-  MOCAPDB_REQUIRE(ValidCandidates(cost_factor, candidates),
-                  "matcher_set_interval: candidates must be 1 to 64, cost_factor 0 or finite and "
-                  "at least 1");
-  m->interval = interval_frames;
-  m->interval_candidates = candidates;
-  m->interval_cost_factor = cost_factor;
-  return MOCAPDB_OK;
+  return Guard([&] {
+    MOCAPDB_REQUIRE(m != nullptr, "matcher_set_interval: matcher is null");
+    MOCAPDB_REQUIRE(ValidCandidates(cost_factor, candidates),
+                    "matcher_set_interval: candidates must be 1 to 64, cost_factor 0 or finite "
+                    "and at least 1");
+    m->interval = interval_frames;
+    m->interval_candidates = candidates;
+    m->interval_cost_factor = cost_factor;
+    return MOCAPDB_OK;
+  });
 }
 
 mocapdb_status mocapdb_matcher_result(mocapdb_matcher* m, mocapdb_match* result) {

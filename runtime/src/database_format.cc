@@ -1,7 +1,6 @@
 #include "mocapdb/runtime/database_format.h"
 
 #include <algorithm>
-#include <cmath>
 
 #include "mocapdb/runtime/database.h"
 
@@ -161,15 +160,8 @@ void WriteIndex(ByteWriter& w, const MotionIndex& m) {
 bool ReadIndex(ByteReader& r, MotionIndex* m) {
   const uint8_t length = r.Get<uint8_t>();
   if (!r.ok() || length > kFeatureDims) return false;
-  if (!r.GetFloats(length, &m->eigenvalues) ||
-      !r.GetFloats(size_t(length) * kFeatureDims, &m->eigenvectors)) {
-    return false;
-  }
-  // The baker writes finite indexes only (a clip whose features are not finite is refused); a
-  // NaN here would pass every EigenDis filter (no score compares below a threshold).
-  const auto finite = [](float x) { return std::isfinite(x); };
-  return std::all_of(m->eigenvalues.begin(), m->eigenvalues.end(), finite) &&
-         std::all_of(m->eigenvectors.begin(), m->eigenvectors.end(), finite);
+  return r.GetFloats(length, &m->eigenvalues) &&
+         r.GetFloats(size_t(length) * kFeatureDims, &m->eigenvectors) && IsFinite(*m);
 }
 
 void WriteGroup(ByteWriter& w, const DatabaseGroup& g) {

@@ -250,6 +250,12 @@ int64_t FirstNonFiniteFrame(std::span<const float> features) {
   return -1;
 }
 
+bool IsFinite(const MotionIndex& index) {
+  const auto finite = [](float x) { return std::isfinite(x); };
+  return std::all_of(index.eigenvalues.begin(), index.eigenvalues.end(), finite) &&
+         std::all_of(index.eigenvectors.begin(), index.eigenvectors.end(), finite);
+}
+
 Status FeatureJob::Run() const {
   if (skeleton == nullptr || joints == nullptr) return Status::Error("FeatureJob: missing input");
   const size_t channels = skeleton->channel_count();

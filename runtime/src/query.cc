@@ -122,12 +122,8 @@ Status CheckQueryFinite(const Query& query) {
                          std::to_string(f) +
                          " (the motion has a NaN or an infinity there, or a position too large)");
   }
-  const auto finite = [](const std::vector<float>& v) {
-    return std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); });
-  };
-  if (!finite(query.index.eigenvalues) || !finite(query.index.eigenvectors)) {
+  if (!IsFinite(query.index))
     return Status::Error("search: the query's motion index is not finite");
-  }
   return Status::Ok();
 }
 }  // namespace search_detail

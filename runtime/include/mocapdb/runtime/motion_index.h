@@ -163,6 +163,10 @@ struct MotionIndex {
     return std::span<const float>(eigenvectors).subspan(size_t(i) * kFeatureDims, kFeatureDims);
   }
 };
+// Whether every eigenvalue and eigenvector entry is finite: one that is not would pass every
+// EigenDis filter (no score compares below a threshold). The baker writes only such indexes, the
+// reader and the search refuse others.
+bool IsFinite(const MotionIndex& index);
 constexpr double kAccThreshold = 0.9;
 
 // Covariance (1/n, about the mean) of frames x kFeatureDims features. Fixed size: computing an
