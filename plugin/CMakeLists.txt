@@ -3,7 +3,7 @@ add_library(mocapdb_plugin SHARED src/plugin.cc src/database_api.cc src/matcher_
   src/allocator.cc)
 set_target_properties(mocapdb_plugin PROPERTIES
   OUTPUT_NAME mocapdb
-  VERSION 0.10.0
+  VERSION 0.11.0
   SOVERSION 0
   C_VISIBILITY_PRESET hidden
   CXX_VISIBILITY_PRESET hidden

@@ -74,6 +74,18 @@ add_test(NAME cli.query_unmatched_skeleton
   COMMAND mocapdb query ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb
           ${CMAKE_CURRENT_SOURCE_DIR}/data/no_hands.bvh)
 set_tests_properties(cli.query_unmatched_skeleton PROPERTIES FIXTURES_REQUIRED query_db WILL_FAIL TRUE)
+# --label: a kick among the walks finds walks only; a label no clip has is an error, named.
+add_test(NAME cli.query_label_json
+  COMMAND mocapdb query ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb kick_002
+          --label content=walk --top 3 --json)
+set_tests_properties(cli.query_label_json PROPERTIES FIXTURES_REQUIRED query_db
+  PASS_REGULAR_EXPRESSION "\"eligible_clips\": 4,.*\"results\": \\[[^]]*\"clip\": \"walk_"
+  FAIL_REGULAR_EXPRESSION "\"content\": \"(kick|run|jump|wave|turn)\"")
+add_test(NAME cli.query_label_unknown
+  COMMAND mocapdb query ${CMAKE_CURRENT_BINARY_DIR}/query_assets.mocapdb kick_002
+          --label content=wlak)
+set_tests_properties(cli.query_label_unknown PROPERTIES FIXTURES_REQUIRED query_db
+  PASS_REGULAR_EXPRESSION "query_assets.mocapdb: --label 'content=wlak': no clip of the database has it")
 # File names that are not UTF-8 in every --json output.
 add_test(NAME cli.json_non_utf8_names COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/baker/json_names.sh
   $<TARGET_FILE:mocapdb> ${PROJECT_SOURCE_DIR}/assets/bvh/walk_001.bvh

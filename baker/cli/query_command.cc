@@ -69,6 +69,35 @@ runtime::Status PrepareQueryArgument(
   return runtime::Status::Ok();
 }
 
+// The clips that have every KEY=VALUE label asked for (none asked: `mask` stays empty, every
+// clip). A label no clip has is an error rather than an empty result: it is most often a typo.
+runtime::Status EligibleClips(const runtime::Database& db, const std::vector<std::string>& labels,
+                              std::vector<uint8_t>* mask, uint32_t* count) {
+  mask->clear();
+  *count = uint32_t(db.clips().size());
+  std::vector<uint8_t> with;
+  for (const std::string& label : labels) {
+    const size_t eq = label.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      return runtime::Status::Error("--label '" + label + "': expected KEY=VALUE");
+    }
+    if (db.ClipsWithLabel(std::string_view(label).substr(0, eq),
+                          std::string_view(label).substr(eq + 1), &with) == 0) {
+      return runtime::Status::Error("--label '" + label + "': no clip of the database has it");
+    }
+    if (mask->empty()) *mask = with;
+    *count = 0;
+    for (size_t c = 0; c < mask->size(); ++c) {
+      (*mask)[c] = (*mask)[c] != 0 && with[c] != 0;
+      *count += (*mask)[c];
+    }
+  }
+  if (*count == 0) {
+    return runtime::Status::Error("--label: no clip of the database has all of the labels");
+  }
+  return runtime::Status::Ok();
+}
+
 nlohmann::json SearchJson(const runtime::Database& db, const std::vector<runtime::SearchHit>& hits,
                           const runtime::SearchStats& st) {
   nlohmann::json results = nlohmann::json::array();
@@ -133,6 +162,7 @@ void AddSearchOptions(CLI::App* cmd, runtime::SearchOptions* o, std::string* met
 void AddQueryCommand(CLI::App& app, int* exit_code) {
   struct Args {
     std::string db, query, frames, method = "proposed", end_effectors, up_axis;
+    std::vector<std::string> labels;
     bool json = false;
     runtime::SearchOptions options;
   };
@@ -151,6 +181,10 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
   q->add_option("--up-axis", a->up_axis,
                 "The query file's up axis: auto (default: the database's for its skeleton, else "
                 "from its motion), +y, +z, ...");
+  q->add_option("--label", a->labels,
+                "Only clips with this label, KEY=VALUE (content=walk); repeated: all of them")
+      ->expected(1)
+      ->take_all();
   q->add_flag("--json", a->json, "Print JSON");
   q->callback([a, exit_code] {
     runtime::SearchOptions options = a->options;
@@ -175,6 +209,13 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
       *exit_code = Fail(s);
       return;
     }
+    std::vector<uint8_t> eligible;
+    uint32_t eligible_count = 0;
+    if (runtime::Status s = EligibleClips(*db, a->labels, &eligible, &eligible_count); !s.ok()) {
+      *exit_code = Fail(s.Prefixed(a->db));
+      return;
+    }
+    options.eligible = eligible;
     runtime::Query query;
     std::string described;
     if (runtime::Status s =
@@ -201,11 +242,15 @@ void AddQueryCommand(CLI::App& app, int* exit_code) {
       nlohmann::json j = SearchJson(*db, hits, stats);
       j["query"] = {{"source", described}, {"frames", query.frame_count()}};
       j["method"] = runtime::SearchMethodName(options.method);
+      j["eligible_clips"] = eligible_count;
       std::cout << JsonText(j) << "\n";
       return;
     }
-    std::printf("query: %s, %u frames; method %s\n", described.c_str(), query.frame_count(),
+    std::printf("query: %s, %u frames; method %s", described.c_str(), query.frame_count(),
                 runtime::SearchMethodName(options.method));
+    if (!eligible.empty())
+      std::printf("; %u of %zu clips have the labels", eligible_count, db->clips().size());
+    std::printf("\n");
     std::printf("%4s  %-40s %-22s %7s %10s %13s\n", "rank", "clip", "content", "score", "dtw",
                 "frames");
     for (size_t i = 0; i < hits.size(); ++i) {

@@ -62,6 +62,10 @@ mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher
                     "matcher_create: bad options (struct_size, search)");
     MOCAPDB_REQUIRE(options->search.method != MOCAPDB_METHOD_NODTW,
                     "matcher_create: the matcher ranks by DTW (method proposed or nofilter)");
+    // Its search options live in the caller's struct, which the matcher outlives.
+    MOCAPDB_REQUIRE(!HasMinor11(&options->search) || options->search.eligible == nullptr,
+                    "matcher_create: search.eligible is for searches; a matcher takes label_key "
+                    "or matcher_set_eligible");
     *matcher = nullptr;
     rt::MatcherOptions mo;
     mo.skeleton = options->skeleton;
@@ -85,11 +89,7 @@ mocapdb_status mocapdb_matcher_create(mocapdb_database* d, const mocapdb_matcher
       return Fail(MOCAPDB_ERROR_INVALID_ARGUMENT, s.message());
     }
     if (options->label_key != nullptr && options->label_value != nullptr) {
-      m->label_eligible.assign(d->db->clips().size(), 0);
-      for (size_t c = 0; c < m->label_eligible.size(); ++c) {
-        const std::string* value = rt::FindLabel(d->db->clips()[c].labels, options->label_key);
-        m->label_eligible[c] = value != nullptr && *value == options->label_value;
-      }
+      d->db->ClipsWithLabel(options->label_key, options->label_value, &m->label_eligible);
       m->eligible = m->label_eligible;
       m->matcher->SetEligible(m->eligible);
     }

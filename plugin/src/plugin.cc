@@ -65,7 +65,13 @@ mocapdb_status PooledSearch(mocapdb_database* d, const mocapdb_search_options* o
   MOCAPDB_REQUIRE(
       ValidOptions(options),
       "search: bad options (struct_size, top_k, method, band, thresholds, dtw_step, flags, "
-      "cost caps)");
+      "cost caps, eligible)");
+  if (options != nullptr && HasMinor11(options) && options->eligible != nullptr) {
+    const size_t clips = d->db->clips().size();
+    MOCAPDB_REQUIRE(options->eligible_count == clips,
+                    "search: eligible has " + std::to_string(options->eligible_count) +
+                        " entries, the database " + std::to_string(clips) + " clips");
+  }
   std::unique_ptr<Workspace> w = d->Acquire();
   mocapdb_status status = prepare(*w);
   if (status == MOCAPDB_OK) status = Search(*w, options, hits, capacity, count, stats);

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <new>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -128,11 +129,17 @@ inline constexpr uint32_t kMaxDtwStep = 64;
 inline constexpr size_t kSearchOptionsMinor9Size =
     offsetof(mocapdb_search_options, cost_factor) + sizeof(double);
 
+inline constexpr size_t kSearchOptionsMinor11Size =
+    offsetof(mocapdb_search_options, eligible_count) + sizeof(uint32_t);
+
 inline bool HasMinor5(const mocapdb_search_options* o) {
   return o->struct_size >= kSearchOptionsMinor5Size;
 }
 inline bool HasMinor9(const mocapdb_search_options* o) {
   return o->struct_size >= kSearchOptionsMinor9Size;
+}
+inline bool HasMinor11(const mocapdb_search_options* o) {
+  return o->struct_size >= kSearchOptionsMinor11Size;
 }
 
 inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
@@ -157,6 +164,10 @@ inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
     s.max_cost = o->max_cost;
     s.cost_factor = o->cost_factor;
   }
+  // The search checks the count against the database's clips.
+  if (HasMinor11(o) && o->eligible != nullptr) {
+    s.eligible = std::span<const uint8_t>(o->eligible, o->eligible_count);
+  }
   return s;
 }
 
@@ -172,7 +183,10 @@ inline bool ValidOptions(const mocapdb_search_options* o) {
                        o->dtw_step > kMaxDtwStep || (o->flags & ~kSearchFlags) != 0)) {
     return false;
   }
-  return !HasMinor9(o) || (o->max_cost > 0 && rt::ValidCostFactor(o->cost_factor));  // NaN: no
+  if (HasMinor9(o) && !(o->max_cost > 0 && rt::ValidCostFactor(o->cost_factor))) {  // NaN: no
+    return false;
+  }
+  return !HasMinor11(o) || o->eligible != nullptr || o->eligible_count == 0;
 }
 
 }  // namespace mocapdb::plugin

@@ -260,6 +260,18 @@ int Database::FindClip(const std::string& name) const {
   return -1;
 }
 
+uint32_t Database::ClipsWithLabel(std::string_view key, std::string_view value,
+                                  std::vector<uint8_t>* mask) const {
+  mask->assign(clips_.size(), 0);
+  uint32_t count = 0;
+  for (size_t c = 0; c < clips_.size(); ++c) {
+    const std::string* v = FindLabel(clips_[c].labels, key);
+    (*mask)[c] = v != nullptr && *v == value;
+    count += (*mask)[c];
+  }
+  return count;
+}
+
 Status Database::ClipBytes(uint32_t clip, std::vector<uint8_t>* storage,
                            std::span<const uint8_t>* bytes) const {
   if (clip >= clips_.size()) return Status::Error("database: no clip " + std::to_string(clip));

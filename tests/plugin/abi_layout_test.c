@@ -64,7 +64,7 @@ PIN(mocapdb_root_motion, forward, 0);
 PIN(mocapdb_root_motion, left, 4);
 PIN(mocapdb_root_motion, turn, 8);
 
-PIN_SIZE(mocapdb_search_options, 80, 8);
+PIN_SIZE(mocapdb_search_options, 96, 8);
 PIN(mocapdb_search_options, struct_size, 0);
 PIN(mocapdb_search_options, method, 4);
 PIN(mocapdb_search_options, group_threshold, 8);
@@ -78,6 +78,8 @@ PIN(mocapdb_search_options, dtw_step, 52);
 PIN(mocapdb_search_options, flags, 56);
 PIN(mocapdb_search_options, max_cost, 64);
 PIN(mocapdb_search_options, cost_factor, 72);
+PIN(mocapdb_search_options, eligible, 80);
+PIN(mocapdb_search_options, eligible_count, 88);
 
 PIN_SIZE(mocapdb_search_hit, 32, 8);
 PIN(mocapdb_search_hit, clip, 0);
@@ -114,7 +116,7 @@ PIN(mocapdb_search_details, features_ms, 64);
 PIN(mocapdb_search_details, dtw_ms, 72);
 PIN(mocapdb_search_details, total_ms, 80);
 
-PIN_SIZE(mocapdb_matcher_options, 128, 8);
+PIN_SIZE(mocapdb_matcher_options, 144, 8);
 PIN(mocapdb_matcher_options, struct_size, 0);
 PIN(mocapdb_matcher_options, skeleton, 4);
 PIN(mocapdb_matcher_options, window_seconds, 8);

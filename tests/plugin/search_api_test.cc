@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -338,6 +339,95 @@ TEST_F(Plugin, SearchOptionsCostCapsOfMinor9) {
     EXPECT_EQ(search(x), MOCAPDB_ERROR_INVALID_ARGUMENT) << max_cost << " " << factor;
     EXPECT_NE(std::string(mocapdb_last_error()).find("cost caps"), std::string::npos);
   }
+}
+
+// API 0.11's eligible clips: a search among one label's clips finds what the unrestricted
+// ranking has first among them, with every method; an older header's struct is not read there,
+// and a mask of the wrong size, or one in a matcher's options, is refused.
+TEST_F(Plugin, SearchOptionsEligibleClipsOfMinor11) {
+  uint32_t clips = 0;
+  ASSERT_EQ(mocapdb_clip_count(db_, &clips), MOCAPDB_OK);
+  std::vector<uint8_t> walks(clips, 0);
+  for (uint32_t c = 0; c < clips; ++c) {
+    mocapdb_clip_info ci{};
+    ASSERT_EQ(mocapdb_get_clip_info(db_, c, &ci), MOCAPDB_OK);
+    for (uint32_t l = 0; l < ci.label_count; ++l) {
+      walks[c] |= std::strcmp(ci.labels[l].key, "content") == 0 &&
+                  std::strcmp(ci.labels[l].value, "walk") == 0;
+    }
+  }
+  ASSERT_GE(std::count(walks.begin(), walks.end(), 1), 4);
+  ASSERT_EQ(walks[clip_], 0);  // the query, a kick, is not among them
+  std::vector<mocapdb_search_hit> hits(clips);
+  uint32_t count = 0;
+  auto search = [&](const mocapdb_search_options& options) {
+    count = 0;
+    return mocapdb_search_clip(db_, clip_, 0, 0, &options, hits.data(), clips, &count, nullptr);
+  };
+  // Clip, score and frames: NODTW's dtw is NaN, which compares unequal to itself.
+  auto ranked = [&] {
+    std::vector<std::tuple<uint32_t, double, uint32_t, uint32_t>> out;
+    for (uint32_t i = 0; i < count; ++i) {
+      out.emplace_back(hits[i].clip, hits[i].score, hits[i].start_frame, hits[i].end_frame);
+    }
+    return out;
+  };
+  for (const mocapdb_method method :
+       {MOCAPDB_METHOD_PROPOSED, MOCAPDB_METHOD_NOFILTER, MOCAPDB_METHOD_NODTW}) {
+    mocapdb_search_options o;
+    mocapdb_default_search_options(&o);
+    EXPECT_EQ(o.eligible, nullptr);
+    o.method = method;
+    o.top_k = clips;
+    ASSERT_EQ(search(o), MOCAPDB_OK) << mocapdb_last_error();
+    auto first = ranked();
+    std::erase_if(first, [&](const auto& h) { return walks[std::get<0>(h)] == 0; });
+    ASSERT_GE(first.size(), 2u) << method;
+    first.resize(2);
+    o.top_k = 2;
+    o.eligible = walks.data();
+    o.eligible_count = clips;
+    ASSERT_EQ(search(o), MOCAPDB_OK) << mocapdb_last_error();
+    EXPECT_EQ(ranked(), first) << method;
+  }
+  mocapdb_search_options o;
+  mocapdb_default_search_options(&o);
+  ASSERT_EQ(search(o), MOCAPDB_OK);
+  const auto base = Hits(hits.data(), count);
+  EXPECT_EQ(std::get<0>(base[0]), clip_);
+  // A minor-9 struct: whatever lies where the mask would be is not read.
+  mocapdb_search_options x = o;
+  x.eligible = reinterpret_cast<const uint8_t*>(&x);  // NOLINT: an address never read
+  x.eligible_count = 3;
+  x.struct_size = uint32_t(offsetof(mocapdb_search_options, cost_factor) + sizeof(double));
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(Hits(hits.data(), count), base);
+  // The wrong size, or a count without a mask.
+  for (const auto& [mask, n] : {std::pair{walks.data(), clips - 1}, std::pair{walks.data(), 0u},
+                                std::pair{static_cast<uint8_t*>(nullptr), clips}}) {
+    x = o;
+    x.eligible = mask;
+    x.eligible_count = n;
+    EXPECT_EQ(search(x), MOCAPDB_ERROR_INVALID_ARGUMENT) << n;
+    EXPECT_NE(std::string(mocapdb_last_error()).find("eligible"), std::string::npos)
+        << mocapdb_last_error();
+  }
+  // No clip eligible: no hits, not an error.
+  const std::vector<uint8_t> none(clips, 0);
+  x = o;
+  x.eligible = none.data();
+  x.eligible_count = clips;
+  ASSERT_EQ(search(x), MOCAPDB_OK) << mocapdb_last_error();
+  EXPECT_EQ(count, 0u);
+  // A matcher would keep the caller's pointer: refused, with what to use instead.
+  mocapdb_matcher_options mo = DefaultMatcherOptions();
+  mo.skeleton = info_.skeleton;
+  mo.search.eligible = walks.data();
+  mo.search.eligible_count = clips;
+  mocapdb_matcher* m = nullptr;
+  EXPECT_EQ(mocapdb_matcher_create(db_, &mo, &m), MOCAPDB_ERROR_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(mocapdb_last_error()).find("matcher_set_eligible"), std::string::npos);
+  EXPECT_EQ(m, nullptr);
 }
 
 // A clip whose skeleton has no hands, feet and head (a two-bone prop, stored unindexed) plays

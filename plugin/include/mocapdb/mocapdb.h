@@ -25,7 +25,7 @@ extern "C" {
  * matcher_lookup_candidates; 9: search options max_cost and cost_factor,
  * matcher_request_candidates, matcher_candidates; 10: matcher_set_interval, and
  * matcher_candidates on a matcher without a worker. */
-#define MOCAPDB_VERSION_MINOR 10
+#define MOCAPDB_VERSION_MINOR 11
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
 #define MOCAPDB_API_VERSION ((MOCAPDB_VERSION_MAJOR << 16) | MOCAPDB_VERSION_MINOR)
@@ -168,6 +168,13 @@ typedef struct mocapdb_search_options {
   double max_cost;    /* only hits whose DTW cost is below this, above 0: INFINITY (no cap) */
   double cost_factor; /* only hits costing at most this many times the best one, at least 1;
                        * 0: no cap */
+  /* Minor 11. Read only when struct_size covers both. One byte per clip of the database, 0 =
+   * never a hit (a search among one label's clips: mocapdb_get_clip_info has the labels), and
+   * eligible_count the clip count; NULL and 0: every clip. Read during the call only. Not in a
+   * matcher's options (matcher_create refuses it): a matcher has label_key and
+   * matcher_set_eligible. */
+  const uint8_t* eligible;
+  uint32_t eligible_count;
 } mocapdb_search_options;
 
 /* mocapdb_search_options.flags. The defaults give the hits plain DTW gives; NO_BOUNDS and

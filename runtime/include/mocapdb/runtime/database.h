@@ -7,6 +7,7 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -87,6 +88,10 @@ class Database {
   // Whether the features are in leg lengths (format version 4 on), as a query's must then be.
   bool features_in_leg_lengths() const { return format_version_ >= 4; }
   int FindClip(const std::string& name) const;
+  // Per clip, 1 where it has the label `key` with `value`, else 0: the eligible clips of a search
+  // (SearchOptions::eligible) or a matcher among one label's clips. Returns how many have it.
+  uint32_t ClipsWithLabel(std::string_view key, std::string_view value,
+                          std::vector<uint8_t>* mask) const;
   // Whether the clip has a motion index (its skeleton's hands, feet and head were found): only
   // such clips are in groups, have feature bounds and take part in searches.
   bool indexed(uint32_t clip) const {
