@@ -11,6 +11,6 @@ target_link_libraries(mocapdb_baker PUBLIC mocapdb::importers nlohmann_json::nlo
                       PRIVATE Threads::Threads PkgConfig::ZSTD mocapdb_warnings)
 
 add_executable(mocapdb cli/main.cc cli/list_command.cc cli/db_commands.cc cli/query_command.cc
-               cli/bench_query_command.cc)
+               cli/bench_query_command.cc cli/bench_query_report.cc)
 target_link_libraries(mocapdb PRIVATE mocapdb::baker mocapdb::importers CLI11::CLI11
                       nlohmann_json::nlohmann_json mocapdb_warnings)

@@ -165,7 +165,7 @@ add_test(NAME style.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check_for
 
 add_executable(baker_tests baker/clustering_test.cc baker/database_test.cc baker/damage_test.cc
   baker/database_format_test.cc baker/interrupt_test.cc baker/load_test.cc baker/search_test.cc
-  baker/feature_frame_test.cc baker/root_motion_test.cc baker/database_source_test.cc baker/source_record_test.cc
+  baker/search_shared_data_test.cc baker/feature_frame_test.cc baker/root_motion_test.cc baker/database_source_test.cc baker/source_record_test.cc
   baker/bvh_record_test.cc baker/unindexed_test.cc baker/frame_rate_test.cc)
 find_package(Threads REQUIRED)
 target_link_libraries(baker_tests PRIVATE mocapdb::baker mocapdb_test_support GTest::gtest_main Threads::Threads
