@@ -32,7 +32,15 @@ target_link_libraries(mocapdb_runtime PUBLIC Eigen3::Eigen PRIVATE mocapdb_warni
 # multiply-add contraction. xxHash is used header-only (XXH_INLINE_ALL): nothing to link.
 target_compile_options(mocapdb_runtime PRIVATE -ffp-contract=off)
 find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
-target_include_directories(mocapdb_runtime PRIVATE ${XXHASH_INCLUDE_DIR})
+add_library(mocapdb_xxhash INTERFACE)
+if(CMAKE_CROSSCOMPILING)
+  # The host's header, found in the host's /usr/include: searched after the target's own system
+  # headers, so that it brings none of the host's C library with it.
+  target_compile_options(mocapdb_xxhash INTERFACE "-idirafter${XXHASH_INCLUDE_DIR}")
+else()
+  target_include_directories(mocapdb_xxhash INTERFACE ${XXHASH_INCLUDE_DIR})
+endif()
+target_link_libraries(mocapdb_runtime PRIVATE mocapdb_xxhash)
 
 # Engines often build without exceptions and RTTI, and the runtime reports errors by value so that
 # they can link it: the same sources compiled that way (not linked into anything), so that a change
@@ -40,8 +48,9 @@ target_include_directories(mocapdb_runtime PRIVATE ${XXHASH_INCLUDE_DIR})
 if(NOT MOCAPDB_SANITIZE)
   add_library(mocapdb_runtime_no_exceptions OBJECT ${MOCAPDB_RUNTIME_SOURCES})
   target_include_directories(mocapdb_runtime_no_exceptions PRIVATE
-    ${CMAKE_CURRENT_SOURCE_DIR}/include ${XXHASH_INCLUDE_DIR})
-  target_link_libraries(mocapdb_runtime_no_exceptions PRIVATE Eigen3::Eigen mocapdb_warnings)
+    ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(mocapdb_runtime_no_exceptions PRIVATE Eigen3::Eigen mocapdb_xxhash
+                        mocapdb_warnings)
   # -O0: the check is of the language the sources use, not of their code, and at -O3 this copy
   # took 84 s of a Release build's 650 s of compile time.
   target_compile_options(mocapdb_runtime_no_exceptions PRIVATE -ffp-contract=off -fno-exceptions

@@ -20,6 +20,7 @@ PACKAGES=(
   xvfb xauth libgl1-mesa-dri libglx-mesa0  # sample_app's screenshot tests: X server, software GL
   clang libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer (and its sanitizer runtimes)
   g++-aarch64-linux-gnu qemu-user googletest  # scripts/test_aarch64.sh: the runtime on 64-bit ARM
+  g++-mingw-w64-x86-64-posix wine64  # scripts/test_windows.sh: the runtime on 64-bit Windows
 )
 
 missing=()

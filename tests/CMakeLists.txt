@@ -12,7 +12,8 @@ target_compile_definitions(mocapdb_test_support INTERFACE
 add_executable(runtime_tests runtime/codec_test.cc runtime/kinematics_test.cc
   runtime/motion_index_test.cc runtime/skeleton_test.cc runtime/dtw_test.cc
   runtime/feature_bounds_test.cc runtime/entropy_coder_test.cc runtime/codec_decimals_test.cc
-  runtime/status_test.cc runtime/codec_portability_test.cc)
+  runtime/status_test.cc runtime/codec_portability_test.cc runtime/file_source_test.cc
+  runtime/database_portability_test.cc)
 target_link_libraries(runtime_tests PRIVATE mocapdb::runtime mocapdb_test_support GTest::gtest_main
                       mocapdb_warnings)
 # The entropy coder's own test reaches into the runtime's sources.

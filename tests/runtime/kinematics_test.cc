@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "mocapdb/runtime/kinematics.h"
@@ -14,19 +15,19 @@ using Eigen::Vector3f;
 
 // Reference rotation matrices written out by hand (not Eigen's AngleAxis), degrees.
 Eigen::Matrix3d RotX(double d) {
-  const double c = std::cos(d * M_PI / 180), s = std::sin(d * M_PI / 180);
+  const double c = std::cos(d * std::numbers::pi / 180), s = std::sin(d * std::numbers::pi / 180);
   Eigen::Matrix3d m;
   m << 1, 0, 0, 0, c, -s, 0, s, c;
   return m;
 }
 Eigen::Matrix3d RotY(double d) {
-  const double c = std::cos(d * M_PI / 180), s = std::sin(d * M_PI / 180);
+  const double c = std::cos(d * std::numbers::pi / 180), s = std::sin(d * std::numbers::pi / 180);
   Eigen::Matrix3d m;
   m << c, 0, s, 0, 1, 0, -s, 0, c;
   return m;
 }
 Eigen::Matrix3d RotZ(double d) {
-  const double c = std::cos(d * M_PI / 180), s = std::sin(d * M_PI / 180);
+  const double c = std::cos(d * std::numbers::pi / 180), s = std::sin(d * std::numbers::pi / 180);
   Eigen::Matrix3d m;
   m << c, -s, 0, s, c, 0, 0, 0, 1;
   return m;
@@ -131,7 +132,8 @@ TEST(Kinematics, QuaternionAndScaleChannels) {
 TEST(Kinematics, RestRotationUsedWithoutRotationChannels) {
   Skeleton sk;
   sk.AddJoint("root", -1, Vector3f::Zero(), {});
-  sk.rest_rotations[0] = Eigen::Quaternionf(Eigen::AngleAxisf(float(M_PI), Vector3f::UnitY()));
+  sk.rest_rotations[0] =
+      Eigen::Quaternionf(Eigen::AngleAxisf(float(std::numbers::pi), Vector3f::UnitY()));
   sk.AddJoint("child", 0, Vector3f(1, 0, 0), {});
   const JointTransform local = LocalTransform(sk, 0, {});
   EXPECT_TRUE(local.rotation.isApprox(sk.rest_rotations[0]));
@@ -210,7 +212,8 @@ TEST(Kinematics, SampleValuesBlendsNeighbourFrames) {
   EXPECT_EQ(pose[0].translation, Vector3f(2, 4, 6));
   sample(0.75);  // halfway to frame 2: translation averaged, the child's Z turn halved
   EXPECT_TRUE(pose[0].translation.isApprox(Vector3f(3, 2, 3)));
-  EXPECT_NEAR(pose[1].rotation.angularDistance(Eigen::Quaternionf::Identity()), M_PI / 4, 1e-5);
+  EXPECT_NEAR(pose[1].rotation.angularDistance(Eigen::Quaternionf::Identity()),
+              std::numbers::pi / 4, 1e-5);
   sample(100.0);  // clamped to the last frame
   EXPECT_EQ(pose[0].translation, Vector3f(4, 0, 0));
   sample(-1.0);

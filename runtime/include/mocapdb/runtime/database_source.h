@@ -31,8 +31,8 @@ class DatabaseSource {
   }
 };
 
-// A regular file, read with pread (no file position, so reads from threads do not interfere);
-// the descriptor is closed with the source.
+// A regular file (a UTF-8 path), read with pread, on Windows ReadFile at an offset (no file
+// position, so reads from threads do not interfere); the file is closed with the source.
 Status OpenFileSource(const std::string& path, std::unique_ptr<DatabaseSource>* out);
 
 // Bytes the caller keeps alive and unchanged while the database is open. They are not copied:
