@@ -164,7 +164,7 @@ inline rt::SearchOptions ToRuntime(const mocapdb_search_options* o) {
     s.max_cost = o->max_cost;
     s.cost_factor = o->cost_factor;
   }
-  // The search checks the count against the database's clips.
+  // PooledSearch has checked the count against the database's clips.
   if (HasMinor11(o) && o->eligible != nullptr) {
     s.eligible = std::span<const uint8_t>(o->eligible, o->eligible_count);
   }

@@ -24,7 +24,8 @@ extern "C" {
  * 7: matcher_set_eligible; 8: sample_root_motion, sample_clip_in_place,
  * matcher_lookup_candidates; 9: search options max_cost and cost_factor,
  * matcher_request_candidates, matcher_candidates; 10: matcher_set_interval, and
- * matcher_candidates on a matcher without a worker. */
+ * matcher_candidates on a matcher without a worker; 11: search options eligible and
+ * eligible_count. */
 #define MOCAPDB_VERSION_MINOR 11
 #define MOCAPDB_VERSION_PATCH 0
 /* major << 16 | minor: what a caller built against this header asks for. */
