@@ -17,6 +17,10 @@ export WINEPREFIX="$PWD/build-mingw/wine" WINEDEBUG=-all
 mkdir -p "$WINEPREFIX"
 /usr/lib/wine/wineserver -p
 trap '/usr/lib/wine/wineserver -k || true' EXIT
-/usr/lib/wine/wine64 cmd.exe /c exit </dev/null >/dev/null 2>&1
+if ! /usr/lib/wine/wine64 cmd.exe /c exit </dev/null >/dev/null 2>&1; then
+  echo "test_windows: Wine does not start a Windows program (WINEPREFIX=$WINEPREFIX)" >&2
+  exit 1
+fi
 cmake --build build-mingw -j"$(nproc)" --target runtime_tests
-scripts/ctest_no_skips.sh --test-dir build-mingw --output-on-failure -j"$(nproc)"
+# Each test takes seconds: a hang fails in two minutes rather than ctest's 25.
+scripts/ctest_no_skips.sh --test-dir build-mingw --output-on-failure -j"$(nproc)" --timeout 120
