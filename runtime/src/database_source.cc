@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <iterator>
 
 namespace mocapdb::runtime {
 
@@ -30,14 +31,19 @@ namespace {
 using FileHandle = HANDLE;
 const FileHandle kNoFile = INVALID_HANDLE_VALUE;
 
-// The system's text for the calling thread's last error, as strerror gives it elsewhere.
+// The system's text for the calling thread's last error, as strerror gives it elsewhere, in
+// UTF-8 like every message of the runtime (the ANSI text of a localized system would not be).
 std::string LastErrorText() {
   const DWORD code = GetLastError();
-  char text[256] = "";
-  DWORD n = FormatMessageA(FORMAT_MESSAGE_FROM_SYSTEM | FORMAT_MESSAGE_IGNORE_INSERTS, nullptr,
-                           code, 0, text, sizeof text, nullptr);
-  while (n > 0 && (text[n - 1] == '\n' || text[n - 1] == '\r' || text[n - 1] == '.')) --n;
-  return n > 0 ? std::string(text, n) : "error " + std::to_string(code);
+  wchar_t text[256] = L"";
+  DWORD n = FormatMessageW(FORMAT_MESSAGE_FROM_SYSTEM | FORMAT_MESSAGE_IGNORE_INSERTS, nullptr,
+                           code, 0, text, DWORD(std::size(text)), nullptr);
+  while (n > 0 && (text[n - 1] == L'\n' || text[n - 1] == L'\r' || text[n - 1] == L'.')) --n;
+  char utf8[768];
+  const int bytes =
+      n > 0 ? WideCharToMultiByte(CP_UTF8, 0, text, int(n), utf8, sizeof utf8, nullptr, nullptr)
+            : 0;
+  return bytes > 0 ? std::string(utf8, size_t(bytes)) : "error " + std::to_string(code);
 }
 
 // Paths are UTF-8, as everywhere in the runtime; the wide API takes any of them.
