@@ -66,6 +66,8 @@ mocapdb_status PooledSearch(mocapdb_database* d, const mocapdb_search_options* o
       ValidOptions(options),
       "search: bad options (struct_size, top_k, method, band, thresholds, dtw_step, flags, "
       "cost caps, eligible)");
+  // The search refuses a mask of the wrong size too, but its error would reach the caller as
+  // MOCAPDB_ERROR_DAMAGED (RuntimeFailure); it is the caller's argument, as in set_eligible.
   if (options != nullptr && HasMinor11(options) && options->eligible != nullptr) {
     const size_t clips = d->db->clips().size();
     MOCAPDB_REQUIRE(options->eligible_count == clips,
